@@ -1,0 +1,1 @@
+//! Navigation layer of the flight core: GPS/INS error-state EKF.
