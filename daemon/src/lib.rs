@@ -1,0 +1,1 @@
+//! akrod library: services and links (tested without sockets), used by the `akrod` binary.
