@@ -160,6 +160,13 @@ declare_params! {
         mag_inclination_deg: "deg", [-90.0, 90.0], "Field inclination, positive down (chosen: Zurich ≈ 63.5°).";
         mag_declination_deg: "deg", [-180.0, 180.0], "Field declination, positive east (chosen: Zurich ≈ 3°).";
     }
+    ground: GroundParams {
+        skid_x_m: "m", [0.05, 1.0], "Half length of the skid contact rectangle along xB (chosen; the body origin is at skid level).";
+        skid_y_m: "m", [0.05, 1.0], "Half width of the skid contact rectangle along yB (chosen).";
+        omega_n_rad_s: "rad/s", [20.0, 1000.0], "Natural frequency of the skid spring-damper on the total mass (chosen: sag g/ω² = 0.16 mm).";
+        damping_ratio: "-", [0.3, 5.0], "Damping ratio of the skid spring-damper (chosen: 1, critical, no bounce).";
+        friction_mu: "-", [0.0, 2.0], "Skid–ground Coulomb friction coefficient (chosen: skids on grass).";
+    }
     sim: SimParams {
         rate_hz: "Hz", [50.0, 10000.0], "Integration rate of the simulated plant (RK4); an integer multiple of the control rate.";
     }

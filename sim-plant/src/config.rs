@@ -1,0 +1,99 @@
+//! Simulation configuration (what is not an airframe parameter) and the plant's error type.
+
+use crate::wind::WindConfig;
+
+/// Home position: the origin of the NED frame, on flat ground (NED z = 0 is the ground).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Home {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    /// Altitude of the ground at home above mean sea level [m].
+    pub alt_msl_m: f64,
+}
+
+impl Default for Home {
+    /// The default home of the interface contract (NOTES §3): 47.397742, 8.545594, 488 m.
+    fn default() -> Self {
+        Self { lat_deg: 47.397742, lon_deg: 8.545594, alt_msl_m: 488.0 }
+    }
+}
+
+impl Home {
+    /// Checks that the home position is finite and on the earth.
+    pub fn validate(&self) -> Result<(), PlantError> {
+        let ok = self.lat_deg.is_finite()
+            && self.lon_deg.is_finite()
+            && self.alt_msl_m.is_finite()
+            && self.lat_deg.abs() <= 89.0
+            && self.lon_deg.abs() <= 180.0
+            && (-500.0..=9000.0).contains(&self.alt_msl_m);
+        if ok {
+            Ok(())
+        } else {
+            Err(PlantError::BadConfig(format!("home {self:?} is not a finite position with |lat| <= 89 deg")))
+        }
+    }
+}
+
+/// Test and analysis switches of the physical model. Everything on by default.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelSwitches {
+    /// Main rotor thrust and flapping moments (off: the rotor produces no force, no moment).
+    pub rotor: bool,
+    /// Fuselage drag.
+    pub drag: bool,
+    /// Ground contact at NED z = 0.
+    pub ground: bool,
+    /// Gyroscopic coupling terms (Iyy−Izz)/Ixx·q·r … of eqs. 4.81/4.85/4.89.
+    pub gyroscopic: bool,
+}
+
+impl Default for ModelSwitches {
+    fn default() -> Self {
+        Self { rotor: true, drag: true, ground: true, gyroscopic: true }
+    }
+}
+
+/// Everything about a simulation run that is not an airframe parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// Seed of every random process (sensor noise, GPS steps, turbulence).
+    pub seed: u64,
+    pub home: Home,
+    pub wind: WindConfig,
+    /// Integration rate [Hz]; `None` takes `params.sim.rate_hz`. Must be an integer multiple of
+    /// the IMU rate.
+    pub rate_hz: Option<f64>,
+    /// GPS fix rate [Hz]; `None` takes `params.sensors.gps_rate_hz`.
+    pub gps_rate_hz: Option<f64>,
+    pub switches: ModelSwitches,
+}
+
+impl Default for SimConfig {
+    /// Seed 1, the contract's home, no wind, rates from the parameters, full model.
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            home: Home::default(),
+            wind: WindConfig::default(),
+            rate_hz: None,
+            gps_rate_hz: None,
+            switches: ModelSwitches::default(),
+        }
+    }
+}
+
+/// Why the plant refused a request. The plant state is never modified when an error is returned.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlantError {
+    #[error("actuator command is not finite: {0:?}")]
+    BadActuator([f32; 4]),
+    #[error("step of {dt_s} s is not a positive integer multiple of the integration step {h_s} s")]
+    BadStep { dt_s: f64, h_s: f64 },
+    #[error("bad simulation configuration: {0}")]
+    BadConfig(String),
+    #[error("bad initial state: {0}")]
+    BadState(String),
+    #[error("no trim for the requested state: {0}")]
+    Trim(#[from] crate::trim::TrimError),
+}
