@@ -1,1 +1,50 @@
-//! Trajectory layer of the flight core (thesis ch. 6, 7.2): segments, mission compiler, node storage, reconstruction.
+//! Trajectory layer of the flight core (thesis ch. 6, 7.2): segment library, mission compiler,
+//! storage as nodes every dT = 0.2 s, and the on-board reconstruction (trajectory generator FSM).
+//!
+//! Pure code: no I/O, no clocks. Frames: NED earth frame `e`, body `b` (x nose, y right, z down),
+//! error frame `X` (1X along the track, eq. 6.10/6.14). Quaternions are `[w, x, y, z]`,
+//! Hamilton convention, `q_eb` maps body vectors to NED (`v_ned = q_eb ⊗ v_b ⊗ q_eb*`).
+//!
+//! Flow: [`compile`] turns MAVLink mission items into a [`CompiledTrajectory`] (50 Hz synthesis
+//! of every segment, stored as [`Node`]s), and the [`TrajectoryGenerator`] replays it (Fig. 7.2).
+//!
+//! Layout: `segments/` the segment library (hover, vertical, straight/pirouette, acceleration,
+//! curves/circles, aerobatics), `builder` the 50 Hz synthesis buffer (nominal rates by
+//! differentiation of the attitude, u* from `controls`), `compiler/` the mission compiler,
+//! `spline` + `generator` the on-board reconstruction.
+//!
+//! Choices where the thesis is silent or its equations do not fit (documented at the code):
+//! - The drag tilt α_BX (eq. 5.17) is applied about the 2X axis (the thrust leans along the
+//!   track for every sideslip); this equals q_β q_α of eq. 6.4 at β = 0 and β = π.
+//! - Aerobatic maneuvers are body-rate profiles (cubic ramps of eq. 6.5 on one axis at a time)
+//!   flown through a point-mass model (gravity, thrust along −zB, tilt-law drag) with a
+//!   collective law; the thrust is bounded by what the collective range gives (eq. 4.59).
+//! - The aileron roll enters at 24 m/s (thesis ≈29 m/s): with the NOTES rotor/drag models the
+//!   collective saturates above ≈27 m/s; missions needing δcol beyond ±1 are refused
+//!   ([`Rule::ControlLimit`]).
+
+pub mod builder;
+mod compiler;
+mod controls;
+pub mod demo;
+mod envelope;
+mod error;
+mod generator;
+mod mission;
+mod node;
+mod profiles;
+mod quat;
+pub mod segments;
+mod spline;
+mod tilt;
+
+pub use compiler::{compile, compile_detailed};
+pub use controls::NominalControls;
+pub use envelope::Envelope;
+pub use error::{CompileError, Rule};
+pub use generator::{GenState, Reference, TrajectoryGenerator};
+pub use mission::{cmd, frame, MissionItem, StartState};
+pub use node::{CompiledTrajectory, ManeuverId, MoveKind, Node, Tolerances, DT_NODE_S, DT_SAMPLE_S};
+pub use profiles::{quintic_velocity, RateProfile};
+pub use spline::SmoothingSpline;
+pub use tilt::tilt_angle_rad;

@@ -1,0 +1,350 @@
+//! 50 Hz synthesis buffer: segments append samples (dt = 0.02 s); `finish` derives the nominal
+//! rates (numerically, 6.3.4) and controls (6.3.7) and stores every 10th sample as a node (6.1).
+
+use crate::controls::{ControlInput, NominalControls};
+use crate::envelope::Envelope;
+use crate::node::{ManeuverId, MoveKind, Node, Tolerances, DT_SAMPLE_S};
+use crate::quat::{body_delta, to_arr, yaw, Uq, V3};
+use crate::tilt::tilt_angle_rad;
+use akro_params::{HeliParams, G_M_S2};
+
+/// Samples per node (dT/dt).
+pub const SAMPLES_PER_NODE: usize = 10;
+
+/// One 50 Hz sample of the synthesised trajectory.
+#[derive(Debug, Clone, Copy)]
+pub struct Sample {
+    pub t: f64,
+    pub pos: V3,
+    pub vel: V3,
+    pub acc: V3,
+    pub q_xe: Uq,
+    pub q_eb: Uq,
+    /// [α, β, γ] (eq. 6.1).
+    pub alpha_bx: [f64; 3],
+    /// Designed body rates (aerobatics); None: derived from the attitude.
+    pub omega: Option<V3>,
+    /// Designed specific thrust along −zB; None: from the kinematics.
+    pub f_thrust: Option<f64>,
+    pub u_x: f64,
+    pub f_akro: f64,
+    pub m: ManeuverId,
+    pub inverted: bool,
+    pub item: Option<u16>,
+}
+
+/// Kinematic state of regular (non-aerobatic) flight: X-frame Euler angles plus α*.
+#[derive(Debug, Clone, Copy)]
+pub struct Regular {
+    pub vel: V3,
+    pub acc: V3,
+    /// Track angle χ (yaw of X).
+    pub chi: f64,
+    /// Pitch of X, eq. 6.21.
+    pub theta_xr: f64,
+    /// Bank of X, eq. 6.16.
+    pub phi_xr: f64,
+    /// Sideslip β_BX (unwrapped).
+    pub beta: f64,
+    /// Speed along the path.
+    pub u_x: f64,
+}
+
+/// Synthesis buffer and the flight state carried from segment to segment.
+pub struct Builder<'a> {
+    pub params: &'a HeliParams,
+    pub env: &'a Envelope,
+    pub samples: Vec<Sample>,
+    pub move_id: u32,
+    pub kind: MoveKind,
+    pub tol: Tolerances,
+    pub item: Option<u16>,
+    pub inverted: bool,
+    pub f_akro: f64,
+    /// Track and sideslip of the last regular sample (unwrapped).
+    pub chi: f64,
+    pub beta: f64,
+}
+
+/// Body-axis fuselage drag that reproduces the tilt law (NOTES §1: D = m g tan α per axis) [m/s²].
+pub fn drag_acc_ned(p: &HeliParams, q_eb: &Uq, vel: &V3) -> V3 {
+    let vb = q_eb.inverse_transform_vector(vel);
+    let t = &p.tilt;
+    let axis = |v: f64, c1: f64, c2: f64| -> f64 {
+        if v == 0.0 {
+            return 0.0;
+        }
+        let a = (c1 * v.abs() + c2 * v * v).abs().min(1.2);
+        -v.signum() * G_M_S2 * a.tan()
+    };
+    let dx = if vb.x >= 0.0 { axis(vb.x, t.c1_fwd, t.c2_fwd) } else { axis(vb.x, t.c1_bwd, t.c2_bwd) };
+    let d = V3::new(dx, axis(vb.y, t.c1_swd, t.c2_swd), axis(vb.z, t.c1_swd, t.c2_swd));
+    q_eb.transform_vector(&d)
+}
+
+/// Gravity in NED [m/s²].
+pub fn gravity() -> V3 {
+    V3::new(0.0, 0.0, G_M_S2)
+}
+
+impl<'a> Builder<'a> {
+    pub fn new(params: &'a HeliParams, env: &'a Envelope, pos: V3, yaw_rad: f64, kind: MoveKind) -> Self {
+        let mut b = Self {
+            params,
+            env,
+            samples: Vec::with_capacity(256),
+            move_id: 1,
+            kind,
+            tol: Tolerances::default(),
+            item: None,
+            inverted: false,
+            f_akro: 0.0,
+            chi: yaw_rad,
+            beta: 0.0,
+        };
+        let r = Regular { vel: V3::zeros(), acc: V3::zeros(), chi: yaw_rad, theta_xr: 0.0, phi_xr: 0.0, beta: 0.0, u_x: 0.0 };
+        let s = b.make_regular(0.0, pos, &r);
+        b.samples.push(s);
+        b
+    }
+
+    /// Re-creates the single start sample in regular or inverted attitude (γ = 0 or π).
+    pub fn restart_inverted(&mut self, inverted: bool) {
+        self.inverted = inverted;
+        let r = self.steady();
+        let pos = self.pos();
+        self.samples.truncate(1);
+        self.samples[0] = self.make_regular(0.0, pos, &r);
+    }
+
+    pub fn last(&self) -> &Sample {
+        self.samples.last().expect("builder starts with one sample")
+    }
+
+    pub fn t(&self) -> f64 {
+        self.last().t
+    }
+
+    pub fn pos(&self) -> V3 {
+        self.last().pos
+    }
+
+    /// Starts a new move (new m_ID).
+    pub fn begin(&mut self, kind: MoveKind, tol: Tolerances) {
+        self.move_id += 1;
+        self.kind = kind;
+        self.tol = tol;
+    }
+
+    /// Current heading ψ = χ − β (eq. 6.9), valid after regular samples.
+    pub fn heading(&self) -> f64 {
+        self.chi - self.beta
+    }
+
+    fn m(&self) -> ManeuverId {
+        ManeuverId { id: self.move_id, kind: self.kind, tol: self.tol }
+    }
+
+    /// Body attitude from X and α* (eq. 6.3), the tilt applied about 2X so that the thrust leans
+    /// along the track for every sideslip (equal to q_β q_α of eq. 6.4 at β = 0 and β = π).
+    pub fn attitude(&self, r: &Regular) -> (Uq, Uq, [f64; 3]) {
+        let q_xe = Uq::from_euler_angles(r.phi_xr, r.theta_xr, r.chi);
+        let alpha = tilt_angle_rad(&self.params.tilt, r.beta, r.u_x);
+        let gamma = if self.inverted { std::f64::consts::PI } else { 0.0 };
+        let q_tilt = Uq::from_axis_angle(&V3::y_axis(), -alpha.abs());
+        let q_bx = q_tilt * yaw(-r.beta) * Uq::from_axis_angle(&V3::x_axis(), gamma);
+        (q_xe, q_xe * q_bx, [alpha, r.beta, gamma])
+    }
+
+    fn make_regular(&self, t: f64, pos: V3, r: &Regular) -> Sample {
+        let (q_xe, q_eb, alpha_bx) = self.attitude(r);
+        Sample {
+            t,
+            pos,
+            vel: r.vel,
+            acc: r.acc,
+            q_xe,
+            q_eb,
+            alpha_bx,
+            omega: None,
+            f_thrust: None,
+            u_x: r.u_x,
+            f_akro: self.f_akro,
+            m: self.m(),
+            inverted: self.inverted,
+            item: self.item,
+        }
+    }
+
+    /// Appends one regular sample dt after the last; position by trapezoidal integration.
+    pub fn push_regular(&mut self, r: &Regular) {
+        let last = *self.last();
+        let pos = last.pos + (last.vel + r.vel) * (0.5 * DT_SAMPLE_S);
+        let s = self.make_regular(last.t + DT_SAMPLE_S, pos, r);
+        self.chi = r.chi;
+        self.beta = r.beta;
+        self.samples.push(s);
+    }
+
+    /// Appends one regular sample at a given position (closed-form paths such as circles).
+    pub fn push_regular_at(&mut self, pos: V3, r: &Regular) {
+        let t = self.t() + DT_SAMPLE_S;
+        let s = self.make_regular(t, pos, r);
+        self.chi = r.chi;
+        self.beta = r.beta;
+        self.samples.push(s);
+    }
+
+    /// Appends a free (aerobatic) sample with its designed rates and thrust.
+    #[allow(clippy::too_many_arguments)]
+    pub fn push_free(&mut self, pos: V3, vel: V3, acc: V3, q_eb: Uq, omega: V3, f_thrust: f64, u_x: f64) {
+        let last_t = self.t();
+        // X frame during aerobatics: the body attitude without γ (guidance is open, 7.3).
+        let gamma = if self.inverted { std::f64::consts::PI } else { 0.0 };
+        let q_xe = q_eb * Uq::from_axis_angle(&V3::x_axis(), -gamma);
+        self.samples.push(Sample {
+            t: last_t + DT_SAMPLE_S,
+            pos,
+            vel,
+            acc,
+            q_xe,
+            q_eb,
+            alpha_bx: [0.0, 0.0, gamma],
+            omega: Some(omega),
+            f_thrust: Some(f_thrust),
+            u_x,
+            f_akro: self.f_akro,
+            m: self.m(),
+            inverted: self.inverted,
+            item: self.item,
+        });
+    }
+
+    /// The regular state of the last sample, at rest in its attitude (hover or straight flight).
+    pub fn steady(&self) -> Regular {
+        let l = self.last();
+        Regular { vel: l.vel, acc: V3::zeros(), chi: self.chi, theta_xr: 0.0, phi_xr: 0.0, beta: self.beta, u_x: l.u_x }
+    }
+
+    /// Holds the current steady state (hover, or straight flight at constant velocity) for `n` samples.
+    pub fn hold_samples(&mut self, n: usize) {
+        let r = self.steady();
+        for _ in 0..n {
+            self.push_regular(&r);
+        }
+    }
+
+    /// Number of samples for a duration (rounded, at least one).
+    pub fn n_samples(duration_s: f64) -> usize {
+        ((duration_s / DT_SAMPLE_S).round() as usize).max(1)
+    }
+
+    /// Pads with the steady state until the last sample is a node (6.1: segments end at nodes).
+    pub fn pad_to_node(&mut self) {
+        let rem = (self.samples.len() - 1) % SAMPLES_PER_NODE;
+        if rem != 0 {
+            self.hold_samples(SAMPLES_PER_NODE - rem);
+        }
+    }
+
+    /// Derives rates and controls and returns every 10th sample as a node.
+    pub fn finish(self) -> Vec<Node> {
+        self.finish_checked().0
+    }
+
+    /// As [`Self::finish`], also returning the worst nominal control beyond the servo limit
+    /// (node index, channel, unclamped value), if any.
+    pub fn finish_checked(mut self) -> (Vec<Node>, Option<(usize, usize, f64)>) {
+        self.pad_to_node();
+        let n = self.samples.len();
+        let dt = DT_SAMPLE_S;
+        let w = nominal_rates(&self.samples);
+        let deriv = |x: &[V3], i: usize| -> V3 {
+            if n < 2 {
+                V3::zeros()
+            } else if i == 0 {
+                (x[1] - x[0]) / dt
+            } else if i + 1 == n {
+                (x[i] - x[i - 1]) / dt
+            } else {
+                (x[i + 1] - x[i - 1]) / (2.0 * dt)
+            }
+        };
+        let wd: Vec<V3> = (0..n).map(|i| deriv(&w, i)).collect();
+        let wdd: Vec<V3> = (0..n).map(|i| deriv(&wd, i)).collect();
+        let ctl = NominalControls::new(self.params);
+        let g = gravity();
+        let mut nodes = Vec::with_capacity(n / SAMPLES_PER_NODE + 1);
+        let mut worst: Option<(usize, usize, f64)> = None;
+        for i in (0..n).step_by(SAMPLES_PER_NODE) {
+            let s = &self.samples[i];
+            let vel_b = s.q_eb.inverse_transform_vector(&s.vel);
+            let f_t = match s.f_thrust {
+                Some(f) => f,
+                None => {
+                    let f_vec = s.acc - g - drag_acc_ned(self.params, &s.q_eb, &s.vel);
+                    -s.q_eb.transform_vector(&V3::z()).dot(&f_vec)
+                }
+            };
+            let input = ControlInput {
+                omega: w[i].into(),
+                omega_dot: wd[i].into(),
+                omega_ddot: wdd[i].into(),
+                vel_b: vel_b.into(),
+                f_thrust_m_s2: f_t,
+            };
+            nodes.push(Node {
+                t_s: s.t,
+                pos_ned_m: s.pos.into(),
+                vel_ned_m_s: s.vel.into(),
+                acc_ned_m_s2: s.acc.into(),
+                q_xe: to_arr(&s.q_xe),
+                q_eb: to_arr(&s.q_eb),
+                omega_b_rad_s: w[i].into(),
+                alpha_bx: s.alpha_bx,
+                u_nom: {
+                    let raw = ctl.compute_raw(&input);
+                    for (ch, u) in raw.iter().enumerate() {
+                        let over = u.abs() - ctl.limit();
+                        if over > 1e-9 && worst.is_none_or(|w: (usize, usize, f64)| over > w.2.abs() - ctl.limit()) {
+                            worst = Some((nodes.len(), ch, *u));
+                        }
+                    }
+                    raw.map(|u| u.clamp(-ctl.limit(), ctl.limit()))
+                },
+                u_x_m_s: s.u_x,
+                f_akro: s.f_akro,
+                m: s.m,
+                aerobatic: s.m.kind.is_aerobatic(),
+                inverted: s.inverted,
+                item_seq: s.item,
+            });
+        }
+        (nodes, worst)
+    }
+
+    /// The 50 Hz samples with their nominal rates (for tests of the synthesis).
+    pub fn samples_with_rates(&self) -> Vec<(Sample, V3)> {
+        let w = nominal_rates(&self.samples);
+        self.samples.iter().copied().zip(w).collect()
+    }
+}
+
+/// Nominal rates: designed, else from the attitude sequence (mean of the two one-sided body
+/// increments, second-order accurate; 6.3.4 "calculated numerically for each time step").
+pub fn nominal_rates(s: &[Sample]) -> Vec<V3> {
+    let n = s.len();
+    let dt = DT_SAMPLE_S;
+    // Forward body increments, each computed once (the backward one of i is the forward of i−1).
+    let fwd: Vec<V3> = s.windows(2).map(|w| body_delta(&w[0].q_eb, &w[1].q_eb) / dt).collect();
+    (0..n)
+        .map(|i| match s[i].omega {
+            Some(o) => o,
+            None => match (i.checked_sub(1).map(|j| fwd[j]), fwd.get(i).copied()) {
+                (Some(a), Some(b)) => (a + b) * 0.5,
+                (Some(a), None) | (None, Some(a)) => a,
+                (None, None) => V3::zeros(),
+            },
+        })
+        .collect()
+}

@@ -1,0 +1,145 @@
+//! Aerobatic mission items (NOTES §3, cmds 31000–31004): speed gain, fade-in of f_akro, the
+//! maneuver, recovery with fade-out (eq. 7.9), with the compatibility rules of Fig. 6.1.
+
+use super::{err, Compiler, Flight, SAME_POINT_M};
+use crate::error::{CompileError, Rule};
+use crate::mission::{cmd, MissionItem};
+use crate::node::MoveKind;
+use crate::quat::V3;
+use crate::segments::aerobatic::{self as aero, AeroRates};
+use crate::segments::{accel, hover, straight, wrap_pi};
+
+/// (default, min) entry speed [m/s] per maneuver: hammerhead ≈19 m/s (thesis 8.3), loop
+/// 18 m/s (≈27 m tall), half loop 20 m/s. The aileron roll enters at 24 m/s instead of the
+/// thesis's ≈29 m/s: with the NOTES thrust and drag models level flight above ≈27 m/s needs
+/// δcol > 1 (the accelerating speed gain even earlier), so 29 m/s cannot be reached.
+fn entry_speeds(command: u16) -> (f64, f64) {
+    match command {
+        cmd::LOOP => (18.0, 14.0),
+        cmd::AILERON_ROLL => (24.0, 18.0),
+        cmd::HAMMERHEAD => (19.0, 14.0),
+        _ => (20.0, 15.0),
+    }
+}
+
+fn count_param(it: &MissionItem, idx: usize, max: f64) -> Result<u32, CompileError> {
+    let v = Compiler::finite_param(it, idx)?;
+    let v = if v == 0.0 { 1.0 } else { v };
+    if v < 1.0 || v > max || v.fract() != 0.0 {
+        return Err(err(it.seq, Rule::InvalidParam(idx as u8 + 1), format!("count {v} not an integer in 1..{max}")));
+    }
+    Ok(v as u32)
+}
+
+fn direction_param(it: &MissionItem, idx: usize) -> Result<f64, CompileError> {
+    let v = Compiler::finite_param(it, idx)?;
+    if v == 0.0 || v == 1.0 {
+        Ok(1.0)
+    } else if v == -1.0 {
+        Ok(-1.0)
+    } else {
+        Err(err(it.seq, Rule::InvalidParam(idx as u8 + 1), format!("direction {v} not ±1")))
+    }
+}
+
+impl<'a> Compiler<'a> {
+    pub(super) fn aerobatic_item(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        let rates = AeroRates::new(self.env.max_rate_rad_s);
+        let first_sample = self.b.samples.len();
+        if it.command == cmd::TO_REGULAR {
+            if !self.b.inverted {
+                return Err(err(it.seq, Rule::Compatibility, "TO_REGULAR needs inverted flight (TO_INVERTED first)"));
+            }
+            // p1: inverted speed to pull out from (0: from the current state, hover or flight).
+            let u_in = Self::finite_param(it, 0)?;
+            if u_in < 0.0 || u_in > self.env.max_fwd_speed_m_s {
+                return Err(err(it.seq, Rule::InvalidParam(1), format!("speed {u_in} m/s not in [0, {}]", self.env.max_fwd_speed_m_s)));
+            }
+            self.b.item = Some(it.seq);
+            if u_in > 0.0 {
+                if self.flight == Flight::Hover {
+                    let psi = self.b.heading();
+                    self.b.chi = psi;
+                    self.b.beta = 0.0;
+                }
+                accel::change_speed(&mut self.b, u_in, 0.0, MoveKind::Accelerate);
+                self.flight = Flight::Moving;
+            }
+            aero::fade_in(&mut self.b, self.env.fade_s);
+            aero::pull_out(&mut self.b, &rates);
+        } else {
+            if self.b.inverted {
+                return Err(err(it.seq, Rule::Compatibility, format!("MAV_CMD {} starts from regular flight: TO_REGULAR first", it.command)));
+            }
+            let (u_def, u_min) = entry_speeds(it.command);
+            let p1 = Self::finite_param(it, 0)?;
+            let u_e = if p1 == 0.0 { u_def } else { p1 };
+            if u_e > self.env.max_fwd_speed_m_s {
+                return Err(err(it.seq, Rule::SpeedOverEnvelope, format!("entry {u_e} m/s > {} m/s", self.env.max_fwd_speed_m_s)));
+            }
+            if u_e < u_min {
+                return Err(err(it.seq, Rule::InvalidParam(1), format!("entry speed {u_e} m/s < {u_min} m/s")));
+            }
+            let (xy, _) = Self::optional_xy(it)?;
+            let (loops, roll_dir, rolls, hh_dir) = match it.command {
+                cmd::LOOP => (count_param(it, 1, 5.0)?, 1.0, 1, 1.0),
+                cmd::AILERON_ROLL => (1, direction_param(it, 1)?, count_param(it, 2, 3.0)?, 1.0),
+                cmd::HAMMERHEAD => (1, 1.0, 1, direction_param(it, 1)?),
+                _ => (1, 1.0, 1, 1.0),
+            };
+            if xy.is_some() {
+                self.stop();
+            }
+            self.b.item = Some(it.seq);
+            let a_max = self.env.max_accel_m_s2;
+            let d_fade = u_e * self.env.fade_s;
+            if self.flight == Flight::Hover {
+                let cur = self.b.pos();
+                let (chi, room) = match xy {
+                    Some((x, y)) => {
+                        let d = V3::new(x - cur.x, y - cur.y, 0.0);
+                        if d.norm() < SAME_POINT_M {
+                            return Err(err(it.seq, Rule::NoRoomForSpeedGain, format!("entry point is here: {u_e} m/s needs {:.0} m", accel::plan(0.0, u_e, a_max).1 + d_fade)));
+                        }
+                        (d.y.atan2(d.x), Some(d.norm()))
+                    }
+                    None => (self.b.heading(), None),
+                };
+                let (_, d_sg) = accel::plan(0.0, u_e, a_max);
+                if let Some(room) = room {
+                    if d_sg + d_fade > room {
+                        return Err(err(it.seq, Rule::NoRoomForSpeedGain, format!("{u_e} m/s needs {:.0} m of run-up, entry point is {room:.0} m away", d_sg + d_fade)));
+                    }
+                }
+                let dpsi = wrap_pi(chi - self.b.heading());
+                hover::hover_rotate(&mut self.b, dpsi, chi);
+                self.b.chi = chi;
+                self.b.beta = 0.0;
+                accel::change_speed(&mut self.b, u_e, 0.0, MoveKind::SpeedGain);
+                if let Some(room) = room {
+                    straight::straight(&mut self.b, MoveKind::Straight, room - d_sg - d_fade);
+                }
+            } else {
+                accel::change_speed(&mut self.b, u_e, 0.0, MoveKind::SpeedGain);
+            }
+            aero::fade_in(&mut self.b, self.env.fade_s);
+            match it.command {
+                cmd::LOOP => aero::looping(&mut self.b, loops, &rates),
+                cmd::AILERON_ROLL => aero::aileron_roll(&mut self.b, roll_dir, rolls, &rates),
+                cmd::HAMMERHEAD => aero::hammerhead(&mut self.b, hh_dir, &rates),
+                _ => aero::to_inverted(&mut self.b, &rates),
+            }
+        }
+        let u = aero::recovery(&mut self.b, self.env.recovery_s, self.env.fade_s, 4.0);
+        self.flight = if u > 0.0 { Flight::Moving } else { Flight::Hover };
+        // The maneuver must stay above the aerobatic floor.
+        let lowest = self.b.samples[first_sample..].iter().map(|s| s.pos.z).fold(f64::MIN, f64::max);
+        let agl = self.ground_z - lowest;
+        if agl < self.env.aerobatic_floor_agl_m {
+            return Err(err(it.seq, Rule::BelowFloor, format!("maneuver reaches {agl:.1} m above ground < aerobatic floor {:.1} m", self.env.aerobatic_floor_agl_m)));
+        }
+        self.mark(it.seq);
+        self.b.item = None;
+        Ok(())
+    }
+}

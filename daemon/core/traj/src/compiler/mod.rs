@@ -1,0 +1,812 @@
+//! Mission compiler: MAVLink items (NOTES §3) → segment sequence → nodes. Inserts the connecting
+//! segments (accelerations, decelerations, corner curves with a bank limit, hover rotations,
+//! speed gains before aerobatics), enforces Fig. 6.1 compatibility and the envelope, and ends
+//! in hover (or on the ground after a landing).
+
+use crate::builder::{Builder, Sample, SAMPLES_PER_NODE};
+use crate::envelope::Envelope;
+use crate::error::{CompileError, Rule};
+use crate::mission::{cmd, frame, MissionItem, StartState};
+use crate::node::{CompiledTrajectory, MoveKind, DT_NODE_S};
+use crate::quat::V3;
+use crate::segments::curve::{circle, CircleMode};
+use crate::segments::{accel, curve, hover, straight, vertical, wrap_pi};
+use akro_params::HeliParams;
+use std::f64::consts::{PI, TAU};
+
+mod aero;
+
+/// Below this horizontal distance two points are the same place [m].
+const SAME_POINT_M: f64 = 0.5;
+/// Vertical offset handled as a separate climb/descent [m].
+const SAME_ALT_M: f64 = 0.3;
+/// Largest corner flown as a fly-by curve; sharper corners stop and turn in hover.
+const MAX_FLYBY_RAD: f64 = 150.0 * PI / 180.0;
+/// A MAVLink home line is within this distance of the start point [m].
+const HOME_LINE_M: f64 = 5.0;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Flight {
+    Ground,
+    Hover,
+    /// Moving along the builder's track at its u_X (after fly-by corners and aerobatics).
+    Moving,
+}
+
+/// A waypoint whose leg is flown once the next item is known (fly-by corners need it).
+#[derive(Debug, Clone, Copy)]
+struct Leg {
+    seq: u16,
+    target: V3,
+    /// Heading held along the leg [rad]; None: nose along the track.
+    heading: Option<f64>,
+    hold_s: f64,
+    speed: f64,
+    /// Pirouette superimposed on this leg.
+    pirouette: Option<Pirouette>,
+}
+
+/// Horizontal position (if both x and y are set) and altitude (if z is set) of an item.
+type OptionalPos = (Option<(f64, f64)>, Option<f64>);
+
+/// Pirouette waiting for its straight leg.
+#[derive(Debug, Clone, Copy)]
+struct Pirouette {
+    seq: u16,
+    turns: f64,
+    r_max: f64,
+}
+
+struct Compiler<'a> {
+    b: Builder<'a>,
+    env: &'a Envelope,
+    flight: Flight,
+    cruise: f64,
+    ground_z: f64,
+    start: V3,
+    /// Launch point for RTL.
+    home: V3,
+    start_yaw: f64,
+    /// (seq, sample index at which the item is reached).
+    reached: Vec<(u16, usize)>,
+    deferred: Vec<u16>,
+    pending: Option<Leg>,
+    pirouette: Option<Pirouette>,
+}
+
+fn err(seq: u16, rule: Rule, detail: impl Into<String>) -> CompileError {
+    CompileError::new(Some(seq), rule, detail)
+}
+
+/// Compiles a mission into nodes every dT = 0.2 s (eq. 6.1), or refuses it with the item,
+/// the rule and the limit.
+pub fn compile(items: &[MissionItem], start: &StartState, params: &HeliParams, env: &Envelope) -> Result<CompiledTrajectory, CompileError> {
+    compile_inner(items, start, params, env, false).map(|r| r.0)
+}
+
+/// As [`compile`], also returning the 50 Hz synthesis samples with their nominal rates
+/// (tests, tools and post-flight analysis).
+pub fn compile_detailed(items: &[MissionItem], start: &StartState, params: &HeliParams, env: &Envelope) -> Result<(CompiledTrajectory, Vec<(Sample, V3)>), CompileError> {
+    compile_inner(items, start, params, env, true)
+}
+
+fn compile_inner(items: &[MissionItem], start: &StartState, params: &HeliParams, env: &Envelope, detailed: bool) -> Result<(CompiledTrajectory, Vec<(Sample, V3)>), CompileError> {
+    if !start.pos_ned_m.iter().all(|v| v.is_finite()) || !start.yaw_rad.is_finite() {
+        return Err(CompileError::new(None, Rule::Synthesis, "start state is not finite"));
+    }
+    env.validate().map_err(|d| CompileError::new(None, Rule::Synthesis, d))?;
+    if items.is_empty() {
+        return Err(CompileError::new(None, Rule::EmptyMission, "no items"));
+    }
+    for (i, it) in items.iter().enumerate() {
+        if it.seq as usize != i {
+            return Err(err(it.seq, Rule::BadSequence, format!("expected seq {i}")));
+        }
+    }
+    let start_v = V3::from(start.pos_ned_m);
+    let home = env.home_ned_m.filter(|h| h.iter().all(|v| v.is_finite())).map(V3::from);
+    let ground_z = env.ground_down_m.filter(|g| g.is_finite()).unwrap_or(match home {
+        Some(h) => h.z,
+        None if start.on_ground => start_v.z,
+        None => 0.0,
+    });
+    let kind0 = if start.on_ground { MoveKind::Ground } else { MoveKind::Hover };
+    let mut c = Compiler {
+        b: Builder::new(params, env, start_v, start.yaw_rad, kind0),
+        env,
+        flight: if start.on_ground { Flight::Ground } else { Flight::Hover },
+        cruise: env.cruise_speed_m_s,
+        ground_z,
+        start: start_v,
+        home: home.unwrap_or(start_v),
+        start_yaw: start.yaw_rad,
+        reached: Vec::new(),
+        deferred: Vec::new(),
+        pending: None,
+        pirouette: None,
+    };
+    if start.on_ground {
+        c.b.hold_samples(SAMPLES_PER_NODE);
+    }
+    for it in items {
+        c.item(it)?;
+    }
+    c.finish(detailed)
+}
+
+impl<'a> Compiler<'a> {
+    fn mark(&mut self, seq: u16) {
+        let i = self.b.samples.len() - 1;
+        self.reached.push((seq, i));
+    }
+
+    /// Marks a reached waypoint and the DO items that followed it in the mission.
+    fn mark_leg(&mut self, seq: u16) {
+        self.mark(seq);
+        for s in std::mem::take(&mut self.deferred) {
+            self.mark(s);
+        }
+    }
+
+    fn check_point(&self, seq: u16, p: V3) -> Result<(), CompileError> {
+        let agl = self.ground_z - p.z;
+        if agl < self.env.floor_agl_m - 1e-9 {
+            return Err(err(seq, Rule::BelowFloor, format!("{agl:.1} m above ground < floor {:.1} m", self.env.floor_agl_m)));
+        }
+        let r = ((p.x - self.start.x).powi(2) + (p.y - self.start.y).powi(2)).sqrt();
+        if r > self.env.max_range_m {
+            return Err(err(seq, Rule::OutOfRange, format!("{r:.0} m from start > {:.0} m", self.env.max_range_m)));
+        }
+        Ok(())
+    }
+
+    fn finite_param(it: &MissionItem, idx: usize) -> Result<f64, CompileError> {
+        let v = it.params[idx] as f64;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(err(it.seq, Rule::InvalidParam(idx as u8 + 1), format!("param{} is {v}", idx + 1)))
+        }
+    }
+
+    fn position(it: &MissionItem) -> Result<V3, CompileError> {
+        for (i, v) in it.pos_ned_m.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(err(it.seq, Rule::InvalidParam(5 + i as u8), format!("{} is {v}", ["x", "y", "z"][i])));
+            }
+        }
+        Ok(V3::from(it.pos_ned_m))
+    }
+
+    /// Horizontal position if given (both finite), with the z if finite.
+    fn optional_xy(it: &MissionItem) -> Result<OptionalPos, CompileError> {
+        let [x, y, z] = it.pos_ned_m;
+        let xy = match (x.is_finite(), y.is_finite()) {
+            (true, true) => Some((x, y)),
+            (false, false) if x.is_nan() && y.is_nan() => None,
+            _ => return Err(err(it.seq, Rule::InvalidParam(if x.is_finite() { 6 } else { 5 }), "x/y must both be set or both NaN")),
+        };
+        if z.is_infinite() {
+            return Err(err(it.seq, Rule::InvalidParam(7), "z is infinite"));
+        }
+        Ok((xy, z.is_finite().then_some(z)))
+    }
+
+    fn item(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        let nav = matches!(
+            it.command,
+            cmd::NAV_WAYPOINT | cmd::NAV_LOITER_TURNS | cmd::NAV_LOITER_TIME | cmd::NAV_RETURN_TO_LAUNCH | cmd::NAV_LAND | cmd::NAV_TAKEOFF
+        );
+        let known = nav
+            || matches!(
+                it.command,
+                cmd::CONDITION_YAW | cmd::DO_CHANGE_SPEED | cmd::LOOP | cmd::AILERON_ROLL | cmd::HAMMERHEAD | cmd::TO_INVERTED | cmd::TO_REGULAR | cmd::PIROUETTE
+            );
+        if !known {
+            return Err(err(it.seq, Rule::UnknownCommand, format!("MAV_CMD {} is not supported", it.command)));
+        }
+        let frame_ok = if nav { frame::is_position_frame(it.frame) } else { frame::is_position_frame(it.frame) || it.frame == frame::MISSION };
+        if !frame_ok {
+            return Err(err(it.seq, Rule::UnsupportedFrame, format!("frame {} not usable for MAV_CMD {}", it.frame, it.command)));
+        }
+        if let Some(p) = self.pirouette.filter(|_| it.command != cmd::NAV_WAYPOINT && it.command != cmd::DO_CHANGE_SPEED) {
+            return Err(err(p.seq, Rule::Compatibility, "a pirouette must be followed by a straight leg (NAV_WAYPOINT)"));
+        }
+        match it.command {
+            cmd::NAV_WAYPOINT => self.waypoint(it),
+            cmd::DO_CHANGE_SPEED => self.change_speed(it),
+            cmd::NAV_TAKEOFF => self.takeoff(it),
+            cmd::NAV_LOITER_TIME => self.loiter_time(it),
+            cmd::NAV_LOITER_TURNS => self.loiter_turns(it),
+            cmd::NAV_LAND => self.land(it),
+            cmd::NAV_RETURN_TO_LAUNCH => self.rtl(it),
+            cmd::CONDITION_YAW => self.condition_yaw(it),
+            cmd::PIROUETTE => self.pirouette_item(it),
+            _ => self.aerobatic(it),
+        }
+    }
+
+    fn airborne(&self, seq: u16) -> Result<(), CompileError> {
+        if self.flight == Flight::Ground {
+            Err(err(seq, Rule::NotAirborne, "on the ground: a NAV_TAKEOFF must come first"))
+        } else {
+            Ok(())
+        }
+    }
+
+    fn regular_only(&self, seq: u16, what: &str) -> Result<(), CompileError> {
+        if self.b.inverted {
+            Err(err(seq, Rule::Compatibility, format!("{what} is not possible in inverted flight: TO_REGULAR first")))
+        } else {
+            Ok(())
+        }
+    }
+
+    // ---------------------------------------------------------------- waypoints and legs
+
+    fn waypoint(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        let target = Self::position(it)?;
+        let hold = Self::finite_param(it, 0)?;
+        if hold < 0.0 {
+            return Err(err(it.seq, Rule::InvalidParam(1), format!("hold time {hold} s < 0")));
+        }
+        let hdg = it.params[3] as f64;
+        if hdg.is_infinite() {
+            return Err(err(it.seq, Rule::InvalidParam(4), "heading is infinite"));
+        }
+        if self.flight == Flight::Ground {
+            // A QGC WPL home line (MAVProxy uploads it as seq 0) is a no-op on the ground.
+            let d = ((target.x - self.start.x).powi(2) + (target.y - self.start.y).powi(2)).sqrt();
+            if self.pending.is_none() && d < HOME_LINE_M {
+                self.mark(it.seq);
+                return Ok(());
+            }
+            return self.airborne(it.seq);
+        }
+        self.check_point(it.seq, target)?;
+        if self.pending.is_none() && self.flight == Flight::Moving {
+            // After an aerobatic maneuver: back to hover before the next leg.
+            self.stop();
+        }
+        let from = self.pending.map_or(self.b.pos(), |p| p.target);
+        let dh = ((target.x - from.x).powi(2) + (target.y - from.y).powi(2)).sqrt();
+        if dh < SAME_POINT_M && (target.z - from.z).abs() < SAME_ALT_M {
+            return Err(err(it.seq, Rule::ZeroLengthLeg, format!("same point as the previous one ({dh:.2} m)")));
+        }
+        let leg = Leg { seq: it.seq, target, heading: hdg.is_finite().then(|| hdg.to_radians()), hold_s: hold, speed: self.cruise, pirouette: self.pirouette.take() };
+        // Pirouette legs are checked now so that the refusal names the right item.
+        if let Some(p) = leg.pirouette {
+            let u = leg.speed.min(self.env.max_side_speed_m_s).min(self.env.max_back_speed_m_s);
+            let (_, d_a) = accel::plan(0.0, u, self.env.max_accel_m_s2);
+            let t_p = straight::pirouette_duration(p.turns, p.r_max, self.env.hover_yaw_accel_rad_s2);
+            if 2.0 * d_a + u * t_p > dh {
+                return Err(err(it.seq, Rule::LegTooShort, format!("pirouette needs {:.0} m, leg is {dh:.0} m", 2.0 * d_a + u * t_p)));
+            }
+        }
+        if let Some(prev) = self.pending.take() {
+            self.fly_leg(prev, Some(leg))?;
+        }
+        self.pending = Some(leg);
+        Ok(())
+    }
+
+    /// Flies the pending leg to a stop (hover at its waypoint).
+    fn flush(&mut self) -> Result<(), CompileError> {
+        if let Some(p) = self.pending.take() {
+            self.fly_leg(p, None)?;
+        }
+        for seq in std::mem::take(&mut self.deferred) {
+            self.mark(seq);
+        }
+        Ok(())
+    }
+
+    /// Decelerates to hover along the current track (after aerobatics).
+    fn stop(&mut self) {
+        if self.flight == Flight::Moving {
+            accel::change_speed(&mut self.b, 0.0, 0.0, MoveKind::Decelerate);
+            self.flight = Flight::Hover;
+        }
+    }
+
+    fn leg_speed(&self, leg: &Leg, beta: f64) -> f64 {
+        leg.speed.min(self.env.speed_limit_m_s(beta))
+    }
+
+    /// Curve displacement in NED for a curve from track `chi` at speed `u` by `dchi`.
+    fn curve_displacement(&self, chi: f64, u: f64, dchi: f64) -> V3 {
+        let mut s = Builder::new(self.b.params, self.env, V3::zeros(), chi, MoveKind::Straight);
+        let dir = V3::new(chi.cos(), chi.sin(), 0.0);
+        s.samples[0].vel = dir * u;
+        s.samples[0].u_x = u;
+        curve::curve(&mut s, dchi, self.corner_bank());
+        s.pos()
+    }
+
+    fn corner_bank(&self) -> f64 {
+        // Corners use 3/4 of the bank limit: margin for the guidance corrections.
+        0.75 * self.env.max_bank_rad
+    }
+
+    /// Flies `leg` from the current state. With `next` (a following waypoint) the corner may be
+    /// flown as a fly-by curve; otherwise the leg ends in hover at the waypoint.
+    fn fly_leg(&mut self, leg: Leg, next: Option<Leg>) -> Result<(), CompileError> {
+        let a_max = self.env.max_accel_m_s2;
+        let cur = self.b.pos();
+        // Climbs happen before the leg, descents at its end (stay high over obstacles).
+        if self.flight == Flight::Hover && leg.target.z < cur.z - SAME_ALT_M {
+            vertical::vertical(&mut self.b, MoveKind::Vertical, leg.target.z - cur.z, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2, 0.0);
+        }
+        let cur = self.b.pos();
+        let d = V3::new(leg.target.x - cur.x, leg.target.y - cur.y, 0.0);
+        let dist = d.norm();
+        let chi_leg = if dist > 1e-6 { d.y.atan2(d.x) } else { self.b.chi };
+        let beta = leg.heading.map_or(0.0, |h| wrap_pi(chi_leg - h));
+        let pir = leg.pirouette;
+        self.b.item = Some(leg.seq);
+        if self.flight == Flight::Hover {
+            if dist >= SAME_POINT_M {
+                let (u_max, beta_start) = match pir {
+                    Some(p) => (leg.speed.min(self.env.max_side_speed_m_s).min(self.env.max_back_speed_m_s), beta + TAU * p.turns),
+                    None => (self.leg_speed(&leg, beta), beta),
+                };
+                let psi_now = self.b.heading();
+                let dpsi = wrap_pi(chi_leg - beta_start - psi_now);
+                hover::hover_rotate(&mut self.b, dpsi, chi_leg);
+                // Pin the unwrapped β to the planned value (the attitude is identical).
+                self.b.chi = chi_leg;
+                self.b.beta = chi_leg - (psi_now + dpsi);
+                let pir_dist = |u: f64| pir.map_or(0.0, |p| u * straight::pirouette_duration(p.turns, p.r_max, self.env.hover_yaw_accel_rad_s2));
+                // Fly-by at the end?
+                let flyby = self.plan_flyby(&leg, next, beta, chi_leg, u_max, dist, 0.0, pir.is_some());
+                match flyby {
+                    Some((u, l1, dchi)) => {
+                        let d_a = accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
+                        straight::straight(&mut self.b, MoveKind::Straight, dist - d_a - l1);
+                        let bank = self.corner_bank();
+                        curve::curve(&mut self.b, dchi, bank);
+                        self.mark_leg(leg.seq);
+                        self.flight = Flight::Moving;
+                        self.b.item = None;
+                        return Ok(());
+                    }
+                    None => {
+                        // Largest speed whose acceleration, pirouette and deceleration fit.
+                        let mut u = u_max;
+                        loop {
+                            let (_, d_a) = accel::plan(0.0, u, a_max);
+                            if 2.0 * d_a + pir_dist(u) <= dist || u < 0.3 {
+                                break;
+                            }
+                            u *= 0.97;
+                        }
+                        let (_, d_a) = accel::plan(0.0, u, a_max);
+                        let free = (dist - 2.0 * d_a - pir_dist(u)).max(0.0);
+                        self.b.item = Some(leg.seq);
+                        accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
+                        straight::straight(&mut self.b, MoveKind::Straight, 0.5 * free);
+                        if let Some(p) = pir {
+                            straight::pirouette(&mut self.b, p.turns, p.r_max, self.env.hover_yaw_accel_rad_s2);
+                            self.mark(p.seq);
+                        }
+                        straight::straight(&mut self.b, MoveKind::Straight, 0.5 * free);
+                        accel::change_speed(&mut self.b, 0.0, 0.0, MoveKind::Decelerate);
+                    }
+                }
+            }
+        } else {
+            // Moving along this leg after a fly-by corner: remaining distance along the track.
+            let e = V3::new(self.b.chi.cos(), self.b.chi.sin(), 0.0);
+            let rem = d.dot(&e);
+            let u0 = self.b.last().u_x;
+            let u_leg = self.leg_speed(&leg, beta);
+            let (_, d_c) = accel::plan(u0, u_leg, a_max);
+            let u = if d_c + accel::plan(u_leg, 0.0, a_max).1 <= rem { u_leg } else { u0 };
+            let d_c = if u == u0 { 0.0 } else { d_c };
+            self.b.item = Some(leg.seq);
+            let flyby = self.plan_flyby(&leg, next, beta, self.b.chi, u, rem - d_c, u, false);
+            accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
+            match flyby {
+                Some((_, l1, dchi)) => {
+                    straight::straight(&mut self.b, MoveKind::Straight, rem - d_c - l1);
+                    let bank = self.corner_bank();
+                        curve::curve(&mut self.b, dchi, bank);
+                    self.mark_leg(leg.seq);
+                    self.b.item = None;
+                    return Ok(());
+                }
+                None => {
+                    let (_, d_d) = accel::plan(u, 0.0, a_max);
+                    straight::straight(&mut self.b, MoveKind::Straight, rem - d_c - d_d);
+                    accel::change_speed(&mut self.b, 0.0, 0.0, MoveKind::Decelerate);
+                }
+            }
+        }
+        self.flight = Flight::Hover;
+        self.b.item = Some(leg.seq);
+        let now = self.b.pos();
+        if leg.target.z > now.z + SAME_ALT_M {
+            vertical::vertical(&mut self.b, MoveKind::Vertical, leg.target.z - now.z, self.env.max_descent_m_s, self.env.max_vert_accel_m_s2, 0.0);
+        }
+        if leg.hold_s > 0.0 {
+            hover::hover(&mut self.b, leg.hold_s);
+        }
+        self.mark_leg(leg.seq);
+        self.b.item = None;
+        Ok(())
+    }
+
+    /// Fly-by corner at the end of `leg` towards `next`: (speed, lead distance L1, Δχ) if the
+    /// curve fits both legs, with the deceleration room on the next leg.
+    #[allow(clippy::too_many_arguments)]
+    fn plan_flyby(&self, leg: &Leg, next: Option<Leg>, beta: f64, chi: f64, u_max: f64, avail: f64, u_entry: f64, pirouette: bool) -> Option<(f64, f64, f64)> {
+        let next = next?;
+        if leg.hold_s > 0.0 || pirouette || beta.abs() > 1e-6 || next.heading.is_some() || (next.target.z - leg.target.z).abs() > SAME_ALT_M {
+            return None;
+        }
+        let d2 = V3::new(next.target.x - leg.target.x, next.target.y - leg.target.y, 0.0);
+        let len2 = d2.norm();
+        if len2 < SAME_POINT_M {
+            return None;
+        }
+        let chi2 = d2.y.atan2(d2.x);
+        let dchi = wrap_pi(chi2 - chi);
+        if dchi.abs() > MAX_FLYBY_RAD {
+            return None;
+        }
+        let e1 = V3::new(chi.cos(), chi.sin(), 0.0);
+        let e2 = d2 / len2;
+        let mut u = u_max.min(next.speed.min(self.env.speed_limit_m_s(0.0)));
+        if u_entry > 0.0 {
+            u = u_entry;
+        }
+        let a_max = self.env.max_accel_m_s2;
+        while u >= 2.0 {
+            let (l1, l2) = if dchi.abs() < 0.01 {
+                (0.0, 0.0)
+            } else {
+                let disp = self.curve_displacement(chi, u, dchi);
+                // L1 e1 + L2 e2 = disp (the curve starts L1 before the corner and ends L2 after).
+                let det = e1.x * e2.y - e1.y * e2.x;
+                if det.abs() < 1e-9 {
+                    return None;
+                }
+                ((disp.x * e2.y - disp.y * e2.x) / det, (e1.x * disp.y - e1.y * disp.x) / det)
+            };
+            let d_a = if u_entry > 0.0 { 0.0 } else { accel::plan(0.0, u, a_max).1 };
+            let d_d = accel::plan(u, 0.0, a_max).1;
+            if l1 >= 0.0 && l2 >= 0.0 && d_a + l1 <= avail && l2 + d_d <= len2 {
+                return Some((u, l1, dchi));
+            }
+            if u_entry > 0.0 {
+                return None;
+            }
+            u *= 0.85;
+        }
+        None
+    }
+
+    // ---------------------------------------------------------------- other items
+
+    fn change_speed(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        let v = Self::finite_param(it, 1)?;
+        if v == -1.0 || v == -2.0 {
+            // MAVLink: −1 (and −2) mean "no change".
+        } else if v <= 0.0 {
+            return Err(err(it.seq, Rule::InvalidParam(2), format!("speed {v} m/s must be > 0")));
+        } else if v > self.env.max_fwd_speed_m_s {
+            return Err(err(it.seq, Rule::SpeedOverEnvelope, format!("{v} m/s > {} m/s", self.env.max_fwd_speed_m_s)));
+        } else {
+            self.cruise = v;
+        }
+        if self.pending.is_some() {
+            self.deferred.push(it.seq);
+        } else {
+            self.mark(it.seq);
+        }
+        Ok(())
+    }
+
+    fn takeoff(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        let z = it.pos_ned_m[2];
+        if !z.is_finite() {
+            return Err(err(it.seq, Rule::InvalidParam(7), format!("altitude is {z}")));
+        }
+        self.flush()?;
+        self.regular_only(it.seq, "takeoff")?;
+        self.stop();
+        let cur = self.b.pos();
+        let target = V3::new(cur.x, cur.y, z);
+        self.check_point(it.seq, target)?;
+        self.b.item = Some(it.seq);
+        let dz = z - cur.z;
+        if dz.abs() > 1e-3 {
+            let (kind, w) = if dz < 0.0 { (MoveKind::Takeoff, self.env.max_climb_m_s) } else { (MoveKind::Vertical, self.env.max_descent_m_s) };
+            vertical::vertical(&mut self.b, kind, dz, w, self.env.max_vert_accel_m_s2, 0.0);
+        }
+        self.flight = Flight::Hover;
+        self.mark(it.seq);
+        self.b.item = None;
+        Ok(())
+    }
+
+    fn loiter_time(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        let t = Self::finite_param(it, 0)?;
+        if t < 0.0 {
+            return Err(err(it.seq, Rule::InvalidParam(1), format!("loiter time {t} s < 0")));
+        }
+        let hdg = it.params[3] as f64;
+        if hdg.is_infinite() {
+            return Err(err(it.seq, Rule::InvalidParam(4), "heading is infinite"));
+        }
+        let (xy, z) = Self::optional_xy(it)?;
+        self.flush()?;
+        self.stop();
+        let cur = self.b.pos();
+        let target = V3::new(xy.map_or(cur.x, |p| p.0), xy.map_or(cur.y, |p| p.1), z.unwrap_or(cur.z));
+        self.check_point(it.seq, target)?;
+        let moved = ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M || (target.z - cur.z).abs() > SAME_ALT_M;
+        if moved {
+            self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+            self.reached.pop();
+        }
+        self.b.item = Some(it.seq);
+        if hdg.is_finite() {
+            let dpsi = wrap_pi(hdg.to_radians() - self.b.heading());
+            let chi_end = self.b.chi + dpsi;
+            hover::hover_rotate(&mut self.b, dpsi, chi_end);
+        }
+        hover::hover(&mut self.b, t);
+        self.mark(it.seq);
+        self.b.item = None;
+        Ok(())
+    }
+
+    fn loiter_turns(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        let turns = Self::finite_param(it, 0)?;
+        if turns <= 0.0 || turns > 100.0 {
+            return Err(err(it.seq, Rule::InvalidParam(1), format!("turns {turns} not in (0, 100]")));
+        }
+        let m = Self::finite_param(it, 1)?;
+        let mode = [CircleMode::NoseForward, CircleMode::NoseIn, CircleMode::TailIn, CircleMode::ConstHeading]
+            .into_iter()
+            .zip([0.0, 1.0, 2.0, 3.0])
+            .find(|(_, v)| *v == m)
+            .map(|(c, _)| c)
+            .ok_or_else(|| err(it.seq, Rule::InvalidParam(2), format!("heading mode {m} not in 0..3")))?;
+        let radius = Self::finite_param(it, 2)?;
+        if radius.abs() < 2.0 || radius.abs() > 500.0 {
+            return Err(err(it.seq, Rule::InvalidParam(3), format!("radius |{radius}| m not in [2, 500]")));
+        }
+        let (xy, z) = Self::optional_xy(it)?;
+        self.flush()?;
+        self.stop();
+        let cur = self.b.pos();
+        let center = V3::new(xy.map_or(cur.x, |p| p.0), xy.map_or(cur.y, |p| p.1), z.unwrap_or(cur.z));
+        let r = radius.abs();
+        let dir = radius.signum();
+        let rel = V3::new(cur.x - center.x, cur.y - center.y, 0.0);
+        let out = if rel.norm() > 0.1 { rel / rel.norm() } else { V3::new(self.b.heading().cos(), self.b.heading().sin(), 0.0) };
+        let entry = center + out * r;
+        for k in 0..8 {
+            let a = k as f64 * PI / 4.0;
+            self.check_point(it.seq, center + V3::new(a.cos(), a.sin(), 0.0) * r)?;
+        }
+        // Speed: cruise, the envelope for the sideslip, the bank limit (eq. 6.16) and the yaw
+        // rate u/r.
+        let side_ok = self.env.max_side_speed_m_s;
+        let u_env = match mode {
+            CircleMode::NoseForward => self.env.max_fwd_speed_m_s,
+            CircleMode::NoseIn | CircleMode::TailIn => side_ok,
+            CircleMode::ConstHeading => side_ok.min(self.env.max_back_speed_m_s),
+        };
+        let u_bank = (r * akro_params::G_M_S2 * (0.75 * self.env.max_bank_rad).tan()).sqrt();
+        let u_rate = if mode == CircleMode::ConstHeading { f64::INFINITY } else { r * self.env.max_rate_rad_s * 0.5 };
+        let u = self.cruise.min(u_env).min(u_bank).min(u_rate);
+        if (entry - cur).norm() >= SAME_POINT_M {
+            self.fly_leg(Leg { seq: it.seq, target: entry, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+            self.reached.pop();
+        }
+        self.b.item = Some(it.seq);
+        let chi_entry = curve::circle_track(center, self.b.pos(), dir);
+        if let Some(beta) = mode.beta(dir) {
+            let dpsi = wrap_pi(chi_entry - beta - self.b.heading());
+            hover::hover_rotate(&mut self.b, dpsi, chi_entry);
+        } else {
+            hover::hover_rotate(&mut self.b, 0.0, chi_entry);
+        }
+        circle(&mut self.b, center, dir, TAU * turns, u, mode);
+        self.flight = Flight::Hover;
+        self.mark(it.seq);
+        self.b.item = None;
+        Ok(())
+    }
+
+    fn descend_to_ground(&mut self, seq: u16) {
+        let cur = self.b.pos();
+        self.b.item = Some(seq);
+        vertical::land(&mut self.b, (self.ground_z - cur.z).max(0.0), 2.0);
+        self.flight = Flight::Ground;
+        self.mark(seq);
+        self.b.item = None;
+    }
+
+    fn land(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        let (xy, _) = Self::optional_xy(it)?;
+        self.flush()?;
+        self.regular_only(it.seq, "landing")?;
+        self.stop();
+        if let Some((x, y)) = xy {
+            let cur = self.b.pos();
+            let target = V3::new(x, y, cur.z);
+            self.check_point(it.seq, target)?;
+            if ((x - cur.x).powi(2) + (y - cur.y).powi(2)).sqrt() >= SAME_POINT_M {
+                self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+                self.reached.pop();
+            }
+        }
+        self.descend_to_ground(it.seq);
+        Ok(())
+    }
+
+    fn rtl(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        self.flush()?;
+        self.regular_only(it.seq, "return to launch")?;
+        self.stop();
+        let cur = self.b.pos();
+        let target = V3::new(self.home.x, self.home.y, cur.z);
+        if ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M {
+            self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+            self.reached.pop();
+        }
+        self.descend_to_ground(it.seq);
+        Ok(())
+    }
+
+    fn condition_yaw(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        let angle = Self::finite_param(it, 0)?;
+        let rate = Self::finite_param(it, 1)?;
+        let dir = Self::finite_param(it, 2)?;
+        let rel = Self::finite_param(it, 3)?;
+        if rate < 0.0 {
+            return Err(err(it.seq, Rule::InvalidParam(2), format!("rate {rate} deg/s < 0")));
+        }
+        if rate.to_radians() > self.env.max_rate_rad_s {
+            return Err(err(it.seq, Rule::RateLimit, format!("{rate} deg/s > {:.0} deg/s", self.env.max_rate_rad_s.to_degrees())));
+        }
+        if !(-1.0..=1.0).contains(&dir) {
+            return Err(err(it.seq, Rule::InvalidParam(3), format!("direction {dir} not in -1..1")));
+        }
+        if rel != 0.0 && rel != 1.0 {
+            return Err(err(it.seq, Rule::InvalidParam(4), format!("relative flag {rel} not 0/1")));
+        }
+        if rel == 0.0 && !(0.0..=360.0).contains(&angle) {
+            return Err(err(it.seq, Rule::InvalidParam(1), format!("heading {angle} deg not in 0..360")));
+        }
+        self.flush()?;
+        self.stop();
+        let psi = self.b.heading();
+        let a = angle.to_radians();
+        let dpsi = if rel == 1.0 {
+            if dir < 0.0 { -a } else { a }
+        } else {
+            let d = wrap_pi(a - psi);
+            if dir > 0.0 && d < 0.0 {
+                d + TAU
+            } else if dir < 0.0 && d > 0.0 {
+                d - TAU
+            } else {
+                d
+            }
+        };
+        self.b.item = Some(it.seq);
+        let r_max = if rate > 0.0 { rate.to_radians() } else { self.env.hover_yaw_rate_rad_s };
+        let chi_end = self.b.chi + dpsi;
+        hover::hover_rotate_rate(&mut self.b, dpsi, chi_end, r_max);
+        self.mark(it.seq);
+        self.b.item = None;
+        Ok(())
+    }
+
+    fn pirouette_item(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        let turns = Self::finite_param(it, 0)?;
+        let rate = Self::finite_param(it, 1)?;
+        if turns == 0.0 || turns.abs() > 10.0 || ((turns * 2.0).round() - turns * 2.0).abs() > 1e-6 {
+            return Err(err(it.seq, Rule::InvalidParam(1), format!("turns {turns}: a non-zero multiple of 0.5, |turns| ≤ 10")));
+        }
+        let r_max = if rate == 0.0 { self.env.hover_yaw_rate_rad_s } else { rate.to_radians() };
+        if r_max <= 0.0 {
+            return Err(err(it.seq, Rule::InvalidParam(2), format!("rate {rate} deg/s ≤ 0")));
+        }
+        if r_max > self.env.max_rate_rad_s {
+            return Err(err(it.seq, Rule::RateLimit, format!("{rate} deg/s > {:.0} deg/s", self.env.max_rate_rad_s.to_degrees())));
+        }
+        self.flush()?;
+        self.stop();
+        self.pirouette = Some(Pirouette { seq: it.seq, turns, r_max });
+        Ok(())
+    }
+
+    fn aerobatic(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        self.flush()?;
+        self.aerobatic_item(it)
+    }
+
+    /// Final envelope check over every node (a safety net behind the per-item checks): body
+    /// rates within the gyro margin, regular-flight speeds per direction, floor and range.
+    fn validate(env: &Envelope, start: V3, ground_z: f64, nodes: &[crate::node::Node]) -> Result<(), CompileError> {
+        let name = |n: &crate::node::Node| n.item_seq;
+        for n in nodes {
+            let wmax = n.omega_b_rad_s.iter().fold(0.0f64, |a, w| a.max(w.abs()));
+            if wmax > env.max_rate_rad_s * 1.001 {
+                return Err(CompileError::new(name(n), Rule::RateLimit, format!("nominal rate {wmax:.2} rad/s > {:.2} rad/s", env.max_rate_rad_s)));
+            }
+            let p = V3::from(n.pos_ned_m);
+            let r = ((p.x - start.x).powi(2) + (p.y - start.y).powi(2)).sqrt();
+            if r > env.max_range_m {
+                return Err(CompileError::new(name(n), Rule::OutOfRange, format!("trajectory reaches {r:.0} m from start > {:.0} m", env.max_range_m)));
+            }
+            if n.aerobatic || n.m.kind == MoveKind::Recovery {
+                continue;
+            }
+            let flying = !matches!(n.m.kind, MoveKind::Ground | MoveKind::Takeoff | MoveKind::Land);
+            if flying && ground_z - p.z < env.floor_agl_m - 0.05 {
+                return Err(CompileError::new(name(n), Rule::BelowFloor, format!("{:.1} m above ground < floor {:.1} m", ground_z - p.z, env.floor_agl_m)));
+            }
+            let q = crate::quat::from_arr(n.q_xe);
+            let psi = q.euler_angles().2 - n.alpha_bx[1];
+            let v = V3::from(n.vel_ned_m_s);
+            let (fwd, side) = (v.x * psi.cos() + v.y * psi.sin(), -v.x * psi.sin() + v.y * psi.cos());
+            let over = (fwd > env.max_fwd_speed_m_s * 1.001) || (-fwd > env.max_back_speed_m_s * 1.001) || (side.abs() > env.max_side_speed_m_s * 1.001);
+            if over {
+                return Err(CompileError::new(name(n), Rule::SpeedOverEnvelope, format!("forward {fwd:.1} / side {side:.1} m/s outside {}/{}/{} m/s", env.max_fwd_speed_m_s, env.max_back_speed_m_s, env.max_side_speed_m_s)));
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(mut self, detailed: bool) -> Result<(CompiledTrajectory, Vec<(Sample, V3)>), CompileError> {
+        if let Some(p) = self.pirouette {
+            return Err(err(p.seq, Rule::Compatibility, "a pirouette must be followed by a straight leg (NAV_WAYPOINT)"));
+        }
+        self.flush()?;
+        self.stop();
+        let ends_on_ground = self.flight == Flight::Ground;
+        if !ends_on_ground {
+            // Every trajectory ends in hover (7.2.1).
+            hover::hover(&mut self.b, 1.0);
+        }
+        let start_pos = self.start;
+        let start_yaw = self.start_yaw;
+        let reached = std::mem::take(&mut self.reached);
+        self.b.pad_to_node();
+        let samples = if detailed { self.b.samples_with_rates() } else { Vec::new() };
+        let (nodes, saturated) = self.b.finish_checked();
+        let last = nodes.len() - 1;
+        let item_end_node = reached.into_iter().map(|(s, i)| (s, i.div_ceil(SAMPLES_PER_NODE).min(last))).collect();
+        let ok = nodes.iter().all(|n| {
+            n.pos_ned_m.iter().chain(n.vel_ned_m_s.iter()).chain(n.q_eb.iter()).chain(n.omega_b_rad_s.iter()).chain(n.u_nom.iter()).all(|v| v.is_finite())
+        });
+        if !ok {
+            return Err(CompileError::new(None, Rule::Synthesis, "non-finite value in the synthesised trajectory"));
+        }
+        Self::validate(self.env, self.start, self.ground_z, &nodes)?;
+        if let Some((k, ch, u)) = saturated {
+            let n = &nodes[k];
+            let speed = V3::from(n.vel_ned_m_s).norm();
+            return Err(CompileError::new(
+                n.item_seq,
+                Rule::ControlLimit,
+                format!("nominal {} {u:.2} beyond ±1 ({:?} at {speed:.1} m/s)", ["δlat", "δlon", "δcol", "δyaw"][ch], n.m.kind),
+            ));
+        }
+        Ok((CompiledTrajectory { nodes, dt_node_s: DT_NODE_S, item_end_node, start_pos_ned_m: start_pos.into(), start_yaw_rad: start_yaw, ends_on_ground }, samples))
+    }
+}

@@ -1,0 +1,125 @@
+//! Aerobatic maneuvers: entry speeds, attitude sequence, rate margin, geometry, fading and a
+//! steady exit.
+
+mod common;
+use akro_traj::builder::Sample;
+use akro_traj::*;
+use common::*;
+use nalgebra::Vector3;
+
+fn fly(items: Vec<MissionItem>) -> (CompiledTrajectory, Vec<(Sample, Vector3<f64>)>) {
+    compile_detailed(&items, &hover_start(60.0), &params(), &Envelope::default()).expect("compiles")
+}
+
+fn of_kind(s: &[(Sample, Vector3<f64>)], k: MoveKind) -> Vec<(Sample, Vector3<f64>)> {
+    s.iter().filter(|x| x.0.m.kind == k).copied().collect()
+}
+
+/// z of the body 3-axis in NED (−1: belly up).
+fn belly_down(s: &Sample) -> f64 {
+    s.q_eb.transform_vector(&Vector3::z()).z
+}
+
+fn nose_up(s: &Sample) -> f64 {
+    -s.q_eb.transform_vector(&Vector3::x()).z
+}
+
+/// Entry speed, peak |rate| and the steady state after the recovery.
+fn common_checks(s: &[(Sample, Vector3<f64>)], kind: MoveKind, entry: f64) -> Vec<(Sample, Vector3<f64>)> {
+    let m = of_kind(s, kind);
+    assert!(!m.is_empty());
+    let first = m[0].0;
+    let v0 = first.vel.norm();
+    assert!((v0 - entry).abs() < 0.5, "{kind:?} entry {v0}");
+    let wmax = m.iter().map(|x| x.1.abs().max()).fold(0.0, f64::max);
+    assert!(wmax <= Envelope::default().max_rate_rad_s + 1e-9, "{kind:?} rate {wmax}");
+    assert!(m.iter().all(|x| x.0.f_akro == 1.0));
+    // f_akro fades in before (eq. 7.9) and out after.
+    let i0 = s.iter().position(|x| x.0.m.kind == kind).unwrap();
+    let fade = Envelope::default().fade_s;
+    let before = &s[i0 - (fade / DT_SAMPLE_S) as usize / 2];
+    assert!(before.0.f_akro > 0.3 && before.0.f_akro < 0.7, "fade-in {}", before.0.f_akro);
+    let i1 = i0 + m.len();
+    let rec_end = s[i1..].iter().position(|x| x.0.m.kind != MoveKind::Recovery).unwrap() + i1;
+    let after = s[rec_end - 1];
+    assert_eq!(after.0.f_akro, 0.0);
+    // Steady flight condition after the recovery: no rates, level velocity, no acceleration.
+    assert!(after.1.norm() < 0.02, "{kind:?} exit rates {:?}", after.1);
+    assert!(after.0.vel.z.abs() < 1e-6 && after.0.acc.norm() < 1e-6);
+    println!(
+        "{kind:?}: entry {v0:.1} m/s, peak rate {wmax:.2} rad/s, {:.1} s, exit {:.1} m/s, altitude change {:+.1} m",
+        m.len() as f64 * DT_SAMPLE_S,
+        after.0.vel.norm(),
+        first.pos.z - after.0.pos.z
+    );
+    m
+}
+
+#[test]
+fn loop_is_about_25_m() {
+    let (_, s) = fly(vec![item(0, cmd::LOOP, [0.0, 1.0, 0.0, 0.0])]);
+    let m = common_checks(&s, MoveKind::Loop, 18.0);
+    let zmin = m.iter().map(|x| x.0.pos.z).fold(f64::MAX, f64::min);
+    let zmax = m.iter().map(|x| x.0.pos.z).fold(f64::MIN, f64::max);
+    println!("loop height {:.1} m", zmax - zmin);
+    assert!((zmax - zmin - 25.0).abs() < 5.0);
+    // Nose straight up, then belly up at the top, then back to upright.
+    assert!(m.iter().any(|x| nose_up(&x.0) > 0.99));
+    assert!(m.iter().any(|x| belly_down(&x.0) < -0.99));
+    assert!(belly_down(&m.last().unwrap().0) > 0.95);
+}
+
+#[test]
+fn aileron_rolls_left_and_right() {
+    for dir in [1.0f32, -1.0] {
+        let (_, s) = fly(vec![item(0, cmd::AILERON_ROLL, [0.0, dir, 1.0, 0.0])]);
+        let m = common_checks(&s, MoveKind::AileronRoll, 24.0);
+        assert!(m.iter().any(|x| belly_down(&x.0) < -0.95), "passes inverted");
+        let p_peak = m.iter().map(|x| x.1.x * dir as f64).fold(f64::MIN, f64::max);
+        assert!(p_peak > 1.7, "{p_peak}");
+        // A full roll about the nose: heading unchanged at the end.
+        let (_, _, y0) = m[0].0.q_eb.euler_angles();
+        let (_, _, y1) = m.last().unwrap().0.q_eb.euler_angles();
+        assert!((y1 - y0).abs() < 0.05, "{y0} {y1}");
+    }
+}
+
+#[test]
+fn hammerhead_left_and_right_reverses_the_track() {
+    for dir in [1.0f32, -1.0] {
+        let (_, s) = fly(vec![item(0, cmd::HAMMERHEAD, [0.0, dir, 0.0, 0.0])]);
+        let m = common_checks(&s, MoveKind::Hammerhead, 19.0);
+        // Pitch reaches ≥ 85° before the yaw (thesis 6.4), then the nose points down.
+        assert!(m.iter().any(|x| nose_up(&x.0) > 85f64.to_radians().sin()));
+        assert!(m.iter().any(|x| nose_up(&x.0) < -0.95));
+        let r_peak = m.iter().map(|x| x.1.z * dir as f64).fold(f64::MIN, f64::max);
+        assert!(r_peak > 1.5 && r_peak < 2.12, "{r_peak}");
+        let v_in = m[0].0.vel;
+        let v_out = m.last().unwrap().0.vel;
+        assert!(v_in.x > 15.0 && v_out.x < -10.0, "{v_in:?} → {v_out:?}");
+    }
+}
+
+#[test]
+fn half_loop_into_inverted_flight_and_pull_out() {
+    let (t, s) = fly(vec![
+        item(0, cmd::TO_INVERTED, [0.0; 4]),
+        item(1, cmd::NAV_LOITER_TIME, [3.0, 0.0, 0.0, f32::NAN]),
+        item(2, cmd::TO_REGULAR, [0.0; 4]),
+        item(3, cmd::NAV_LOITER_TIME, [2.0, 0.0, 0.0, f32::NAN]),
+    ]);
+    let half = common_checks(&s, MoveKind::ToInverted, 20.0);
+    assert!(belly_down(&half.last().unwrap().0) < -0.95);
+    // Inverted hover: belly up, negative collective.
+    let inv_hover: Vec<&Node> = t.nodes.iter().filter(|n| n.inverted && n.m.kind == MoveKind::Hover).collect();
+    assert!(!inv_hover.is_empty() && inv_hover.iter().all(|n| n.u_nom[2] < -0.3 && n.alpha_bx[2] == std::f64::consts::PI));
+    let out = of_kind(&s, MoveKind::PullOut);
+    assert!(belly_down(&out[0].0) < -0.99 && belly_down(&out.last().unwrap().0) > 0.95);
+    assert!(!t.nodes.last().unwrap().inverted);
+    // From inverted flight at 5 m/s the pull-out is a half loop downwards into fast flight.
+    let (_, s) = fly(vec![item(0, cmd::TO_INVERTED, [0.0; 4]), item(1, cmd::NAV_LOITER_TIME, [1.0, 0.0, 0.0, f32::NAN]), item(2, cmd::TO_REGULAR, [5.0, 0.0, 0.0, 0.0])]);
+    let out = of_kind(&s, MoveKind::PullOut);
+    let v_exit = out.last().unwrap().0.vel.norm();
+    println!("pull-out from inverted flight at 5 m/s exits at {v_exit:.1} m/s");
+    assert!(v_exit > 12.0 && v_exit < 25.0);
+}

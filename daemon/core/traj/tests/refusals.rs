@@ -1,0 +1,173 @@
+//! Invalid missions are refused with their specific rule, item and MAV_MISSION_RESULT code.
+
+mod common;
+use akro_traj::*;
+use common::*;
+
+fn refuse(items: Vec<MissionItem>, start: StartState) -> CompileError {
+    compile(&items, &start, &params(), &Envelope::default()).expect_err("must be refused")
+}
+
+fn check(e: &CompileError, item: Option<u16>, rule: Rule, code: u8) {
+    assert_eq!(e.item, item, "{e}");
+    assert_eq!(e.rule, rule, "{e}");
+    assert_eq!(e.mav_mission_result(), code, "{e}");
+    println!("{e}  → MAV_MISSION_RESULT {code}");
+}
+
+const UNSUPPORTED: u8 = 3;
+const UNSUPPORTED_FRAME: u8 = 2;
+const INVALID_SEQUENCE: u8 = 13;
+const DENIED: u8 = 14;
+const fn invalid_param(i: u8) -> u8 {
+    4 + i
+}
+
+#[test]
+fn unknown_command() {
+    let e = refuse(vec![takeoff(0, 10.0), item(1, 183, [1.0, 1500.0, 0.0, 0.0])], ground_start());
+    check(&e, Some(1), Rule::UnknownCommand, UNSUPPORTED);
+    assert_eq!(e.to_string(), "item 1: unknown command: MAV_CMD 183 is not supported");
+}
+
+#[test]
+fn nan_parameters() {
+    let mut w = wp(1, 20.0, 0.0, 10.0);
+    w.params[0] = f32::NAN;
+    check(&refuse(vec![takeoff(0, 10.0), w], ground_start()), Some(1), Rule::InvalidParam(1), invalid_param(1));
+    check(&refuse(vec![takeoff(0, 10.0), wp(1, f64::NAN, 0.0, 10.0)], ground_start()), Some(1), Rule::InvalidParam(5), invalid_param(5));
+    check(&refuse(vec![takeoff(0, 10.0), wp(1, 5.0, f64::INFINITY, 10.0)], ground_start()), Some(1), Rule::InvalidParam(6), invalid_param(6));
+    check(&refuse(vec![takeoff(0, f64::NAN)], ground_start()), Some(0), Rule::InvalidParam(7), invalid_param(7));
+    let s = item(1, cmd::DO_CHANGE_SPEED, [0.0, f32::NAN, 0.0, 0.0]);
+    check(&refuse(vec![takeoff(0, 10.0), s], ground_start()), Some(1), Rule::InvalidParam(2), invalid_param(2));
+}
+
+#[test]
+fn waypoint_below_the_floor() {
+    let e = refuse(vec![takeoff(0, 10.0), wp(1, 30.0, 0.0, 1.0)], ground_start());
+    check(&e, Some(1), Rule::BelowFloor, DENIED);
+    assert!(e.detail.contains("floor 3.0 m"), "{e}");
+    check(&refuse(vec![takeoff(0, 2.0)], ground_start()), Some(0), Rule::BelowFloor, DENIED);
+}
+
+#[test]
+fn speed_over_the_envelope() {
+    let e = refuse(vec![takeoff(0, 10.0), item(1, cmd::DO_CHANGE_SPEED, [0.0, 40.0, 0.0, 0.0])], ground_start());
+    check(&e, Some(1), Rule::SpeedOverEnvelope, DENIED);
+    assert!(e.detail.contains("35"));
+    let e = refuse(vec![item(0, cmd::AILERON_ROLL, [40.0, 1.0, 1.0, 0.0])], hover_start(80.0));
+    check(&e, Some(0), Rule::SpeedOverEnvelope, DENIED);
+}
+
+#[test]
+fn zero_length_leg() {
+    let e = refuse(vec![takeoff(0, 10.0), wp(1, 30.0, 0.0, 10.0), wp(2, 30.0, 0.2, 10.0)], ground_start());
+    check(&e, Some(2), Rule::ZeroLengthLeg, DENIED);
+}
+
+#[test]
+fn inverted_item_without_transition() {
+    // TO_REGULAR while flying regular.
+    check(&refuse(vec![item(0, cmd::TO_REGULAR, [0.0; 4])], hover_start(60.0)), Some(0), Rule::Compatibility, INVALID_SEQUENCE);
+    // A loop from inverted flight, a landing while inverted.
+    let m = vec![item(0, cmd::TO_INVERTED, [0.0; 4]), item(1, cmd::LOOP, [0.0; 4])];
+    check(&refuse(m, hover_start(60.0)), Some(1), Rule::Compatibility, INVALID_SEQUENCE);
+    let m = vec![item(0, cmd::TO_INVERTED, [0.0; 4]), land(1)];
+    check(&refuse(m, hover_start(60.0)), Some(1), Rule::Compatibility, INVALID_SEQUENCE);
+    let m = vec![item(0, cmd::TO_INVERTED, [0.0; 4]), item(1, cmd::TO_INVERTED, [0.0; 4])];
+    check(&refuse(m, hover_start(60.0)), Some(1), Rule::Compatibility, INVALID_SEQUENCE);
+}
+
+#[test]
+fn aerobatics_from_hover_without_room_to_gain_speed() {
+    let e = refuse(vec![item(0, cmd::LOOP, [0.0; 4]).at([30.0, 0.0, -60.0])], hover_start(60.0));
+    check(&e, Some(0), Rule::NoRoomForSpeedGain, DENIED);
+    assert!(e.detail.contains("run-up"), "{e}");
+    let e = refuse(vec![item(0, cmd::HAMMERHEAD, [0.0; 4]).at([0.0, 0.0, -60.0])], hover_start(60.0));
+    check(&e, Some(0), Rule::NoRoomForSpeedGain, DENIED);
+}
+
+#[test]
+fn aerobatics_below_the_aerobatic_floor() {
+    // The hammerhead exits well below its entry altitude.
+    let e = refuse(vec![item(0, cmd::HAMMERHEAD, [0.0; 4])], hover_start(25.0));
+    check(&e, Some(0), Rule::BelowFloor, DENIED);
+}
+
+#[test]
+fn not_airborne_sequence_and_frame() {
+    check(&refuse(vec![wp(0, 50.0, 0.0, 10.0)], ground_start()), Some(0), Rule::NotAirborne, INVALID_SEQUENCE);
+    let mut m = vec![takeoff(0, 10.0), wp(2, 50.0, 0.0, 10.0)];
+    check(&refuse(m.clone(), ground_start()), Some(2), Rule::BadSequence, INVALID_SEQUENCE);
+    m[1].seq = 1;
+    m[1].frame = 10; // GLOBAL_TERRAIN_ALT
+    check(&refuse(m, ground_start()), Some(1), Rule::UnsupportedFrame, UNSUPPORTED_FRAME);
+    let e = compile(&[], &ground_start(), &params(), &Envelope::default()).unwrap_err();
+    assert_eq!((e.item, e.rule), (None, Rule::EmptyMission));
+}
+
+#[test]
+fn rate_limits() {
+    let e = refuse(vec![takeoff(0, 10.0), item(1, cmd::CONDITION_YAW, [90.0, 200.0, 1.0, 1.0])], ground_start());
+    check(&e, Some(1), Rule::RateLimit, DENIED);
+    let e = refuse(vec![takeoff(0, 10.0), item(1, cmd::PIROUETTE, [1.0, 150.0, 0.0, 0.0]), wp(2, 200.0, 0.0, 10.0)], ground_start());
+    check(&e, Some(1), Rule::RateLimit, DENIED);
+}
+
+#[test]
+fn pirouette_needs_a_long_enough_straight_leg() {
+    let e = refuse(vec![takeoff(0, 10.0), item(1, cmd::PIROUETTE, [1.0, 30.0, 0.0, 0.0]), land(2)], ground_start());
+    check(&e, Some(1), Rule::Compatibility, INVALID_SEQUENCE);
+    let e = refuse(vec![takeoff(0, 10.0), item(1, cmd::PIROUETTE, [2.0, 30.0, 0.0, 0.0]), wp(2, 40.0, 0.0, 10.0)], ground_start());
+    check(&e, Some(2), Rule::LegTooShort, DENIED);
+    let e = refuse(vec![takeoff(0, 10.0), item(1, cmd::PIROUETTE, [0.3, 30.0, 0.0, 0.0]), wp(2, 40.0, 0.0, 10.0)], ground_start());
+    check(&e, Some(1), Rule::InvalidParam(1), invalid_param(1));
+}
+
+#[test]
+fn bad_loiter_and_maneuver_parameters() {
+    let e = refuse(vec![takeoff(0, 10.0), item(1, cmd::NAV_LOITER_TURNS, [1.0, 0.0, 0.5, 0.0])], ground_start());
+    check(&e, Some(1), Rule::InvalidParam(3), invalid_param(3));
+    let e = refuse(vec![takeoff(0, 10.0), item(1, cmd::NAV_LOITER_TURNS, [1.0, 7.0, 10.0, 0.0])], ground_start());
+    check(&e, Some(1), Rule::InvalidParam(2), invalid_param(2));
+    let e = refuse(vec![item(0, cmd::AILERON_ROLL, [0.0, 2.0, 1.0, 0.0])], hover_start(80.0));
+    check(&e, Some(0), Rule::InvalidParam(2), invalid_param(2));
+    let e = refuse(vec![item(0, cmd::LOOP, [0.0, 1.5, 0.0, 0.0])], hover_start(80.0));
+    check(&e, Some(0), Rule::InvalidParam(2), invalid_param(2));
+    let e = refuse(vec![item(0, cmd::LOOP, [5.0, 1.0, 0.0, 0.0])], hover_start(80.0));
+    check(&e, Some(0), Rule::InvalidParam(1), invalid_param(1));
+}
+
+#[test]
+fn out_of_range() {
+    let e = refuse(vec![takeoff(0, 10.0), wp(1, 5000.0, 0.0, 10.0)], ground_start());
+    check(&e, Some(1), Rule::OutOfRange, DENIED);
+}
+
+#[test]
+fn home_line_on_the_ground_is_accepted() {
+    // MAVProxy uploads the QGC WPL home line as seq 0 (a waypoint at home).
+    let m = vec![wp(0, 0.0, 0.0, 0.0), takeoff(1, 10.0), wp(2, 40.0, 0.0, 10.0), land(3)];
+    let t = compile(&m, &ground_start(), &params(), &Envelope::default()).unwrap();
+    assert_eq!(t.item_end_node.iter().map(|x| x.0).collect::<Vec<_>>(), vec![0, 1, 2, 3]);
+}
+
+#[test]
+fn speed_the_airframe_cannot_hold() {
+    // Within the 35 m/s envelope, but the thrust model needs δcol > 1 above ≈27 m/s.
+    let m = vec![takeoff(0, 20.0), item(1, cmd::DO_CHANGE_SPEED, [0.0, 32.0, 0.0, 0.0]), wp(2, 900.0, 0.0, 20.0)];
+    let e = refuse(m, ground_start());
+    check(&e, Some(2), Rule::ControlLimit, DENIED);
+    assert!(e.detail.contains("δcol"), "{e}");
+}
+
+#[test]
+fn invalid_envelope_and_start() {
+    let env = Envelope { max_accel_m_s2: f64::NAN, ..Envelope::default() };
+    let e = compile(&[takeoff(0, 10.0)], &ground_start(), &params(), &env).unwrap_err();
+    assert_eq!((e.item, e.rule, e.mav_mission_result()), (None, Rule::Synthesis, 1));
+    assert!(e.detail.contains("max_accel_m_s2"));
+    let start = StartState { pos_ned_m: [0.0, f64::NAN, 0.0], yaw_rad: 0.0, on_ground: true };
+    let e = compile(&[takeoff(0, 10.0)], &start, &params(), &Envelope::default()).unwrap_err();
+    assert_eq!((e.item, e.rule), (None, Rule::Synthesis));
+}
