@@ -6,6 +6,41 @@
 //! - [`akro_traj`]: reference trajectories (ch. 6, 7.2);
 //! - [`akro_control`]: synthesised controllers (ch. 7.4–7.6);
 //! - this crate: guidance, attitude/heave control, mode logic and the ordered `step`.
+//!
+//! The public API is in [`api`] (re-exported at the crate root) and [`FlightCore`].
+//!
+//! Where the core goes beyond or reads the thesis (each documented at its code):
+//! - calcQuatRef takes the trajectory's whole nominal attitude q* = q_XE·q_β·q_α·q_γ (eq. 6.3)
+//!   and applies the velocity loops' (ΔΦ, ΔΘ) as a rotation in frame X on top of it
+//!   ([`geometry::corrected_attitude`]); identical to eq. 7.32 for α* = 0, first-order otherwise.
+//! - Re-anchoring (7.3) is applied continuously while the guidance fades back in, weighted by
+//!   f_akro, and the accumulated shift is bled back (τ 10 s, ≤ 0.5 m/s) once guided, so absolute
+//!   mission waypoints are still met.
+//! - The open-loop collective of aerobatics (eq. 7.57) is scaled by the thrust-trim ratio the
+//!   heave loop needed in guided flight (robustness to thrust-model errors).
+//! - Touchdown is detected by the skid impact (specific force > 1.25 g) or by the ground stopping
+//!   a commanded 0.4 m/s descent; the collective is then cut and the core disarms. On the skids
+//!   before takeoff the loops are held reset and the collective is slewed, never stepped.
+
+pub mod api;
+pub mod attitude;
+mod commands;
+pub mod controllers;
+mod flight_core;
+pub mod geometry;
+pub mod guidance;
+pub mod heave;
+pub mod lti;
+pub mod manual;
+mod nav_view;
+pub mod reference;
+
+pub use api::*;
+pub use controllers::WIRING;
+pub use flight_core::FlightCore;
+
+pub use akro_control::ControllerSet;
+pub use akro_traj::{CompiledTrajectory, MissionItem};
 
 pub use akro_control as control_data;
 pub use akro_frames as frames;

@@ -1,0 +1,527 @@
+//! Public API of the flight core: configuration, commands, events and status.
+//!
+//! The daemon (akrod) and the lockstep harness drive the core only through [`FlightCore`]
+//! (`command`, `step`, `status`, `take_events`). All types here are plain data; the core never
+//! reads a clock: the [`SensorFrame`] timestamp is the time.
+
+use akro_frames::ActuatorCmd;
+use std::fmt;
+
+/// Geodetic home point (the NED origin of navigation and missions).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HomeConfig {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    /// Altitude above mean sea level [m] (ground level at home, NED z = 0).
+    pub alt_msl_m: f64,
+}
+
+impl Default for HomeConfig {
+    /// NOTES §3 default home (`--home 47.397742,8.545594,488`).
+    fn default() -> Self {
+        Self {
+            lat_deg: 47.397742,
+            lon_deg: 8.545594,
+            alt_msl_m: 488.0,
+        }
+    }
+}
+
+/// What the core does when the GCS link is lost while airborne (GCS failsafe).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GcsLossAction {
+    /// Keep flying the current mode (mission continues, hover holds).
+    Continue,
+    /// Position hold at the current point.
+    #[default]
+    Hold,
+    /// Return to launch at the current altitude, then land.
+    Rtl,
+    /// Land vertically here.
+    Land,
+}
+
+/// Failsafe settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FailsafeConfig {
+    /// Action on GCS link loss (also settable by [`CoreCommand::SetGcsLossAction`]).
+    pub gcs_loss_action: GcsLossAction,
+    /// Vertical speed of the blind descent when the EKF solution is invalid [m/s] (attitude held
+    /// level, heave loop on the barometric/accelerometer estimate, or open loop if that is gone too).
+    pub ekf_fail_descent_m_s: f64,
+    /// Seconds the EKF may be invalid before the failsafe triggers (short dropouts are ridden out).
+    pub ekf_fail_delay_s: f64,
+}
+
+impl Default for FailsafeConfig {
+    fn default() -> Self {
+        Self {
+            gcs_loss_action: GcsLossAction::Hold,
+            ekf_fail_descent_m_s: 0.5,
+            ekf_fail_delay_s: 1.0,
+        }
+    }
+}
+
+/// Limits of the manual and guided modes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LimitsConfig {
+    /// Stabilize (attitude) mode: full stick = this roll/pitch angle [rad].
+    pub stick_max_tilt_rad: f64,
+    /// Stabilize/acro: full yaw stick = this yaw rate [rad/s]; acro: full roll/pitch stick rate.
+    pub stick_max_rate_rad_s: f64,
+    /// Stabilize: full throttle deflection from mid = this climb rate [m/s].
+    pub stick_max_climb_m_s: f64,
+    /// Highest takeoff / guided altitude above home [m].
+    pub max_alt_m: f64,
+    /// Takeoff and landing vertical speed [m/s].
+    pub vertical_speed_m_s: f64,
+    /// Cruise speed for guided repositioning and RTL [m/s].
+    pub cruise_speed_m_s: f64,
+    /// Highest speed accepted by ChangeSpeed [m/s] (NOTES: envelope ≤ 35 m/s forward).
+    pub max_speed_m_s: f64,
+}
+
+impl Default for LimitsConfig {
+    fn default() -> Self {
+        Self {
+            stick_max_tilt_rad: 0.5,
+            stick_max_rate_rad_s: 1.5,
+            stick_max_climb_m_s: 2.0,
+            max_alt_m: 120.0,
+            vertical_speed_m_s: 1.0,
+            cruise_speed_m_s: 5.0,
+            max_speed_m_s: 35.0,
+        }
+    }
+}
+
+/// Configuration of the flight core.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoreConfig {
+    /// Control period [s]: one `step` per IMU sample (0.02 s at the 50 Hz of the thesis).
+    pub dt_s: f64,
+    pub home: HomeConfig,
+    pub failsafe: FailsafeConfig,
+    pub limits: LimitsConfig,
+}
+
+impl Default for CoreConfig {
+    fn default() -> Self {
+        Self {
+            dt_s: 0.02,
+            home: HomeConfig::default(),
+            failsafe: FailsafeConfig::default(),
+            limits: LimitsConfig::default(),
+        }
+    }
+}
+
+/// Flight modes. The numbers are the `custom_mode` values that pymavlink/MAVProxy map for
+/// helicopters (ArduCopter's), NOTES §3. `Bypass` = 100 is ours: ArduCopter does not use it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum FlightMode {
+    /// Attitude held to stick references (thesis 8.1.1); throttle stick commands climb rate.
+    Stabilize = 0,
+    /// Body rates from the sticks.
+    Acro = 1,
+    /// Fly the loaded mission.
+    Auto = 3,
+    /// Hover at a point set by Reposition / Takeoff.
+    Guided = 4,
+    /// Position hold at the point where the mode was entered (a hover trajectory).
+    Loiter = 5,
+    /// Return to home at the current altitude, then land.
+    Rtl = 6,
+    /// Vertical descent here, touchdown, disarm.
+    Land = 9,
+    /// Position hold (same behaviour as Loiter here).
+    PosHold = 16,
+    /// Manual bypass: sticks straight to the servos (safety-pilot switch, identification flights).
+    Bypass = 100,
+}
+
+impl FlightMode {
+    pub const ALL: [FlightMode; 9] = [
+        FlightMode::Stabilize,
+        FlightMode::Acro,
+        FlightMode::Auto,
+        FlightMode::Guided,
+        FlightMode::Loiter,
+        FlightMode::Rtl,
+        FlightMode::Land,
+        FlightMode::PosHold,
+        FlightMode::Bypass,
+    ];
+
+    /// The `custom_mode` number.
+    pub fn custom_mode(self) -> u32 {
+        self as u32
+    }
+
+    /// The mode for a `custom_mode` number, if it is one of ours.
+    pub fn from_custom_mode(n: u32) -> Option<FlightMode> {
+        Self::ALL.iter().copied().find(|m| m.custom_mode() == n)
+    }
+
+    /// Upper-case name as MAVProxy prints it.
+    pub fn name(self) -> &'static str {
+        match self {
+            FlightMode::Stabilize => "STABILIZE",
+            FlightMode::Acro => "ACRO",
+            FlightMode::Auto => "AUTO",
+            FlightMode::Guided => "GUIDED",
+            FlightMode::Loiter => "LOITER",
+            FlightMode::Rtl => "RTL",
+            FlightMode::Land => "LAND",
+            FlightMode::PosHold => "POSHOLD",
+            FlightMode::Bypass => "BYPASS",
+        }
+    }
+
+    /// Whether the mode needs a valid position estimate (the navigated modes).
+    pub fn needs_position(self) -> bool {
+        matches!(
+            self,
+            FlightMode::Auto | FlightMode::Guided | FlightMode::Loiter | FlightMode::Rtl | FlightMode::Land | FlightMode::PosHold
+        )
+    }
+}
+
+impl fmt::Display for FlightMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Landed state (MAVLink EXTENDED_SYS_STATE: see [`LandedState::mav_landed_state`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LandedState {
+    #[default]
+    OnGround,
+    TakingOff,
+    InAir,
+    Landing,
+}
+
+impl LandedState {
+    /// MAV_LANDED_STATE: ON_GROUND 1, IN_AIR 2, TAKEOFF 3, LANDING 4.
+    pub fn mav_landed_state(self) -> u8 {
+        match self {
+            LandedState::OnGround => 1,
+            LandedState::InAir => 2,
+            LandedState::TakingOff => 3,
+            LandedState::Landing => 4,
+        }
+    }
+}
+
+/// Pilot sticks (RC or MANUAL_CONTROL): roll, pitch, yaw in [−1, 1], throttle in [0, 1].
+/// Positive roll = right, positive pitch = nose up (pull), positive yaw = nose right.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sticks {
+    pub roll: f32,
+    pub pitch: f32,
+    pub throttle: f32,
+    pub yaw: f32,
+}
+
+/// A command to the core (from the GCS via the daemon, or from a test).
+#[derive(Debug, Clone)]
+pub enum CoreCommand {
+    /// Arm (pre-arm checks must pass; on the ground only).
+    Arm,
+    /// Disarm (on the ground only).
+    Disarm,
+    /// Disarm anywhere, immediately (MAV_CMD_COMPONENT_ARM_DISARM p2 = 21196).
+    ForceDisarm,
+    SetMode(FlightMode),
+    /// Vertical climb to `alt_m` above home from the ground or hover (GUIDED takeoff).
+    Takeoff {
+        alt_m: f64,
+    },
+    /// Land here (= SetMode(Land)).
+    Land,
+    /// Return to launch (= SetMode(Rtl)).
+    Rtl,
+    /// Replace the mission (compiled by `akro_traj::compile` from the current start state).
+    /// Refused while the mission is being flown.
+    LoadMission(Box<crate::CompiledTrajectory>),
+    /// Replace the mission by its items (NED already): the core compiles them now (refusing with
+    /// the compiler's reason) and recompiles from the then-current pose when the mission starts,
+    /// so a mission uploaded on the ground can be started from hover.
+    LoadMissionItems(Vec<akro_traj::MissionItem>),
+    ClearMission,
+    /// Start the mission (switches to AUTO) at `first_item` (MAV_CMD_MISSION_START p1).
+    MissionStart {
+        first_item: u16,
+    },
+    /// MISSION_SET_CURRENT: where AUTO starts next time (in flight: refused, the compiled
+    /// trajectory is one continuous path).
+    SetMissionCurrent(u16),
+    /// DO_CHANGE_SPEED in GUIDED/RTL (missions carry their speeds in the compiled trajectory).
+    ChangeSpeed {
+        speed_m_s: f64,
+    },
+    /// DO_REPOSITION / SET_POSITION_TARGET: fly to this NED point and hover with this yaw (GUIDED).
+    Reposition {
+        pos_ned_m: [f64; 3],
+        yaw_rad: f64,
+    },
+    /// Latest pilot sticks (STABILIZE, ACRO, BYPASS).
+    Sticks(Sticks),
+    /// The daemon's GCS link supervision: `connected = false` triggers the GCS failsafe action.
+    GcsLink {
+        connected: bool,
+    },
+    SetGcsLossAction(GcsLossAction),
+}
+
+/// Why a command was refused (maps onto MAV_RESULT).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refusal {
+    /// Not allowed in this state (e.g. arming with failing pre-arm checks).
+    Denied,
+    /// Not now, maybe later (e.g. the EKF is still aligning).
+    TemporarilyRejected,
+    /// The core does not implement it.
+    Unsupported,
+    /// Parameters invalid or execution failed.
+    Failed,
+}
+
+impl Refusal {
+    /// MAV_RESULT: TEMPORARILY_REJECTED 1, DENIED 2, UNSUPPORTED 3, FAILED 4.
+    pub fn mav_result(self) -> u8 {
+        match self {
+            Refusal::TemporarilyRejected => 1,
+            Refusal::Denied => 2,
+            Refusal::Unsupported => 3,
+            Refusal::Failed => 4,
+        }
+    }
+}
+
+/// A refused command: kind and a human-readable reason (the daemon sends it as STATUSTEXT).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CommandError {
+    pub kind: Refusal,
+    pub reason: String,
+}
+
+impl CommandError {
+    pub fn new(kind: Refusal, reason: impl Into<String>) -> Self {
+        Self {
+            kind,
+            reason: reason.into(),
+        }
+    }
+}
+
+impl fmt::Display for CommandError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:?}: {}", self.kind, self.reason)
+    }
+}
+
+impl std::error::Error for CommandError {}
+
+/// STATUSTEXT severities (MAV_SEVERITY).
+pub mod severity {
+    pub const EMERGENCY: u8 = 0;
+    pub const ALERT: u8 = 1;
+    pub const CRITICAL: u8 = 2;
+    pub const ERROR: u8 = 3;
+    pub const WARNING: u8 = 4;
+    pub const NOTICE: u8 = 5;
+    pub const INFO: u8 = 6;
+}
+
+/// Which failsafe fired.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FailsafeKind {
+    /// EKF solution invalid: attitude held level, slow descent.
+    Ekf,
+    /// GCS link lost: the configured [`GcsLossAction`].
+    GcsLink,
+}
+
+/// Something that happened during a step or a command (drained by `take_events`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum CoreEvent {
+    /// A mission item was completed (MISSION_ITEM_REACHED).
+    ItemReached(u16),
+    /// The current mission item changed (MISSION_CURRENT).
+    MissionCurrent(u16),
+    ModeChanged(FlightMode),
+    LandedChanged(LandedState),
+    Armed,
+    Disarmed,
+    StatusText {
+        severity: u8,
+        text: String,
+    },
+    /// The last item is done; the core hovers at the end point (MaintainAll).
+    MissionFinished,
+    FailsafeTriggered(FailsafeKind),
+    FailsafeCleared(FailsafeKind),
+    /// An aerobatic maneuver began (guidance faded out, f_akro → 1).
+    ManeuverStarted {
+        item_seq: u16,
+    },
+    /// The maneuver ended and guidance re-engaged at the re-anchored path (thesis 7.3).
+    ManeuverFinished {
+        item_seq: u16,
+    },
+}
+
+/// The navigation solution as the core uses it (copied from the EKF each tick).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NavState {
+    /// Sensor time of the solution [µs].
+    pub time_us: u64,
+    pub pos_ned_m: [f64; 3],
+    pub vel_ned_m_s: [f64; 3],
+    /// Attitude q_EB scalar first [w, x, y, z].
+    pub q_eb: [f64; 4],
+    /// Roll, pitch, yaw (ZYX Euler) [rad].
+    pub euler_rad: [f64; 3],
+    /// Bias-corrected body rates [rad/s].
+    pub omega_b_rad_s: [f64; 3],
+    /// Geodetic position (lat, lon deg; alt MSL m).
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    pub alt_msl_m: f64,
+    /// Attitude / horizontal / vertical position are trustworthy.
+    pub att_valid: bool,
+    pub pos_h_valid: bool,
+    pub pos_v_valid: bool,
+    /// One-sigma uncertainties.
+    pub pos_std_m: [f64; 3],
+    pub vel_std_m_s: [f64; 3],
+}
+
+/// EKF health as MAVLink EKF_STATUS_REPORT carries it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EkfHealth {
+    /// Test ratios (innovation² / gate²; > 1 = rejected).
+    pub velocity_variance: f32,
+    pub pos_horiz_variance: f32,
+    pub pos_vert_variance: f32,
+    pub compass_variance: f32,
+    pub terrain_alt_variance: f32,
+    /// EKF_STATUS_FLAGS bits (ATTITUDE 1, VELOCITY_HORIZ 2, VELOCITY_VERT 4, POS_HORIZ_REL 8,
+    /// POS_HORIZ_ABS 16, POS_VERT_ABS 32, …, GPS_GLITCH 32768).
+    pub flags: u16,
+    /// Measurements rejected since start (gating, NaN, absurd values).
+    pub rejected_count: u32,
+    /// The gyro was clipped at the last IMU sample.
+    pub gyro_clipped: bool,
+}
+
+/// The reference the core is flying now (R*(s), thesis eq. 6.1, plus guidance state).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReferenceState {
+    pub pos_ned_m: [f64; 3],
+    pub vel_ned_m_s: [f64; 3],
+    /// Nominal attitude q* of the trajectory [w, x, y, z].
+    pub q_eb: [f64; 4],
+    /// Attitude commanded to the attitude controller: q_ref of calcQuatRef (eq. 7.32) [w, x, y, z].
+    pub q_ref: [f64; 4],
+    pub omega_b_rad_s: [f64; 3],
+    /// Nominal controls u* [δlat, δlon, δcol, δyaw].
+    pub u_nom: [f64; 4],
+    /// Running variable s along the trajectory [s] (eqs. 7.7–7.17).
+    pub s: f64,
+    /// Aerobatic fading factor f_akro ∈ [0, 1] (1 = guidance off, eq. 7.9).
+    pub f_akro: f64,
+    pub inverted: bool,
+    /// Mission item the reference belongs to (None for hover/manual references).
+    pub item_seq: Option<u16>,
+}
+
+/// One pre-arm check.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PreArmCheck {
+    pub name: &'static str,
+    pub ok: bool,
+    /// Why it fails (empty when ok).
+    pub reason: String,
+}
+
+/// All pre-arm checks (SYS_STATUS health bits and the arming refusal reason come from here).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct PreArmReport {
+    pub checks: Vec<PreArmCheck>,
+}
+
+impl PreArmReport {
+    pub fn all_ok(&self) -> bool {
+        self.checks.iter().all(|c| c.ok)
+    }
+    /// The first failing check as "name: reason".
+    pub fn first_failure(&self) -> Option<String> {
+        self.checks.iter().find(|c| !c.ok).map(|c| format!("{}: {}", c.name, c.reason))
+    }
+}
+
+/// Active failsafes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FailsafeFlags {
+    pub ekf: bool,
+    pub gcs_link: bool,
+}
+
+/// NAV_CONTROLLER_OUTPUT content.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NavControllerOutput {
+    /// Roll/pitch the guidance commands (from q_ref) [rad].
+    pub nav_roll_rad: f64,
+    pub nav_pitch_rad: f64,
+    /// Bearing of the reference velocity and to the current target [rad].
+    pub nav_bearing_rad: f64,
+    pub target_bearing_rad: f64,
+    /// Horizontal distance to the end of the current item [m].
+    pub wp_dist_m: f64,
+    /// Altitude error reference − estimate (positive: below the reference) [m].
+    pub alt_error_m: f64,
+    /// Airspeed (ground speed, no air data) error [m/s].
+    pub aspd_error_m_s: f64,
+    /// Cross-track error (horizontal distance from the reference position) [m].
+    pub xtrack_error_m: f64,
+}
+
+/// Snapshot of the core for telemetry (cheap to copy out each tick).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoreStatus {
+    /// Time of the last step [µs] (sensor clock; 0 before the first).
+    pub time_us: u64,
+    pub mode: FlightMode,
+    pub armed: bool,
+    pub landed: LandedState,
+    pub nav: NavState,
+    pub ekf: EkfHealth,
+    pub reference: Option<ReferenceState>,
+    /// Last servo commands.
+    pub actuators: ActuatorCmd,
+    /// Current mission item (None without mission).
+    pub mission_current: Option<u16>,
+    /// Number of items in the loaded mission (0 = none).
+    pub mission_items: u16,
+    pub prearm: PreArmReport,
+    pub failsafe: FailsafeFlags,
+    pub nav_controller: NavControllerOutput,
+    pub home: HomeConfig,
+    /// Guided/RTL cruise speed [m/s].
+    pub speed_setpoint_m_s: f64,
+}
+
+/// Errors creating the core.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CoreError {
+    #[error("config {key}: {reason}")]
+    BadConfig { key: &'static str, reason: String },
+    #[error("controller {name}: {reason}")]
+    BadController { name: String, reason: String },
+}

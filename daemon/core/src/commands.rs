@@ -1,0 +1,559 @@
+//! Command handling of the flight core: arming, modes, takeoff/land/RTL, missions, guided
+//! repositioning, sticks and failsafe settings. Every refusal says why.
+
+use crate::api::*;
+use crate::flight_core::{Activity, FlightCore, Purpose};
+use crate::geometry::heading_rad;
+use crate::manual::sanitize;
+use akro_traj::{cmd, compile, frame, CompiledTrajectory, Envelope, MissionItem, StartState, TrajectoryGenerator};
+
+fn deny(reason: impl Into<String>) -> CommandError {
+    CommandError::new(Refusal::Denied, reason)
+}
+fn temp(reason: impl Into<String>) -> CommandError {
+    CommandError::new(Refusal::TemporarilyRejected, reason)
+}
+fn failed(reason: impl Into<String>) -> CommandError {
+    CommandError::new(Refusal::Failed, reason)
+}
+
+/// GPS fixes the EKF must have fused before arming (a settled position: the mission is compiled
+/// from the estimate at arming).
+const PREARM_GPS_FIXES: u64 = 10;
+
+/// Largest distance between the pose a mission was compiled from and the helicopter for the
+/// mission to be started without recompiling [m].
+const START_POSE_TOLERANCE_M: f64 = 3.0;
+
+impl FlightCore {
+    pub fn command(&mut self, c: CoreCommand) -> Result<(), CommandError> {
+        match c {
+            CoreCommand::Arm => self.arm(),
+            CoreCommand::Disarm => {
+                if !self.armed {
+                    return Ok(());
+                }
+                if self.landed != LandedState::OnGround {
+                    return Err(deny("in the air: land first (or force-disarm)"));
+                }
+                self.disarm();
+                Ok(())
+            }
+            CoreCommand::ForceDisarm => {
+                self.disarm();
+                Ok(())
+            }
+            CoreCommand::SetMode(m) => self.set_mode(m),
+            CoreCommand::Takeoff { alt_m } => self.takeoff(alt_m),
+            CoreCommand::Land => self.set_mode(FlightMode::Land),
+            CoreCommand::Rtl => self.set_mode(FlightMode::Rtl),
+            CoreCommand::LoadMission(m) => {
+                self.ensure_not_flying_mission()?;
+                if m.nodes.is_empty() {
+                    return Err(failed("mission has no nodes"));
+                }
+                self.mission = Some(m);
+                self.mission_items = None;
+                self.mission_current = self.mission.as_ref().and_then(|m| m.item_end_node.first().map(|(s, _)| *s));
+                Ok(())
+            }
+            CoreCommand::LoadMissionItems(items) => {
+                self.ensure_not_flying_mission()?;
+                let t = self.compile_here(&items)?;
+                self.mission_current = items.first().map(|i| i.seq);
+                self.mission = Some(Box::new(t));
+                self.mission_items = Some(items);
+                Ok(())
+            }
+            CoreCommand::ClearMission => {
+                self.ensure_not_flying_mission()?;
+                self.mission = None;
+                self.mission_items = None;
+                self.mission_current = None;
+                Ok(())
+            }
+            CoreCommand::MissionStart { first_item } => {
+                if !self.armed {
+                    return Err(deny("disarmed: arm first"));
+                }
+                if self.mission.is_none() {
+                    return Err(deny("no mission loaded"));
+                }
+                self.select_first_item(first_item)?;
+                self.set_mode(FlightMode::Auto)
+            }
+            CoreCommand::SetMissionCurrent(seq) => {
+                if self.mission.is_none() {
+                    return Err(deny("no mission loaded"));
+                }
+                if self.flying_mission() {
+                    return Err(CommandError::new(
+                        Refusal::Unsupported,
+                        "the compiled trajectory is one continuous path: switch out of AUTO to change the current item",
+                    ));
+                }
+                self.select_first_item(seq)
+            }
+            CoreCommand::ChangeSpeed { speed_m_s } => {
+                let max = self.cfg.limits.max_speed_m_s;
+                if !(speed_m_s.is_finite() && speed_m_s > 0.0 && speed_m_s <= max) {
+                    return Err(failed(format!("speed {speed_m_s} m/s outside (0, {max}]")));
+                }
+                self.speed_m_s = speed_m_s;
+                Ok(())
+            }
+            CoreCommand::Reposition { pos_ned_m, yaw_rad } => self.reposition(pos_ned_m, yaw_rad),
+            CoreCommand::Sticks(s) => {
+                self.sticks = sanitize(s);
+                Ok(())
+            }
+            CoreCommand::GcsLink { connected } => {
+                self.gcs_link(connected);
+                Ok(())
+            }
+            CoreCommand::SetGcsLossAction(a) => {
+                self.gcs_loss_action = a;
+                Ok(())
+            }
+        }
+    }
+
+    /// All pre-arm checks with their reasons.
+    pub(crate) fn prearm_report(&self) -> PreArmReport {
+        let v = self.nav.valid;
+        let check = |name: &'static str, ok: bool, reason: &str| PreArmCheck {
+            name,
+            ok,
+            reason: if ok { String::new() } else { reason.into() },
+        };
+        let mode_ok = match self.mode {
+            FlightMode::Rtl | FlightMode::Land => false,
+            FlightMode::Auto => self.mission.is_some(),
+            _ => true,
+        };
+        PreArmReport {
+            checks: vec![
+                check("sensors", self.started, "no sensor data yet"),
+                check("attitude", v.attitude && v.heading, "EKF attitude/heading not aligned"),
+                check(
+                    "position",
+                    v.pos_horiz && v.pos_vert && v.velocity,
+                    "EKF position/velocity not valid (waiting for GPS)",
+                ),
+                check(
+                    "gps_settle",
+                    self.ekf.status().counters.gps_fused >= PREARM_GPS_FIXES,
+                    "EKF still settling: fewer than 10 GPS fixes fused",
+                ),
+                check("landed", self.landed == LandedState::OnGround, "not on the ground"),
+                check(
+                    "mode",
+                    mode_ok,
+                    if self.mode == FlightMode::Auto {
+                        "AUTO without a mission"
+                    } else {
+                        "cannot arm in RTL/LAND"
+                    },
+                ),
+                check("failsafe", !self.failsafe.ekf, "EKF failsafe active"),
+            ],
+        }
+    }
+
+    fn arm(&mut self) -> Result<(), CommandError> {
+        if self.armed {
+            return Ok(());
+        }
+        let report = self.prearm_report();
+        // The manual bypass does not need navigation (identification flights).
+        let needed = |c: &PreArmCheck| self.mode != FlightMode::Bypass || matches!(c.name, "landed" | "sensors");
+        if let Some(c) = report.checks.iter().find(|c| !c.ok && needed(c)) {
+            let kind = if matches!(c.name, "sensors" | "attitude" | "position" | "gps_settle") {
+                Refusal::TemporarilyRejected
+            } else {
+                Refusal::Denied
+            };
+            return Err(CommandError::new(kind, format!("PreArm: {}: {}", c.name, c.reason)));
+        }
+        self.armed = true;
+        self.events.push(CoreEvent::Armed);
+        self.reset_loops();
+        self.sticks_ref.reset(&self.nav.q_eb);
+        match self.mode {
+            FlightMode::Auto => {
+                if let Err(e) = self.start_mission() {
+                    self.armed = false;
+                    self.events.push(CoreEvent::Disarmed);
+                    return Err(e);
+                }
+            }
+            FlightMode::Stabilize | FlightMode::Acro => self.activity = Activity::Stick,
+            FlightMode::Bypass => self.activity = Activity::Bypass,
+            _ => self.activity = Activity::Ground,
+        }
+        Ok(())
+    }
+
+    pub(crate) fn disarm(&mut self) {
+        if self.armed {
+            self.armed = false;
+            self.events.push(CoreEvent::Disarmed);
+        }
+        self.activity = Activity::Ground;
+        self.reset_loops();
+        if self.nav.pos_ned_m.z > -0.5 || !self.nav.valid.pos_vert {
+            self.set_landed(LandedState::OnGround);
+        }
+    }
+
+    fn airborne(&self) -> bool {
+        self.landed != LandedState::OnGround
+    }
+
+    fn nav_ok(&self) -> Result<(), CommandError> {
+        let v = self.nav.valid;
+        if v.attitude && v.heading && v.velocity && v.pos_horiz && v.pos_vert {
+            Ok(())
+        } else {
+            Err(temp("navigation not valid (EKF position/velocity)"))
+        }
+    }
+
+    fn set_mode(&mut self, m: FlightMode) -> Result<(), CommandError> {
+        if m.needs_position() && (self.armed || m == FlightMode::Auto) {
+            self.nav_ok()?;
+        }
+        if matches!(m, FlightMode::Stabilize | FlightMode::Acro) && self.armed && !self.nav.valid.attitude {
+            return Err(temp("attitude estimate not valid"));
+        }
+        if m == FlightMode::Auto && self.mission.is_none() {
+            return Err(deny("no mission loaded"));
+        }
+        if !self.armed {
+            // Disarmed: only remember the mode.
+            self.set_mode_event(m);
+            return Ok(());
+        }
+        match m {
+            FlightMode::Stabilize | FlightMode::Acro => {
+                self.sticks_ref.reset(&self.nav.q_eb);
+                self.activity = Activity::Stick;
+            }
+            FlightMode::Bypass => self.activity = Activity::Bypass,
+            FlightMode::Auto => {
+                if !self.flying_mission() {
+                    self.start_mission()?;
+                }
+            }
+            FlightMode::Guided | FlightMode::Loiter | FlightMode::PosHold => {
+                if self.airborne() {
+                    self.start_hold();
+                } else {
+                    self.activity = Activity::Ground;
+                }
+            }
+            FlightMode::Rtl => {
+                if self.airborne() {
+                    self.start_rtl()?;
+                }
+            }
+            FlightMode::Land => {
+                if self.airborne() {
+                    self.start_land()?;
+                }
+            }
+        }
+        self.set_mode_event(m);
+        Ok(())
+    }
+
+    fn takeoff(&mut self, alt_m: f64) -> Result<(), CommandError> {
+        if !self.armed {
+            return Err(deny("disarmed: arm first"));
+        }
+        self.nav_ok()?;
+        let max = self.cfg.limits.max_alt_m;
+        if !(alt_m.is_finite() && alt_m >= 1.0 && alt_m <= max) {
+            return Err(failed(format!("takeoff altitude {alt_m} m outside [1, {max}]")));
+        }
+        if self.airborne()
+            && !matches!(
+                self.activity,
+                Activity::Traj {
+                    purpose: Purpose::Hold | Purpose::Goto | Purpose::Takeoff,
+                    ..
+                }
+            )
+        {
+            return Err(deny("already flying: use a reposition or a mission"));
+        }
+        let p = self.nav.pos_ned_m;
+        let item = MissionItem {
+            seq: 0,
+            command: cmd::NAV_TAKEOFF,
+            frame: frame::LOCAL_NED,
+            params: [0.0, 0.0, 0.0, f32::NAN],
+            pos_ned_m: [p.x, p.y, -alt_m],
+            autocontinue: true,
+        };
+        let t = self.compile_here(&[item])?;
+        self.start_traj(t, Purpose::Takeoff);
+        self.set_mode_event(FlightMode::Guided);
+        Ok(())
+    }
+
+    fn reposition(&mut self, pos: [f64; 3], yaw_rad: f64) -> Result<(), CommandError> {
+        if !self.armed || !self.airborne() {
+            return Err(deny("not flying: take off first"));
+        }
+        self.nav_ok()?;
+        if pos.iter().any(|v| !v.is_finite()) {
+            return Err(failed("reposition target not finite"));
+        }
+        if -pos[2] > self.cfg.limits.max_alt_m {
+            return Err(failed(format!(
+                "reposition altitude {} m above the limit {} m",
+                -pos[2], self.cfg.limits.max_alt_m
+            )));
+        }
+        let yaw_deg = if yaw_rad.is_finite() {
+            yaw_rad.to_degrees() as f32
+        } else {
+            f32::NAN
+        };
+        let items = [
+            MissionItem {
+                seq: 0,
+                command: cmd::DO_CHANGE_SPEED,
+                frame: frame::MISSION,
+                params: [0.0, self.speed_m_s as f32, -1.0, 0.0],
+                pos_ned_m: [f64::NAN; 3],
+                autocontinue: true,
+            },
+            MissionItem {
+                seq: 1,
+                command: cmd::NAV_WAYPOINT,
+                frame: frame::LOCAL_NED,
+                params: [0.0, 0.0, 0.0, yaw_deg],
+                pos_ned_m: pos,
+                autocontinue: true,
+            },
+        ];
+        let t = self.compile_here(&items)?;
+        self.start_traj(t, Purpose::Goto);
+        self.set_mode_event(FlightMode::Guided);
+        Ok(())
+    }
+
+    pub(crate) fn start_land(&mut self) -> Result<(), CommandError> {
+        let p = self.nav.pos_ned_m;
+        let item = MissionItem {
+            seq: 0,
+            command: cmd::NAV_LAND,
+            frame: frame::LOCAL_NED,
+            params: [0.0, 0.0, 0.0, f32::NAN],
+            pos_ned_m: [p.x, p.y, 0.0],
+            autocontinue: true,
+        };
+        let t = self.compile_here(&[item])?;
+        self.start_traj(t, Purpose::Land);
+        self.set_mode_event(FlightMode::Land);
+        Ok(())
+    }
+
+    /// RTL: to home (the NED origin) at the current altitude, then land. (The compiler's
+    /// NAV_RETURN_TO_LAUNCH returns to the pose it compiles from, which is here.)
+    fn start_rtl(&mut self) -> Result<(), CommandError> {
+        let p = self.nav.pos_ned_m;
+        let mut items = vec![MissionItem {
+            seq: 0,
+            command: cmd::DO_CHANGE_SPEED,
+            frame: frame::MISSION,
+            params: [0.0, self.speed_m_s as f32, -1.0, 0.0],
+            pos_ned_m: [f64::NAN; 3],
+            autocontinue: true,
+        }];
+        if p.x.hypot(p.y) > 2.0 {
+            items.push(MissionItem {
+                seq: 1,
+                command: cmd::NAV_WAYPOINT,
+                frame: frame::LOCAL_NED,
+                params: [0.0, 0.0, 0.0, f32::NAN],
+                pos_ned_m: [0.0, 0.0, p.z],
+                autocontinue: true,
+            });
+        }
+        let seq = items.len() as u16;
+        items.push(MissionItem {
+            seq,
+            command: cmd::NAV_LAND,
+            frame: frame::LOCAL_NED,
+            params: [0.0, 0.0, 0.0, f32::NAN],
+            pos_ned_m: [0.0, 0.0, 0.0],
+            autocontinue: true,
+        });
+        let t = self.compile_here(&items)?;
+        self.start_traj(t, Purpose::Rtl);
+        Ok(())
+    }
+
+    /// Position hold at the current point (a hover trajectory, MaintainAll).
+    pub(crate) fn start_hold(&mut self) {
+        let p = self.nav.pos_ned_m;
+        let inverted = self.reference.map_or(false, |r| r.inverted);
+        let yaw = heading_rad(&self.nav.q_eb);
+        let gen = TrajectoryGenerator::hover_at([p.x, p.y, p.z], yaw, inverted, &self.params, self.cfg.dt_s);
+        self.item_targets.clear();
+        self.ground_z = None;
+        self.activity = Activity::Traj {
+            gen: Box::new(gen),
+            purpose: Purpose::Hold,
+        };
+        self.anchor_offset_m = nalgebra::Vector3::zeros();
+        self.fading_out = false;
+    }
+
+    fn start_mission(&mut self) -> Result<(), CommandError> {
+        self.nav_ok()?;
+        let p = self.nav.pos_ned_m;
+        let on_ground = !self.airborne();
+        let fits = |t: &CompiledTrajectory| {
+            let s = t.start_pos_ned_m;
+            let d = ((s[0] - p.x).powi(2) + (s[1] - p.y).powi(2) + (s[2] - p.z).powi(2)).sqrt();
+            d <= START_POSE_TOLERANCE_M
+                && t.nodes
+                    .first()
+                    .map_or(false, |n| (n.m.kind == akro_traj::MoveKind::Ground) == on_ground)
+        };
+        let t = match (&self.mission, &self.mission_items) {
+            (Some(t), _) if fits(t) => (**t).clone(),
+            (_, Some(items)) => {
+                let first = self.mission_current.unwrap_or(0);
+                let rest: Vec<MissionItem> = items.iter().filter(|i| i.seq >= first).cloned().collect();
+                self.compile_here(&rest)?
+            }
+            (Some(t), None) => {
+                let s = t.start_pos_ned_m;
+                return Err(deny(format!(
+                    "mission was compiled from ({:.1}, {:.1}, {:.1}) {}; the helicopter is at ({:.1}, {:.1}, {:.1}) {}: recompile from here",
+                    s[0],
+                    s[1],
+                    s[2],
+                    if t.nodes.first().map_or(false, |n| n.m.kind == akro_traj::MoveKind::Ground) { "on the ground" } else { "in hover" },
+                    p.x,
+                    p.y,
+                    p.z,
+                    if on_ground { "on the ground" } else { "in the air" }
+                )));
+            }
+            (None, None) => return Err(deny("no mission loaded")),
+        };
+        self.mission_finished_sent = false;
+        self.last_reached = None;
+        self.start_traj(t, Purpose::Mission);
+        Ok(())
+    }
+
+    fn start_traj(&mut self, t: CompiledTrajectory, purpose: Purpose) {
+        self.ground_z = if t.ends_on_ground {
+            t.nodes.last().map(|n| n.pos_ned_m[2])
+        } else {
+            None
+        };
+        self.item_targets = t
+            .item_end_node
+            .iter()
+            .filter_map(|&(seq, k)| t.nodes.get(k).map(|n| (seq, n.pos_ned_m)))
+            .collect();
+        let gen = TrajectoryGenerator::new(t, self.cfg.dt_s);
+        self.activity = Activity::Traj {
+            gen: Box::new(gen),
+            purpose,
+        };
+        self.anchor_offset_m = nalgebra::Vector3::zeros();
+        self.fading_out = false;
+    }
+
+    /// Compile `items` from the current pose.
+    pub(crate) fn compile_here(&self, items: &[MissionItem]) -> Result<CompiledTrajectory, CommandError> {
+        let p = self.nav.pos_ned_m;
+        let start = StartState {
+            pos_ned_m: [p.x, p.y, p.z],
+            yaw_rad: heading_rad(&self.nav.q_eb),
+            on_ground: !self.airborne(),
+        };
+        compile(items, &start, &self.params, &Envelope::default()).map_err(|e| failed(e.to_string()))
+    }
+
+    fn select_first_item(&mut self, seq: u16) -> Result<(), CommandError> {
+        let first = self.mission.as_ref().and_then(|m| m.item_end_node.first().map(|(s, _)| *s));
+        let known = match &self.mission_items {
+            Some(items) => items.iter().any(|i| i.seq == seq),
+            None => false,
+        };
+        if seq == 0 || Some(seq) == first {
+            self.mission_current = first.or(Some(seq));
+            return Ok(());
+        }
+        if known {
+            self.mission_current = Some(seq);
+            return Ok(());
+        }
+        Err(CommandError::new(
+            Refusal::Unsupported,
+            format!("cannot start at item {seq}: the mission was loaded compiled; load it as items to start mid-mission"),
+        ))
+    }
+
+    fn flying_mission(&self) -> bool {
+        matches!(
+            self.activity,
+            Activity::Traj {
+                purpose: Purpose::Mission,
+                ..
+            }
+        )
+    }
+
+    fn ensure_not_flying_mission(&self) -> Result<(), CommandError> {
+        if self.flying_mission() {
+            Err(deny("the mission is being flown: switch out of AUTO first"))
+        } else {
+            Ok(())
+        }
+    }
+
+    fn gcs_link(&mut self, connected: bool) {
+        if connected {
+            if self.failsafe.gcs_link {
+                self.failsafe.gcs_link = false;
+                self.events.push(CoreEvent::FailsafeCleared(FailsafeKind::GcsLink));
+            }
+            return;
+        }
+        if self.failsafe.gcs_link {
+            return;
+        }
+        self.failsafe.gcs_link = true;
+        self.events.push(CoreEvent::FailsafeTriggered(FailsafeKind::GcsLink));
+        if !self.armed || !self.airborne() {
+            return;
+        }
+        let (mode, what) = match self.gcs_loss_action {
+            GcsLossAction::Continue => return,
+            GcsLossAction::Hold => (FlightMode::Loiter, "holding position"),
+            GcsLossAction::Rtl => (FlightMode::Rtl, "returning to launch"),
+            GcsLossAction::Land => (FlightMode::Land, "landing"),
+        };
+        // Pilot modes keep the pilot in charge (the safety pilot has the sticks).
+        if matches!(self.mode, FlightMode::Stabilize | FlightMode::Acro | FlightMode::Bypass) {
+            return;
+        }
+        self.text(severity::CRITICAL, format!("GCS link lost: {what}"));
+        if let Err(e) = self.set_mode(mode) {
+            self.text(severity::ERROR, format!("GCS failsafe action failed: {}", e.reason));
+            self.start_hold();
+            self.set_mode_event(FlightMode::Loiter);
+        }
+    }
+}

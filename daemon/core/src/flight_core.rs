@@ -1,0 +1,721 @@
+//! `FlightCore`: the one object the daemon and the harness drive. This file holds its state,
+//! the ordered `step` (thesis Fig. 7.1) and the status; commands are in `commands.rs`.
+
+use crate::api::*;
+use crate::attitude::{ned_to_body, AttitudeConfig, AttitudeController, AttitudeInput};
+use crate::controllers::Loops;
+use crate::geometry::{euler_zyx, heading_rad, yaw_quat};
+use crate::guidance::{Guidance, GuidanceConfig, GuidanceRef};
+use crate::heave::{HeaveController, HeaveRegime};
+use crate::manual::{bypass, collective_from_throttle, StickReference};
+use crate::reference::{quat_array, Phase, RefSample};
+use akro_control::ControllerSet;
+use akro_frames::{ActuatorCmd, SensorFrame};
+use akro_nav::{geo::GeoHome, Ekf, EkfConfig, NavSolution, RateAid};
+use akro_params::HeliParams;
+use akro_traj::{CompiledTrajectory, NominalControls, TrajectoryGenerator};
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Why the core follows a trajectory generator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Purpose {
+    Mission,
+    Takeoff,
+    Hold,
+    Goto,
+    Rtl,
+    Land,
+}
+
+/// What the core does this tick.
+pub(crate) enum Activity {
+    /// On the ground: servos at zero pitch, controllers reset (armed or not).
+    Ground,
+    /// Following a trajectory (mission, takeoff, hold, goto, RTL, land).
+    Traj { gen: Box<TrajectoryGenerator>, purpose: Purpose },
+    /// Final metres of a landing: hold x/y, descend at touchdown speed until the ground stops us.
+    Touchdown { pos_ned_m: [f64; 3], yaw_rad: f64, still_s: f64 },
+    /// STABILIZE / ACRO: attitude or rate references from the sticks (8.1.1).
+    Stick,
+    /// Sticks straight to the servos.
+    Bypass,
+    /// EKF failsafe: attitude level, heading held, slow descent.
+    BlindDescent { yaw_rad: f64, still_s: f64 },
+}
+
+/// Time constant and speed limit of the bleed-off of the re-anchoring shift [s], [m/s].
+const ANCHOR_BLEED_TAU_S: f64 = 10.0;
+const ANCHOR_BLEED_MAX_M_S: f64 = 0.5;
+
+/// Thrust-trim ratio (commanded / nominal collective) learnt in guided flight and applied to the
+/// open-loop collective of aerobatics (an addition to 7.6: without it a thrust model error of
+/// 20 % integrates into tens of metres of height error during a maneuver): bounds, time constant.
+const COL_TRIM_RATIO_MIN: f64 = 0.7;
+const COL_TRIM_RATIO_MAX: f64 = 1.5;
+const COL_TRIM_TAU_S: f64 = 5.0;
+
+/// Collective slew rate on the ground [1/s]: hover collective in ≈ 0.35 s.
+const GROUND_COL_SLEW_PER_S: f64 = 1.0;
+
+/// Speed of the final descent onto the skids [m/s] and the stillness that means "on the ground".
+pub(crate) const TOUCHDOWN_SPEED_M_S: f64 = 0.4;
+const TOUCHDOWN_STILL_M_S: f64 = 0.12;
+const TOUCHDOWN_STILL_S: f64 = 0.5;
+/// Specific force along −z_B that only a ground contact produces while descending onto the
+/// skids at touchdown speed [m/s²] (1.25 g): the skids touched.
+const TOUCHDOWN_IMPACT_M_S2: f64 = 1.25 * akro_params::G_M_S2;
+
+/// The flight core (thesis Fig. 7.1): navigation → trajectory generator → guidance →
+/// attitude/heave control → servos, stepped once per IMU sample.
+pub struct FlightCore {
+    pub(crate) cfg: CoreConfig,
+    pub(crate) params: HeliParams,
+    pub(crate) ekf: Ekf,
+    pub(crate) nav: NavSolution,
+    pub(crate) guidance: Guidance,
+    pub(crate) attitude: AttitudeController,
+    pub(crate) heave: HeaveController,
+    pub(crate) sticks_ref: StickReference,
+    pub(crate) hover_col: f64,
+    pub(crate) mode: FlightMode,
+    pub(crate) armed: bool,
+    pub(crate) landed: LandedState,
+    pub(crate) activity: Activity,
+    pub(crate) mission: Option<Box<CompiledTrajectory>>,
+    pub(crate) mission_items: Option<Vec<akro_traj::MissionItem>>,
+    pub(crate) mission_current: Option<u16>,
+    /// (item seq, end point) of the trajectory being flown, for NAV_CONTROLLER_OUTPUT.
+    pub(crate) item_targets: Vec<(u16, [f64; 3])>,
+    /// Ground height the trajectory being flown ends on (NED z), if it lands.
+    pub(crate) ground_z: Option<f64>,
+    pub(crate) mission_finished_sent: bool,
+    /// The touchdown in progress ends the mission (MissionFinished on touchdown).
+    pub(crate) landing_mission: bool,
+    pub(crate) last_reached: Option<u16>,
+    pub(crate) in_maneuver: Option<u16>,
+    /// Accumulated shift of the path by re-anchoring (7.3), bled off in guided flight.
+    pub(crate) anchor_offset_m: Vector3<f64>,
+    /// Guidance fading back in after a maneuver (weighted re-anchoring active).
+    pub(crate) fading_out: bool,
+    /// Thrust-trim ratio for the open-loop collective (COL_TRIM_*).
+    pub(crate) col_trim_ratio: f64,
+    pub(crate) sticks: [f64; 4],
+    pub(crate) gcs_loss_action: GcsLossAction,
+    pub(crate) failsafe: FailsafeFlags,
+    pub(crate) ekf_bad_s: f64,
+    pub(crate) speed_m_s: f64,
+    pub(crate) time_us: u64,
+    pub(crate) started: bool,
+    pub(crate) actuators: ActuatorCmd,
+    pub(crate) reference: Option<RefSample>,
+    /// q_ref commanded to the attitude loop this tick.
+    pub(crate) q_ref: UnitQuaternion<f64>,
+    pub(crate) nav_out: NavControllerOutput,
+    /// Debugging aid only: a navigation solution that replaces the EKF's for the next step.
+    pub(crate) nav_override: Option<NavSolution>,
+    pub(crate) events: Vec<CoreEvent>,
+}
+
+impl FlightCore {
+    pub fn new(cfg: CoreConfig, params: &HeliParams, controllers: ControllerSet) -> Result<Self, CoreError> {
+        validate_config(&cfg)?;
+        let home = GeoHome::new(cfg.home.lat_deg, cfg.home.lon_deg, cfg.home.alt_msl_m).map_err(|e| CoreError::BadConfig {
+            key: "home",
+            reason: e.to_string(),
+        })?;
+        let loops = Loops::from_set(&controllers, cfg.dt_s)?;
+        let bad = |name: &str, reason: String| CoreError::BadController { name: name.into(), reason };
+        let guidance = Guidance::new(GuidanceConfig::default(), loops.pos, loops.vel).map_err(|r| bad("guidance", r))?;
+        let attitude = AttitudeController::new(AttitudeConfig::from_params(params), loops.roll, loops.pitch, loops.yaw)
+            .map_err(|r| bad("attitude", r))?;
+        let heave = HeaveController::new(loops.heave, params.servo.limit).map_err(|r| bad("heave", r))?;
+        let ekf = Ekf::new(EkfConfig::from_params(params), home);
+        Ok(Self {
+            hover_col: NominalControls::new(params).hover_col(false),
+            sticks_ref: StickReference::new(cfg.limits.stick_max_tilt_rad, cfg.limits.stick_max_rate_rad_s, cfg.dt_s),
+            gcs_loss_action: cfg.failsafe.gcs_loss_action,
+            speed_m_s: cfg.limits.cruise_speed_m_s,
+            cfg,
+            params: params.clone(),
+            nav: ekf.solution(),
+            ekf,
+            guidance,
+            attitude,
+            heave,
+            mode: FlightMode::Stabilize,
+            armed: false,
+            landed: LandedState::OnGround,
+            activity: Activity::Ground,
+            mission: None,
+            mission_items: None,
+            mission_current: None,
+            item_targets: Vec::new(),
+            ground_z: None,
+            mission_finished_sent: false,
+            landing_mission: false,
+            last_reached: None,
+            in_maneuver: None,
+            anchor_offset_m: Vector3::zeros(),
+            fading_out: false,
+            col_trim_ratio: 1.0,
+            sticks: [0.0; 4],
+            failsafe: FailsafeFlags::default(),
+            ekf_bad_s: 0.0,
+            time_us: 0,
+            started: false,
+            actuators: ActuatorCmd::default(),
+            reference: None,
+            q_ref: UnitQuaternion::identity(),
+            nav_out: NavControllerOutput::default(),
+            nav_override: None,
+            events: Vec::new(),
+        })
+    }
+
+    /// One control tick; the frame's timestamp is the clock.
+    pub fn step(&mut self, frame: &SensorFrame) -> ActuatorCmd {
+        // 0. Clock: frames must advance in time (a repeated or older frame is ignored).
+        if self.started && frame.time_us <= self.time_us {
+            return self.actuators;
+        }
+        self.started = true;
+        self.time_us = frame.time_us;
+        // 1. Navigation: EKF predict + fusion; while the gyro clips, the reference rate aids it.
+        let aid = self.reference.map(|r| RateAid {
+            omega_b_rad_s: r.omega_b_rad_s,
+        });
+        self.ekf.update(frame, aid.as_ref());
+        self.nav = match self.nav_override.take() {
+            Some(n) => n,
+            None => self.ekf.solution(),
+        };
+        // 2. Supervision: EKF failsafe (may switch the activity).
+        self.supervise_nav();
+        // 3–5. Reference → guidance → attitude/heave control, per activity.
+        let u = match self.activity {
+            Activity::Ground => self.fly_ground(),
+            Activity::Traj { .. } => self.fly_trajectory(),
+            Activity::Touchdown { .. } => self.fly_touchdown(),
+            Activity::Stick => self.fly_sticks(),
+            Activity::Bypass => {
+                self.reference = None;
+                bypass(self.sticks)
+            }
+            Activity::BlindDescent { .. } => self.fly_blind_descent(),
+        };
+        // 6. Actuators: clipped to the servo range; NaN can never reach a servo. On the skids the
+        // collective is slewed (spool-up/down), never stepped.
+        let mut u = u;
+        if self.armed && self.landed == LandedState::OnGround && !matches!(self.activity, Activity::Bypass) {
+            let prev = self.actuators.d_col as f64;
+            let d = GROUND_COL_SLEW_PER_S * self.cfg.dt_s;
+            u[2] = u[2].clamp(prev - d, prev + d);
+        }
+        let lim = self.params.servo.limit;
+        let clip = |v: f64| if v.is_finite() { v.clamp(-lim, lim) as f32 } else { 0.0 };
+        self.actuators = ActuatorCmd {
+            d_lat: clip(u[0]),
+            d_lon: clip(u[1]),
+            d_col: clip(u[2]),
+            d_yaw: clip(u[3]),
+        };
+        self.actuators
+    }
+
+    pub fn status(&self) -> CoreStatus {
+        CoreStatus {
+            time_us: self.time_us,
+            mode: self.mode,
+            armed: self.armed,
+            landed: self.landed,
+            nav: crate::nav_view::nav_state(&self.nav),
+            ekf: crate::nav_view::ekf_health(&self.ekf.status(), &self.nav),
+            reference: self.reference.map(|r| ReferenceState {
+                pos_ned_m: r.pos_ned_m,
+                vel_ned_m_s: r.vel_ned_m_s,
+                q_eb: quat_array(&r.q_nom_eb),
+                q_ref: quat_array(&self.q_ref),
+                omega_b_rad_s: r.omega_b_rad_s,
+                u_nom: r.u_nom,
+                s: r.s,
+                f_akro: r.f_akro,
+                inverted: r.inverted,
+                item_seq: r.item_seq,
+            }),
+            actuators: self.actuators,
+            mission_current: self.mission_current,
+            mission_items: self.mission_items.as_ref().map_or(0, |m| m.len() as u16),
+            prearm: self.prearm_report(),
+            failsafe: self.failsafe,
+            nav_controller: self.nav_out,
+            home: self.cfg.home,
+            speed_setpoint_m_s: self.speed_m_s,
+        }
+    }
+
+    /// DEBUGGING AID (truth-fed navigation in simulation): the next `step` uses `nav` instead of
+    /// the EKF solution. Never used by the product or the acceptance tests.
+    #[doc(hidden)]
+    pub fn debug_override_nav(&mut self, nav: NavSolution) {
+        self.nav_override = Some(nav);
+    }
+
+    pub fn take_events(&mut self) -> Vec<CoreEvent> {
+        std::mem::take(&mut self.events)
+    }
+
+    // ----- activities ---------------------------------------------------------------------
+
+    fn fly_ground(&mut self) -> [f64; 4] {
+        self.reset_loops();
+        self.reference = None;
+        [0.0; 4]
+    }
+
+    /// The autonomous path: trajectory → guidance (7.4) → attitude (7.5) / heave (7.6).
+    fn fly_trajectory(&mut self) -> [f64; 4] {
+        let (pos, vel) = (self.nav.pos_ned_m, self.nav.vel_ned_m_s);
+        let Activity::Traj { gen, purpose } = &mut self.activity else {
+            unreachable!()
+        };
+        let purpose = *purpose;
+        // Trajectory generator: CalculateS from the estimate (7.7–7.17), R*(s).
+        let r = crate::reference::sample(&gen.step(pos.into(), vel.into()));
+        let reached = gen.reached_items();
+        let finished = gen.finished();
+        // Re-anchor the path at the helicopter once a maneuver is over (7.3): while the guidance
+        // fades back in, the path is pulled onto the helicopter with weight f_akro, so that at
+        // f_akro = 0 it starts from where the helicopter is, smoothly.
+        let maneuver_over = self.in_maneuver.is_some() && !r.aerobatic && r.f_akro < 1.0;
+        if maneuver_over {
+            self.fading_out = true;
+        }
+        if self.fading_out && r.f_akro > 0.0 && !r.aerobatic {
+            let shift = (pos - Vector3::from(r.pos_ned_m)) * r.f_akro;
+            gen.reanchor((Vector3::from(r.pos_ned_m) + shift).into());
+            self.anchor_offset_m += shift;
+        } else if r.f_akro == 0.0 && self.anchor_offset_m.norm() > 1e-3 {
+            self.fading_out = false;
+            // Once guided again, bleed the shift off (τ = 10 s, ≤ 0.5 m/s) so that the mission's
+            // absolute waypoints are met: the path slides back slower than the guidance follows.
+            let dt = self.cfg.dt_s;
+            let mut step = -self.anchor_offset_m * (dt / ANCHOR_BLEED_TAU_S);
+            if step.norm() > ANCHOR_BLEED_MAX_M_S * dt {
+                step *= ANCHOR_BLEED_MAX_M_S * dt / step.norm();
+            }
+            gen.reanchor((Vector3::from(r.pos_ned_m) + step).into());
+            self.anchor_offset_m += step;
+        }
+        self.track_items(&r, &reached, finished, purpose, maneuver_over);
+        if !matches!(self.activity, Activity::Traj { .. }) {
+            // track_items switched to touchdown: fly that this tick.
+            return self.fly_touchdown();
+        }
+        if self.landed == LandedState::OnGround {
+            // Still on the skids before the takeoff: the ground holds the attitude, so the loops
+            // would only wind up against it and kick at lift-off (dynamic rollover). Nominal
+            // controls only, loop states held at zero.
+            self.reset_loops();
+            self.reference = Some(r);
+            return r.u_nom;
+        }
+        self.fly_reference(&r, None)
+    }
+
+    /// Guidance + attitude + heave on one reference sample. `w_ref_override` replaces the heave
+    /// loop's velocity reference (touchdown, blind descent).
+    pub(crate) fn fly_reference(&mut self, r: &RefSample, w_ref_override: Option<f64>) -> [f64; 4] {
+        let g = self.guidance.update(
+            &GuidanceRef {
+                pos_ned_m: r.pos_ned_m,
+                vel_ned_m_s: r.vel_ned_m_s,
+                q_xe: r.q_xe,
+                q_nom_eb: r.q_nom_eb,
+                f_akro: r.f_akro,
+            },
+            self.nav.pos_ned_m.into(),
+            self.nav.vel_ned_m_s.into(),
+        );
+        // Scheduling from the reference velocity in body axes (7.5.3), never from the estimate.
+        let vb = ned_to_body(&r.q_nom_eb, r.vel_ned_m_s);
+        let a = self.attitude.update(&AttitudeInput {
+            q_ref: g.q_ref,
+            omega_ref_b_rad_s: r.omega_b_rad_s,
+            q_eb_hat: self.nav.q_eb,
+            omega_b_hat_rad_s: self.nav.omega_b_rad_s.into(),
+            vel_ref_b_m_s: [vb[0], vb[1]],
+            u_nom: [r.u_nom[0], r.u_nom[1], r.u_nom[3]],
+        });
+        let regime = if r.aerobatic {
+            HeaveRegime::Aerobatic
+        } else if r.inverted {
+            HeaveRegime::Inverted
+        } else {
+            HeaveRegime::Regular
+        };
+        // Open-loop collective of the aerobatic phases, corrected by the thrust-trim ratio the
+        // heave loop needed in guided flight before (see `col_trim_ratio`), faded in with f_akro.
+        let f = r.f_akro.clamp(0.0, 1.0);
+        let u_col_nom = r.u_nom[2] * (1.0 + f * (self.col_trim_ratio - 1.0));
+        let h = self
+            .heave
+            .update(w_ref_override.unwrap_or(g.w_ref_m_s), g.w_hat_m_s, r.f_akro, regime, u_col_nom);
+        if f == 0.0 && r.phase == Phase::Flight && r.u_nom[2].abs() > 0.15 && !h.saturated {
+            // Learn the ratio (commanded / nominal collective) in guided flight, τ = 5 s.
+            let ratio = (h.d_col / r.u_nom[2]).clamp(COL_TRIM_RATIO_MIN, COL_TRIM_RATIO_MAX);
+            self.col_trim_ratio += (ratio - self.col_trim_ratio) * (self.cfg.dt_s / COL_TRIM_TAU_S);
+        }
+        self.reference = Some(*r);
+        self.q_ref = g.q_ref;
+        self.update_nav_output(r, &g.q_ref, g.pos_err_x_m);
+        [a.cmd[0], a.cmd[1], h.d_col, a.cmd[2]]
+    }
+
+    fn fly_touchdown(&mut self) -> [f64; 4] {
+        let Activity::Touchdown {
+            pos_ned_m,
+            yaw_rad,
+            still_s,
+        } = self.activity
+        else {
+            unreachable!()
+        };
+        let z = self.nav.pos_ned_m.z;
+        let r = hover_sample(
+            [pos_ned_m[0], pos_ned_m[1], z],
+            yaw_rad,
+            self.hover_col,
+            [0.0, 0.0, TOUCHDOWN_SPEED_M_S],
+            Phase::Land,
+        );
+        let u = self.fly_reference(&r, Some(TOUCHDOWN_SPEED_M_S));
+        // The ground stops the commanded descent (or its impact shows in the accelerometer):
+        // that is the touchdown. The collective is cut at once so the skids cannot bounce.
+        let still = if self.nav.vel_ned_m_s.z.abs() < TOUCHDOWN_STILL_M_S {
+            still_s + self.cfg.dt_s
+        } else {
+            0.0
+        };
+        if still >= TOUCHDOWN_STILL_S || self.ground_impact() {
+            self.touched_down();
+            return [0.0; 4];
+        }
+        self.activity = Activity::Touchdown {
+            pos_ned_m,
+            yaw_rad,
+            still_s: still,
+        };
+        u
+    }
+
+    fn fly_blind_descent(&mut self) -> [f64; 4] {
+        let Activity::BlindDescent { yaw_rad, still_s } = self.activity else {
+            unreachable!()
+        };
+        let rate = self.cfg.failsafe.ekf_fail_descent_m_s;
+        let q = yaw_quat(yaw_rad);
+        // Attitude level (position loops cannot be trusted); the heave loop holds the descent
+        // rate on whatever vertical velocity the filter still has.
+        let a = self.attitude.update(&AttitudeInput {
+            q_ref: q,
+            omega_ref_b_rad_s: [0.0; 3],
+            q_eb_hat: self.nav.q_eb,
+            omega_b_hat_rad_s: self.nav.omega_b_rad_s.into(),
+            vel_ref_b_m_s: [0.0; 2],
+            u_nom: [0.0; 3],
+        });
+        let w_hat = self.nav.vel_ned_m_s.z;
+        let col = if self.nav.valid.velocity || self.nav.valid.pos_vert {
+            self.heave.update(rate, w_hat, 0.0, HeaveRegime::Regular, self.hover_col).d_col
+        } else {
+            // No vertical information at all: slightly below hover collective, open loop.
+            0.9 * self.hover_col
+        };
+        self.reference = None;
+        let still = if self.nav.valid.velocity && w_hat.abs() < TOUCHDOWN_STILL_M_S {
+            still_s + self.cfg.dt_s
+        } else {
+            0.0
+        };
+        if still >= TOUCHDOWN_STILL_S || self.ground_impact() {
+            self.touched_down();
+            return [0.0; 4];
+        }
+        self.activity = Activity::BlindDescent { yaw_rad, still_s: still };
+        [a.cmd[0], a.cmd[1], col, a.cmd[2]]
+    }
+
+    /// The skids hit the ground: a specific force along −z_B well above 1 g.
+    fn ground_impact(&self) -> bool {
+        -self.nav.accel_b_m_s2.z > TOUCHDOWN_IMPACT_M_S2
+    }
+
+    fn fly_sticks(&mut self) -> [f64; 4] {
+        let s = self.sticks;
+        let o = if self.mode == FlightMode::Acro {
+            self.sticks_ref.acro(s)
+        } else {
+            self.sticks_ref.stabilize(s)
+        };
+        let col = collective_from_throttle(s[2], self.hover_col);
+        // On the ground with the throttle down, keep the loops from winding up against the skids.
+        let grounded = s[2] < 0.1 && self.landed == LandedState::OnGround;
+        if grounded {
+            self.attitude.reset();
+            self.sticks_ref.reset(&self.nav.q_eb);
+        }
+        let vb = ned_to_body(&self.nav.q_eb, self.nav.vel_ned_m_s.into());
+        let a = self.attitude.update(&AttitudeInput {
+            q_ref: o.q_ref,
+            omega_ref_b_rad_s: o.omega_ref_b_rad_s,
+            q_eb_hat: self.nav.q_eb,
+            omega_b_hat_rad_s: self.nav.omega_b_rad_s.into(),
+            vel_ref_b_m_s: [vb[0], vb[1]],
+            u_nom: [0.0; 3],
+        });
+        self.reference = None;
+        // Landed state from height (pilot modes have no takeoff/land phases).
+        let airborne = self.nav.valid.pos_vert && self.nav.pos_ned_m.z < -0.5;
+        self.set_landed(if airborne { LandedState::InAir } else { LandedState::OnGround });
+        if grounded {
+            return [0.0, 0.0, col, 0.0];
+        }
+        [a.cmd[0], a.cmd[1], col, a.cmd[2]]
+    }
+
+    // ----- supervision --------------------------------------------------------------------
+
+    fn supervise_nav(&mut self) {
+        let navigated = matches!(self.activity, Activity::Traj { .. } | Activity::Touchdown { .. });
+        let v = self.nav.valid;
+        let ok = v.attitude && v.velocity && v.pos_horiz && v.pos_vert;
+        self.ekf_bad_s = if ok { 0.0 } else { self.ekf_bad_s + self.cfg.dt_s };
+        if navigated && self.ekf_bad_s >= self.cfg.failsafe.ekf_fail_delay_s && !self.failsafe.ekf {
+            self.failsafe.ekf = true;
+            self.events.push(CoreEvent::FailsafeTriggered(FailsafeKind::Ekf));
+            self.text(
+                severity::CRITICAL,
+                "EKF failsafe: navigation invalid, levelling and descending".into(),
+            );
+            let yaw = heading_rad(&self.nav.q_eb);
+            self.set_mode_event(FlightMode::Land);
+            self.activity = Activity::BlindDescent {
+                yaw_rad: yaw,
+                still_s: 0.0,
+            };
+            self.set_landed(LandedState::Landing);
+        } else if self.failsafe.ekf && ok {
+            self.failsafe.ekf = false;
+            self.events.push(CoreEvent::FailsafeCleared(FailsafeKind::Ekf));
+            if matches!(self.activity, Activity::BlindDescent { .. }) {
+                // Navigation is back: land properly at this point.
+                self.text(severity::WARNING, "EKF recovered: landing here".into());
+                if let Err(e) = self.start_land() {
+                    self.text(severity::ERROR, format!("EKF recovered but landing failed: {}", e.reason));
+                }
+            }
+        }
+    }
+
+    fn track_items(&mut self, r: &RefSample, reached: &[u16], finished: bool, purpose: Purpose, maneuver_over: bool) {
+        self.landing_mission = purpose == Purpose::Mission;
+        if purpose == Purpose::Mission {
+            for &seq in reached {
+                self.events.push(CoreEvent::ItemReached(seq));
+                self.last_reached = Some(seq);
+            }
+            if let Some(seq) = r.item_seq {
+                if self.mission_current != Some(seq) {
+                    self.mission_current = Some(seq);
+                    self.events.push(CoreEvent::MissionCurrent(seq));
+                }
+            }
+            if finished && !self.mission_finished_sent {
+                self.mission_finished_sent = true;
+                self.events.push(CoreEvent::MissionFinished);
+                self.text(severity::INFO, "Mission finished".into());
+            }
+        }
+        if r.aerobatic && self.in_maneuver.is_none() {
+            let seq = r.item_seq.unwrap_or(0);
+            self.in_maneuver = Some(seq);
+            self.events.push(CoreEvent::ManeuverStarted { item_seq: seq });
+        }
+        if maneuver_over {
+            if let Some(seq) = self.in_maneuver.take() {
+                self.events.push(CoreEvent::ManeuverFinished { item_seq: seq });
+            }
+        }
+        match r.phase {
+            Phase::Takeoff => self.set_landed(LandedState::TakingOff),
+            Phase::Land => {
+                self.set_landed(LandedState::Landing);
+                // Last half metre of the planned descent, or the skids already touched: finish
+                // on the skids (the planned ground height carries the barometer's error).
+                let ground_z = self.ground_z.unwrap_or(0.0);
+                if r.pos_ned_m[2] > ground_z - 0.5 || self.ground_impact() {
+                    let yaw = heading_rad(&r.q_nom_eb);
+                    self.activity = Activity::Touchdown {
+                        pos_ned_m: r.pos_ned_m,
+                        yaw_rad: yaw,
+                        still_s: 0.0,
+                    };
+                }
+            }
+            Phase::Ground => {
+                if self.landed == LandedState::Landing {
+                    // The trajectory reached the ground: finish on the skids.
+                    let yaw = heading_rad(&r.q_nom_eb);
+                    self.activity = Activity::Touchdown {
+                        pos_ned_m: r.pos_ned_m,
+                        yaw_rad: yaw,
+                        still_s: 0.0,
+                    };
+                }
+            }
+            Phase::Flight | Phase::Aerobatic => self.set_landed(LandedState::InAir),
+        }
+    }
+
+    pub(crate) fn touched_down(&mut self) {
+        self.text(severity::INFO, "Touchdown: disarming".into());
+        if self.landing_mission && matches!(self.activity, Activity::Touchdown { .. }) {
+            // The mission ended with its landing: its last item is done.
+            if let Some(&(last, _)) = self.item_targets.last() {
+                if self.last_reached != Some(last) {
+                    self.events.push(CoreEvent::ItemReached(last));
+                    self.last_reached = Some(last);
+                }
+            }
+            if !self.mission_finished_sent {
+                self.mission_finished_sent = true;
+                self.events.push(CoreEvent::MissionFinished);
+                self.text(severity::INFO, "Mission finished".into());
+            }
+        }
+        self.landing_mission = false;
+        self.activity = Activity::Ground;
+        self.set_landed(LandedState::OnGround);
+        self.failsafe.ekf = false;
+        if self.armed {
+            self.armed = false;
+            self.events.push(CoreEvent::Disarmed);
+        }
+        self.reset_loops();
+    }
+
+    pub(crate) fn reset_loops(&mut self) {
+        self.guidance.reset();
+        self.attitude.reset();
+        self.heave.reset();
+        self.in_maneuver = None;
+    }
+
+    pub(crate) fn set_landed(&mut self, l: LandedState) {
+        if self.landed != l {
+            self.landed = l;
+            self.events.push(CoreEvent::LandedChanged(l));
+        }
+    }
+
+    pub(crate) fn set_mode_event(&mut self, m: FlightMode) {
+        if self.mode != m {
+            self.mode = m;
+            self.events.push(CoreEvent::ModeChanged(m));
+        }
+    }
+
+    pub(crate) fn text(&mut self, severity: u8, text: String) {
+        self.events.push(CoreEvent::StatusText { severity, text });
+    }
+
+    fn update_nav_output(&mut self, r: &RefSample, q_ref: &UnitQuaternion<f64>, pos_err_x: [f64; 3]) {
+        let e = euler_zyx(q_ref);
+        let p = self.nav.pos_ned_m;
+        let v = Vector3::from(r.vel_ned_m_s);
+        let target = self.current_target().unwrap_or(r.pos_ned_m);
+        let (dn, de) = (target[0] - p.x, target[1] - p.y);
+        let speed_est = self.nav.vel_ned_m_s.xy().norm();
+        self.nav_out = NavControllerOutput {
+            nav_roll_rad: e[0],
+            nav_pitch_rad: e[1],
+            nav_bearing_rad: if v.xy().norm() > 0.5 {
+                v.y.atan2(v.x)
+            } else {
+                heading_rad(&r.q_nom_eb)
+            },
+            target_bearing_rad: if dn.hypot(de) > 0.5 {
+                de.atan2(dn)
+            } else {
+                heading_rad(&r.q_nom_eb)
+            },
+            wp_dist_m: dn.hypot(de),
+            alt_error_m: p.z - r.pos_ned_m[2],
+            aspd_error_m_s: v.xy().norm() - speed_est,
+            xtrack_error_m: pos_err_x[0].hypot(pos_err_x[1]),
+        };
+    }
+
+    /// End point of the current mission item (for NAV_CONTROLLER_OUTPUT wp_dist).
+    fn current_target(&self) -> Option<[f64; 3]> {
+        let seq = self.reference.and_then(|r| r.item_seq)?;
+        self.item_targets.iter().find(|(s, _)| *s == seq).map(|(_, p)| *p)
+    }
+}
+
+/// A hover reference at `pos` with heading `yaw` (touchdown, blind phases).
+pub(crate) fn hover_sample(pos: [f64; 3], yaw: f64, hover_col: f64, vel: [f64; 3], phase: Phase) -> RefSample {
+    let q = yaw_quat(yaw);
+    RefSample {
+        pos_ned_m: pos,
+        vel_ned_m_s: vel,
+        q_xe: q,
+        q_nom_eb: q,
+        omega_b_rad_s: [0.0; 3],
+        u_nom: [0.0, 0.0, hover_col, 0.0],
+        f_akro: 0.0,
+        inverted: false,
+        aerobatic: false,
+        phase,
+        item_seq: None,
+        s: 0.0,
+    }
+}
+
+fn validate_config(cfg: &CoreConfig) -> Result<(), CoreError> {
+    let bad = |key: &'static str, reason: String| Err(CoreError::BadConfig { key, reason });
+    if !(cfg.dt_s.is_finite() && cfg.dt_s > 0.0 && cfg.dt_s <= 0.1) {
+        return bad("dt_s", format!("{} s is outside (0, 0.1]", cfg.dt_s));
+    }
+    let h = cfg.home;
+    if !(h.lat_deg.is_finite() && h.lat_deg.abs() <= 90.0) {
+        return bad("home.lat_deg", format!("{} is not a latitude", h.lat_deg));
+    }
+    if !(h.lon_deg.is_finite() && h.lon_deg.abs() <= 180.0) {
+        return bad("home.lon_deg", format!("{} is not a longitude", h.lon_deg));
+    }
+    if !(h.alt_msl_m.is_finite() && (-500.0..=9000.0).contains(&h.alt_msl_m)) {
+        return bad("home.alt_msl_m", format!("{} m is outside [-500, 9000]", h.alt_msl_m));
+    }
+    let l = cfg.limits;
+    let pos = |key: &'static str, v: f64, max: f64| -> Result<(), CoreError> {
+        if v.is_finite() && v > 0.0 && v <= max {
+            Ok(())
+        } else {
+            Err(CoreError::BadConfig {
+                key,
+                reason: format!("{v} is outside (0, {max}]"),
+            })
+        }
+    };
+    pos("limits.stick_max_tilt_rad", l.stick_max_tilt_rad, 1.2)?;
+    pos("limits.stick_max_rate_rad_s", l.stick_max_rate_rad_s, 2.0)?;
+    pos("limits.stick_max_climb_m_s", l.stick_max_climb_m_s, 5.0)?;
+    pos("limits.max_alt_m", l.max_alt_m, 1000.0)?;
+    pos("limits.vertical_speed_m_s", l.vertical_speed_m_s, 3.0)?;
+    pos("limits.cruise_speed_m_s", l.cruise_speed_m_s, 35.0)?;
+    pos("limits.max_speed_m_s", l.max_speed_m_s, 35.0)?;
+    pos("failsafe.ekf_fail_descent_m_s", cfg.failsafe.ekf_fail_descent_m_s, 3.0)?;
+    pos("failsafe.ekf_fail_delay_s", cfg.failsafe.ekf_fail_delay_s, 30.0)?;
+    Ok(())
+}

@@ -1,0 +1,74 @@
+//! QGC WPL 110 mission files ("QGC WPL 110" header, then tab-separated
+//! `seq current frame command p1 p2 p3 p4 x y z autocontinue`), converted to local NED.
+
+use akro_core::nav::geo::GeoHome;
+use akro_core::traj::{frame, MissionItem};
+
+/// Parse a WPL text. Positions in GLOBAL frames are converted about `home` (relative-altitude
+/// frames add the home altitude). A first line that is the home position (seq 0, current 1,
+/// GLOBAL frame), as QGC and MAVProxy write it, is skipped: it is not a mission item here.
+pub fn parse(text: &str, home: &GeoHome) -> Result<Vec<MissionItem>, String> {
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let head = lines.next().ok_or("empty file")?;
+    if !head.trim().starts_with("QGC WPL") {
+        return Err(format!("not a QGC WPL file: first line {head:?}"));
+    }
+    let mut out = Vec::new();
+    for (n, l) in lines.enumerate() {
+        let f: Vec<&str> = l.split_whitespace().collect();
+        if f.len() != 12 {
+            return Err(format!("line {}: {} fields, want 12", n + 2, f.len()));
+        }
+        let num = |i: usize| f[i].parse::<f64>().map_err(|e| format!("line {} field {}: {e}", n + 2, i + 1));
+        let (seq, current, fr, command) = (num(0)? as u16, num(1)? as u8, num(2)? as u8, num(3)? as u16);
+        if n == 0 && seq == 0 && current == 1 && fr == frame::GLOBAL {
+            continue;
+        }
+        let p = [num(4)? as f32, num(5)? as f32, num(6)? as f32, num(7)? as f32];
+        let (x, y, z) = (num(8)?, num(9)?, num(10)?);
+        let pos = match fr {
+            frame::GLOBAL | frame::GLOBAL_INT => home.try_to_ned(x, y, z).map_err(|e| format!("line {}: {e}", n + 2))?,
+            frame::GLOBAL_RELATIVE_ALT | frame::GLOBAL_RELATIVE_ALT_INT => {
+                if x == 0.0 && y == 0.0 {
+                    [f64::NAN, f64::NAN, -z]
+                } else {
+                    home.try_to_ned(x, y, z + home.alt_msl_m())
+                        .map_err(|e| format!("line {}: {e}", n + 2))?
+                }
+            }
+            frame::LOCAL_NED => [x, y, z],
+            _ => [f64::NAN; 3],
+        };
+        out.push(MissionItem {
+            seq: out.len() as u16,
+            command,
+            frame: fr,
+            params: p,
+            pos_ned_m: pos,
+            autocontinue: num(11)? != 0.0,
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_qgc_file_and_skips_home() {
+        let home = GeoHome::new(47.397742, 8.545594, 488.0).unwrap();
+        let text = "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n\
+                    1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t10\t1\n\
+                    2\t0\t3\t16\t0\t0\t0\t0\t47.398642\t8.545594\t10\t1\n\
+                    3\t0\t2\t178\t0\t8\t-1\t0\t0\t0\t0\t1\n";
+        let m = parse(text, &home).unwrap();
+        assert_eq!(m.len(), 3);
+        assert_eq!((m[0].seq, m[0].command, m[0].pos_ned_m[2]), (0, 22, -10.0));
+        assert!((m[1].pos_ned_m[0] - 100.1).abs() < 0.5, "{:?}", m[1].pos_ned_m);
+        assert!((m[1].pos_ned_m[2] + 10.0).abs() < 0.01);
+        assert!(m[2].pos_ned_m[0].is_nan() && m[2].params[1] == 8.0);
+        assert!(parse("hello", &home).is_err());
+        assert!(parse("QGC WPL 110\n1 2 3\n", &home).is_err());
+    }
+}
