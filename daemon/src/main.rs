@@ -1,5 +1,32 @@
-//! akrod: the akro autopilot daemon (tokio shell). Being built under issue 7.
+//! akrod: the akro autopilot daemon (tokio shell around the flight core).
+use akrod::cli::{check, Cli};
+use clap::Parser;
+
 fn main() {
-    eprintln!("akrod: the MAVLink shell is not built yet (issue 7)");
-    std::process::exit(2);
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"))).with_writer(std::io::stderr).init();
+    let cli = Cli::parse();
+    if cli.params_md {
+        print!("{}", akrod::services::param_table::markdown());
+        return;
+    }
+    let opts = match check(cli) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("akrod: {e}");
+            std::process::exit(2);
+        }
+    };
+    let prepared = match akrod::run::prepare(&opts) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("akrod: {e}");
+            std::process::exit(2);
+        }
+    };
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().expect("tokio runtime");
+    if let Err(e) = rt.block_on(akrod::run::run(opts, prepared)) {
+        eprintln!("akrod: {e}");
+        std::process::exit(1);
+    }
 }

@@ -1,0 +1,589 @@
+//! The vehicle side of MAVLink: every service wired to the vehicle, I/O-free. The vehicle task
+//! calls `handle` for each received frame and `tick` after each core step; both return messages
+//! with their destination. Time is injected: `Clock` (boot time follows the simulated/sensor clock,
+//! protocol timeouts use the monotonic wall clock, SYSTEM_TIME the Unix clock).
+
+use crate::decode::{self, CommandWire};
+use crate::services::mission::{MissionConfig, MissionServer, Peer, Reply};
+use crate::services::modes::{self, ModeRequest};
+use crate::services::param_table::ParamValues;
+use crate::services::params::ParamStore;
+use crate::services::streams::{id, Group, Streams};
+use crate::services::{status_texts, telemetry as tm};
+use crate::vehicle::Vehicle;
+use crate::wire::RawFrame;
+use akro_core::{CoreCommand, CoreEvent, FlightMode, GcsLossAction, LandedState, Sticks};
+use mavlink::dialects::common::*;
+use num_traits::FromPrimitive;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Clock {
+    /// Sensor/sim clock [µs since boot] (telemetry rates, time_boot_ms).
+    pub boot_us: u64,
+    /// Monotonic wall clock [µs] (protocol timeouts, GCS link supervision).
+    pub wall_us: u64,
+    /// Unix time [µs] (SYSTEM_TIME).
+    pub unix_us: u64,
+}
+
+/// A message to send: to one peer (routed to the link it was last heard on) or to all.
+pub type Out = Reply;
+
+/// Default takeoff altitude when a takeoff command carries none (NaN p7, PX4 mode Takeoff) [m].
+pub const DEFAULT_TAKEOFF_ALT_M: f64 = 10.0;
+
+pub struct Autopilot {
+    pub sysid: u8,
+    pub compid: u8,
+    pub params: ParamStore,
+    pub mission: MissionServer,
+    pub streams: Streams,
+    /// Last GCS heartbeat [wall µs]; None = never heard.
+    last_gcs_us: Option<u64>,
+    gcs_lost: bool,
+    intended_mode: FlightMode,
+    /// The fence floor counts once the helicopter climbed above it after arming.
+    fence_active: bool,
+    pub sim: bool,
+    /// Parameter index that changed (the runner persists the store).
+    pub params_dirty: bool,
+    /// The mission changed (the runner persists it).
+    pub mission_dirty: bool,
+    pub link_errors: u16,
+    /// Last GPS fix seen in the sensor frames (GPS_RAW_INT).
+    last_fix: Option<akro_frames::GpsFix>,
+    last_mode: Option<FlightMode>,
+    /// Frames the typed dialect cannot express (COMMAND_ACK of a command id unknown to it):
+    /// (destination, msgid, payload), drained by the shell with `take_raw`.
+    raw_out: Vec<(Option<Peer>, u32, Vec<u8>)>,
+    last_reached: Option<u16>,
+    /// The mission ran to its end (MISSION_CURRENT.mission_state COMPLETE) until restarted.
+    mission_complete: bool,
+}
+
+fn ack(cmd: u16, result: u8, to: Peer) -> Out {
+    Reply {
+        to: Some(to),
+        msg: MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+            command: MavCmd::from_u16(cmd).unwrap_or(MavCmd::MAV_CMD_NAV_WAYPOINT),
+            result: MavResult::from_u8(result).unwrap_or(MavResult::MAV_RESULT_FAILED),
+            progress: 0,
+            result_param2: 0,
+            target_system: to.0,
+            target_component: to.1,
+        }),
+    }
+}
+
+fn text(sev: MavSeverity, t: &str) -> Vec<Out> {
+    status_texts(sev, t).into_iter().map(|msg| Reply { to: None, msg }).collect()
+}
+
+const RESULT_ACCEPTED: u8 = 0;
+const RESULT_DENIED: u8 = 2;
+const RESULT_UNSUPPORTED: u8 = 3;
+
+impl Autopilot {
+    pub fn new(sysid: u8, params: ParamStore, sim: bool) -> Self {
+        let mut s = Self {
+            sysid,
+            compid: 1,
+            params,
+            mission: MissionServer::new(MissionConfig::default()),
+            streams: Streams::new(),
+            last_gcs_us: None,
+            gcs_lost: false,
+            intended_mode: FlightMode::Stabilize,
+            fence_active: false,
+            sim,
+            params_dirty: false,
+            mission_dirty: false,
+            link_errors: 0,
+            last_fix: None,
+            last_mode: None,
+            raw_out: Vec::new(),
+            last_reached: None,
+            mission_complete: false,
+        };
+        s.apply_stream_params();
+        s
+    }
+
+    fn apply_stream_params(&mut self) {
+        let v = self.params.values;
+        let g = &mut self.streams.group_hz;
+        g.insert(Group::Position, v.sr_position_hz);
+        g.insert(Group::Attitude, v.sr_attitude_hz);
+        g.insert(Group::ExtStatus, v.sr_ext_stat_hz);
+        g.insert(Group::Extra2, v.sr_extra2_hz);
+        g.insert(Group::RcChan, v.sr_rc_chan_hz);
+        g.insert(Group::Sim, if self.sim { v.sr_sim_state_hz } else { 0.0 });
+    }
+
+    pub fn gcs_loss_action(v: &ParamValues) -> GcsLossAction {
+        match v.fs_gcs_action as u8 {
+            0 => GcsLossAction::Continue,
+            2 => GcsLossAction::Rtl,
+            3 => GcsLossAction::Land,
+            _ => GcsLossAction::Hold,
+        }
+    }
+
+    fn for_us(&self, ts: u8, tc: u8) -> bool {
+        (ts == self.sysid || ts == 0) && (tc == self.compid || tc == 0)
+    }
+
+    /// One received frame.
+    pub fn handle<V: Vehicle>(&mut self, now: Clock, f: &RawFrame, v: &mut V) -> Vec<Out> {
+        let from: Peer = (f.sysid, f.compid);
+        let mut out = Vec::new();
+        match f.msgid {
+            decode::ID_MISSION_COUNT
+            | decode::ID_MISSION_ITEM
+            | decode::ID_MISSION_ITEM_INT
+            | decode::ID_MISSION_REQUEST
+            | decode::ID_MISSION_REQUEST_INT
+            | decode::ID_MISSION_REQUEST_LIST
+            | decode::ID_MISSION_CLEAR_ALL
+            | decode::ID_MISSION_ACK => {
+                let (ts, tc) = mission_target(f);
+                if !self.for_us(ts, tc) {
+                    return out;
+                }
+                let before = self.mission.mission_id;
+                let vv = std::cell::RefCell::new(&mut *v);
+                let mut accept = |items: &[decode::ItemWire]| vv.borrow_mut().load_mission(items);
+                let mut clear = || vv.borrow_mut().load_mission(&[]);
+                out.extend(self.mission.handle(now.wall_us, from, f, &mut accept, &mut clear));
+                if self.mission.mission_id != before {
+                    self.mission_dirty = true;
+                    self.mission_complete = false;
+                }
+            }
+            decode::ID_MISSION_SET_CURRENT => {
+                let (seq, ts, tc) = decode::mission_set_current(f);
+                if self.for_us(ts, tc) {
+                    // The spec's answer is MISSION_CURRENT (the new item, or the unchanged one).
+                    if let Err(e) = v.command(CoreCommand::SetMissionCurrent(seq)) {
+                        out.extend(text(MavSeverity::MAV_SEVERITY_WARNING, &format!("MISSION_SET_CURRENT {seq}: {}", e.reason)));
+                    }
+                    out.extend(self.build(now, id::MISSION_CURRENT, v).map(|msg| Reply { to: None, msg }));
+                }
+            }
+            decode::ID_PARAM_REQUEST_LIST | decode::ID_PARAM_REQUEST_READ | decode::ID_PARAM_SET => {
+                let o = self.params.handle(f, (self.sysid, self.compid));
+                out.extend(o.send.into_iter().map(|msg| Reply { to: None, msg }));
+                if o.changed.is_some() {
+                    self.params_dirty = true;
+                    self.apply_stream_params();
+                    let _ = v.command(CoreCommand::SetGcsLossAction(Self::gcs_loss_action(&self.params.values)));
+                }
+            }
+            decode::ID_COMMAND_LONG | decode::ID_COMMAND_INT => {
+                let c = decode::command(f);
+                if self.for_us(c.target_system, c.target_component) {
+                    out.extend(self.command(now, from, &c, v));
+                }
+            }
+            _ => {
+                let Some(msg) = f.decode() else { return out };
+                out.extend(self.handle_typed(now, from, msg, v));
+            }
+        }
+        out
+    }
+
+    fn handle_typed<V: Vehicle>(&mut self, now: Clock, from: Peer, msg: MavMessage, v: &mut V) -> Vec<Out> {
+        let mut out = Vec::new();
+        match msg {
+            MavMessage::HEARTBEAT(h) => {
+                if h.mavtype == MavType::MAV_TYPE_GCS || from.0 == self.params.values.sysid_mygcs as u8 {
+                    self.last_gcs_us = Some(now.wall_us);
+                    if self.gcs_lost {
+                        self.gcs_lost = false;
+                        let _ = v.command(CoreCommand::GcsLink { connected: true });
+                        out.extend(text(MavSeverity::MAV_SEVERITY_INFO, "GCS link regained"));
+                    }
+                }
+            }
+            MavMessage::SET_MODE(m) if m.target_system == self.sysid => {
+                let base = m.base_mode.bits() as f32;
+                out.extend(self.set_mode(modes::from_do_set_mode(base, m.custom_mode as f32, 0.0), v).err().map(|t| text(MavSeverity::MAV_SEVERITY_WARNING, &t)).unwrap_or_default());
+            }
+            MavMessage::TIMESYNC(t) if t.tc1 == 0 => {
+                let now_ns = now.wall_us as i64 * 1000;
+                out.push(Reply { to: Some(from), msg: MavMessage::TIMESYNC(TIMESYNC_DATA { tc1: now_ns, ts1: t.ts1, target_system: from.0, target_component: from.1 }) });
+            }
+            MavMessage::REQUEST_DATA_STREAM(r) if self.for_us(r.target_system, r.target_component) => {
+                self.streams.request_stream(r.req_stream_id as u8, r.req_message_rate, r.start_stop != 0);
+            }
+            MavMessage::MANUAL_CONTROL(m) if m.target == self.sysid => {
+                let s = |x: i16| (x as f32 / 1000.0).clamp(-1.0, 1.0);
+                let sticks = Sticks { roll: s(m.y), pitch: -s(m.x), throttle: (m.z as f32 / 1000.0).clamp(0.0, 1.0), yaw: s(m.r) };
+                let _ = v.command(CoreCommand::Sticks(sticks));
+            }
+            MavMessage::RC_CHANNELS_OVERRIDE(r) if self.for_us(r.target_system, r.target_component) => {
+                // 0 and 65535 = "no override" for the channel: keep centre.
+                let ch = |x: u16| if x == 0 || x == u16::MAX { 1500.0 } else { x as f32 };
+                let s = |x: u16| ((ch(x) - 1500.0) / 500.0).clamp(-1.0, 1.0);
+                let thr = if r.chan3_raw == 0 || r.chan3_raw == u16::MAX { 0.0 } else { ((r.chan3_raw as f32 - 1000.0) / 1000.0).clamp(0.0, 1.0) };
+                let sticks = Sticks { roll: s(r.chan1_raw), pitch: s(r.chan2_raw), throttle: thr, yaw: s(r.chan4_raw) };
+                let _ = v.command(CoreCommand::Sticks(sticks));
+            }
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(p) if self.for_us(p.target_system, p.target_component) => {
+                let pos = [p.x as f64, p.y as f64, p.z as f64];
+                out.extend(self.reposition(pos, p.yaw as f64, v).err().map(|t| text(MavSeverity::MAV_SEVERITY_WARNING, &t)).unwrap_or_default());
+            }
+            MavMessage::SET_POSITION_TARGET_GLOBAL_INT(p) if self.for_us(p.target_system, p.target_component) => {
+                let home = v.status().home;
+                let alt = match p.coordinate_frame as u8 {
+                    0 | 5 => p.alt as f64, // GLOBAL: MSL
+                    _ => home.alt_msl_m + p.alt as f64,
+                };
+                match v.to_ned(p.lat_int as f64 / 1e7, p.lon_int as f64 / 1e7, alt) {
+                    Some(ned) => out.extend(self.reposition(ned, p.yaw as f64, v).err().map(|t| text(MavSeverity::MAV_SEVERITY_WARNING, &t)).unwrap_or_default()),
+                    None => out.extend(text(MavSeverity::MAV_SEVERITY_WARNING, "SET_POSITION_TARGET_GLOBAL_INT: position invalid")),
+                }
+            }
+            _ => {}
+        }
+        out
+    }
+
+    fn reposition<V: Vehicle>(&mut self, pos: [f64; 3], yaw: f64, v: &mut V) -> Result<(), String> {
+        if !pos.iter().all(|x| x.is_finite()) {
+            return Err("reposition: position is not finite".into());
+        }
+        if v.status().mode != FlightMode::Guided {
+            return Err("reposition: only in GUIDED".into());
+        }
+        let yaw = if yaw.is_finite() { yaw } else { v.status().nav.euler_rad[2] };
+        v.command(CoreCommand::Reposition { pos_ned_m: pos, yaw_rad: yaw }).map_err(|e| format!("reposition: {}", e.reason))
+    }
+
+    fn set_mode<V: Vehicle>(&mut self, req: Result<ModeRequest, String>, v: &mut V) -> Result<(), String> {
+        match req? {
+            ModeRequest::Mode(m) => {
+                self.intended_mode = m;
+                v.command(CoreCommand::SetMode(m)).map_err(|e| format!("mode {}: {}", m.name(), e.reason))
+            }
+            ModeRequest::Takeoff => {
+                self.intended_mode = FlightMode::Guided;
+                v.command(CoreCommand::SetMode(FlightMode::Guided)).map_err(|e| format!("takeoff: {}", e.reason))?;
+                v.command(CoreCommand::Takeoff { alt_m: DEFAULT_TAKEOFF_ALT_M }).map_err(|e| format!("takeoff: {}", e.reason))
+            }
+        }
+    }
+
+    /// COMMAND_LONG / COMMAND_INT → COMMAND_ACK to the sender (+ STATUSTEXT with the reason).
+    fn command<V: Vehicle>(&mut self, now: Clock, from: Peer, c: &CommandWire, v: &mut V) -> Vec<Out> {
+        let p = c.params;
+        let mut out = Vec::new();
+        let core = |r: Result<(), akro_core::CommandError>| -> Result<(), (u8, String)> { r.map_err(|e| (e.kind.mav_result(), e.reason)) };
+        let res: Result<(), (u8, String)> = match c.command {
+            // COMPONENT_ARM_DISARM
+            400 => {
+                if p[0] == 1.0 {
+                    core(v.command(CoreCommand::Arm))
+                } else if p[0] == 0.0 {
+                    if p[1] == 21196.0 {
+                        core(v.command(CoreCommand::ForceDisarm))
+                    } else {
+                        core(v.command(CoreCommand::Disarm))
+                    }
+                } else {
+                    Err((RESULT_DENIED, format!("arm: p1 {} is neither 0 nor 1", p[0])))
+                }
+            }
+            // NAV_TAKEOFF: p7 altitude above home (COMMAND_LONG, ArduCopter convention); COMMAND_INT
+            // in a GLOBAL frame: above MSL.
+            22 => {
+                let home = v.status().home.alt_msl_m;
+                let alt = if !p[6].is_finite() || p[6] == 0.0 {
+                    DEFAULT_TAKEOFF_ALT_M
+                } else if c.is_int && matches!(c.frame, 0 | 5) {
+                    p[6] as f64 - home
+                } else {
+                    p[6] as f64
+                };
+                if alt <= 0.0 {
+                    Err((RESULT_DENIED, format!("takeoff: altitude {alt:.1} m is not above home")))
+                } else {
+                    let cur = v.status().mode;
+                    if cur != FlightMode::Guided {
+                        let _ = v.command(CoreCommand::SetMode(FlightMode::Guided));
+                    }
+                    core(v.command(CoreCommand::Takeoff { alt_m: alt }))
+                }
+            }
+            21 => core(v.command(CoreCommand::Land)),
+            20 => core(v.command(CoreCommand::Rtl)),
+            // DO_SET_MODE (both encodings)
+            176 => self.set_mode(modes::from_do_set_mode(p[0], p[1], p[2]), v).map_err(|t| (RESULT_DENIED, t)),
+            // DO_SET_STANDARD_MODE
+            262 => self.set_mode(modes::from_standard_mode(p[0]), v).map_err(|t| (RESULT_DENIED, t)),
+            // MISSION_START
+            300 => {
+                let first = if p[0].is_finite() && p[0] >= 0.0 { p[0] as u16 } else { 0 };
+                let r = core(v.command(CoreCommand::MissionStart { first_item: first }));
+                if r.is_ok() {
+                    self.mission_complete = false;
+                    self.last_reached = None;
+                }
+                r
+            }
+            // DO_SET_MISSION_CURRENT
+            224 => {
+                if p[0].is_finite() && p[0] >= 0.0 && p[0].fract() == 0.0 {
+                    core(v.command(CoreCommand::SetMissionCurrent(p[0] as u16)))
+                } else {
+                    Err((RESULT_DENIED, format!("set mission current: {} is not an item", p[0])))
+                }
+            }
+            // DO_CHANGE_SPEED
+            178 => {
+                if p[1].is_finite() && p[1] > 0.0 {
+                    core(v.command(CoreCommand::ChangeSpeed { speed_m_s: p[1] as f64 }))
+                } else {
+                    Err((RESULT_DENIED, format!("change speed: {} m/s", p[1])))
+                }
+            }
+            // DO_REPOSITION: p4 yaw deg, lat/lon/alt (COMMAND_INT ints ×1e7).
+            192 => {
+                let (lat, lon) = if c.is_int { (c.xy_int[0] as f64 / 1e7, c.xy_int[1] as f64 / 1e7) } else { (p[4] as f64, p[5] as f64) };
+                let home = v.status().home;
+                let alt = if c.is_int && !matches!(c.frame, 0 | 5) { home.alt_msl_m + p[6] as f64 } else { p[6] as f64 };
+                // MAV_DO_REPOSITION_FLAGS_CHANGE_MODE: switch to GUIDED first.
+                if (p[1] as u32) & 1 == 1 && v.status().mode != FlightMode::Guided {
+                    let _ = v.command(CoreCommand::SetMode(FlightMode::Guided));
+                }
+                match v.to_ned(lat, lon, alt) {
+                    Some(ned) => self.reposition(ned, (p[3] as f64).to_radians(), v).map_err(|t| (RESULT_DENIED, t)),
+                    None => Err((RESULT_DENIED, "reposition: position invalid".into())),
+                }
+            }
+            // SET_MESSAGE_INTERVAL
+            511 => {
+                if p[0].is_finite() && self.streams.set_interval(p[0] as u32, p[1]) {
+                    Ok(())
+                } else {
+                    Err((RESULT_DENIED, format!("message {} cannot be streamed", p[0])))
+                }
+            }
+            // REQUEST_MESSAGE
+            512 => {
+                let msgs = self.one_shot(now, p[0] as u32, p[1], v);
+                if msgs.is_empty() {
+                    Err((RESULT_UNSUPPORTED, format!("message {} cannot be requested", p[0])))
+                } else {
+                    out.push(ack(c.command, RESULT_ACCEPTED, from));
+                    out.extend(msgs.into_iter().map(|m| Reply { to: Some(from), msg: m }));
+                    return out;
+                }
+            }
+            // REQUEST_AUTOPILOT_CAPABILITIES
+            520 => {
+                out.push(ack(c.command, RESULT_ACCEPTED, from));
+                out.push(Reply { to: Some(from), msg: tm::autopilot_version(self.sysid) });
+                return out;
+            }
+            // GET_HOME_POSITION
+            410 => {
+                out.push(ack(c.command, RESULT_ACCEPTED, from));
+                out.push(Reply { to: Some(from), msg: tm::home_position(&v.status()) });
+                return out;
+            }
+            _ => Err((RESULT_UNSUPPORTED, String::new())),
+        };
+        if MavCmd::from_u16(c.command).is_none() {
+            // COMMAND_ACK wire layout: command u16, result u8, progress u8, result_param2 i32,
+            // target_system u8, target_component u8.
+            let mut p = Vec::with_capacity(10);
+            p.extend_from_slice(&c.command.to_le_bytes());
+            p.push(RESULT_UNSUPPORTED);
+            p.push(0);
+            p.extend_from_slice(&0i32.to_le_bytes());
+            p.push(from.0);
+            p.push(from.1);
+            self.raw_out.push((Some(from), 77, p));
+            return out;
+        }
+        match res {
+            Ok(()) => out.push(ack(c.command, RESULT_ACCEPTED, from)),
+            Err((code, reason)) => {
+                out.push(ack(c.command, code, from));
+                if !reason.is_empty() {
+                    out.extend(text(MavSeverity::MAV_SEVERITY_WARNING, &reason));
+                }
+            }
+        }
+        out
+    }
+
+    /// REQUEST_MESSAGE answers.
+    fn one_shot<V: Vehicle>(&mut self, now: Clock, msgid: u32, p2: f32, v: &mut V) -> Vec<MavMessage> {
+        match msgid {
+            148 => vec![tm::autopilot_version(self.sysid)],
+            435 => {
+                // AVAILABLE_MODES: p2 = 0 all modes, else that index.
+                if p2 == 0.0 || !p2.is_finite() {
+                    (1..=FlightMode::ALL.len() as u8).filter_map(tm::available_mode).collect()
+                } else {
+                    tm::available_mode(p2 as u8).into_iter().collect()
+                }
+            }
+            _ => self.build(now, msgid, v).into_iter().collect(),
+        }
+    }
+
+    fn build<V: Vehicle>(&self, now: Clock, msgid: u32, v: &V) -> Option<MavMessage> {
+        let st = v.status();
+        Some(match msgid {
+            id::HEARTBEAT => tm::heartbeat(&st),
+            id::SYS_STATUS => tm::sys_status(&st, 0, self.link_errors),
+            id::SYSTEM_TIME => tm::system_time(&st, now.unix_us),
+            id::GPS_RAW_INT => {
+                let s = v.last_sensors();
+                tm::gps_raw_int(s.as_ref(), self.last_fix.as_ref())
+            }
+            id::ATTITUDE => tm::attitude(&st),
+            id::ATTITUDE_QUATERNION => tm::attitude_quaternion(&st),
+            id::LOCAL_POSITION_NED => tm::local_position_ned(&st),
+            id::GLOBAL_POSITION_INT => tm::global_position_int(&st),
+            id::SERVO_OUTPUT_RAW => tm::servo_output_raw(&st),
+            id::MISSION_CURRENT => {
+                let n = self.mission.items().len() as u16;
+                // After the end: seq = the last item, state COMPLETE (MAVSDK's "finished").
+                let mut st = st;
+                if self.mission_complete && n > 0 {
+                    st.mission_current = Some(n - 1);
+                }
+                tm::mission_current(&st, n, self.mission.mission_id, self.mission_complete)
+            }
+            id::NAV_CONTROLLER_OUTPUT => tm::nav_controller_output(&st),
+            id::VFR_HUD => tm::vfr_hud(&st),
+            id::SIM_STATE => tm::sim_state(&v.truth()?),
+            id::HIGHRES_IMU => tm::highres_imu(&v.last_sensors()?),
+            id::EXTENDED_SYS_STATE => tm::extended_sys_state(&st),
+            id::HOME_POSITION => tm::home_position(&st),
+            id::CURRENT_MODE => tm::current_mode(&st, self.intended_mode),
+            _ => return None,
+        })
+    }
+}
+
+impl Autopilot {
+    /// Raw frames to send (see `raw_out`).
+    pub fn take_raw(&mut self) -> Vec<(Option<Peer>, u32, Vec<u8>)> {
+        std::mem::take(&mut self.raw_out)
+    }
+
+    /// After each core step: core events, due telemetry, link supervision, fence, protocol timeouts.
+    pub fn tick<V: Vehicle>(&mut self, now: Clock, v: &mut V) -> Vec<Out> {
+        let mut out = Vec::new();
+        if let Some(g) = v.last_sensors().and_then(|s| s.gps) {
+            self.last_fix = Some(g);
+        }
+        for e in v.take_events() {
+            match e {
+                CoreEvent::ItemReached(seq) => {
+                    self.last_reached = Some(seq);
+                    out.push(Reply { to: None, msg: MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA { seq }) })
+                }
+                CoreEvent::MissionCurrent(_) => out.extend(self.build(now, id::MISSION_CURRENT, v).map(|msg| Reply { to: None, msg })),
+                CoreEvent::ModeChanged(m) => {
+                    out.extend(text(MavSeverity::MAV_SEVERITY_INFO, &format!("mode {}", m.name())));
+                }
+                CoreEvent::LandedChanged(_) => out.extend(self.build(now, id::EXTENDED_SYS_STATE, v).map(|msg| Reply { to: None, msg })),
+                CoreEvent::Armed => {
+                    self.fence_active = false;
+                    self.last_reached = None;
+                    self.mission_complete = false;
+                    out.extend(text(MavSeverity::MAV_SEVERITY_INFO, "armed"));
+                }
+                CoreEvent::Disarmed => out.extend(text(MavSeverity::MAV_SEVERITY_INFO, "disarmed")),
+                CoreEvent::StatusText { severity, text: t } => {
+                    out.extend(text(MavSeverity::from_u8(severity).unwrap_or(MavSeverity::MAV_SEVERITY_INFO), &t))
+                }
+                CoreEvent::MissionFinished => {
+                    // A finished mission has reached its last item: say so if the core did not.
+                    let n = self.mission.items().len() as u16;
+                    if n > 0 && self.last_reached != Some(n - 1) {
+                        self.last_reached = Some(n - 1);
+                        out.push(Reply { to: None, msg: MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA { seq: n - 1 }) });
+                    }
+                    self.mission_complete = true;
+                    out.extend(self.build(now, id::MISSION_CURRENT, v).map(|msg| Reply { to: None, msg }));
+                    out.extend(text(MavSeverity::MAV_SEVERITY_INFO, "mission finished"))
+                }
+                CoreEvent::FailsafeTriggered(k) => out.extend(text(MavSeverity::MAV_SEVERITY_CRITICAL, &format!("failsafe: {k:?}"))),
+                CoreEvent::FailsafeCleared(k) => out.extend(text(MavSeverity::MAV_SEVERITY_INFO, &format!("failsafe cleared: {k:?}"))),
+                CoreEvent::ManeuverStarted { .. } | CoreEvent::ManeuverFinished { .. } => {}
+            }
+        }
+        let st = v.status();
+        // A mode change is announced at once (HEARTBEAT + CURRENT_MODE), not at the next 1 Hz slot.
+        if self.last_mode != Some(st.mode) {
+            self.last_mode = Some(st.mode);
+            out.push(Reply { to: None, msg: tm::heartbeat(&st) });
+            out.push(Reply { to: None, msg: tm::current_mode(&st, self.intended_mode) });
+        }
+        for m in self.streams.due(now.boot_us) {
+            if let Some(msg) = self.build(now, m, v) {
+                out.push(Reply { to: None, msg });
+            }
+        }
+        // GCS link supervision (only once a GCS was heard: no failsafe for a silent script).
+        if let Some(last) = self.last_gcs_us {
+            let timeout = (self.params.values.fs_gcs_timeout_s as f64 * 1e6) as u64;
+            // The failsafe is for a vehicle in the air; on the ground a silent GCS changes nothing.
+            let airborne = st.armed && st.landed != LandedState::OnGround;
+            if !self.gcs_lost && airborne && now.wall_us.saturating_sub(last) > timeout {
+                self.gcs_lost = true;
+                let _ = v.command(CoreCommand::GcsLink { connected: false });
+                out.extend(text(MavSeverity::MAV_SEVERITY_CRITICAL, "GCS link lost"));
+            }
+        }
+        // Geofence altitude floor: armed once above it, breached below it in AUTO/GUIDED.
+        let floor = self.params.values.fence_alt_min_m as f64;
+        let alt = -st.nav.pos_ned_m[2];
+        if floor > 0.0 && st.armed && st.landed == LandedState::InAir {
+            if alt > floor + 1.0 {
+                self.fence_active = true;
+            }
+            let landing_item = st
+                .mission_current
+                .and_then(|c| self.mission.items().get(c as usize))
+                .is_some_and(|it| it.command == 21 || it.command == 20);
+            if self.fence_active && alt < floor && matches!(st.mode, FlightMode::Auto | FlightMode::Guided) && !landing_item {
+                self.fence_active = false;
+                out.extend(text(MavSeverity::MAV_SEVERITY_CRITICAL, &format!("fence: altitude {alt:.1} m below floor {floor:.1} m, RTL")));
+                let _ = v.command(CoreCommand::Rtl);
+            }
+        }
+        out.extend(self.mission.poll(now.wall_us));
+        out
+    }
+}
+
+fn mission_target(f: &RawFrame) -> (u8, u8) {
+    match f.msgid {
+        decode::ID_MISSION_COUNT => {
+            let (_, _, ts, tc) = decode::mission_count(f);
+            (ts, tc)
+        }
+        decode::ID_MISSION_ITEM | decode::ID_MISSION_ITEM_INT => decode::mission_item(f).map(|i| (i.target_system, i.target_component)).unwrap_or((0, 0)),
+        decode::ID_MISSION_REQUEST | decode::ID_MISSION_REQUEST_INT => {
+            let (_, _, ts, tc) = decode::mission_request(f);
+            (ts, tc)
+        }
+        decode::ID_MISSION_ACK => {
+            let (_, _, ts, tc) = decode::mission_ack(f);
+            (ts, tc)
+        }
+        _ => {
+            let (_, ts, tc) = decode::mission_list(f);
+            (ts, tc)
+        }
+    }
+}

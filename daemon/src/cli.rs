@@ -1,0 +1,103 @@
+//! Command line (NOTES §3).
+
+use crate::endpoint::Endpoint;
+use clap::Parser;
+use std::path::PathBuf;
+
+#[derive(Debug, Clone, Parser)]
+#[command(name = "akrod", version, about = "akro autopilot daemon: flies an aerobatic helicopter; MAVLink to ground stations")]
+pub struct Cli {
+    /// Embedded simulated plant: starts on the ground at home, disarmed.
+    #[arg(long)]
+    pub sim: bool,
+    /// External plant (flight board or sim-plant process): serial:PATH:BAUD | udp:ADDR:PORT | tcp:HOST:PORT.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub board: Option<String>,
+    /// Ground-station link, repeatable: udpout:HOST:PORT, udpin:ADDR:PORT, tcpin:ADDR:PORT, tcpout:HOST:PORT, serial:PATH:BAUD.
+    #[arg(long, value_name = "ENDPOINT", default_value = "udpout:127.0.0.1:14550")]
+    pub gcs: Vec<String>,
+    /// Simulated time runs this many times faster than wall time; 0 = as fast as possible.
+    #[arg(long, default_value_t = 1.0)]
+    pub speedup: f64,
+    /// Where changed parameters, the mission and the telemetry logs persist.
+    #[arg(long, default_value = "./state")]
+    pub state_dir: PathBuf,
+    /// Home LAT,LON,ALT (deg, deg, m above MSL).
+    #[arg(long, default_value = "47.397742,8.545594,488", allow_hyphen_values = true)]
+    pub home: String,
+    /// Noise seed of the simulated plant.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// MAVLink system id.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=255))]
+    pub sysid: u8,
+    /// Controller file (default: the shipped params/controllers_50hz.toml, embedded).
+    #[arg(long, value_name = "FILE")]
+    pub controllers: Option<PathBuf>,
+    /// Print the parameter table as Markdown (docs/params.md) and exit.
+    #[arg(long)]
+    pub params_md: bool,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Home {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    pub alt_msl_m: f64,
+}
+
+pub fn parse_home(s: &str) -> Result<Home, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!("--home `{s}`: expected LAT,LON,ALT"));
+    }
+    let n: Vec<f64> = parts.iter().map(|p| p.parse::<f64>()).collect::<Result<_, _>>().map_err(|_| format!("--home `{s}`: not numbers"))?;
+    if !n.iter().all(|x| x.is_finite()) || n[0].abs() > 90.0 || n[1].abs() > 180.0 || n[2].abs() > 10_000.0 {
+        return Err(format!("--home `{s}`: out of range (|lat| ≤ 90, |lon| ≤ 180, |alt| ≤ 10000)"));
+    }
+    Ok(Home { lat_deg: n[0], lon_deg: n[1], alt_msl_m: n[2] })
+}
+
+/// Checked options.
+#[derive(Debug)]
+pub struct Options {
+    pub cli: Cli,
+    pub home: Home,
+    pub gcs: Vec<Endpoint>,
+}
+
+pub fn check(cli: Cli) -> Result<Options, String> {
+    if cli.board.is_some() {
+        return Err("--board: external plants are not yet supported (a later issue); use --sim".into());
+    }
+    if !cli.sim {
+        return Err("choose a plant: --sim (embedded simulation)".into());
+    }
+    if !cli.speedup.is_finite() || cli.speedup < 0.0 {
+        return Err(format!("--speedup {}: must be ≥ 0", cli.speedup));
+    }
+    let home = parse_home(&cli.home)?;
+    let gcs = cli.gcs.iter().map(|g| Endpoint::parse(g).map_err(|e| e.to_string())).collect::<Result<Vec<_>, _>>()?;
+    Ok(Options { cli, home, gcs })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn home_and_options() {
+        assert_eq!(parse_home("47.397742,8.545594,488").unwrap(), Home { lat_deg: 47.397742, lon_deg: 8.545594, alt_msl_m: 488.0 });
+        assert!(parse_home("-33.9,151.2,10").is_ok());
+        for bad in ["1,2", "a,b,c", "91,0,0", "0,181,0", "nan,0,0"] {
+            assert!(parse_home(bad).is_err(), "{bad}");
+        }
+        let c = Cli::try_parse_from(["akrod", "--sim", "--gcs", "udpin:127.0.0.1:1", "--gcs", "tcpin:127.0.0.1:2"]).unwrap();
+        assert_eq!(check(c).unwrap().gcs.len(), 2);
+        let c = Cli::try_parse_from(["akrod", "--sim"]).unwrap();
+        assert_eq!(check(c).unwrap().gcs, vec![Endpoint::UdpOut("127.0.0.1:14550".into())]);
+        let c = Cli::try_parse_from(["akrod", "--board", "serial:/dev/ttyS0:57600"]).unwrap();
+        assert!(check(c).unwrap_err().contains("not yet supported"));
+        assert!(Cli::try_parse_from(["akrod", "--sim", "--sysid", "0"]).is_err());
+    }
+}

@@ -1,0 +1,251 @@
+//! The tokio shell: one task owns the vehicle (core + plant) and the services; link tasks exchange
+//! frames with it over channels. The sim clock drives the core: `speedup` × wall time, or as fast
+//! as possible (0).
+
+use crate::autopilot::{Autopilot, Clock, Out};
+use crate::cli::Options;
+use crate::link::{self, Inbound, LinkHandle, LinkId};
+use crate::persist::write_atomic;
+use crate::services::params::ParamStore;
+use crate::sim::SimVehicle;
+use crate::tlog::Tlog;
+use crate::vehicle::Vehicle;
+use crate::wire::Encoder;
+use akro_core::{CoreCommand, CoreConfig, HomeConfig};
+use mavlink::Message;
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use tokio::sync::mpsc;
+
+pub const PARAMS_FILE: &str = "params.toml";
+pub const MISSION_FILE: &str = "mission.waypoints";
+
+fn unix_us() -> u64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_micros() as u64).unwrap_or(0)
+}
+
+/// Everything built before the loop starts; errors refuse the start (exit code 2).
+pub struct Prepared {
+    pub vehicle: SimVehicle,
+    pub autopilot: Autopilot,
+    pub state_dir: PathBuf,
+}
+
+pub fn prepare(opts: &Options) -> Result<Prepared, String> {
+    let cli = &opts.cli;
+    let state_dir = cli.state_dir.clone();
+    std::fs::create_dir_all(&state_dir).map_err(|e| format!("--state-dir {}: {e}", state_dir.display()))?;
+    // Parameters: defaults, then the persisted changes (a bad file refuses the start).
+    let mut store = ParamStore::new();
+    let pfile = state_dir.join(PARAMS_FILE);
+    if let Ok(text) = std::fs::read_to_string(&pfile) {
+        store.load_toml(&pfile.display().to_string(), &text).map_err(|e| e.to_string())?;
+    }
+    let v = store.values;
+    // Controllers: the shipped file or --controllers (named file, key and reason on error).
+    let (cname, ctext) = match &cli.controllers {
+        Some(p) => (p.display().to_string(), std::fs::read_to_string(p).map_err(|e| format!("--controllers {}: {e}", p.display()))?),
+        None => ("params/controllers_50hz.toml (embedded)".to_string(), akro_core::ControllerSet::SHIPPED_50HZ.to_string()),
+    };
+    let controllers = akro_core::ControllerSet::from_toml_str(&ctext).map_err(|e| format!("controller file {cname}: {e}"))?;
+    let mut params = akro_params::HeliParams::akroheli();
+    params.sensors.gps_h_noise_m = v.sim_gps_noise_m as f64;
+    params.sensors.gps_h_bias_m = v.sim_gps_bias_m as f64;
+    params.sensors.gyro_noise_rad_s = v.sim_gyro_noise as f64;
+    params.sensors.accel_noise_m_s2 = v.sim_acc_noise as f64;
+    params.sensors.baro_noise_m = v.sim_baro_noise_m as f64;
+    let mut cfg = CoreConfig::default();
+    cfg.home = HomeConfig { lat_deg: opts.home.lat_deg, lon_deg: opts.home.lon_deg, alt_msl_m: opts.home.alt_msl_m };
+    cfg.failsafe.gcs_loss_action = Autopilot::gcs_loss_action(&v);
+    cfg.failsafe.ekf_fail_delay_s = v.fs_ekf_delay_s as f64;
+    cfg.failsafe.ekf_fail_descent_m_s = v.fs_ekf_descent_m_s as f64;
+    cfg.limits.stick_max_tilt_rad = (v.lim_tilt_deg as f64).to_radians();
+    cfg.limits.stick_max_rate_rad_s = (v.lim_rate_dps as f64).to_radians();
+    cfg.limits.stick_max_climb_m_s = v.lim_climb_m_s as f64;
+    cfg.limits.max_alt_m = v.lim_alt_max_m as f64;
+    cfg.limits.vertical_speed_m_s = v.lim_vz_m_s as f64;
+    cfg.limits.cruise_speed_m_s = v.wpnav_speed_m_s as f64;
+    cfg.limits.max_speed_m_s = v.lim_speed_max_m_s as f64;
+    let mut vehicle = SimVehicle::new(cfg, &params, controllers, cli.seed).map_err(|e| e.to_string())?;
+    let mut autopilot = Autopilot::new(cli.sysid, store, true);
+    // The persisted mission (refused now, e.g. compiled against a changed envelope: warn, drop).
+    let mfile = state_dir.join(MISSION_FILE);
+    if let Ok(text) = std::fs::read_to_string(&mfile) {
+        match crate::mission_file::from_wpl(&text) {
+            Ok(items) => match vehicle.load_mission(&items) {
+                Ok(()) => autopilot.mission.set_items(items),
+                Err(r) => tracing::warn!("{}: stored mission not loaded: {}", mfile.display(), r.text),
+            },
+            Err(e) => tracing::warn!("{}: {e}", mfile.display()),
+        }
+    }
+    Ok(Prepared { vehicle, autopilot, state_dir })
+}
+
+struct Shell {
+    links: Vec<LinkHandle>,
+    /// (sysid, compid) → link it was last heard on.
+    routes: HashMap<(u8, u8), LinkId>,
+    enc: Encoder,
+    tlog: Option<Tlog>,
+}
+
+impl Shell {
+    fn send(&mut self, outs: Vec<Out>) {
+        for o in outs {
+            if let mavlink::dialects::common::MavMessage::STATUSTEXT(t) = &o.msg {
+                tracing::info!(severity = t.severity as u8, "{}", crate::wire::from_char_array(&t.text));
+            }
+            let bytes = Arc::new(self.enc.encode(&o.msg));
+            if let Some(t) = &mut self.tlog {
+                let _ = t.write(unix_us(), &bytes);
+            }
+            match o.to.and_then(|p| self.routes.get(&p)) {
+                Some(&l) => {
+                    self.links[l].send(bytes);
+                }
+                None => {
+                    for l in &self.links {
+                        l.send(bytes.clone());
+                    }
+                }
+            }
+        }
+    }
+
+    fn send_raw(&mut self, raw: Vec<(Option<(u8, u8)>, u32, Vec<u8>)>) {
+        for (to, id, payload) in raw {
+            let bytes = Arc::new(self.enc.encode_raw(id, &payload));
+            if let Some(t) = &mut self.tlog {
+                let _ = t.write(unix_us(), &bytes);
+            }
+            match to.and_then(|p| self.routes.get(&p)) {
+                Some(&l) => {
+                    self.links[l].send(bytes);
+                }
+                None => {
+                    for l in &self.links {
+                        l.send(bytes.clone());
+                    }
+                }
+            }
+        }
+    }
+
+    /// MAVLink routing: learn where systems are; forward what is not (only) for us.
+    fn route(&mut self, inb: &Inbound, our_sysid: u8) -> bool {
+        let f = &inb.frame;
+        self.routes.insert((f.sysid, f.compid), inb.link);
+        if let Some(t) = &mut self.tlog {
+            let _ = t.write(unix_us(), &f.bytes);
+        }
+        let target = f.decode().and_then(|m| m.target_system_id()).unwrap_or(0);
+        if target != our_sysid && self.links.len() > 1 {
+            let bytes = Arc::new(f.bytes.clone());
+            let dest = self.routes.iter().find(|(k, _)| k.0 == target && target != 0).map(|(_, &l)| l);
+            for l in &self.links {
+                if l.id != inb.link && dest.is_none_or(|d| d == l.id) {
+                    l.send(bytes.clone());
+                }
+            }
+        }
+        target == our_sysid || target == 0
+    }
+}
+
+pub async fn run(opts: Options, mut p: Prepared) -> Result<(), String> {
+    let (in_tx, mut in_rx) = mpsc::channel::<Inbound>(8192);
+    let mut links = Vec::new();
+    for (i, ep) in opts.gcs.iter().enumerate() {
+        links.push(link::spawn(i, ep.clone(), in_tx.clone()).await.map_err(|e| format!("--gcs {ep}: {e}"))?);
+    }
+    drop(in_tx);
+    let tlog = Tlog::create(&p.state_dir, unix_us()).map_err(|e| format!("tlog in {}: {e}", p.state_dir.display()))?;
+    eprintln!("akrod: sim ready (sysid {}, speedup {}), tlog {}, links: {}", opts.cli.sysid, opts.cli.speedup, tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
+    let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
+    let ap = &mut p.autopilot;
+    let v = &mut p.vehicle;
+    let _ = v.command(CoreCommand::SetGcsLossAction(Autopilot::gcs_loss_action(&ap.params.values)));
+    let speedup = opts.cli.speedup;
+    let wall0 = Instant::now();
+    let sim0 = v.time_us();
+    let dt_us = 20_000u64;
+    let clock = |v: &SimVehicle| Clock { boot_us: v.time_us(), wall_us: wall0.elapsed().as_micros() as u64, unix_us: unix_us() };
+    let mut flush_at = Instant::now();
+    let mut ctrl_c = Box::pin(tokio::signal::ctrl_c());
+    let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).map_err(|e| e.to_string())?;
+    loop {
+        // 1. Everything that arrived.
+        while let Ok(inb) = in_rx.try_recv() {
+            if sh.route(&inb, ap.sysid) {
+                let outs = ap.handle(clock(v), &inb.frame, v);
+                sh.send(outs);
+                sh.send_raw(ap.take_raw());
+            }
+        }
+        persist(ap, &p.state_dir);
+        // 2. Advance the simulation to where the wall clock says it should be.
+        let steps = if speedup == 0.0 {
+            10
+        } else {
+            let target = sim0 + (wall0.elapsed().as_secs_f64() * speedup * 1e6) as u64;
+            (target.saturating_sub(v.time_us()) / dt_us).min(200)
+        };
+        for _ in 0..steps {
+            if let Err(e) = v.step() {
+                return Err(format!("plant: {e}"));
+            }
+            let outs = ap.tick(clock(v), v);
+            sh.send(outs);
+        }
+        if flush_at.elapsed() > Duration::from_millis(500) {
+            if let Some(t) = &mut sh.tlog {
+                let _ = t.flush();
+            }
+            flush_at = Instant::now();
+        }
+        // 3. Wait for input or the next step.
+        let wait = if speedup == 0.0 {
+            Duration::ZERO
+        } else {
+            let next_sim = v.time_us() + dt_us - sim0;
+            let next_wall = Duration::from_secs_f64(next_sim as f64 / 1e6 / speedup);
+            next_wall.saturating_sub(wall0.elapsed()).max(Duration::from_micros(200))
+        };
+        tokio::select! {
+            r = in_rx.recv() => {
+                let Some(inb) = r else { return Err("all links closed".into()) };
+                if sh.route(&inb, ap.sysid) {
+                    let outs = ap.handle(clock(v), &inb.frame, v);
+                    sh.send(outs);
+                    sh.send_raw(ap.take_raw());
+                }
+            }
+            _ = tokio::time::sleep(wait) => {}
+            _ = &mut ctrl_c => break,
+            _ = sigterm.recv() => break,
+        }
+    }
+    persist(ap, &p.state_dir);
+    if let Some(t) = &mut sh.tlog {
+        let _ = t.flush();
+    }
+    Ok(())
+}
+
+fn persist(ap: &mut Autopilot, dir: &std::path::Path) {
+    if ap.params_dirty {
+        ap.params_dirty = false;
+        if let Err(e) = write_atomic(&dir.join(PARAMS_FILE), ap.params.to_toml().as_bytes()) {
+            tracing::error!("saving parameters: {e}");
+        }
+    }
+    if ap.mission_dirty {
+        ap.mission_dirty = false;
+        if let Err(e) = write_atomic(&dir.join(MISSION_FILE), crate::mission_file::to_wpl(ap.mission.items()).as_bytes()) {
+            tracing::error!("saving mission: {e}");
+        }
+    }
+}

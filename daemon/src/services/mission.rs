@@ -1,0 +1,610 @@
+//! Mission protocol server (mavlink.io "Mission Protocol"), vehicle side, as an I/O-free state
+//! machine: `handle(now, from, frame)` and `poll(now)` return the messages to send. Time is
+//! injected (µs, monotonic) so that timeouts and retries are tested with a fake clock.
+//!
+//! Upload is atomic: items are collected into a new list and only replace the stored mission once
+//! the whole list arrived and the injected `accept` hook (compile + load into the core) agreed.
+//! A refused or aborted upload leaves the previous mission untouched.
+
+use crate::decode::{self, ItemWire, MISSION_TYPE_ALL, MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MISSION_TYPE_RALLY};
+use crate::wire::RawFrame;
+use mavlink::dialects::common::*;
+use num_traits::FromPrimitive;
+
+/// Who we are talking to (system, component).
+pub type Peer = (u8, u8);
+
+/// MAV_MISSION_RESULT codes used here.
+pub mod result {
+    pub const ACCEPTED: u8 = 0;
+    pub const ERROR: u8 = 1;
+    pub const UNSUPPORTED_FRAME: u8 = 2;
+    pub const UNSUPPORTED: u8 = 3;
+    pub const NO_SPACE: u8 = 4;
+    pub const INVALID: u8 = 5;
+    pub const INVALID_SEQUENCE: u8 = 13;
+    pub const DENIED: u8 = 14;
+    pub const OPERATION_CANCELLED: u8 = 15;
+}
+
+/// Why the `accept` hook refused a complete mission.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MissionRefusal {
+    /// MAV_MISSION_RESULT.
+    pub code: u8,
+    /// STATUSTEXT naming the item and the reason.
+    pub text: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissionConfig {
+    /// Re-request an item after this long without an answer [µs].
+    pub retry_timeout_us: u64,
+    /// Give up (and keep the old mission) after this many unanswered re-requests.
+    pub max_retries: u32,
+    /// Largest accepted mission.
+    pub max_items: u16,
+    /// After a finished upload, a repeated last item (our ACK was lost) is re-acknowledged for this long [µs].
+    pub ack_linger_us: u64,
+}
+
+impl Default for MissionConfig {
+    fn default() -> Self {
+        Self { retry_timeout_us: 400_000, max_retries: 10, max_items: 1000, ack_linger_us: 5_000_000 }
+    }
+}
+
+/// A message to send and to whom (None = broadcast).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reply {
+    pub to: Option<Peer>,
+    pub msg: MavMessage,
+}
+
+#[derive(Debug, Clone)]
+struct Upload {
+    peer: Peer,
+    count: u16,
+    items: Vec<ItemWire>,
+    /// The GCS speaks MISSION_ITEM (float): request with MISSION_REQUEST.
+    float_items: bool,
+    last_tx_us: u64,
+    retries: u32,
+}
+
+#[derive(Debug, Clone)]
+struct Finished {
+    peer: Peer,
+    count: u16,
+    code: u8,
+    at_us: u64,
+}
+
+/// The mission server.
+#[derive(Debug, Clone)]
+pub struct MissionServer {
+    cfg: MissionConfig,
+    items: Vec<ItemWire>,
+    upload: Option<Upload>,
+    finished: Option<Finished>,
+    /// Incremented at every accepted change (MISSION_CURRENT.mission_id, opaque_id).
+    pub mission_id: u32,
+}
+
+fn ack(to: Peer, code: u8, mission_type: u8, opaque_id: u32) -> Reply {
+    Reply {
+        to: Some(to),
+        msg: MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+            target_system: to.0,
+            target_component: to.1,
+            mavtype: MavMissionResult::from_u8(code).unwrap_or(MavMissionResult::MAV_MISSION_ERROR),
+            mission_type: MavMissionType::from_u8(mission_type).unwrap_or(MavMissionType::MAV_MISSION_TYPE_MISSION),
+            opaque_id,
+        }),
+    }
+}
+
+fn mtype(t: u8) -> MavMissionType {
+    MavMissionType::from_u8(t).unwrap_or(MavMissionType::MAV_MISSION_TYPE_MISSION)
+}
+
+impl MissionServer {
+    pub fn new(cfg: MissionConfig) -> Self {
+        Self { cfg, items: Vec::new(), upload: None, finished: None, mission_id: 0 }
+    }
+
+    /// The stored mission.
+    pub fn items(&self) -> &[ItemWire] {
+        &self.items
+    }
+
+    /// Install a mission without the protocol (restored from the state directory).
+    pub fn set_items(&mut self, items: Vec<ItemWire>) {
+        self.items = items;
+        self.mission_id = self.mission_id.wrapping_add(1);
+    }
+
+    pub fn upload_in_progress(&self) -> bool {
+        self.upload.is_some()
+    }
+
+    /// Handle one mission-protocol frame from `from`. `our` = (sysid, compid) for target checks.
+    /// `accept` is called with a complete new mission (compile + load); `clear` on MISSION_CLEAR_ALL.
+    pub fn handle<A, C>(&mut self, now_us: u64, from: Peer, f: &RawFrame, accept: &mut A, clear: &mut C) -> Vec<Reply>
+    where
+        A: FnMut(&[ItemWire]) -> Result<(), MissionRefusal>,
+        C: FnMut() -> Result<(), MissionRefusal>,
+    {
+        let mut out = Vec::new();
+        match f.msgid {
+            decode::ID_MISSION_COUNT => {
+                let (count, mt, _, _) = decode::mission_count(f);
+                self.on_count(now_us, from, count, mt, accept, &mut out);
+            }
+            decode::ID_MISSION_ITEM | decode::ID_MISSION_ITEM_INT => {
+                if let Some(it) = decode::mission_item(f) {
+                    self.on_item(now_us, from, it, f.msgid == decode::ID_MISSION_ITEM, accept, &mut out);
+                }
+            }
+            decode::ID_MISSION_REQUEST_LIST => {
+                let (mt, _, _) = decode::mission_list(f);
+                let count = match mt {
+                    MISSION_TYPE_MISSION => self.items.len() as u16,
+                    MISSION_TYPE_FENCE | MISSION_TYPE_RALLY => 0,
+                    _ => {
+                        out.push(ack(from, result::UNSUPPORTED, mt, 0));
+                        return out;
+                    }
+                };
+                out.push(Reply {
+                    to: Some(from),
+                    msg: MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+                        count,
+                        target_system: from.0,
+                        target_component: from.1,
+                        mission_type: mtype(mt),
+                        opaque_id: if mt == MISSION_TYPE_MISSION { self.mission_id } else { 0 },
+                    }),
+                });
+            }
+            decode::ID_MISSION_REQUEST | decode::ID_MISSION_REQUEST_INT => {
+                let (seq, mt, _, _) = decode::mission_request(f);
+                if mt != MISSION_TYPE_MISSION {
+                    out.push(ack(from, result::INVALID_SEQUENCE, mt, 0));
+                } else if let Some(it) = self.items.get(seq as usize) {
+                    out.push(Reply { to: Some(from), msg: item_message(it, from, f.msgid == decode::ID_MISSION_REQUEST) });
+                } else {
+                    out.push(ack(from, result::INVALID_SEQUENCE, mt, 0));
+                }
+            }
+            decode::ID_MISSION_CLEAR_ALL => {
+                let (mt, _, _) = decode::mission_list(f);
+                match mt {
+                    MISSION_TYPE_MISSION | MISSION_TYPE_ALL => match clear() {
+                        Ok(()) => {
+                            self.items.clear();
+                            self.mission_id = self.mission_id.wrapping_add(1);
+                            out.push(ack(from, result::ACCEPTED, mt, self.mission_id));
+                        }
+                        Err(r) => {
+                            out.push(ack(from, r.code, mt, 0));
+                            out.extend(statustext(&r.text));
+                        }
+                    },
+                    // Nothing stored for these: clearing them is trivially done.
+                    MISSION_TYPE_FENCE | MISSION_TYPE_RALLY => out.push(ack(from, result::ACCEPTED, mt, 0)),
+                    _ => out.push(ack(from, result::UNSUPPORTED, mt, 0)),
+                }
+            }
+            // The end of a download (or a GCS cancelling our upload).
+            decode::ID_MISSION_ACK => {
+                if self.upload.as_ref().is_some_and(|u| u.peer == from) {
+                    self.upload = None;
+                }
+            }
+            _ => {}
+        }
+        out
+    }
+
+    fn on_count<A>(&mut self, now_us: u64, from: Peer, count: u16, mt: u8, accept: &mut A, out: &mut Vec<Reply>)
+    where
+        A: FnMut(&[ItemWire]) -> Result<(), MissionRefusal>,
+    {
+        if let Some(u) = &self.upload {
+            if u.peer != from {
+                // A second uploader while one is in progress: refused, the first one continues.
+                out.push(ack(from, result::DENIED, mt, 0));
+                out.extend(statustext("mission upload refused: another upload is in progress"));
+                return;
+            }
+        }
+        match mt {
+            MISSION_TYPE_MISSION => {}
+            MISSION_TYPE_FENCE | MISSION_TYPE_RALLY => {
+                let code = if count == 0 { result::ACCEPTED } else { result::UNSUPPORTED };
+                out.push(ack(from, code, mt, 0));
+                if count != 0 {
+                    out.extend(statustext("geofence and rally points are not supported"));
+                }
+                return;
+            }
+            _ => {
+                out.push(ack(from, result::UNSUPPORTED, mt, 0));
+                return;
+            }
+        }
+        if count > self.cfg.max_items {
+            self.upload = None;
+            out.push(ack(from, result::NO_SPACE, mt, 0));
+            out.extend(statustext(&format!("mission of {count} items refused: at most {}", self.cfg.max_items)));
+            return;
+        }
+        self.finished = None;
+        if count == 0 {
+            // An empty upload clears the mission (spec).
+            self.upload = None;
+            match accept(&[]) {
+                Ok(()) => {
+                    self.items.clear();
+                    self.mission_id = self.mission_id.wrapping_add(1);
+                    out.push(ack(from, result::ACCEPTED, mt, self.mission_id));
+                }
+                Err(r) => {
+                    out.push(ack(from, r.code, mt, 0));
+                    out.extend(statustext(&r.text));
+                }
+            }
+            return;
+        }
+        self.upload = Some(Upload { peer: from, count, items: Vec::with_capacity(count as usize), float_items: false, last_tx_us: now_us, retries: 0 });
+        out.push(self.request_next(now_us));
+    }
+
+    fn request_next(&mut self, now_us: u64) -> Reply {
+        let u = self.upload.as_mut().expect("upload in progress");
+        u.last_tx_us = now_us;
+        let seq = u.items.len() as u16;
+        let (ts, tc) = u.peer;
+        let msg = if u.float_items {
+            MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA { seq, target_system: ts, target_component: tc, mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION })
+        } else {
+            MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA { seq, target_system: ts, target_component: tc, mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION })
+        };
+        Reply { to: Some(u.peer), msg }
+    }
+
+    fn on_item<A>(&mut self, now_us: u64, from: Peer, it: ItemWire, is_float: bool, accept: &mut A, out: &mut Vec<Reply>)
+    where
+        A: FnMut(&[ItemWire]) -> Result<(), MissionRefusal>,
+    {
+        let Some(u) = self.upload.as_mut().filter(|u| u.peer == from) else {
+            // Our final ACK was lost: the GCS repeats the last item. Answer the same again.
+            if let Some(fin) = &self.finished {
+                if fin.peer == from && it.seq + 1 == fin.count && now_us.saturating_sub(fin.at_us) < self.cfg.ack_linger_us {
+                    out.push(ack(from, fin.code, MISSION_TYPE_MISSION, self.mission_id));
+                    return;
+                }
+            }
+            // Items without an upload (or from someone else's): spec answer is an error ACK.
+            if self.upload.is_none() {
+                out.push(ack(from, result::ERROR, it.mission_type, 0));
+            }
+            return;
+        };
+        if it.mission_type != MISSION_TYPE_MISSION {
+            out.push(ack(from, result::INVALID, it.mission_type, 0));
+            return;
+        }
+        u.float_items = is_float;
+        let expected = u.items.len() as u16;
+        if it.seq != expected {
+            // Out of order or a duplicate after a lost request: ask again for the one we need.
+            out.push(self.request_next(now_us));
+            return;
+        }
+        u.items.push(it);
+        u.retries = 0;
+        if u.items.len() < u.count as usize {
+            out.push(self.request_next(now_us));
+            return;
+        }
+        // Complete: compile and load, then replace (atomic).
+        let u = self.upload.take().expect("upload");
+        let (code, text) = match accept(&u.items) {
+            Ok(()) => {
+                self.items = u.items;
+                self.mission_id = self.mission_id.wrapping_add(1);
+                (result::ACCEPTED, None)
+            }
+            Err(r) => (r.code, Some(r.text)),
+        };
+        self.finished = Some(Finished { peer: from, count: u.count, code, at_us: now_us });
+        if let Some(t) = text {
+            out.extend(statustext(&t));
+        }
+        out.push(ack(from, code, MISSION_TYPE_MISSION, if code == result::ACCEPTED { self.mission_id } else { 0 }));
+    }
+
+    /// Timeouts: re-request the awaited item, abort after `max_retries` (old mission stays).
+    pub fn poll(&mut self, now_us: u64) -> Vec<Reply> {
+        let mut out = Vec::new();
+        let Some(u) = self.upload.as_mut() else { return out };
+        if now_us.saturating_sub(u.last_tx_us) < self.cfg.retry_timeout_us {
+            return out;
+        }
+        if u.retries >= self.cfg.max_retries {
+            let peer = u.peer;
+            let got = u.items.len();
+            let count = u.count;
+            self.upload = None;
+            out.push(ack(peer, result::OPERATION_CANCELLED, MISSION_TYPE_MISSION, 0));
+            out.extend(statustext(&format!("mission upload timed out at item {got} of {count}; previous mission kept")));
+            return out;
+        }
+        u.retries += 1;
+        out.push(self.request_next(now_us));
+        out
+    }
+}
+
+/// The stored item as MISSION_ITEM_INT (or MISSION_ITEM for a float download).
+pub fn item_message(it: &ItemWire, to: Peer, float: bool) -> MavMessage {
+    let command = MavCmd::from_u16(it.command).unwrap_or(MavCmd::MAV_CMD_NAV_WAYPOINT);
+    let frame = MavFrame::from_u8(it.frame).unwrap_or(MavFrame::MAV_FRAME_GLOBAL);
+    if float {
+        MavMessage::MISSION_ITEM(MISSION_ITEM_DATA {
+            param1: it.params[0],
+            param2: it.params[1],
+            param3: it.params[2],
+            param4: it.params[3],
+            x: decode::int_to_float(it.frame, it.x),
+            y: decode::int_to_float(it.frame, it.y),
+            z: it.z,
+            seq: it.seq,
+            command,
+            target_system: to.0,
+            target_component: to.1,
+            frame,
+            current: it.current,
+            autocontinue: it.autocontinue,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        })
+    } else {
+        MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+            param1: it.params[0],
+            param2: it.params[1],
+            param3: it.params[2],
+            param4: it.params[3],
+            x: it.x,
+            y: it.y,
+            z: it.z,
+            seq: it.seq,
+            command,
+            target_system: to.0,
+            target_component: to.1,
+            frame,
+            current: it.current,
+            autocontinue: it.autocontinue,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        })
+    }
+}
+
+/// STATUSTEXT broadcast (refusals are errors), chunked when long.
+pub fn statustext(text: &str) -> Vec<Reply> {
+    crate::services::status_texts(MavSeverity::MAV_SEVERITY_ERROR, text).into_iter().map(|msg| Reply { to: None, msg }).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::wire::{encode_v2, FrameParser};
+
+    const GCS: Peer = (255, 190);
+    const OTHER: Peer = (254, 1);
+
+    fn frame(from: Peer, msg: MavMessage) -> RawFrame {
+        FrameParser::new().push(&encode_v2(from.0, from.1, 0, &msg)).remove(0)
+    }
+    fn count(n: u16, mt: MavMissionType) -> MavMessage {
+        MavMessage::MISSION_COUNT(MISSION_COUNT_DATA { count: n, target_system: 1, target_component: 1, mission_type: mt, opaque_id: 0 })
+    }
+    fn item(seq: u16) -> MavMessage {
+        MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+            seq,
+            command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+            frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
+            x: 473977420 + seq as i32 * 1000,
+            y: 85455940,
+            z: 20.0 + seq as f32,
+            target_system: 1,
+            target_component: 1,
+            autocontinue: 1,
+            ..Default::default()
+        })
+    }
+    fn requested(r: &[Reply]) -> Vec<u16> {
+        r.iter()
+            .filter_map(|r| match &r.msg {
+                MavMessage::MISSION_REQUEST_INT(d) => Some(d.seq),
+                MavMessage::MISSION_REQUEST(d) => Some(d.seq),
+                _ => None,
+            })
+            .collect()
+    }
+    fn acks(r: &[Reply]) -> Vec<MavMissionResult> {
+        r.iter()
+            .filter_map(|r| match &r.msg {
+                MavMessage::MISSION_ACK(d) => Some(d.mavtype),
+                _ => None,
+            })
+            .collect()
+    }
+    fn texts(r: &[Reply]) -> Vec<String> {
+        r.iter()
+            .filter_map(|r| match &r.msg {
+                MavMessage::STATUSTEXT(d) => Some(crate::wire::from_char_array(&d.text)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    struct Harness {
+        s: MissionServer,
+        now: u64,
+        accepted: Vec<usize>,
+        refuse: Option<MissionRefusal>,
+    }
+    impl Harness {
+        fn new() -> Self {
+            Self { s: MissionServer::new(MissionConfig::default()), now: 0, accepted: vec![], refuse: None }
+        }
+        fn send(&mut self, from: Peer, m: MavMessage) -> Vec<Reply> {
+            let f = frame(from, m);
+            let refuse = self.refuse.clone();
+            let accepted = &mut self.accepted;
+            let mut acc = |items: &[ItemWire]| match &refuse {
+                Some(r) => Err(r.clone()),
+                None => {
+                    accepted.push(items.len());
+                    Ok(())
+                }
+            };
+            let mut clr = || Ok(());
+            self.s.handle(self.now, from, &f, &mut acc, &mut clr)
+        }
+        fn upload(&mut self, n: u16) -> Vec<Reply> {
+            let mut r = self.send(GCS, count(n, MavMissionType::MAV_MISSION_TYPE_MISSION));
+            for seq in 0..n {
+                assert_eq!(requested(&r), vec![seq]);
+                r = self.send(GCS, item(seq));
+            }
+            r
+        }
+    }
+
+    #[test]
+    fn upload_then_download_round_trip() {
+        let mut h = Harness::new();
+        let r = h.upload(300);
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+        assert_eq!(h.accepted, vec![300]);
+        assert_eq!(h.s.items().len(), 300);
+        let r = h.send(GCS, MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA { target_system: 1, target_component: 1, mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION }));
+        let MavMessage::MISSION_COUNT(c) = &r[0].msg else { panic!() };
+        assert_eq!(c.count, 300);
+        for seq in [0u16, 17, 299] {
+            let r = h.send(GCS, MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA { seq, target_system: 1, target_component: 1, mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION }));
+            let MavMessage::MISSION_ITEM_INT(d) = &r[0].msg else { panic!() };
+            let MavMessage::MISSION_ITEM_INT(orig) = item(seq) else { panic!() };
+            assert_eq!((d.seq, d.x, d.y, d.z, d.command), (orig.seq, orig.x, orig.y, orig.z, orig.command));
+            assert_eq!((d.target_system, d.target_component), GCS);
+        }
+        // Float download of the same item: degrees.
+        let r = h.send(GCS, MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA { seq: 1, target_system: 1, target_component: 1, mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION }));
+        let MavMessage::MISSION_ITEM(d) = &r[0].msg else { panic!() };
+        assert!((d.x - 47.397842).abs() < 1e-5);
+        // Beyond the end: INVALID_SEQUENCE.
+        let r = h.send(GCS, MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA { seq: 300, target_system: 1, target_component: 1, mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION }));
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_INVALID_SEQUENCE]);
+    }
+
+    #[test]
+    fn refused_mission_keeps_previous_and_names_reason() {
+        let mut h = Harness::new();
+        h.upload(3);
+        h.refuse = Some(MissionRefusal { code: result::INVALID, text: "item 1: bad param1".into() });
+        let r = h.upload(5);
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_INVALID]);
+        assert_eq!(texts(&r), vec!["item 1: bad param1".to_string()]);
+        assert_eq!(h.s.items().len(), 3);
+    }
+
+    #[test]
+    fn out_of_order_and_duplicates_are_re_requested() {
+        let mut h = Harness::new();
+        h.send(GCS, count(3, MavMissionType::MAV_MISSION_TYPE_MISSION));
+        assert_eq!(requested(&h.send(GCS, item(2))), vec![0]);
+        assert_eq!(requested(&h.send(GCS, item(0))), vec![1]);
+        assert_eq!(requested(&h.send(GCS, item(0))), vec![1]);
+        assert_eq!(requested(&h.send(GCS, item(1))), vec![2]);
+        assert_eq!(acks(&h.send(GCS, item(2))), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+    }
+
+    #[test]
+    fn lost_items_are_retried_then_upload_aborts_keeping_old_mission() {
+        let mut h = Harness::new();
+        h.upload(2);
+        h.send(GCS, count(4, MavMissionType::MAV_MISSION_TYPE_MISSION));
+        h.send(GCS, item(0));
+        // No answer: re-requests at every timeout, seq 1 each time.
+        h.now += 100_000;
+        assert!(h.s.poll(h.now).is_empty(), "not before the timeout");
+        let mut retries = 0;
+        let mut aborted = None;
+        for _ in 0..20 {
+            h.now += 400_000;
+            let r = h.s.poll(h.now);
+            if !acks(&r).is_empty() {
+                aborted = Some(r);
+                break;
+            }
+            assert_eq!(requested(&r), vec![1]);
+            retries += 1;
+        }
+        assert_eq!(retries, 10);
+        let r = aborted.expect("aborted");
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_OPERATION_CANCELLED]);
+        assert_eq!(h.s.items().len(), 2);
+        assert!(!h.s.upload_in_progress());
+    }
+
+    #[test]
+    fn lost_final_ack_is_repeated() {
+        let mut h = Harness::new();
+        h.upload(3);
+        h.now += 500_000;
+        let r = h.send(GCS, item(2));
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+        assert_eq!(h.accepted, vec![3], "not compiled twice");
+    }
+
+    #[test]
+    fn second_uploader_is_denied_first_continues() {
+        let mut h = Harness::new();
+        h.send(GCS, count(2, MavMissionType::MAV_MISSION_TYPE_MISSION));
+        let r = h.send(OTHER, count(5, MavMissionType::MAV_MISSION_TYPE_MISSION));
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_DENIED]);
+        assert_eq!(r[0].to, Some(OTHER));
+        assert!(h.send(OTHER, item(0)).is_empty(), "the other's items are ignored");
+        assert_eq!(requested(&h.send(GCS, item(0))), vec![1]);
+        assert_eq!(acks(&h.send(GCS, item(1))), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+    }
+
+    #[test]
+    fn huge_count_fence_rally_and_clear() {
+        let mut h = Harness::new();
+        h.upload(2);
+        let r = h.send(GCS, count(65535, MavMissionType::MAV_MISSION_TYPE_MISSION));
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_NO_SPACE]);
+        assert_eq!(h.s.items().len(), 2);
+        let r = h.send(GCS, count(3, MavMissionType::MAV_MISSION_TYPE_FENCE));
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_UNSUPPORTED]);
+        let r = h.send(GCS, count(0, MavMissionType::MAV_MISSION_TYPE_RALLY));
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+        let r = h.send(GCS, MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA { target_system: 1, target_component: 1, mission_type: MavMissionType::MAV_MISSION_TYPE_FENCE }));
+        let MavMessage::MISSION_COUNT(c) = &r[0].msg else { panic!() };
+        assert_eq!((c.count, c.mission_type), (0, MavMissionType::MAV_MISSION_TYPE_FENCE));
+        assert_eq!(h.s.items().len(), 2);
+        let r = h.send(GCS, MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA { target_system: 1, target_component: 1, mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION }));
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+        assert!(h.s.items().is_empty());
+    }
+
+    #[test]
+    fn item_without_upload_gets_error() {
+        let mut h = Harness::new();
+        assert_eq!(acks(&h.send(GCS, item(0))), vec![MavMissionResult::MAV_MISSION_ERROR]);
+    }
+}

@@ -1,0 +1,176 @@
+//! The one declaration of the daemon's parameters: name (≤ 16 chars), field, kind, default,
+//! range, unit, whether a restart is needed, description. The macro generates the value struct
+//! (`ParamValues`), the metadata table (`PARAMS`) the MAVLink parameter service serves, and the
+//! Markdown table of `docs/params.md` (`markdown()`; a test keeps the file in sync).
+
+/// Value kind on the wire (PARAM_VALUE.param_type; values are sent C-cast as float).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// MAV_PARAM_TYPE_REAL32
+    Real,
+    /// MAV_PARAM_TYPE_INT32 (value must be integral)
+    Int,
+}
+
+impl Kind {
+    pub fn mav_param_type(self) -> u8 {
+        match self {
+            Kind::Real => 9,
+            Kind::Int => 6,
+        }
+    }
+}
+
+/// Metadata of one parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamMeta {
+    pub name: &'static str,
+    pub kind: Kind,
+    pub default: f32,
+    pub min: f32,
+    pub max: f32,
+    pub unit: &'static str,
+    /// Takes effect at the next start of the daemon (consumed when the core/plant is built).
+    pub reboot: bool,
+    pub description: &'static str,
+}
+
+macro_rules! declare_params {
+    ($( $name:ident => $field:ident : $kind:ident = $default:expr, [$min:expr, $max:expr], $unit:literal, $reboot:literal, $doc:literal; )*) => {
+        /// Current values of every parameter (field per parameter, in the declaration's units).
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct ParamValues { $( #[doc = $doc] pub $field: f32, )* }
+
+        impl Default for ParamValues {
+            fn default() -> Self { Self { $( $field: $default, )* } }
+        }
+
+        /// The table, in declaration order (the MAVLink param_index).
+        pub const PARAMS: &[ParamMeta] = &[
+            $( ParamMeta { name: stringify!($name), kind: Kind::$kind, default: $default, min: $min, max: $max,
+                           unit: $unit, reboot: $reboot, description: $doc }, )*
+        ];
+
+        impl ParamValues {
+            /// Value by table index.
+            pub fn get(&self, index: usize) -> Option<f32> {
+                let mut i = 0usize;
+                $( if i == index { return Some(self.$field); } i += 1; )*
+                let _ = i;
+                None
+            }
+            /// Store a value by table index (no checks: use `ParamStore::set`).
+            pub(crate) fn put(&mut self, index: usize, v: f32) {
+                let mut i = 0usize;
+                $( if i == index { self.$field = v; return; } i += 1; )*
+                let _ = i;
+            }
+        }
+    };
+}
+
+declare_params! {
+    FS_GCS_ACTION => fs_gcs_action: Int = 1.0, [0.0, 3.0], "", false,
+        "GCS link-loss failsafe while airborne: 0 continue the mission, 1 hold position, 2 RTL, 3 land.";
+    FS_GCS_TIMEOUT => fs_gcs_timeout_s: Real = 5.0, [1.0, 120.0], "s", false,
+        "Seconds without a GCS HEARTBEAT before the link counts as lost.";
+    FS_EKF_DELAY => fs_ekf_delay_s: Real = 1.0, [0.1, 10.0], "s", true,
+        "Seconds the EKF may be invalid before the EKF failsafe (level attitude, slow descent).";
+    FS_EKF_DESCENT => fs_ekf_descent_m_s: Real = 0.5, [0.1, 3.0], "m/s", true,
+        "Descent speed of the EKF failsafe.";
+    FENCE_ALT_MIN => fence_alt_min_m: Real = 0.0, [0.0, 200.0], "m", false,
+        "Geofence altitude floor above home while flying a mission (0 = off); a breach while airborne in AUTO/GUIDED switches to RTL.";
+    LIM_TILT_DEG => lim_tilt_deg: Real = 28.6, [5.0, 60.0], "deg", true,
+        "STABILIZE: roll/pitch angle at full stick.";
+    LIM_RATE_DPS => lim_rate_dps: Real = 86.0, [10.0, 120.0], "deg/s", true,
+        "STABILIZE/ACRO: rate at full stick (the gyros saturate at 121 deg/s).";
+    LIM_CLIMB => lim_climb_m_s: Real = 2.0, [0.2, 5.0], "m/s", true,
+        "STABILIZE: climb rate at full throttle deflection.";
+    LIM_ALT_MAX => lim_alt_max_m: Real = 120.0, [5.0, 500.0], "m", true,
+        "Highest takeoff / guided altitude above home.";
+    LIM_VZ => lim_vz_m_s: Real = 1.0, [0.2, 3.0], "m/s", true,
+        "Takeoff and landing vertical speed.";
+    WPNAV_SPEED => wpnav_speed_m_s: Real = 5.0, [0.5, 20.0], "m/s", false,
+        "Cruise speed of GUIDED repositioning and RTL (DO_CHANGE_SPEED changes it in flight).";
+    LIM_SPEED_MAX => lim_speed_max_m_s: Real = 35.0, [1.0, 35.0], "m/s", true,
+        "Highest speed DO_CHANGE_SPEED accepts (flight envelope: 35 m/s forward).";
+    SR_POSITION => sr_position_hz: Real = 4.0, [0.0, 50.0], "Hz", false,
+        "Rate of GLOBAL_POSITION_INT and LOCAL_POSITION_NED.";
+    SR_ATTITUDE => sr_attitude_hz: Real = 10.0, [0.0, 50.0], "Hz", false,
+        "Rate of ATTITUDE and ATTITUDE_QUATERNION.";
+    SR_EXT_STAT => sr_ext_stat_hz: Real = 2.0, [0.0, 50.0], "Hz", false,
+        "Rate of SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT, NAV_CONTROLLER_OUTPUT, EXTENDED_SYS_STATE.";
+    SR_EXTRA2 => sr_extra2_hz: Real = 4.0, [0.0, 50.0], "Hz", false,
+        "Rate of VFR_HUD.";
+    SR_RC_CHAN => sr_rc_chan_hz: Real = 2.0, [0.0, 50.0], "Hz", false,
+        "Rate of SERVO_OUTPUT_RAW.";
+    SR_SIM_STATE => sr_sim_state_hz: Real = 10.0, [0.0, 50.0], "Hz", false,
+        "Rate of SIM_STATE (simulation truth; 10 Hz or more by contract).";
+    SYSID_MYGCS => sysid_mygcs: Int = 255.0, [1.0, 255.0], "", false,
+        "System id of the ground station whose HEARTBEAT keeps the GCS link alive.";
+    SIM_GPS_NOISE => sim_gps_noise_m: Real = 0.8, [0.0, 50.0], "m", true,
+        "Simulation: GPS horizontal white noise sigma per axis.";
+    SIM_GPS_BIAS => sim_gps_bias_m: Real = 0.7, [0.0, 50.0], "m", true,
+        "Simulation: GPS horizontal Gauss-Markov bias sigma per axis.";
+    SIM_GYRO_NOISE => sim_gyro_noise: Real = 0.003, [0.0, 1.0], "rad/s", true,
+        "Simulation: gyro white noise sigma per sample.";
+    SIM_ACC_NOISE => sim_acc_noise: Real = 0.05, [0.0, 5.0], "m/s/s", true,
+        "Simulation: accelerometer white noise sigma per sample.";
+    SIM_BARO_NOISE => sim_baro_noise_m: Real = 0.3, [0.0, 10.0], "m", true,
+        "Simulation: barometric altitude white noise sigma.";
+}
+
+/// Index of a parameter by name.
+pub fn index_of(name: &str) -> Option<usize> {
+    PARAMS.iter().position(|p| p.name == name)
+}
+
+/// `docs/params.md`, generated from the declaration.
+pub fn markdown() -> String {
+    let mut s = String::from(
+        "# akrod parameters\n\nGenerated from `daemon/src/services/param_table.rs` (`akrod --params-md`); do not edit.\n\
+         Set them with any GCS (PARAM_SET); changed values persist in `<state-dir>/params.toml`.\n\n\
+         | name | default | range | unit | restart | description |\n|---|---|---|---|---|---|\n",
+    );
+    for p in PARAMS {
+        s.push_str(&format!(
+            "| `{}` | {} | {} … {} | {} | {} | {} |\n",
+            p.name,
+            p.default,
+            p.min,
+            p.max,
+            p.unit,
+            if p.reboot { "yes" } else { "no" },
+            p.description
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_is_consistent() {
+        let v = ParamValues::default();
+        for (i, p) in PARAMS.iter().enumerate() {
+            assert!(p.name.len() <= 16, "{} too long", p.name);
+            assert!(p.min <= p.default && p.default <= p.max, "{} default out of range", p.name);
+            assert_eq!(v.get(i), Some(p.default));
+            assert_eq!(index_of(p.name), Some(i));
+            if p.kind == Kind::Int {
+                assert_eq!(p.default.fract(), 0.0);
+            }
+        }
+        assert_eq!(v.get(PARAMS.len()), None);
+        assert!(PARAMS.iter().find(|p| p.name == "SR_SIM_STATE").unwrap().default >= 10.0);
+    }
+
+    #[test]
+    fn docs_params_md_is_generated_from_the_table() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/params.md");
+        let on_disk = std::fs::read_to_string(path).expect("docs/params.md exists (regenerate: akrod --params-md > docs/params.md)");
+        assert_eq!(on_disk, markdown(), "docs/params.md is stale: run `akrod --params-md > docs/params.md`");
+    }
+}

@@ -1,0 +1,224 @@
+//! Parameter protocol server (mavlink.io "Parameter Protocol"): PARAM_REQUEST_LIST,
+//! PARAM_REQUEST_READ, PARAM_SET → PARAM_VALUE. Range-checked; a refused set echoes the old value
+//! plus a STATUSTEXT. Changed values are persisted by the caller (`to_toml`), I/O-free here.
+
+use super::param_table::{index_of, Kind, ParamValues, PARAMS};
+use super::status_texts;
+use crate::decode;
+use crate::wire::{char_array, RawFrame};
+use mavlink::dialects::common::*;
+use num_traits::FromPrimitive;
+
+/// What a handled frame produced: messages to send (all broadcast: every GCS must see a
+/// changed value) and whether a value changed (persist and apply).
+#[derive(Debug, Default, Clone, PartialEq)]
+pub struct ParamOutcome {
+    pub send: Vec<MavMessage>,
+    pub changed: Option<usize>,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct ParamStore {
+    pub values: ParamValues,
+}
+
+/// Problems in a persisted parameter file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamFileError {
+    #[error("{file}: not TOML: {reason}")]
+    Syntax { file: String, reason: String },
+    #[error("{file}: {key}: {reason}")]
+    Key { file: String, key: String, reason: String },
+}
+
+impl ParamStore {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn value_msg(&self, i: usize) -> MavMessage {
+        let p = &PARAMS[i];
+        MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+            param_value: self.values.get(i).unwrap_or(p.default),
+            param_count: PARAMS.len() as u16,
+            param_index: i as u16,
+            param_id: char_array(p.name),
+            param_type: MavParamType::from_u8(p.kind.mav_param_type()).unwrap_or(MavParamType::MAV_PARAM_TYPE_REAL32),
+        })
+    }
+
+    /// Check a candidate value against the declaration.
+    pub fn check(i: usize, v: f32) -> Result<(), String> {
+        let p = &PARAMS[i];
+        if !v.is_finite() {
+            return Err(format!("{}: {v} is not a number", p.name));
+        }
+        if v < p.min || v > p.max {
+            return Err(format!("{}: {v} outside {}..{}", p.name, p.min, p.max));
+        }
+        if p.kind == Kind::Int && v.fract() != 0.0 {
+            return Err(format!("{}: {v} is not an integer", p.name));
+        }
+        Ok(())
+    }
+
+    /// Set by name (from a PARAM_SET or a file), range-checked.
+    pub fn set(&mut self, name: &str, v: f32) -> Result<usize, String> {
+        let i = index_of(name).ok_or_else(|| format!("{name}: unknown parameter"))?;
+        Self::check(i, v)?;
+        self.values.put(i, v);
+        Ok(i)
+    }
+
+    pub fn handle(&mut self, f: &RawFrame, our: (u8, u8)) -> ParamOutcome {
+        let mut out = ParamOutcome::default();
+        let for_us = |ts: u8, tc: u8| (ts == our.0 || ts == 0) && (tc == our.1 || tc == 0);
+        match f.msgid {
+            decode::ID_PARAM_REQUEST_LIST => {
+                let (ts, tc) = decode::param_request_list(f);
+                if for_us(ts, tc) {
+                    out.send = (0..PARAMS.len()).map(|i| self.value_msg(i)).collect();
+                }
+            }
+            decode::ID_PARAM_REQUEST_READ => {
+                let (name, idx, ts, tc) = decode::param_request_read(f);
+                if !for_us(ts, tc) {
+                    return out;
+                }
+                // index −1: look up by name (spec); unknown names/indices get no answer.
+                let i = if idx >= 0 { Some(idx as usize).filter(|&i| i < PARAMS.len()) } else { index_of(&name) };
+                if let Some(i) = i {
+                    out.send.push(self.value_msg(i));
+                }
+            }
+            decode::ID_PARAM_SET => {
+                let (name, v, _ty, ts, tc) = decode::param_set(f);
+                if !for_us(ts, tc) {
+                    return out;
+                }
+                match index_of(&name) {
+                    None => out.send.extend(status_texts(MavSeverity::MAV_SEVERITY_WARNING, &format!("PARAM_SET {name}: unknown parameter"))),
+                    Some(i) => match Self::check(i, v) {
+                        Ok(()) => {
+                            let old = self.values.get(i);
+                            self.values.put(i, v);
+                            if old != Some(v) {
+                                out.changed = Some(i);
+                            }
+                            out.send.push(self.value_msg(i));
+                            if PARAMS[i].reboot && out.changed.is_some() {
+                                out.send.extend(status_texts(MavSeverity::MAV_SEVERITY_INFO, &format!("{name} takes effect after a restart")));
+                            }
+                        }
+                        Err(reason) => {
+                            out.send.extend(status_texts(MavSeverity::MAV_SEVERITY_ERROR, &format!("PARAM_SET refused: {reason}")));
+                            out.send.push(self.value_msg(i));
+                        }
+                    },
+                }
+            }
+            _ => {}
+        }
+        out
+    }
+
+    /// Values that differ from the defaults, as TOML (`NAME = value` lines, sorted by table order).
+    pub fn to_toml(&self) -> String {
+        let mut s = String::from("# akrod parameters changed from their defaults (written by akrod)\n");
+        for (i, p) in PARAMS.iter().enumerate() {
+            let v = self.values.get(i).unwrap_or(p.default);
+            if v != p.default {
+                s.push_str(&format!("{} = {:?}\n", p.name, v as f64));
+            }
+        }
+        s
+    }
+
+    /// Load persisted values; any bad key refuses the whole file (named key and reason).
+    pub fn load_toml(&mut self, file: &str, text: &str) -> Result<(), ParamFileError> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| ParamFileError::Syntax { file: file.into(), reason: e.message().to_string() })?;
+        let mut next = self.clone();
+        for (k, v) in table {
+            let x = match v {
+                toml::Value::Float(f) => f as f32,
+                toml::Value::Integer(n) => n as f32,
+                other => return Err(ParamFileError::Key { file: file.into(), key: k, reason: format!("expected a number, found {}", other.type_str()) }),
+            };
+            next.set(&k, x).map_err(|reason| ParamFileError::Key { file: file.into(), key: k.clone(), reason })?;
+        }
+        *self = next;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::wire::{encode_v2, from_char_array, FrameParser};
+
+    fn frame(msg: MavMessage) -> RawFrame {
+        FrameParser::new().push(&encode_v2(255, 190, 0, &msg)).remove(0)
+    }
+    fn set(name: &str, v: f32) -> RawFrame {
+        frame(MavMessage::PARAM_SET(PARAM_SET_DATA {
+            param_value: v,
+            target_system: 1,
+            target_component: 1,
+            param_id: char_array(name),
+            param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+        }))
+    }
+    fn values(o: &ParamOutcome) -> Vec<(String, f32)> {
+        o.send
+            .iter()
+            .filter_map(|m| match m {
+                MavMessage::PARAM_VALUE(d) => Some((from_char_array(&d.param_id), d.param_value)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn list_read_set_and_refusals() {
+        let mut s = ParamStore::new();
+        let o = s.handle(&frame(MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA { target_system: 1, target_component: 1 })), (1, 1));
+        assert_eq!(values(&o).len(), PARAMS.len());
+        let o = s.handle(&set("WPNAV_SPEED", 7.5), (1, 1));
+        assert_eq!(values(&o), vec![("WPNAV_SPEED".into(), 7.5)]);
+        assert_eq!(o.changed, index_of("WPNAV_SPEED"));
+        assert_eq!(s.values.wpnav_speed_m_s, 7.5);
+        // Out of range, NaN, non-integer for an Int: old value echoed, STATUSTEXT, no change.
+        for bad in [("WPNAV_SPEED", 99.0), ("WPNAV_SPEED", f32::NAN), ("FS_GCS_ACTION", 1.5)] {
+            let o = s.handle(&set(bad.0, bad.1), (1, 1));
+            assert_eq!(o.changed, None);
+            let old = if bad.0 == "WPNAV_SPEED" { 7.5 } else { 1.0 };
+            assert_eq!(values(&o), vec![(bad.0.to_string(), old)]);
+            assert!(o.send.iter().any(|m| matches!(m, MavMessage::STATUSTEXT(_))));
+        }
+        // Read by name and by index.
+        let o = s.handle(&frame(MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA { param_index: -1, target_system: 1, target_component: 1, param_id: char_array("WPNAV_SPEED") })), (1, 1));
+        assert_eq!(values(&o), vec![("WPNAV_SPEED".into(), 7.5)]);
+        let o = s.handle(&frame(MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA { param_index: 0, target_system: 1, target_component: 1, param_id: char_array("") })), (1, 1));
+        assert_eq!(values(&o)[0].0, PARAMS[0].name);
+        // Another system's request is not ours.
+        let o = s.handle(&set("WPNAV_SPEED", 6.0), (2, 1));
+        assert!(o.send.is_empty());
+    }
+
+    #[test]
+    fn toml_round_trip_and_bad_files() {
+        let mut s = ParamStore::new();
+        s.set("SR_POSITION", 10.0).unwrap();
+        s.set("FS_GCS_ACTION", 2.0).unwrap();
+        let text = s.to_toml();
+        let mut t = ParamStore::new();
+        t.load_toml("params.toml", &text).unwrap();
+        assert_eq!(t.values, s.values);
+        let e = t.load_toml("p.toml", "WPNAV_SPEED = 500.0\n").unwrap_err();
+        assert!(e.to_string().contains("WPNAV_SPEED"), "{e}");
+        assert_eq!(t.values, s.values, "a bad file changes nothing");
+        assert!(t.load_toml("p.toml", "NOPE = 1\n").is_err());
+        assert!(t.load_toml("p.toml", "WPNAV_SPEED = \"fast\"\n").is_err());
+        assert!(t.load_toml("p.toml", "= =").is_err());
+    }
+}

@@ -1,0 +1,379 @@
+//! Telemetry messages built from the core status (and the simulated truth). Pure functions.
+
+use super::modes::{mode_properties, standard_mode};
+use crate::wire::char_array;
+use akro_core::{CoreStatus, FlightMode, LandedState};
+use akro_frames::{SensorFrame, TruthState};
+use mavlink::dialects::common::*;
+use num_traits::FromPrimitive;
+
+pub fn heartbeat(st: &CoreStatus) -> MavMessage {
+    let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
+    if st.armed {
+        base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+    }
+    match st.mode {
+        FlightMode::Auto => base |= MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED | MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED,
+        FlightMode::Guided | FlightMode::Loiter | FlightMode::PosHold | FlightMode::Rtl | FlightMode::Land => {
+            base |= MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED
+        }
+        FlightMode::Stabilize => base |= MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED | MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
+        FlightMode::Acro | FlightMode::Bypass => base |= MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
+    }
+    let system_status = if st.failsafe.ekf || st.failsafe.gcs_link {
+        MavState::MAV_STATE_CRITICAL
+    } else if st.armed {
+        MavState::MAV_STATE_ACTIVE
+    } else {
+        MavState::MAV_STATE_STANDBY
+    };
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: st.mode.custom_mode(),
+        mavtype: MavType::MAV_TYPE_HELICOPTER,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_GENERIC,
+        base_mode: base,
+        system_status,
+        mavlink_version: 3,
+    })
+}
+
+/// SYS_STATUS with honest sensor bits: present/enabled always for what the sim board carries,
+/// health from the EKF status and the pre-arm checks.
+pub fn sys_status(st: &CoreStatus, drop_rate_comm: u16, errors_comm: u16) -> MavMessage {
+    use MavSysStatusSensor as S;
+    let present = S::MAV_SYS_STATUS_SENSOR_3D_GYRO
+        | S::MAV_SYS_STATUS_SENSOR_3D_ACCEL
+        | S::MAV_SYS_STATUS_SENSOR_3D_MAG
+        | S::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+        | S::MAV_SYS_STATUS_SENSOR_GPS
+        | S::MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+        | S::MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+        | S::MAV_SYS_STATUS_SENSOR_YAW_POSITION
+        | S::MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+        | S::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+        | S::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+        | S::MAV_SYS_STATUS_AHRS
+        | S::MAV_SYS_STATUS_PREARM_CHECK;
+    let mut health = S::empty();
+    let nav = &st.nav;
+    if !st.ekf.gyro_clipped {
+        health |= S::MAV_SYS_STATUS_SENSOR_3D_GYRO;
+    }
+    health |= S::MAV_SYS_STATUS_SENSOR_3D_ACCEL | S::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+    if st.ekf.compass_variance < 1.0 {
+        health |= S::MAV_SYS_STATUS_SENSOR_3D_MAG;
+    }
+    if nav.pos_v_valid {
+        health |= S::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | S::MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL;
+    }
+    if nav.pos_h_valid {
+        health |= S::MAV_SYS_STATUS_SENSOR_GPS | S::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL;
+    }
+    if nav.att_valid {
+        health |= S::MAV_SYS_STATUS_AHRS
+            | S::MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+            | S::MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+            | S::MAV_SYS_STATUS_SENSOR_YAW_POSITION;
+    }
+    if st.prearm.all_ok() {
+        health |= S::MAV_SYS_STATUS_PREARM_CHECK;
+    }
+    MavMessage::SYS_STATUS(SYS_STATUS_DATA {
+        onboard_control_sensors_present: present,
+        onboard_control_sensors_enabled: present,
+        onboard_control_sensors_health: health,
+        load: 0,
+        voltage_battery: u16::MAX,
+        current_battery: -1,
+        drop_rate_comm,
+        errors_comm,
+        battery_remaining: -1,
+        errors_count1: 0,
+        errors_count2: 0,
+        errors_count3: 0,
+        errors_count4: 0,
+        // (the bitflags' DEFAULT is their first flag, not empty)
+        onboard_control_sensors_present_extended: MavSysStatusSensorExtended::empty(),
+        onboard_control_sensors_enabled_extended: MavSysStatusSensorExtended::empty(),
+        onboard_control_sensors_health_extended: MavSysStatusSensorExtended::empty(),
+    })
+}
+
+fn boot_ms(st: &CoreStatus) -> u32 {
+    (st.time_us / 1000) as u32
+}
+
+pub fn attitude(st: &CoreStatus) -> MavMessage {
+    let e = st.nav.euler_rad;
+    let w = st.nav.omega_b_rad_s;
+    MavMessage::ATTITUDE(ATTITUDE_DATA {
+        time_boot_ms: boot_ms(st),
+        roll: e[0] as f32,
+        pitch: e[1] as f32,
+        yaw: e[2] as f32,
+        rollspeed: w[0] as f32,
+        pitchspeed: w[1] as f32,
+        yawspeed: w[2] as f32,
+    })
+}
+
+pub fn attitude_quaternion(st: &CoreStatus) -> MavMessage {
+    let q = st.nav.q_eb;
+    let w = st.nav.omega_b_rad_s;
+    MavMessage::ATTITUDE_QUATERNION(ATTITUDE_QUATERNION_DATA {
+        time_boot_ms: boot_ms(st),
+        q1: q[0] as f32,
+        q2: q[1] as f32,
+        q3: q[2] as f32,
+        q4: q[3] as f32,
+        rollspeed: w[0] as f32,
+        pitchspeed: w[1] as f32,
+        yawspeed: w[2] as f32,
+        repr_offset_q: [0.0; 4],
+    })
+}
+
+fn heading_cdeg(yaw_rad: f64) -> u16 {
+    (yaw_rad.to_degrees().rem_euclid(360.0) * 100.0).round() as u16 % 36000
+}
+
+pub fn global_position_int(st: &CoreStatus) -> MavMessage {
+    let n = &st.nav;
+    MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+        time_boot_ms: boot_ms(st),
+        lat: (n.lat_deg * 1e7).round() as i32,
+        lon: (n.lon_deg * 1e7).round() as i32,
+        alt: (n.alt_msl_m * 1000.0).round() as i32,
+        relative_alt: (-n.pos_ned_m[2] * 1000.0).round() as i32,
+        vx: (n.vel_ned_m_s[0] * 100.0).round() as i16,
+        vy: (n.vel_ned_m_s[1] * 100.0).round() as i16,
+        vz: (n.vel_ned_m_s[2] * 100.0).round() as i16,
+        hdg: heading_cdeg(n.euler_rad[2]),
+    })
+}
+
+pub fn local_position_ned(st: &CoreStatus) -> MavMessage {
+    let n = &st.nav;
+    MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+        time_boot_ms: boot_ms(st),
+        x: n.pos_ned_m[0] as f32,
+        y: n.pos_ned_m[1] as f32,
+        z: n.pos_ned_m[2] as f32,
+        vx: n.vel_ned_m_s[0] as f32,
+        vy: n.vel_ned_m_s[1] as f32,
+        vz: n.vel_ned_m_s[2] as f32,
+    })
+}
+
+pub fn vfr_hud(st: &CoreStatus) -> MavMessage {
+    let v = st.nav.vel_ned_m_s;
+    let gs = (v[0] * v[0] + v[1] * v[1]).sqrt() as f32;
+    MavMessage::VFR_HUD(VFR_HUD_DATA {
+        airspeed: gs,
+        groundspeed: gs,
+        alt: st.nav.alt_msl_m as f32,
+        climb: -v[2] as f32,
+        heading: (st.nav.euler_rad[2].to_degrees().rem_euclid(360.0)) as i16,
+        // Collective δcol ∈ [−1, 1] shown as 0..100 %.
+        throttle: (((st.actuators.d_col + 1.0) * 50.0).clamp(0.0, 100.0)) as u16,
+    })
+}
+
+pub fn nav_controller_output(st: &CoreStatus) -> MavMessage {
+    let n = &st.nav_controller;
+    MavMessage::NAV_CONTROLLER_OUTPUT(NAV_CONTROLLER_OUTPUT_DATA {
+        nav_roll: n.nav_roll_rad.to_degrees() as f32,
+        nav_pitch: n.nav_pitch_rad.to_degrees() as f32,
+        alt_error: n.alt_error_m as f32,
+        aspd_error: n.aspd_error_m_s as f32,
+        xtrack_error: n.xtrack_error_m as f32,
+        nav_bearing: n.nav_bearing_rad.to_degrees().round() as i16,
+        target_bearing: n.target_bearing_rad.to_degrees().round() as i16,
+        wp_dist: n.wp_dist_m.clamp(0.0, 65535.0) as u16,
+    })
+}
+
+/// Servo commands [−1, 1] as 1000..2000 µs PWM.
+pub fn servo_output_raw(st: &CoreStatus) -> MavMessage {
+    let pwm = |x: f32| (1500.0 + 500.0 * x.clamp(-1.0, 1.0)).round() as u16;
+    let a = st.actuators;
+    MavMessage::SERVO_OUTPUT_RAW(SERVO_OUTPUT_RAW_DATA {
+        time_usec: st.time_us as u32,
+        servo1_raw: pwm(a.d_lat),
+        servo2_raw: pwm(a.d_lon),
+        servo3_raw: pwm(a.d_col),
+        servo4_raw: pwm(a.d_yaw),
+        ..Default::default()
+    })
+}
+
+pub fn extended_sys_state(st: &CoreStatus) -> MavMessage {
+    let landed = MavLandedState::from_u8(st.landed.mav_landed_state()).unwrap_or(MavLandedState::MAV_LANDED_STATE_UNDEFINED);
+    MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA { vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED, landed_state: landed })
+}
+
+pub fn mission_current(st: &CoreStatus, total: u16, mission_id: u32, complete: bool) -> MavMessage {
+    let state = if total == 0 {
+        MissionState::MISSION_STATE_NO_MISSION
+    } else if complete {
+        MissionState::MISSION_STATE_COMPLETE
+    } else if st.mode == FlightMode::Auto && st.armed {
+        MissionState::MISSION_STATE_ACTIVE
+    } else if st.mission_current.is_some_and(|c| c + 1 >= total) && st.landed == LandedState::OnGround && !st.armed {
+        MissionState::MISSION_STATE_NOT_STARTED
+    } else {
+        MissionState::MISSION_STATE_PAUSED
+    };
+    MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+        seq: st.mission_current.unwrap_or(0),
+        total: if total == 0 { u16::MAX } else { total },
+        mission_state: state,
+        mission_mode: (st.mode == FlightMode::Auto) as u8,
+        mission_id,
+        fence_id: 0,
+        rally_points_id: 0,
+    })
+}
+
+pub fn gps_raw_int(s: Option<&SensorFrame>, last_fix: Option<&akro_frames::GpsFix>) -> MavMessage {
+    let t = s.map(|f| f.time_us).unwrap_or(0);
+    match last_fix {
+        Some(g) => MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
+            time_usec: t,
+            lat: g.lat_e7,
+            lon: g.lon_e7,
+            alt: g.alt_mm,
+            eph: g.eph_cm,
+            epv: g.epv_cm,
+            vel: g.vel_cm_s,
+            cog: g.cog_cdeg,
+            fix_type: GpsFixType::from_u8(g.fix_type).unwrap_or(GpsFixType::GPS_FIX_TYPE_NO_FIX),
+            satellites_visible: g.satellites_visible,
+            ..Default::default()
+        }),
+        None => MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA { time_usec: t, fix_type: GpsFixType::GPS_FIX_TYPE_NO_GPS, eph: u16::MAX, epv: u16::MAX, ..Default::default() }),
+    }
+}
+
+pub fn highres_imu(s: &SensorFrame) -> MavMessage {
+    let a = s.imu.accel_b_m_s2;
+    let g = s.imu.gyro_b_rad_s;
+    let m = s.mag_b_gauss.unwrap_or([0.0; 3]);
+    let b = s.baro.unwrap_or_default();
+    let mut fields = HighresImuUpdatedFlags::from_bits_truncate(0b111111);
+    if s.mag_b_gauss.is_some() {
+        fields |= HighresImuUpdatedFlags::from_bits_truncate(0b111000000);
+    }
+    if s.baro.is_some() {
+        fields |= HighresImuUpdatedFlags::from_bits_truncate(0b1101000000000);
+    }
+    MavMessage::HIGHRES_IMU(HIGHRES_IMU_DATA {
+        time_usec: s.time_us,
+        xacc: a[0],
+        yacc: a[1],
+        zacc: a[2],
+        xgyro: g[0],
+        ygyro: g[1],
+        zgyro: g[2],
+        xmag: m[0],
+        ymag: m[1],
+        zmag: m[2],
+        abs_pressure: b.abs_pressure_hpa,
+        diff_pressure: 0.0,
+        pressure_alt: b.pressure_alt_m,
+        temperature: b.temperature_degc,
+        fields_updated: fields,
+        id: 0,
+    })
+}
+
+/// SIM_STATE (#108): the simulated truth.
+pub fn sim_state(t: &TruthState) -> MavMessage {
+    let q = t.q_eb;
+    let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+    let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+    let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+    let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
+    MavMessage::SIM_STATE(SIM_STATE_DATA {
+        q1: w as f32,
+        q2: x as f32,
+        q3: y as f32,
+        q4: z as f32,
+        roll: roll as f32,
+        pitch: pitch as f32,
+        yaw: yaw as f32,
+        xacc: t.accel_b_m_s2[0] as f32,
+        yacc: t.accel_b_m_s2[1] as f32,
+        zacc: t.accel_b_m_s2[2] as f32,
+        xgyro: t.omega_b_rad_s[0] as f32,
+        ygyro: t.omega_b_rad_s[1] as f32,
+        zgyro: t.omega_b_rad_s[2] as f32,
+        lat: t.lat_deg as f32,
+        lon: t.lon_deg as f32,
+        alt: t.alt_msl_m as f32,
+        std_dev_horz: 0.0,
+        std_dev_vert: 0.0,
+        vn: t.vel_ned_m_s[0] as f32,
+        ve: t.vel_ned_m_s[1] as f32,
+        vd: t.vel_ned_m_s[2] as f32,
+        lat_int: (t.lat_deg * 1e7).round() as i32,
+        lon_int: (t.lon_deg * 1e7).round() as i32,
+    })
+}
+
+pub fn home_position(st: &CoreStatus) -> MavMessage {
+    let h = st.home;
+    MavMessage::HOME_POSITION(HOME_POSITION_DATA {
+        latitude: (h.lat_deg * 1e7).round() as i32,
+        longitude: (h.lon_deg * 1e7).round() as i32,
+        altitude: (h.alt_msl_m * 1000.0).round() as i32,
+        q: [1.0, 0.0, 0.0, 0.0],
+        time_usec: st.time_us,
+        ..Default::default()
+    })
+}
+
+pub fn system_time(st: &CoreStatus, unix_us: u64) -> MavMessage {
+    MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA { time_unix_usec: unix_us, time_boot_ms: boot_ms(st) })
+}
+
+pub fn current_mode(st: &CoreStatus, intended: FlightMode) -> MavMessage {
+    MavMessage::CURRENT_MODE(CURRENT_MODE_DATA {
+        custom_mode: st.mode.custom_mode(),
+        intended_custom_mode: intended.custom_mode(),
+        standard_mode: MavStandardMode::from_u8(standard_mode(st.mode)).unwrap_or(MavStandardMode::MAV_STANDARD_MODE_NON_STANDARD),
+    })
+}
+
+/// AVAILABLE_MODES for mode index 1..=N (MAVLink numbering starts at 1).
+pub fn available_mode(index: u8) -> Option<MavMessage> {
+    let m = *FlightMode::ALL.get(index.checked_sub(1)? as usize)?;
+    Some(MavMessage::AVAILABLE_MODES(AVAILABLE_MODES_DATA {
+        custom_mode: m.custom_mode(),
+        properties: MavModeProperty::from_bits_truncate(mode_properties(m)),
+        number_modes: FlightMode::ALL.len() as u8,
+        mode_index: index,
+        standard_mode: MavStandardMode::from_u8(standard_mode(m)).unwrap_or(MavStandardMode::MAV_STANDARD_MODE_NON_STANDARD),
+        mode_name: char_array(m.name()),
+    }))
+}
+
+/// AUTOPILOT_VERSION with the capabilities we really have.
+pub fn autopilot_version(sysid: u8) -> MavMessage {
+    use MavProtocolCapability as C;
+    let caps = C::MAV_PROTOCOL_CAPABILITY_MISSION_INT
+        | C::MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+        | C::MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        | C::MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+        | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+        | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT;
+    let v: Vec<u32> = env!("CARGO_PKG_VERSION").split('.').map(|x| x.parse().unwrap_or(0)).collect();
+    // flight_sw_version: major.minor.patch.type(255 = release), as ArduPilot/PX4 encode it.
+    let sw = (v.first().copied().unwrap_or(0) << 24) | (v.get(1).copied().unwrap_or(0) << 16) | (v.get(2).copied().unwrap_or(0) << 8) | 255;
+    MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
+        capabilities: caps,
+        uid: 0x414b_524f_0000_0000 | sysid as u64,
+        flight_sw_version: sw,
+        ..Default::default()
+    })
+}

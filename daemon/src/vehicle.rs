@@ -1,0 +1,23 @@
+//! What the MAVLink services need from the vehicle: the flight core's command/status/events
+//! interface plus mission loading and, in simulation, the truth. The embedded simulation
+//! (`sim::SimVehicle`) implements it; tests use a scripted fake.
+
+use crate::decode::ItemWire;
+use crate::services::mission::MissionRefusal;
+use akro_core::{CommandError, CoreCommand, CoreEvent, CoreStatus};
+use akro_frames::{SensorFrame, TruthState};
+
+pub trait Vehicle {
+    fn status(&self) -> CoreStatus;
+    fn command(&mut self, cmd: CoreCommand) -> Result<(), CommandError>;
+    fn take_events(&mut self) -> Vec<CoreEvent>;
+    /// Compile `items` (MAVLink representation) and load them into the core; an empty list
+    /// clears the mission. On refusal nothing changes.
+    fn load_mission(&mut self, items: &[ItemWire]) -> Result<(), MissionRefusal>;
+    /// Geodetic → local NED about home (DO_REPOSITION, SET_POSITION_TARGET_GLOBAL_INT).
+    fn to_ned(&self, lat_deg: f64, lon_deg: f64, alt_msl_m: f64) -> Option<[f64; 3]>;
+    /// The simulated truth (None with a real board).
+    fn truth(&self) -> Option<TruthState>;
+    /// The last sensor frame (HIGHRES_IMU, GPS_RAW_INT).
+    fn last_sensors(&self) -> Option<SensorFrame>;
+}

@@ -1,0 +1,288 @@
+#![allow(deprecated)] // SET_MODE is deprecated in common.xml but still sent by GCSs.
+//! The MAVLink services wired together (`Autopilot`), driven with a scripted fake vehicle and a
+//! fake clock: no sockets, no flight core.
+
+use akro_core::{
+    CommandError, CoreCommand, CoreEvent, CoreStatus, EkfHealth, FailsafeFlags, FlightMode, HomeConfig, LandedState, NavControllerOutput, NavState,
+    PreArmReport, Refusal,
+};
+use akro_frames::{ActuatorCmd, SensorFrame, TruthState};
+use akrod::autopilot::{Autopilot, Clock};
+use akrod::decode::ItemWire;
+use akrod::services::mission::MissionRefusal;
+use akrod::services::params::ParamStore;
+use akrod::vehicle::Vehicle;
+use akrod::wire::{encode_v2, FrameParser, RawFrame};
+use mavlink::dialects::common::*;
+
+struct Fake {
+    st: CoreStatus,
+    commands: Vec<CoreCommand>,
+    events: Vec<CoreEvent>,
+    refuse_arm: Option<String>,
+    loaded: usize,
+}
+
+impl Fake {
+    fn new() -> Self {
+        Self {
+            st: CoreStatus {
+                time_us: 0,
+                mode: FlightMode::Stabilize,
+                armed: false,
+                landed: LandedState::OnGround,
+                nav: NavState { att_valid: true, pos_h_valid: true, pos_v_valid: true, ..Default::default() },
+                ekf: EkfHealth::default(),
+                reference: None,
+                actuators: ActuatorCmd::default(),
+                mission_current: None,
+                mission_items: 0,
+                prearm: PreArmReport::default(),
+                failsafe: FailsafeFlags::default(),
+                nav_controller: NavControllerOutput::default(),
+                home: HomeConfig::default(),
+                speed_setpoint_m_s: 5.0,
+            },
+            commands: vec![],
+            events: vec![],
+            refuse_arm: None,
+            loaded: 0,
+        }
+    }
+}
+
+impl Vehicle for Fake {
+    fn status(&self) -> CoreStatus {
+        self.st.clone()
+    }
+    fn command(&mut self, cmd: CoreCommand) -> Result<(), CommandError> {
+        self.commands.push(cmd.clone());
+        match cmd {
+            CoreCommand::Arm => match &self.refuse_arm {
+                Some(r) => Err(CommandError::new(Refusal::Denied, r.clone())),
+                None => {
+                    self.st.armed = true;
+                    Ok(())
+                }
+            },
+            CoreCommand::SetMode(m) => {
+                self.st.mode = m;
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+    fn take_events(&mut self) -> Vec<CoreEvent> {
+        std::mem::take(&mut self.events)
+    }
+    fn load_mission(&mut self, items: &[ItemWire]) -> Result<(), MissionRefusal> {
+        self.loaded = items.len();
+        Ok(())
+    }
+    fn to_ned(&self, _lat: f64, _lon: f64, _alt: f64) -> Option<[f64; 3]> {
+        Some([10.0, 20.0, -30.0])
+    }
+    fn truth(&self) -> Option<TruthState> {
+        Some(TruthState { q_eb: [1.0, 0.0, 0.0, 0.0], ..Default::default() })
+    }
+    fn last_sensors(&self) -> Option<SensorFrame> {
+        None
+    }
+}
+
+fn frame(msg: MavMessage) -> RawFrame {
+    FrameParser::new().push(&encode_v2(255, 190, 0, &msg)).remove(0)
+}
+
+fn cmd(command: MavCmd, p: [f32; 7]) -> RawFrame {
+    frame(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1: p[0],
+        param2: p[1],
+        param3: p[2],
+        param4: p[3],
+        param5: p[4],
+        param6: p[5],
+        param7: p[6],
+        command,
+        target_system: 1,
+        target_component: 1,
+        confirmation: 0,
+    }))
+}
+
+fn acks(out: &[akrod::autopilot::Out]) -> Vec<(MavCmd, MavResult, u8)> {
+    out.iter()
+        .filter_map(|o| match &o.msg {
+            MavMessage::COMMAND_ACK(a) => Some((a.command, a.result, a.target_system)),
+            _ => None,
+        })
+        .collect()
+}
+
+fn now(t_s: f64) -> Clock {
+    let us = (t_s * 1e6) as u64;
+    Clock { boot_us: us, wall_us: us, unix_us: 1_700_000_000_000_000 + us }
+}
+
+#[test]
+fn arm_disarm_force_and_refusal_reason() {
+    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut v = Fake::new();
+    let out = ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0., 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(acks(&out), vec![(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, MavResult::MAV_RESULT_ACCEPTED, 255)]);
+    ap.handle(now(0.1), &cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [0.0, 21196.0, 0., 0., 0., 0., 0.]), &mut v);
+    assert!(matches!(v.commands[1], CoreCommand::ForceDisarm));
+    v.refuse_arm = Some("ekf: not aligned".into());
+    let out = ap.handle(now(0.2), &cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0., 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_DENIED);
+    assert!(out.iter().any(|o| matches!(&o.msg, MavMessage::STATUSTEXT(t) if akrod::wire::from_char_array(&t.text) == "ekf: not aligned")));
+}
+
+#[test]
+fn modes_in_both_encodings_and_standard_mode() {
+    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut v = Fake::new();
+    ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 5.0, 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(v.st.mode, FlightMode::Loiter);
+    ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 4.0, 4.0, 0., 0., 0., 0.]), &mut v);
+    assert_eq!(v.st.mode, FlightMode::Auto);
+    ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_DO_SET_STANDARD_MODE, [7.0, 0., 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(v.st.mode, FlightMode::Land);
+    let out = ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 2.0, 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_DENIED);
+    // SET_MODE message.
+    ap.handle(now(0.0), &frame(MavMessage::SET_MODE(SET_MODE_DATA { custom_mode: 16, target_system: 1, base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED })), &mut v);
+    assert_eq!(v.st.mode, FlightMode::PosHold);
+    // The mode change is announced at the next tick (HEARTBEAT + CURRENT_MODE).
+    let out = ap.tick(now(0.02), &mut v);
+    assert!(out.iter().any(|o| matches!(&o.msg, MavMessage::CURRENT_MODE(c) if c.custom_mode == 16 && c.standard_mode == MavStandardMode::MAV_STANDARD_MODE_POSITION_HOLD)));
+}
+
+#[test]
+fn takeoff_altitude_conventions_and_reposition() {
+    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut v = Fake::new();
+    ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0., 0., 0., 0., 0., 0., 15.0]), &mut v);
+    assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::Takeoff { alt_m } if *alt_m == 15.0)));
+    ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0., 0., 0., 0., 0., 0., f32::NAN]), &mut v);
+    assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::Takeoff { alt_m } if *alt_m == 10.0)));
+    v.st.mode = FlightMode::Guided;
+    let out = ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_DO_REPOSITION, [-1.0, 0., 0., 90.0, 47.4, 8.5, 520.0]), &mut v);
+    assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_ACCEPTED);
+    assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::Reposition { pos_ned_m, yaw_rad } if *pos_ned_m == [10.0, 20.0, -30.0] && (*yaw_rad - 1.5708).abs() < 1e-3)));
+    let out = ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, f32::NAN, 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_DENIED);
+}
+
+#[test]
+fn unknown_command_gets_unsupported_with_its_own_id() {
+    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut v = Fake::new();
+    let out = ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_DO_FLIGHTTERMINATION, [1.0; 7]), &mut v);
+    assert_eq!(acks(&out), vec![(MavCmd::MAV_CMD_DO_FLIGHTTERMINATION, MavResult::MAV_RESULT_UNSUPPORTED, 255)]);
+    // An id the dialect does not know: raw COMMAND_ACK carrying that id.
+    let mut b = encode_v2(255, 190, 0, &MavMessage::COMMAND_LONG(COMMAND_LONG_DATA { command: MavCmd::MAV_CMD_NAV_WAYPOINT, target_system: 1, target_component: 1, ..Default::default() }));
+    let n = b.len();
+    b[10 + 28..10 + 30].copy_from_slice(&31999u16.to_le_bytes());
+    let crc = mavlink::calculate_crc(&b[1..n - 2], <MavMessage as mavlink::Message>::extra_crc(76));
+    b[n - 2..].copy_from_slice(&crc.to_le_bytes());
+    let f = FrameParser::new().push(&b).remove(0);
+    assert!(ap.handle(now(0.0), &f, &mut v).is_empty());
+    let raw = ap.take_raw();
+    assert_eq!(raw.len(), 1);
+    let (to, id, payload) = &raw[0];
+    assert_eq!((*to, *id), (Some((255, 190)), 77));
+    assert_eq!(u16::from_le_bytes([payload[0], payload[1]]), 31999);
+    assert_eq!(payload[2], 3, "MAV_RESULT_UNSUPPORTED");
+    // Not for us: no answer at all.
+    let other = frame(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA { command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, param1: 1.0, target_system: 42, target_component: 1, ..Default::default() }));
+    assert!(ap.handle(now(0.0), &other, &mut v).is_empty());
+    assert!(!v.st.armed);
+}
+
+#[test]
+fn streams_interval_request_message_and_sim_state_rate() {
+    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut v = Fake::new();
+    let count = |ap: &mut Autopilot, v: &mut Fake, t0: f64, secs: f64, pick: &dyn Fn(&MavMessage) -> bool| {
+        let steps = (secs / 0.02).round() as u64;
+        (0..steps).map(|k| ap.tick(now(t0 + k as f64 * 0.02), v).iter().filter(|o| pick(&o.msg)).count()).sum::<usize>()
+    };
+    let sim = count(&mut ap, &mut v, 0.0, 10.0, &|m| matches!(m, MavMessage::SIM_STATE(_)));
+    assert_eq!(sim, 100, "SIM_STATE at 10 Hz of sensor time");
+    let hb = count(&mut ap, &mut v, 10.0, 10.0, &|m| matches!(m, MavMessage::HEARTBEAT(_)));
+    assert_eq!(hb, 10);
+    // SET_MESSAGE_INTERVAL: ATTITUDE at 50 Hz.
+    let out = ap.handle(now(20.0), &cmd(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, [30.0, 20_000.0, 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_ACCEPTED);
+    let att = count(&mut ap, &mut v, 20.0, 2.0, &|m| matches!(m, MavMessage::ATTITUDE(_)));
+    assert_eq!(att, 100);
+    // REQUEST_MESSAGE HOME_POSITION and AVAILABLE_MODES (all 9).
+    let out = ap.handle(now(22.0), &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, [242.0, 0., 0., 0., 0., 0., 0.]), &mut v);
+    assert!(out.iter().any(|o| matches!(&o.msg, MavMessage::HOME_POSITION(h) if h.latitude == 473977420)));
+    let out = ap.handle(now(22.0), &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, [435.0, 0., 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(out.iter().filter(|o| matches!(&o.msg, MavMessage::AVAILABLE_MODES(_))).count(), 9);
+    let out = ap.handle(now(22.0), &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, [9999.0, 0., 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_UNSUPPORTED);
+}
+
+#[test]
+fn gcs_link_loss_only_in_the_air_with_fake_clock() {
+    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut v = Fake::new();
+    let gcs_hb = frame(MavMessage::HEARTBEAT(HEARTBEAT_DATA { mavtype: MavType::MAV_TYPE_GCS, ..Default::default() }));
+    ap.handle(now(0.0), &gcs_hb, &mut v);
+    ap.tick(now(10.0), &mut v);
+    assert!(!v.commands.iter().any(|c| matches!(c, CoreCommand::GcsLink { .. })), "on the ground: nothing");
+    v.st.armed = true;
+    v.st.landed = LandedState::InAir;
+    ap.handle(now(10.0), &gcs_hb, &mut v);
+    ap.tick(now(14.9), &mut v);
+    assert!(!v.commands.iter().any(|c| matches!(c, CoreCommand::GcsLink { .. })), "FS_GCS_TIMEOUT is 5 s");
+    ap.tick(now(15.1), &mut v);
+    assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::GcsLink { connected: false })));
+    ap.handle(now(16.0), &gcs_hb, &mut v);
+    assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::GcsLink { connected: true })));
+}
+
+#[test]
+fn fence_floor_triggers_rtl_after_climbing_above_it() {
+    let mut params = ParamStore::new();
+    params.set("FENCE_ALT_MIN", 10.0).unwrap();
+    let mut ap = Autopilot::new(1, params, true);
+    let mut v = Fake::new();
+    v.st.armed = true;
+    v.st.landed = LandedState::InAir;
+    v.st.mode = FlightMode::Auto;
+    v.st.nav.pos_ned_m = [0.0, 0.0, -5.0];
+    ap.tick(now(0.0), &mut v);
+    assert!(!v.commands.iter().any(|c| matches!(c, CoreCommand::Rtl)), "climbing out: not yet armed");
+    v.st.nav.pos_ned_m = [0.0, 0.0, -20.0];
+    ap.tick(now(1.0), &mut v);
+    v.st.nav.pos_ned_m = [0.0, 0.0, -8.0];
+    ap.tick(now(2.0), &mut v);
+    assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::Rtl)));
+}
+
+#[test]
+fn events_become_mission_messages_and_params_apply() {
+    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut v = Fake::new();
+    v.events = vec![CoreEvent::ItemReached(3), CoreEvent::StatusText { severity: 4, text: "x".repeat(70) }];
+    let out = ap.tick(now(0.0), &mut v);
+    assert!(out.iter().any(|o| matches!(&o.msg, MavMessage::MISSION_ITEM_REACHED(r) if r.seq == 3)));
+    assert_eq!(out.iter().filter(|o| matches!(&o.msg, MavMessage::STATUSTEXT(t) if t.id != 0)).count(), 2, "chunked");
+    let set = frame(MavMessage::PARAM_SET(PARAM_SET_DATA {
+        param_value: 3.0,
+        target_system: 1,
+        target_component: 1,
+        param_id: akrod::wire::char_array("FS_GCS_ACTION"),
+        param_type: MavParamType::MAV_PARAM_TYPE_INT32,
+    }));
+    ap.handle(now(0.0), &set, &mut v);
+    assert!(ap.params_dirty);
+    assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::SetGcsLossAction(akro_core::GcsLossAction::Land))));
+    // TIMESYNC request answered with our clock.
+    let out = ap.handle(now(1.5), &frame(MavMessage::TIMESYNC(TIMESYNC_DATA { tc1: 0, ts1: 77, target_system: 1, target_component: 1 })), &mut v);
+    assert!(out.iter().any(|o| matches!(&o.msg, MavMessage::TIMESYNC(t) if t.ts1 == 77 && t.tc1 == 1_500_000_000)));
+}

@@ -1,0 +1,178 @@
+"""Fixtures of the end-to-end tests: start the real `akrod` binary on free loopback ports.
+
+The binary is found via $AKROD_BIN (default <repo>/target/release/akrod)."""
+import os
+import socket
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+
+REPO = Path(__file__).resolve().parents[2]
+AKROD_BIN = os.environ.get("AKROD_BIN", str(REPO / "target" / "release" / "akrod"))
+
+
+def free_port(kind=socket.SOCK_DGRAM):
+    s = socket.socket(socket.AF_INET, kind)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def start_akrod(args):
+    """Start akrod, wait for its ready line, then keep draining stderr (a full pipe would block it)."""
+    import threading
+    proc = subprocess.Popen(args, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    line = proc.stderr.readline()
+    assert "sim ready" in line, f"akrod did not start: {line!r} rc={proc.poll()}"
+    proc.log = []
+    threading.Thread(target=lambda: [proc.log.append(l) for l in proc.stderr], daemon=True).start()
+    return proc
+
+
+class Daemon:
+    def __init__(self, state_dir, extra=(), speedup=10.0, tcp=False):
+        self.port = free_port()
+        self.tcp_port = free_port(socket.SOCK_STREAM) if tcp else None
+        self.state_dir = Path(state_dir)
+        self.args = [AKROD_BIN, "--sim", "--gcs", f"udpin:127.0.0.1:{self.port}", "--speedup", str(speedup), "--state-dir", str(state_dir)]
+        if tcp:
+            self.args += ["--gcs", f"tcpin:127.0.0.1:{self.tcp_port}"]
+        self.args += list(extra)
+        self.proc = None
+
+    def start(self):
+        self.proc = start_akrod(self.args)
+        return self
+
+    def connect(self, source_system=255, port=None):
+        m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port or self.port}", source_system=source_system, source_component=190)
+        # udpout needs a first packet for the daemon to learn our address.
+        m.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
+        assert hb is not None, "no heartbeat"
+        m.target_system, m.target_component = 1, 1
+        return m
+
+    def stop(self):
+        if self.proc and self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+    def alive(self):
+        return self.proc.poll() is None
+
+
+@pytest.fixture
+def daemon(tmp_path):
+    d = Daemon(tmp_path / "state").start()
+    yield d
+    d.stop()
+
+
+def wait_for(m, type, cond=lambda msg: True, timeout=10.0):
+    end = time.time() + timeout
+    while time.time() < end:
+        msg = m.recv_match(type=type, blocking=True, timeout=max(0.01, end - time.time()))
+        if msg is not None and cond(msg):
+            return msg
+    return None
+
+
+def command(m, cmd, *params, timeout=5.0):
+    p = list(params) + [0.0] * (7 - len(params))
+    m.mav.command_long_send(1, 1, cmd, 0, *p)
+    return wait_for(m, "COMMAND_ACK", lambda a: a.command == cmd, timeout)
+
+
+def mission_items(n, home=(47.397742, 8.545594)):
+    """A flyable-looking mission: takeoff, a lawnmower of waypoints 20 m apart, land."""
+    items = []
+    mav = mavutil.mavlink
+    items.append((mav.MAV_CMD_NAV_TAKEOFF, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, [0, 0, 0, float("nan")], 0, 0, 20.0))
+    for i in range(n - 2):
+        row, col = divmod(i, 10)
+        dn = 20.0 * (1 + (col if row % 2 == 0 else 9 - col))
+        de = 20.0 * row
+        lat = home[0] + dn / 111320.0
+        lon = home[1] + de / (111320.0 * 0.6768)
+        items.append((mav.MAV_CMD_NAV_WAYPOINT, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, [0, 0, 0, float("nan")], int(lat * 1e7), int(lon * 1e7), 20.0))
+    items.append((mav.MAV_CMD_NAV_LAND, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, [0, 0, 0, float("nan")], 0, 0, 0.0))
+    return items
+
+
+def upload(m, items, timeout=30.0, mission_type=0):
+    """MAVLink mission upload (vehicle requests each item); returns the MISSION_ACK type."""
+    m.mav.mission_count_send(1, 1, len(items), mission_type)
+    m.upload_texts = []
+    end = time.time() + timeout
+    while time.time() < end:
+        msg = m.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "STATUSTEXT"], blocking=True, timeout=1.0)
+        if msg is None:
+            continue
+        if msg.get_type() == "STATUSTEXT":
+            m.upload_texts.append(msg.text)
+            continue
+        if msg.get_type() == "MISSION_ACK":
+            return msg.type
+        cmd, frame, p, x, y, z = items[msg.seq]
+        m.mav.mission_item_int_send(1, 1, msg.seq, frame, cmd, 0, 1, p[0], p[1], p[2], p[3], x, y, z, mission_type)
+    return None
+
+
+def download(m, timeout=30.0, retry=1.0):
+    """Mission download with per-item retries; returns the item tuples."""
+    m.mav.mission_request_list_send(1, 1, 0)
+    c = wait_for(m, "MISSION_COUNT", timeout=retry)
+    end = time.time() + timeout
+    while c is None and time.time() < end:
+        m.mav.mission_request_list_send(1, 1, 0)
+        c = wait_for(m, "MISSION_COUNT", timeout=retry)
+    assert c is not None
+    out = []
+    for seq in range(c.count):
+        it = None
+        while it is None and time.time() < end:
+            m.mav.mission_request_int_send(1, 1, seq, 0)
+            it = wait_for(m, "MISSION_ITEM_INT", lambda i: i.seq == seq, timeout=retry)
+        assert it is not None, f"item {seq} never came"
+        out.append((it.command, it.frame, [it.param1, it.param2, it.param3, it.param4], it.x, it.y, it.z))
+    m.mav.mission_ack_send(1, 1, 0, 0)
+    return out
+
+
+def same_items(a, b):
+    import math
+    if len(a) != len(b):
+        return False
+    for x, y in zip(a, b):
+        if x[0] != y[0] or x[1] != y[1] or x[3] != y[3] or x[4] != y[4] or abs(x[5] - y[5]) > 1e-4:
+            return False
+        for p, q in zip(x[2], y[2]):
+            if not ((math.isnan(p) and math.isnan(q)) or p == q):
+                return False
+    return True
+
+
+def keepalive(m, period=0.5):
+    """A GCS heartbeat in the background (the daemon's GCS link-loss failsafe watches it)."""
+    import threading
+    stop = threading.Event()
+
+    def run():
+        while not stop.is_set():
+            try:
+                m.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            except OSError:
+                return
+            stop.wait(period)
+
+    threading.Thread(target=run, daemon=True).start()
+    return stop
