@@ -1,0 +1,266 @@
+//! MAVLink byte framing for the plant link: an incremental parser (bytes in, CRC-checked typed
+//! messages out, resynchronising after garbage) and a MAVLink 2 encoder with its own sequence.
+//!
+//! Kept here (rather than rust-mavlink's blocking readers) so that both link ends stay pure:
+//! the shell feeds whatever bytes arrived and gets whole messages back.
+
+use mavlink::dialects::common::MavMessage;
+use mavlink::{calculate_crc, MavlinkVersion, Message};
+
+const STX_V1: u8 = 0xFE;
+const STX_V2: u8 = 0xFD;
+const INCOMPAT_SIGNED: u8 = 0x01;
+const SIGNATURE_LEN: usize = 13;
+/// Bytes kept while hunting for a frame start in a stream of garbage (largest frame is 280).
+const MAX_BUFFER: usize = 4096;
+
+/// Who sent a message (MAVLink header).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sender {
+    pub sysid: u8,
+    pub compid: u8,
+    pub seq: u8,
+}
+
+/// What the parser threw away; the link adds them to its SYS_STATUS error counters.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct ParserStats {
+    /// Frames with a valid CRC that decoded into a message.
+    pub messages: u64,
+    /// Candidate frames whose CRC failed (or whose message id the dialect does not know).
+    pub bad_crc: u64,
+    /// Frames with a valid CRC whose payload did not decode (e.g. invalid enum value).
+    pub undecodable: u64,
+    /// Bytes skipped while resynchronising.
+    pub skipped_bytes: u64,
+}
+
+/// Incremental MAVLink v1/v2 stream parser.
+#[derive(Debug, Default, Clone)]
+pub struct StreamParser {
+    buf: Vec<u8>,
+    stats: ParserStats,
+}
+
+enum Candidate {
+    NeedMore,
+    Bad,
+    Frame { sender: Sender, version: MavlinkVersion, msgid: u32, payload: (usize, usize), len: usize },
+}
+
+impl StreamParser {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn stats(&self) -> &ParserStats {
+        &self.stats
+    }
+
+    /// Forget buffered partial frames (a new connection starts a new byte stream).
+    pub fn reset(&mut self) {
+        self.buf.clear();
+    }
+
+    /// Append `data` and return every complete, CRC-valid message now buffered, in order.
+    pub fn push(&mut self, data: &[u8]) -> Vec<(Sender, MavMessage)> {
+        let mut out = Vec::new();
+        self.push_with(data, |s, m| out.push((s, m)));
+        out
+    }
+
+    /// As [`push`](Self::push), handing each message to `f` (no allocation per call).
+    pub fn push_with(&mut self, data: &[u8], mut f: impl FnMut(Sender, MavMessage)) {
+        self.buf.extend_from_slice(data);
+        let mut at = 0usize;
+        loop {
+            while at < self.buf.len() && self.buf[at] != STX_V1 && self.buf[at] != STX_V2 {
+                at += 1;
+                self.stats.skipped_bytes += 1;
+            }
+            if at >= self.buf.len() {
+                break;
+            }
+            match candidate(&self.buf[at..]) {
+                Candidate::NeedMore => break,
+                Candidate::Bad => {
+                    // Not a frame after all: skip its start byte and hunt on.
+                    self.stats.bad_crc += 1;
+                    self.stats.skipped_bytes += 1;
+                    at += 1;
+                }
+                Candidate::Frame { sender, version, msgid, payload, len } => {
+                    let p = &self.buf[at + payload.0..at + payload.1];
+                    match MavMessage::parse(version, msgid, p) {
+                        Ok(msg) => {
+                            self.stats.messages += 1;
+                            f(sender, msg);
+                        }
+                        Err(_) => self.stats.undecodable += 1,
+                    }
+                    at += len;
+                }
+            }
+        }
+        self.buf.drain(..at);
+        if self.buf.len() > MAX_BUFFER {
+            let cut = self.buf.len() - 280;
+            self.stats.skipped_bytes += cut as u64;
+            self.buf.drain(..cut);
+        }
+    }
+}
+
+fn candidate(b: &[u8]) -> Candidate {
+    if b.len() < 2 {
+        return Candidate::NeedMore;
+    }
+    let len = b[1] as usize;
+    let (version, hdr, msgid, sender, sig) = if b[0] == STX_V1 {
+        if b.len() < 6 {
+            return Candidate::NeedMore;
+        }
+        (MavlinkVersion::V1, 6, b[5] as u32, Sender { seq: b[2], sysid: b[3], compid: b[4] }, 0)
+    } else {
+        if b.len() < 10 {
+            return Candidate::NeedMore;
+        }
+        if b[2] & !INCOMPAT_SIGNED != 0 {
+            return Candidate::Bad; // unknown incompatibility flag: the spec says drop
+        }
+        let sig = if b[2] & INCOMPAT_SIGNED != 0 { SIGNATURE_LEN } else { 0 };
+        let msgid = b[7] as u32 | (b[8] as u32) << 8 | (b[9] as u32) << 16;
+        (MavlinkVersion::V2, 10, msgid, Sender { seq: b[4], sysid: b[5], compid: b[6] }, sig)
+    };
+    // Unknown ids cannot be CRC-checked; treating them as frames would let noise swallow the
+    // real frames that follow, so they count as corrupt.
+    if MavMessage::default_message_from_id(msgid).is_none() {
+        return Candidate::Bad;
+    }
+    let total = hdr + len + 2 + sig;
+    if b.len() < total {
+        return Candidate::NeedMore;
+    }
+    let crc = calculate_crc(&b[1..hdr + len], MavMessage::extra_crc(msgid));
+    if crc != u16::from_le_bytes([b[hdr + len], b[hdr + len + 1]]) {
+        return Candidate::Bad;
+    }
+    Candidate::Frame { sender, version, msgid, payload: (hdr, hdr + len), len: total }
+}
+
+/// MAVLink 2 encoder for one (sysid, compid) with a running sequence number.
+#[derive(Debug, Clone)]
+pub struct FrameEncoder {
+    pub sysid: u8,
+    pub compid: u8,
+    seq: u8,
+}
+
+impl FrameEncoder {
+    pub fn new(sysid: u8, compid: u8) -> Self {
+        Self { sysid, compid, seq: 0 }
+    }
+
+    /// Append one MAVLink 2 frame (payload truncated per spec) to `out`.
+    pub fn encode_into(&mut self, msg: &MavMessage, out: &mut Vec<u8>) {
+        let mut payload = [0u8; 255];
+        let mut n = msg.ser(MavlinkVersion::V2, &mut payload);
+        while n > 1 && payload[n - 1] == 0 {
+            n -= 1;
+        }
+        let id = msg.message_id();
+        let start = out.len();
+        out.extend_from_slice(&[STX_V2, n as u8, 0, 0, self.seq, self.sysid, self.compid]);
+        out.extend_from_slice(&[(id & 0xFF) as u8, (id >> 8 & 0xFF) as u8, (id >> 16 & 0xFF) as u8]);
+        out.extend_from_slice(&payload[..n]);
+        let crc = calculate_crc(&out[start + 1..], MavMessage::extra_crc(id));
+        out.extend_from_slice(&crc.to_le_bytes());
+        self.seq = self.seq.wrapping_add(1);
+    }
+
+    /// One MAVLink 2 frame as a new buffer.
+    pub fn encode(&mut self, msg: &MavMessage) -> Vec<u8> {
+        let mut out = Vec::with_capacity(64);
+        self.encode_into(msg, &mut out);
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mavlink::dialects::common::HIL_ACTUATOR_CONTROLS_DATA;
+
+    fn msg(t: u64) -> MavMessage {
+        MavMessage::HIL_ACTUATOR_CONTROLS(HIL_ACTUATOR_CONTROLS_DATA { time_usec: t, ..Default::default() })
+    }
+
+    #[test]
+    fn frames_survive_garbage_corruption_and_splitting() {
+        let mut enc = FrameEncoder::new(7, 9);
+        let good = enc.encode(&msg(42));
+        let mut corrupt = enc.encode(&msg(43));
+        let k = corrupt.len() - 1;
+        corrupt[k] ^= 0xA5;
+        let mut stream = vec![0x00, 0x13, 0xFD, 0x55, 0xFE, 0x01];
+        stream.extend(&corrupt);
+        stream.extend(&good);
+        stream.extend(&good);
+        let mut p = StreamParser::new();
+        let mut got = Vec::new();
+        for chunk in stream.chunks(3) {
+            got.extend(p.push(chunk));
+        }
+        assert_eq!(got.len(), 2);
+        assert_eq!(got[0].0, Sender { sysid: 7, compid: 9, seq: 0 });
+        assert_eq!(got[0].1, msg(42));
+        assert!(p.stats().bad_crc >= 1);
+        assert!(p.stats().skipped_bytes >= 6);
+    }
+
+    #[test]
+    fn sequence_numbers_wrap_and_garbage_does_not_grow_the_buffer() {
+        let mut enc = FrameEncoder::new(1, 1);
+        let mut last = 0;
+        for _ in 0..300 {
+            last = enc.encode(&msg(1))[4];
+        }
+        assert_eq!(last, (299 % 256) as u8);
+        let mut p = StreamParser::new();
+        for _ in 0..100 {
+            assert!(p.push(&[0x42u8; 1000]).is_empty());
+        }
+        assert!(p.buf.len() <= MAX_BUFFER);
+        assert_eq!(p.stats().skipped_bytes, 100_000);
+    }
+
+    #[test]
+    fn v1_and_signed_v2_frames_are_accepted() {
+        let m = msg(77);
+        // v1: STX, len, seq, sys, comp, id, payload, crc (no truncation).
+        let mut payload = [0u8; 255];
+        let n = m.ser(MavlinkVersion::V1, &mut payload);
+        let mut v1 = vec![STX_V1, n as u8, 5, 3, 4, m.message_id() as u8];
+        v1.extend_from_slice(&payload[..n]);
+        let crc = calculate_crc(&v1[1..], MavMessage::extra_crc(m.message_id()));
+        v1.extend_from_slice(&crc.to_le_bytes());
+        // Signed v2: incompat flag 1, 13 signature bytes after the CRC (not checked here).
+        let mut signed = FrameEncoder::new(8, 1).encode(&m);
+        signed[2] = INCOMPAT_SIGNED;
+        let crc = calculate_crc(&signed[1..signed.len() - 2], MavMessage::extra_crc(m.message_id()));
+        let k = signed.len();
+        signed[k - 2..].copy_from_slice(&crc.to_le_bytes());
+        signed.extend_from_slice(&[0xAB; SIGNATURE_LEN]);
+        let mut p = StreamParser::new();
+        let mut bytes = v1;
+        bytes.extend(&signed);
+        bytes.extend(FrameEncoder::new(9, 1).encode(&m));
+        let got = p.push(&bytes);
+        assert_eq!(got.iter().map(|(s, _)| s.sysid).collect::<Vec<_>>(), vec![3, 8, 9]);
+        assert!(got.iter().all(|(_, g)| *g == m));
+        // An unknown incompatibility flag makes the frame invalid (spec).
+        let mut bad = FrameEncoder::new(1, 1).encode(&m);
+        bad[2] = 0x02;
+        assert!(StreamParser::new().push(&bad).is_empty());
+    }
+}

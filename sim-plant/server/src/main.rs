@@ -1,0 +1,94 @@
+//! `sim-plant`: the simulated AkroHeli as a separate process, speaking MAVLink HIL like a
+//! flight board (docs/hil.md). The daemon flies it with `akrod --board tcp:HOST:PORT`.
+
+mod cli;
+mod run;
+mod transport;
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use akro_hil::{HilPlantServer, PlantMode, PlantServerConfig};
+use akro_params::HeliParams;
+use clap::Parser;
+use sim_plant::{Home, Plant, SimConfig, Turbulence, WindConfig};
+
+use cli::Cli;
+use transport::Transport;
+
+fn setup(cli: &Cli) -> Result<run::Runner, String> {
+    let params = HeliParams::akroheli();
+    let mut cfg = SimConfig { seed: cli.seed, ..Default::default() };
+    if let Some(h) = &cli.home {
+        let [lat, lon, alt] = cli::triple(h, "--home")?;
+        cfg.home = Home { lat_deg: lat, lon_deg: lon, alt_msl_m: alt };
+    }
+    let steady = match &cli.wind {
+        Some(w) => cli::triple(w, "--wind")?,
+        None => [0.0; 3],
+    };
+    cfg.wind = WindConfig { steady_ned_m_s: steady, turbulence: cli.turbulence.map(|w20_m_s| Turbulence { w20_m_s }) };
+    let plant = Plant::new(&params, cfg).map_err(|e| e.to_string())?;
+    let dt_s = 1.0 / params.sensors.imu_rate_hz;
+    let mode = if cli.free_run { PlantMode::FreeRun } else { PlantMode::Lockstep };
+    let server = HilPlantServer::new(PlantServerConfig {
+        mode,
+        frame_period_us: (dt_s * 1e6).round() as u64,
+        speedup: cli.speedup,
+        daemon_sysid: cli.daemon_sysid,
+        own_sysid: cli.sysid,
+        send_truth: !cli.no_truth,
+        ..Default::default()
+    })
+    .map_err(|e| format!("--speedup {}: {e} (free-running needs a speedup > 0)", cli.speedup))?;
+    let link = if let Some(a) = &cli.tcp {
+        Transport::tcp(a).map_err(|e| format!("--tcp {a}: {e}"))?
+    } else if let Some(a) = &cli.udp {
+        Transport::udp(a).map_err(|e| format!("--udp {a}: {e}"))?
+    } else {
+        let (p, b) = cli::path_baud(cli.serial.as_deref().unwrap_or_default())?;
+        Transport::serial(&p, b).map_err(|e| format!("--serial {p}: {e}"))?
+    };
+    if !(cli.stats_period.is_finite() && cli.stats_period >= 0.0) {
+        return Err(format!("--stats-period {} must be >= 0", cli.stats_period));
+    }
+    if let Some(d) = cli.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(format!("--duration {d} must be > 0"));
+        }
+    }
+    eprintln!(
+        "sim-plant: listening on {} ({}, speedup {}, seed {}, sysid {})",
+        link.describe(),
+        if cli.free_run { "free-running" } else { "lockstep" },
+        cli.speedup,
+        cli.seed,
+        cli.sysid
+    );
+    Ok(run::Runner {
+        plant,
+        server,
+        link,
+        dt_s,
+        stats_period: (cli.stats_period > 0.0).then(|| Duration::from_secs_f64(cli.stats_period)),
+        duration_s: cli.duration,
+    })
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let runner = match setup(&cli) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("sim-plant: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match runner.run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("sim-plant: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
