@@ -5,7 +5,8 @@ use crate::controls::{ControlInput, NominalControls};
 use crate::envelope::Envelope;
 use crate::node::{ManeuverId, MoveKind, Node, Tolerances, DT_SAMPLE_S};
 use crate::quat::{body_delta, to_arr, yaw, Uq, V3};
-use crate::tilt::tilt_angle_rad;
+use akro_model::tilt::steady_tilt_rad;
+use akro_model::Drag;
 use akro_params::{HeliParams, G_M_S2};
 
 /// Samples per node (dT/dt).
@@ -64,22 +65,20 @@ pub struct Builder<'a> {
     /// Track and sideslip of the last regular sample (unwrapped).
     pub chi: f64,
     pub beta: f64,
+    /// θ_XR of the last regular sample (non-zero in steady dives, see [`Self::steady`]).
+    pub theta_xr: f64,
 }
 
-/// Body-axis fuselage drag that reproduces the tilt law (NOTES §1: D = m g tan α per axis) [m/s²].
+/// Fraction of the servo range the nominal collective may use: the margin left to the heave
+/// feedback (checked by the compiler over every node).
+pub const COL_MARGIN: f64 = 0.9;
+
+/// Body-axis fuselage drag that reproduces the tilt law (NOTES §1: D = m g tan α), the model
+/// the simulated plant flies (`akro_model::Drag`), as an acceleration in NED [m/s²].
 pub fn drag_acc_ned(p: &HeliParams, q_eb: &Uq, vel: &V3) -> V3 {
     let vb = q_eb.inverse_transform_vector(vel);
-    let t = &p.tilt;
-    let axis = |v: f64, c1: f64, c2: f64| -> f64 {
-        if v == 0.0 {
-            return 0.0;
-        }
-        let a = (c1 * v.abs() + c2 * v * v).abs().min(1.2);
-        -v.signum() * G_M_S2 * a.tan()
-    };
-    let dx = if vb.x >= 0.0 { axis(vb.x, t.c1_fwd, t.c2_fwd) } else { axis(vb.x, t.c1_bwd, t.c2_bwd) };
-    let d = V3::new(dx, axis(vb.y, t.c1_swd, t.c2_swd), axis(vb.z, t.c1_swd, t.c2_swd));
-    q_eb.transform_vector(&d)
+    let d = Drag::new(p).force_b([vb.x, vb.y, vb.z]);
+    q_eb.transform_vector(&(V3::new(d[0], d[1], d[2]) / p.body.mass_kg))
 }
 
 /// Gravity in NED [m/s²].
@@ -101,6 +100,7 @@ impl<'a> Builder<'a> {
             f_akro: 0.0,
             chi: yaw_rad,
             beta: 0.0,
+            theta_xr: 0.0,
         };
         let r = Regular { vel: V3::zeros(), acc: V3::zeros(), chi: yaw_rad, theta_xr: 0.0, phi_xr: 0.0, beta: 0.0, u_x: 0.0 };
         let s = b.make_regular(0.0, pos, &r);
@@ -149,7 +149,8 @@ impl<'a> Builder<'a> {
     /// along the track for every sideslip (equal to q_β q_α of eq. 6.4 at β = 0 and β = π).
     pub fn attitude(&self, r: &Regular) -> (Uq, Uq, [f64; 3]) {
         let q_xe = Uq::from_euler_angles(r.phi_xr, r.theta_xr, r.chi);
-        let alpha = tilt_angle_rad(&self.params.tilt, r.beta, r.u_x);
+        // Tilt of steady flight with the plant's drag: eq. 5.17 within its identified range.
+        let alpha = steady_tilt_rad(&Drag::new(self.params), r.beta, r.u_x);
         let gamma = if self.inverted { std::f64::consts::PI } else { 0.0 };
         let q_tilt = Uq::from_axis_angle(&V3::y_axis(), -alpha.abs());
         let q_bx = q_tilt * yaw(-r.beta) * Uq::from_axis_angle(&V3::x_axis(), gamma);
@@ -183,6 +184,7 @@ impl<'a> Builder<'a> {
         let s = self.make_regular(last.t + DT_SAMPLE_S, pos, r);
         self.chi = r.chi;
         self.beta = r.beta;
+        self.theta_xr = r.theta_xr;
         self.samples.push(s);
     }
 
@@ -192,6 +194,7 @@ impl<'a> Builder<'a> {
         let s = self.make_regular(t, pos, r);
         self.chi = r.chi;
         self.beta = r.beta;
+        self.theta_xr = r.theta_xr;
         self.samples.push(s);
     }
 
@@ -220,10 +223,12 @@ impl<'a> Builder<'a> {
         });
     }
 
-    /// The regular state of the last sample, at rest in its attitude (hover or straight flight).
+    /// The regular state of the last sample, at rest in its attitude (hover, straight flight,
+    /// or a steady dive, which keeps its θ_XR).
     pub fn steady(&self) -> Regular {
         let l = self.last();
-        Regular { vel: l.vel, acc: V3::zeros(), chi: self.chi, theta_xr: 0.0, phi_xr: 0.0, beta: self.beta, u_x: l.u_x }
+        let theta_xr = if l.vel.z.abs() > 1e-9 { self.theta_xr } else { 0.0 };
+        Regular { vel: l.vel, acc: V3::zeros(), chi: self.chi, theta_xr, phi_xr: 0.0, beta: self.beta, u_x: l.u_x }
     }
 
     /// Holds the current steady state (hover, or straight flight at constant velocity) for `n` samples.
@@ -252,8 +257,8 @@ impl<'a> Builder<'a> {
         self.finish_checked().0
     }
 
-    /// As [`Self::finish`], also returning the worst nominal control beyond the servo limit
-    /// (node index, channel, unclamped value), if any.
+    /// As [`Self::finish`], also returning the worst nominal control beyond the servo limit, or
+    /// for the collective beyond [`COL_MARGIN`] of it (node index, channel, unclamped value).
     pub fn finish_checked(mut self) -> (Vec<Node>, Option<(usize, usize, f64)>) {
         self.pad_to_node();
         let n = self.samples.len();
@@ -304,9 +309,10 @@ impl<'a> Builder<'a> {
                 alpha_bx: s.alpha_bx,
                 u_nom: {
                     let raw = ctl.compute_raw(&input);
+                    let lim = |ch: usize| if ch == 2 { COL_MARGIN * ctl.limit() } else { ctl.limit() };
                     for (ch, u) in raw.iter().enumerate() {
-                        let over = u.abs() - ctl.limit();
-                        if over > 1e-9 && worst.is_none_or(|w: (usize, usize, f64)| over > w.2.abs() - ctl.limit()) {
+                        let over = u.abs() - lim(ch);
+                        if over > 1e-9 && worst.is_none_or(|w: (usize, usize, f64)| over > w.2.abs() - lim(w.1)) {
                             worst = Some((nodes.len(), ch, *u));
                         }
                     }

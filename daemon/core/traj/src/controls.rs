@@ -1,9 +1,11 @@
 //! Nominal controls u* along the trajectory (6.3.7): inversion of the identified LPV roll/pitch
 //! models (eqs. 4.83, 4.87), a first-moment inversion of the yaw model (eq. 4.91), and the
 //! collective from blade-element/momentum thrust (NOTES §1: θ0 = K_col·δcol) such that the
-//! thrust produces the required specific force along −zB.
+//! thrust produces the required specific force along −zB. Rotor, atmosphere and input gains
+//! are the shared `akro-model` implementation that the simulated plant flies.
 
 use akro_params::{HeliParams, G_M_S2};
+use akro_model::{InputGains, Rotor};
 use nalgebra::{Matrix3, Vector3};
 
 /// Kinematic inputs of the inversion at one sample.
@@ -25,31 +27,23 @@ pub struct NominalControls {
     lp: f64,
     l_b1s: f64,
     a_b1s: f64,
-    a_dlat: f64,
-    k_up: f64,
-    k_vp: f64,
     mq: f64,
     m_b1c: f64,
     b_b1c: f64,
-    b_dlon: f64,
-    k_uq: f64,
-    k_vq: f64,
+    /// Cyclic input gains Aδlat(u, v), Bδlon(u, v) (eqs. 4.84, 4.88, shared with the plant).
+    gains: InputGains,
     /// Yaw DC gain r/δyaw and first-moment time constant τ = −G'(0)/G(0).
     yaw_dc: f64,
     yaw_tau: f64,
     mass: f64,
-    rho: f64,
-    disc_area: f64,
-    tip_speed: f64,
-    /// ½ρ c a0 Nb Ω R² [N s/m] (eq. 4.59).
-    k_bet: f64,
-    k_col: f64,
+    /// Rotor thrust and its inversion (eqs. 4.59–4.66, shared with the plant).
+    rotor: Rotor,
     limit: f64,
 }
 
-/// ISA density at altitude h [kg/m³].
+/// ISA density at altitude h [kg/m³] (the shared atmosphere of `akro-model`).
 pub fn isa_density(h_m: f64) -> f64 {
-    1.225 * (1.0 - 2.255_77e-5 * h_m).powf(4.255_88)
+    akro_model::atmosphere::density_kg_m3(h_m)
 }
 
 impl NominalControls {
@@ -69,23 +63,14 @@ impl NominalControls {
             lp: p.roll.lp,
             l_b1s: p.roll.l_beta1s,
             a_b1s: p.roll.a_beta1s,
-            a_dlat: p.roll.a_dlat_star,
-            k_up: p.roll.k_up,
-            k_vp: p.roll.k_vp,
             mq: p.pitch.mq,
             m_b1c: p.pitch.m_beta1c,
             b_b1c: p.pitch.b_beta1c,
-            b_dlon: p.pitch.b_dlon_star,
-            k_uq: p.pitch.k_uq,
-            k_vq: p.pitch.k_vq,
+            gains: InputGains::new(&p.roll, &p.pitch),
             yaw_dc,
             yaw_tau,
             mass: p.body.mass_kg,
-            rho: isa_density(p.atmosphere.altitude_m),
-            disc_area: p.rotor.disc_area_m2,
-            tip_speed: p.rotor.omega_rad_s * p.rotor.radius_m,
-            k_bet: 0.5 * isa_density(p.atmosphere.altitude_m) * p.rotor.chord_m * p.rotor.a0_per_rad * p.rotor.blades * p.rotor.omega_rad_s * p.rotor.radius_m * p.rotor.radius_m,
-            k_col: p.rotor.k_col_rad,
+            rotor: Rotor::new(&p.rotor, isa_density(p.atmosphere.altitude_m)),
             limit: p.servo.limit,
         }
     }
@@ -99,7 +84,7 @@ impl NominalControls {
     pub fn delta_lat(&self, p: f64, pd: f64, pdd: f64, u_b: f64, v_b: f64) -> f64 {
         let b1s = (pd - self.lp * p) / self.l_b1s;
         let b1s_dot = (pdd - self.lp * pd) / self.l_b1s;
-        let gain = self.a_dlat * (1.0 + self.k_up * u_b.abs() + self.k_vp * v_b.abs()); // eq. 4.84
+        let gain = self.gains.at(u_b, v_b).0; // eq. 4.84
         (b1s_dot + p - self.a_b1s * b1s) / gain
     }
 
@@ -107,7 +92,7 @@ impl NominalControls {
     pub fn delta_lon(&self, q: f64, qd: f64, qdd: f64, u_b: f64, v_b: f64) -> f64 {
         let b1c = (qd - self.mq * q) / self.m_b1c;
         let b1c_dot = (qdd - self.mq * qd) / self.m_b1c;
-        let gain = self.b_dlon * (1.0 + self.k_uq * u_b.abs() + self.k_vq * v_b.abs());
+        let gain = self.gains.at(u_b, v_b).1; // eq. 4.88
         (b1c_dot + q - self.b_b1c * b1c) / gain
     }
 
@@ -117,52 +102,19 @@ impl NominalControls {
     }
 
     /// δcol giving the specific thrust `f_t` [m/s²] along −zB at body velocity `vel_b`:
-    /// blade-element thrust T = k(ΩRθ0/3 − (vi − w)/2) (eq. 4.59) with the uniform momentum
-    /// inflow vi = T/(2ρA√(V² + vi²)) (eqs. 4.64–4.66, V in-plane), the same model as the
-    /// simulated plant (NOTES §1); odd in T (inverted flight: the inflow follows the thrust sign).
+    /// blade-element thrust (eq. 4.59) with the uniform momentum inflow and Glauert's correction
+    /// (eqs. 4.64–4.66, V in-plane), inverted by `akro_model::Rotor::collective_for_thrust`, the
+    /// model the simulated plant flies; odd in T (inverted flight: the inflow follows the sign).
+    /// The body-axis w of a disc tilted into the flow (w = −V·sin α) is part of `vel_b`.
     pub fn delta_col(&self, f_t: f64, vel_b: [f64; 3]) -> f64 {
-        let thrust = f_t * self.mass;
-        let two_rho_a = 2.0 * self.rho * self.disc_area;
-        let v2 = vel_b[0] * vel_b[0] + vel_b[1] * vel_b[1];
-        let mut vi = thrust.signum() * (thrust.abs() / two_rho_a).sqrt();
-        for _ in 0..30 {
-            let s = (v2 + vi * vi).sqrt();
-            let f = two_rho_a * vi * s - thrust;
-            let df = two_rho_a * (s + if s > 0.0 { vi * vi / s } else { 0.0 });
-            if df <= 0.0 {
-                break;
-            }
-            let step = f / df;
-            vi -= step;
-            if step.abs() < 1e-12 * (1.0 + vi.abs()) {
-                break;
-            }
-        }
-        let theta0 = ((thrust + 0.5 * self.k_bet * vi) / self.k_bet - 0.5 * vel_b[2]) * 3.0 / self.tip_speed;
-        theta0 / self.k_col
+        let v_inplane = vel_b[0].hypot(vel_b[1]);
+        self.rotor.collective_for_thrust(f_t * self.mass, vel_b[2], v_inplane).d_col
     }
 
     /// Specific thrust [m/s²] along −zB of collective `d_col` at body velocity `vel_b` (the
     /// forward model of [`Self::delta_col`]).
     pub fn specific_thrust(&self, d_col: f64, vel_b: [f64; 3]) -> f64 {
-        let two_rho_a = 2.0 * self.rho * self.disc_area;
-        let theta0 = self.k_col * d_col;
-        let c0 = self.k_bet * (self.tip_speed * theta0 / 3.0 + 0.5 * vel_b[2]);
-        let half_k = 0.5 * self.k_bet;
-        let v2 = vel_b[0] * vel_b[0] + vel_b[1] * vel_b[1];
-        // 2ρA·vi·√(V² + vi²) + ½k·vi = c0, strictly increasing in vi.
-        let mut vi = 0.0;
-        for _ in 0..40 {
-            let s = (v2 + vi * vi).sqrt();
-            let f = two_rho_a * vi * s + half_k * vi - c0;
-            let df = two_rho_a * (s + if s > 0.0 { vi * vi / s } else { 0.0 }) + half_k;
-            let step = f / df;
-            vi -= step;
-            if step.abs() < 1e-12 {
-                break;
-            }
-        }
-        (c0 - half_k * vi) / self.mass
+        self.rotor.solve(d_col, vel_b[2], vel_b[0].hypot(vel_b[1]), 0.0).thrust_n / self.mass
     }
 
     /// u* = [δlat, δlon, δcol, δyaw] before the servo limit.
@@ -200,13 +152,21 @@ mod tests {
     #[test]
     fn trim_collective_matches_notes() {
         let c = NominalControls::new(&HeliParams::akroheli());
-        // NOTES §1: hover δcol ≈ 0.35; forward 5/10/15 m/s ≈ 0.27/0.21/0.19.
+        // NOTES §1: hover δcol ≈ 0.35.
         let h = c.hover_col(false);
         assert!((h - 0.35).abs() < 0.02, "{h}");
         assert!((c.hover_col(true) + h).abs() < 1e-9);
-        for &(v, want) in &[(5.0, 0.27), (10.0, 0.21), (15.0, 0.19)] {
-            let d = c.delta_col(G_M_S2, [v, 0.0, 0.0]);
-            assert!((d - want).abs() < 0.025, "{v} m/s: {d}");
+        // Steady level flight with the disc tilted by the tilt law into the flow (wB = −V sin α,
+        // T = m g / cos α): δcol 0.278 / 0.259 / 0.333 at 5 / 10 / 15 m/s, the plant's trims.
+        // NOTES §1's 0.27 / 0.21 / 0.19 put the disc edge-on (wB = 0, T = m g) and so omit the
+        // drag power; that edge-on reading is checked too.
+        let p = HeliParams::akroheli();
+        for &(v, want, edge_on) in &[(5.0, 0.278, 0.27), (10.0, 0.259, 0.21), (15.0, 0.333, 0.19)] {
+            let a: f64 = crate::tilt::tilt_angle_rad(&p.tilt, 0.0, v);
+            let d = c.delta_col(G_M_S2 / a.cos(), [v * a.cos(), 0.0, v * a.sin()]);
+            assert!((d - want).abs() < 0.003, "{v} m/s: {d}");
+            let e = c.delta_col(G_M_S2, [v, 0.0, 0.0]);
+            assert!((e - edge_on).abs() < 0.025, "{v} m/s edge-on: {e}");
         }
         // Vertical damping: d(f_T)/dw at fixed δcol ≈ 2.34 1/s (NOTES §1), i.e. climbing at
         // 1 m/s needs ≈ 2.34/39.8 more collective.

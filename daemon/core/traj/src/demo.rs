@@ -24,7 +24,8 @@ pub fn show_mission() -> Vec<MissionItem> {
         it(5, cmd::PIROUETTE, [1.5, 45.0, 0.0, 0.0]),
         wp(6, 120.0, 360.0, alt),
         it(7, cmd::LOOP, [0.0, 1.0, 0.0, 0.0]),
-        it(8, cmd::AILERON_ROLL, [0.0, -1.0, 1.0, 0.0]),
+        // 24 m/s: level speed gain (the 29 m/s default dives ≈45 m, more than this show's height).
+        it(8, cmd::AILERON_ROLL, [24.0, -1.0, 1.0, 0.0]),
         it(9, cmd::HAMMERHEAD, [0.0, 1.0, 0.0, 0.0]),
         wp(10, 60.0, 400.0, alt),
         it(11, cmd::TO_INVERTED, [0.0; 4]),

@@ -3,7 +3,10 @@
 /// Limits of the flight envelope and the parameters of the connecting segments.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Envelope {
-    /// Forward speed limit [m/s] (NOTES §3: 35).
+    /// Forward speed limit [m/s] (NOTES §3: 35). Not reachable in level flight: the nominal
+    /// collective reaches its 0.9 margin at 26.7 m/s in steady level flight (akro-model; 28.1 m/s
+    /// at the full servo range), so the compiler also refuses cruise speeds above its level
+    /// cruise limit (25.6 m/s, including the acceleration to it); 35 m/s needs a ≈32° dive.
     pub max_fwd_speed_m_s: f64,
     /// Sideways speed limit [m/s] (10).
     pub max_side_speed_m_s: f64,
@@ -35,7 +38,8 @@ pub struct Envelope {
     /// Ground level (NED down) [m]; None: the home altitude if `home_ned_m` is set, else the
     /// start altitude if on the ground, else NED 0.
     pub ground_down_m: Option<f64>,
-    /// Home (launch point) for NAV_RETURN_TO_LAUNCH, local NED [m]; None: the start point.
+    /// Home (launch point) for NAV_RETURN_TO_LAUNCH, local NED [m]; None: the NED origin (home
+    /// of the local frame), whatever the start point.
     pub home_ned_m: Option<[f64; 3]>,
     /// Horizontal distance from the start point the trajectory may never exceed [m].
     pub max_range_m: f64,

@@ -19,9 +19,17 @@
 //! - Aerobatic maneuvers are body-rate profiles (cubic ramps of eq. 6.5 on one axis at a time)
 //!   flown through a point-mass model (gravity, thrust along −zB, tilt-law drag) with a
 //!   collective law; the thrust is bounded by what the collective range gives (eq. 4.59).
-//! - The aileron roll enters at 24 m/s (thesis ≈29 m/s): with the NOTES rotor/drag models the
-//!   collective saturates above ≈27 m/s; missions needing δcol beyond ±1 are refused
-//!   ([`Rule::ControlLimit`]).
+//! - Physics: rotor thrust and its inversion, drag, tilt law, input gains and atmosphere are
+//!   the shared `akro-model` crate that the simulated plant flies, so u* is the plant's trim.
+//!   With the disc tilted into the flow (wB = −V·sin α) level flight needs δcol 0.278 / 0.259 /
+//!   0.333 at 5 / 10 / 15 m/s (NOTES §1's 0.27 / 0.21 / 0.19 assume the disc edge-on).
+//! - The nominal collective keeps a margin: |u*_col| ≤ 0.9 (`builder::COL_MARGIN`) on every
+//!   node, else the mission is refused ([`Rule::ControlLimit`]). Steady level flight reaches
+//!   0.9 at 26.7 m/s, the acceleration to it earlier: DO_CHANGE_SPEED above the cruise limit
+//!   (25.6 m/s) is refused. The envelope's 35 m/s is reachable only in a dive (≈32°).
+//! - Aerobatic entries at the thesis speeds: hammerhead 19 m/s and loop 18 m/s (≈27 m tall) from
+//!   level flight; the aileron roll's 29 m/s lies beyond the level-flight limit, so its speed
+//!   gain is a shallow dive (≈10°, `segments::accel::dive_speed_gain`; ≈48 m of height).
 
 pub mod builder;
 mod compiler;

@@ -8,7 +8,11 @@ use common::*;
 use nalgebra::Vector3;
 
 fn fly(items: Vec<MissionItem>) -> (CompiledTrajectory, Vec<(Sample, Vector3<f64>)>) {
-    compile_detailed(&items, &hover_start(60.0), &params(), &Envelope::default()).expect("compiles")
+    fly_from(items, 60.0)
+}
+
+fn fly_from(items: Vec<MissionItem>, alt: f64) -> (CompiledTrajectory, Vec<(Sample, Vector3<f64>)>) {
+    compile_detailed(&items, &hover_start(alt), &params(), &Envelope::default()).expect("compiles")
 }
 
 fn of_kind(s: &[(Sample, Vector3<f64>)], k: MoveKind) -> Vec<(Sample, Vector3<f64>)> {
@@ -72,8 +76,14 @@ fn loop_is_about_25_m() {
 #[test]
 fn aileron_rolls_left_and_right() {
     for dir in [1.0f32, -1.0] {
-        let (_, s) = fly(vec![item(0, cmd::AILERON_ROLL, [0.0, dir, 1.0, 0.0])]);
-        let m = common_checks(&s, MoveKind::AileronRoll, 24.0);
+        // Thesis entry speed ≈29 m/s: beyond the 26.7 m/s level-flight limit, so the speed
+        // gain is a dive (≈10°) and the roll needs ≈60 m of height above the aerobatic floor.
+        let (t, s) = fly_from(vec![item(0, cmd::AILERON_ROLL, [0.0, dir, 1.0, 0.0])], 80.0);
+        let m = common_checks(&s, MoveKind::AileronRoll, 29.0);
+        let gain = of_kind(&s, MoveKind::SpeedGain);
+        let dive = gain.iter().map(|x| x.0.vel.z / x.0.vel.norm().max(1e-9)).fold(0.0, f64::max).asin();
+        assert!(dive > 5f64.to_radians() && dive < 15f64.to_radians(), "dive {dive}");
+        assert!(t.nodes.iter().all(|n| n.u_nom[2].abs() <= 0.9), "collective margin");
         assert!(m.iter().any(|x| belly_down(&x.0) < -0.95), "passes inverted");
         let p_peak = m.iter().map(|x| x.1.x * dir as f64).fold(f64::MIN, f64::max);
         assert!(p_peak > 1.7, "{p_peak}");

@@ -154,10 +154,21 @@ fn home_line_on_the_ground_is_accepted() {
 
 #[test]
 fn speed_the_airframe_cannot_hold() {
-    // Within the 35 m/s envelope, but the thrust model needs δcol > 1 above ≈27 m/s.
+    // Within the 35 m/s envelope, but level flight needs |δcol| > 0.9 above 26.7 m/s
+    // (akro-model): the DO_CHANGE_SPEED itself is refused, naming the level-flight limit.
     let m = vec![takeoff(0, 20.0), item(1, cmd::DO_CHANGE_SPEED, [0.0, 32.0, 0.0, 0.0]), wp(2, 900.0, 0.0, 20.0)];
     let e = refuse(m, ground_start());
-    check(&e, Some(2), Rule::ControlLimit, DENIED);
+    check(&e, Some(1), Rule::ControlLimit, DENIED);
+    assert!(e.detail.contains("δcol") && e.detail.contains("26.7 m/s"), "{e}");
+    println!("{e}");
+    // Just below the limit the leg compiles and keeps the collective margin.
+    let m = vec![takeoff(0, 20.0), item(1, cmd::DO_CHANGE_SPEED, [0.0, 24.0, 0.0, 0.0]), wp(2, 900.0, 0.0, 20.0)];
+    let t = compile(&m, &ground_start(), &params(), &Envelope::default()).unwrap_or_else(|e| panic!("{e}"));
+    let col = t.nodes.iter().map(|n| n.u_nom[2]).fold(0.0, f64::max);
+    assert!(col > 0.8 && col <= 0.9, "{col}");
+    // Entry speeds beyond what a dive can hold within the margin are refused as a control limit.
+    let e = refuse(vec![item(0, cmd::AILERON_ROLL, [35.0, 1.0, 1.0, 0.0])], hover_start(300.0));
+    check(&e, Some(0), Rule::ControlLimit, DENIED);
     assert!(e.detail.contains("δcol"), "{e}");
 }
 

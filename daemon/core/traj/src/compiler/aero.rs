@@ -2,6 +2,7 @@
 //! maneuver, recovery with fade-out (eq. 7.9), with the compatibility rules of Fig. 6.1.
 
 use super::{err, Compiler, Flight, SAME_POINT_M};
+use crate::builder::COL_MARGIN;
 use crate::error::{CompileError, Rule};
 use crate::mission::{cmd, MissionItem};
 use crate::node::MoveKind;
@@ -10,13 +11,13 @@ use crate::segments::aerobatic::{self as aero, AeroRates};
 use crate::segments::{accel, hover, straight, wrap_pi};
 
 /// (default, min) entry speed [m/s] per maneuver: hammerhead ≈19 m/s (thesis 8.3), loop
-/// 18 m/s (≈27 m tall), half loop 20 m/s. The aileron roll enters at 24 m/s instead of the
-/// thesis's ≈29 m/s: with the NOTES thrust and drag models level flight above ≈27 m/s needs
-/// δcol > 1 (the accelerating speed gain even earlier), so 29 m/s cannot be reached.
+/// 18 m/s (≈27 m tall), half loop 20 m/s, aileron roll ≈29 m/s (thesis 8.3). Level flight holds
+/// δcol ≤ 0.9 only up to 26.7 m/s (akro-model), so the roll's speed gain is a shallow dive
+/// (≈8° at 29 m/s, see [`Compiler::speed_gain`]).
 fn entry_speeds(command: u16) -> (f64, f64) {
     match command {
         cmd::LOOP => (18.0, 14.0),
-        cmd::AILERON_ROLL => (24.0, 18.0),
+        cmd::AILERON_ROLL => (29.0, 18.0),
         cmd::HAMMERHEAD => (19.0, 14.0),
         _ => (20.0, 15.0),
     }
@@ -42,7 +43,40 @@ fn direction_param(it: &MissionItem, idx: usize) -> Result<f64, CompileError> {
     }
 }
 
+/// Collective the speed gain's steady dive is sized for: below the 0.9 margin, leaving room
+/// for the acceleration along the path and the pull-up of the maneuver.
+const DIVE_COL: f64 = 0.85;
+/// The dive of a speed gain starts this much below the entry speed [m/s] (level before).
+const DIVE_SPAN_M_S: f64 = 10.0;
+/// Acceleration along the path in the dive [m/s²] (gravity supplies part of it).
+const DIVE_ACCEL_M_S2: f64 = 1.5;
+
 impl<'a> Compiler<'a> {
+    /// Descent angle [rad] of the speed gain to `u_e`: 0 when level flight reaches it with
+    /// |δcol| ≤ [`DIVE_COL`], else the shallowest steady dive that does (akro-model). Refused
+    /// (Rule::ControlLimit) when no dive up to 1 rad does.
+    fn entry_dive_angle(&self, seq: u16, u_e: f64) -> Result<f64, CompileError> {
+        let model = akro_model::HeliModel::at_params_altitude(self.b.params);
+        let lim = DIVE_COL * self.b.params.servo.limit;
+        match model.min_descent_angle_rad(u_e, lim) {
+            Ok(Some(g)) => Ok(g),
+            Ok(None) => Err(err(seq, Rule::ControlLimit, format!("entry speed {u_e} m/s needs δcol beyond ±{COL_MARGIN} even in a 57° dive"))),
+            Err(e) => Err(err(seq, Rule::Synthesis, format!("entry speed {u_e} m/s: {e}"))),
+        }
+    }
+
+    /// The speed gain before an aerobatic maneuver: level (eqs. 6.18–6.21) or, above the
+    /// level-flight limit, a shallow dive (the thesis's speed gains are dives).
+    fn speed_gain(&mut self, _seq: u16, u_e: f64, gamma: f64) -> Result<(), CompileError> {
+        if gamma > 0.0 {
+            accel::dive_speed_gain(&mut self.b, u_e, gamma, u_e - DIVE_SPAN_M_S, DIVE_ACCEL_M_S2, MoveKind::SpeedGain);
+        } else {
+            accel::change_speed(&mut self.b, u_e, 0.0, MoveKind::SpeedGain);
+        }
+        Ok(())
+    }
+
+
     pub(super) fn aerobatic_item(&mut self, it: &MissionItem) -> Result<(), CompileError> {
         let rates = AeroRates::new(self.env.max_rate_rad_s);
         let first_sample = self.b.samples.len();
@@ -80,6 +114,7 @@ impl<'a> Compiler<'a> {
             if u_e < u_min {
                 return Err(err(it.seq, Rule::InvalidParam(1), format!("entry speed {u_e} m/s < {u_min} m/s")));
             }
+            let gamma = self.entry_dive_angle(it.seq, u_e)?;
             let (xy, _) = Self::optional_xy(it)?;
             let (loops, roll_dir, rolls, hh_dir) = match it.command {
                 cmd::LOOP => (count_param(it, 1, 5.0)?, 1.0, 1, 1.0),
@@ -115,12 +150,12 @@ impl<'a> Compiler<'a> {
                 hover::hover_rotate(&mut self.b, dpsi, chi);
                 self.b.chi = chi;
                 self.b.beta = 0.0;
-                accel::change_speed(&mut self.b, u_e, 0.0, MoveKind::SpeedGain);
+                self.speed_gain(it.seq, u_e, gamma)?;
                 if let Some(room) = room {
                     straight::straight(&mut self.b, MoveKind::Straight, room - d_sg - d_fade);
                 }
             } else {
-                accel::change_speed(&mut self.b, u_e, 0.0, MoveKind::SpeedGain);
+                self.speed_gain(it.seq, u_e, gamma)?;
             }
             aero::fade_in(&mut self.b, self.env.fade_s);
             match it.command {
@@ -130,7 +165,9 @@ impl<'a> Compiler<'a> {
                 _ => aero::to_inverted(&mut self.b, &rates),
             }
         }
-        let u = aero::recovery(&mut self.b, self.env.recovery_s, self.env.fade_s, 4.0);
+        // A maneuver entered from a dive may leave faster than level flight can hold.
+        let u_cap = 0.97 * self.level_speed_limit_m_s();
+        let u = aero::recovery_capped(&mut self.b, self.env.recovery_s, self.env.fade_s, 4.0, u_cap);
         self.flight = if u > 0.0 { Flight::Moving } else { Flight::Hover };
         // The maneuver must stay above the aerobatic floor.
         let lowest = self.b.samples[first_sample..].iter().map(|s| s.pos.z).fold(f64::MIN, f64::max);

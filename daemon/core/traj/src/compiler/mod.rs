@@ -3,7 +3,7 @@
 //! speed gains before aerobatics), enforces Fig. 6.1 compatibility and the envelope, and ends
 //! in hover (or on the ground after a landing).
 
-use crate::builder::{Builder, Sample, SAMPLES_PER_NODE};
+use crate::builder::{Builder, Sample, COL_MARGIN, SAMPLES_PER_NODE};
 use crate::envelope::Envelope;
 use crate::error::{CompileError, Rule};
 use crate::mission::{cmd, frame, MissionItem, StartState};
@@ -118,7 +118,9 @@ fn compile_inner(items: &[MissionItem], start: &StartState, params: &HeliParams,
         cruise: env.cruise_speed_m_s,
         ground_z,
         start: start_v,
-        home: home.unwrap_or(start_v),
+        // Home is the origin of the local NED frame unless the envelope names it (a mission may
+        // be compiled in the air, away from the launch point).
+        home: home.unwrap_or_else(V3::zeros),
         start_yaw: start.yaw_rad,
         reached: Vec::new(),
         deferred: Vec::new(),
@@ -224,6 +226,38 @@ impl<'a> Compiler<'a> {
             cmd::PIROUETTE => self.pirouette_item(it),
             _ => self.aerobatic(it),
         }
+    }
+
+    /// Highest regular level-flight speed whose nominal collective stays within
+    /// ±[`COL_MARGIN`] in steady flight (akro-model: 26.7 m/s for the AkroHeli).
+    pub(super) fn level_speed_limit_m_s(&self) -> f64 {
+        akro_model::HeliModel::at_params_altitude(self.b.params).level_speed_limit_m_s(COL_MARGIN * self.b.params.servo.limit).unwrap_or(0.0)
+    }
+
+    /// Highest cruise speed [m/s]: the acceleration to it from hover (5th-order law at the
+    /// envelope's limits with the X-frame pitch of eq. 6.21, eqs. 6.18–6.21) and level flight at
+    /// it keep the nominal collective within ±[`COL_MARGIN`]; found by synthesising that speed
+    /// change (the acceleration needs more thrust and tilt than steady flight).
+    pub(super) fn cruise_speed_limit_m_s(&self) -> f64 {
+        let ok = |v: f64| {
+            let mut b = Builder::new(self.b.params, self.env, V3::new(0.0, 0.0, -100.0), 0.0, MoveKind::Hover);
+            accel::change_speed(&mut b, v, 0.0, MoveKind::Accelerate);
+            b.hold_samples(SAMPLES_PER_NODE);
+            b.finish_checked().1.is_none()
+        };
+        let (mut lo, mut hi) = (0.0, self.level_speed_limit_m_s());
+        if ok(hi) {
+            return hi;
+        }
+        for _ in 0..20 {
+            let mid = 0.5 * (lo + hi);
+            if ok(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
     }
 
     fn airborne(&self, seq: u16) -> Result<(), CompileError> {
@@ -496,6 +530,17 @@ impl<'a> Compiler<'a> {
             return Err(err(it.seq, Rule::InvalidParam(2), format!("speed {v} m/s must be > 0")));
         } else if v > self.env.max_fwd_speed_m_s {
             return Err(err(it.seq, Rule::SpeedOverEnvelope, format!("{v} m/s > {} m/s", self.env.max_fwd_speed_m_s)));
+        } else if v > self.cruise_speed_limit_m_s() {
+            // The legs are level: above this speed the collective leaves its margin.
+            return Err(err(
+                it.seq,
+                Rule::ControlLimit,
+                format!(
+                    "level flight at {v} m/s needs δcol beyond ±{COL_MARGIN}: the cruise limit is {:.1} m/s (steady level flight {:.1} m/s)",
+                    self.cruise_speed_limit_m_s(),
+                    self.level_speed_limit_m_s()
+                ),
+            ));
         } else {
             self.cruise = v;
         }
@@ -804,7 +849,12 @@ impl<'a> Compiler<'a> {
             return Err(CompileError::new(
                 n.item_seq,
                 Rule::ControlLimit,
-                format!("nominal {} {u:.2} beyond ±1 ({:?} at {speed:.1} m/s)", ["δlat", "δlon", "δcol", "δyaw"][ch], n.m.kind),
+                format!(
+                    "nominal {} {u:.2} beyond ±{} ({:?} at {speed:.1} m/s)",
+                    ["δlat", "δlon", "δcol", "δyaw"][ch],
+                    if ch == 2 { COL_MARGIN } else { 1.0 },
+                    n.m.kind
+                ),
             ));
         }
         Ok((CompiledTrajectory { nodes, dt_node_s: DT_NODE_S, item_end_node, start_pos_ned_m: start_pos.into(), start_yaw_rad: start_yaw, ends_on_ground }, samples))

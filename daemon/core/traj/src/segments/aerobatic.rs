@@ -23,8 +23,9 @@ pub const F_THRUST_MAX: f64 = 30.0;
 pub const F_THRUST_MIN: f64 = -26.0;
 /// Gain of the path-following collective law [1/s].
 const K_PATH: f64 = 2.0;
-/// Fraction of the collective range the maneuvers may use (margin for the heave feedback).
-const COL_MAX: f64 = 0.95;
+/// Fraction of the collective range the maneuvers may use (margin for the heave feedback,
+/// below the compiler's 0.9 check: the bound is taken once per 50 Hz sample).
+const COL_MAX: f64 = 0.88;
 /// Fraction of the entry angle of attack kept at the top of a loop.
 const LOOP_W_MID: f64 = 0.3;
 
@@ -216,10 +217,13 @@ pub fn pull_up(b: &mut Builder, angle: f64, r: &AeroRates, kind: MoveKind) {
     fly_phase(b, Some(ph), ThrustLaw::PathFollow { w_start: w0, w_end: w0 }, Until::ProfileDone { extra_s: 0.0 });
 }
 
-/// Aileron roll(s): pull-up by 12°, 2π·count about the roll axis (direction ±1) with the
+/// Aileron roll(s): pull-up by 12° (more from a dive), 2π·count about the roll axis (direction ±1) with the
 /// roll-support collective, push back to the entry pitch.
 pub fn aileron_roll(b: &mut Builder, dir: f64, count: u32, r: &AeroRates) {
-    let climb = 12f64.to_radians();
+    // Pull up by 12°, or more when the entry is a dive (nose ≈33° down at 29 m/s), so that the
+    // roll axis ends at most ≈9° below the horizon and the roll passes belly up.
+    let (_, pitch0, _) = b.last().q_eb.euler_angles();
+    let climb = 12f64.to_radians().max(-0.15 - pitch0);
     let gentle = AeroRates { q_pull: 0.6, ..*r };
     pull_up(b, climb, &gentle, MoveKind::AileronRoll);
     let l = *b.last();
@@ -293,14 +297,21 @@ pub fn pull_out(b: &mut Builder, r: &AeroRates) {
 /// Recovery into steady level flight along the current horizontal track (or hover if slow),
 /// blending velocity with the 5th-order law and the X-frame attitude from the maneuver's end
 /// attitude to level, while f_akro fades out (eq. 7.9). Returns the exit speed.
+/// `u_max` caps the exit speed (the level-flight speed limit: a maneuver entered from a dive may
+/// leave faster than level flight can hold).
 pub fn recovery(b: &mut Builder, duration_s: f64, fade_s: f64, v_vert_accel: f64) -> f64 {
+    recovery_capped(b, duration_s, fade_s, v_vert_accel, f64::INFINITY)
+}
+
+/// [`recovery`] with the exit speed capped at `u_max` [m/s].
+pub fn recovery_capped(b: &mut Builder, duration_s: f64, fade_s: f64, v_vert_accel: f64, u_max: f64) -> f64 {
     let l = *b.last();
     b.begin(MoveKind::Recovery, Tolerances { pos_m: 20.0, vel_m_s: 5.0, min_speed_m_s: 0.0 });
     let vh = V3::new(l.vel.x, l.vel.y, 0.0);
-    let u_exit = vh.norm();
+    let u_exit = vh.norm().min(u_max);
     let slow = u_exit < 3.0;
     // X-frame Euler angles that reproduce the end attitude with the steady α*, β = 0.
-    let probe = Regular { vel: l.vel, acc: V3::zeros(), chi: 0.0, theta_xr: 0.0, phi_xr: 0.0, beta: 0.0, u_x: u_exit };
+    let probe = Regular { vel: l.vel, acc: V3::zeros(), chi: 0.0, theta_xr: 0.0, phi_xr: 0.0, beta: 0.0, u_x: vh.norm() };
     let (q_xe_probe, q_eb_probe, _) = b.attitude(&probe);
     let q_bx = q_xe_probe.inverse() * q_eb_probe;
     let q_xe0 = l.q_eb * q_bx.inverse();
