@@ -25,17 +25,11 @@ impl Ekf {
         let h_home = self.home.alt_msl_m();
         let r = self.cfg.baro_noise_m.powi(2);
         if !self.baro_init {
-            // b̂ = z − (h_home − p̂_D) ⇒ δb = δp_D − n: copy the p_D row, add the noise.
-            self.x.baro_bias_m = alt - (h_home - self.x.pos_ned_m.z);
-            for j in 0..N {
-                let v = if j == BAROB { 0.0 } else { self.p[(POS + 2, j)] };
-                self.p[(BAROB, j)] = v;
-                self.p[(j, BAROB)] = v;
+            if !self.init_baro(alt, h_home, r) {
+                rep.baro = Outcome::Initialised;
+                return;
             }
-            self.p[(BAROB, BAROB)] = self.p[(POS + 2, POS + 2)] + r;
-            self.baro_init = true;
-            rep.baro = Outcome::Initialised;
-            return;
+            // The baro was trusted: its first sample is fused below like any other.
         }
         let mut h = ErrVec::zeros();
         h[POS + 2] = -1.0;
@@ -54,6 +48,43 @@ impl Ekf {
             _ => {}
         }
         rep.baro = res.outcome;
+    }
+
+    /// First baro sample after the position initialisation.
+    ///
+    /// The vertical position comes from one GPS fix (σ_v 1.5 m). The barometer is far better
+    /// (σ 0.3 m) and its offset against the home-referenced altitude is known to
+    /// `baro_offset_init_m` (the baro is referenced to the home altitude, drift starts at 0):
+    /// start the offset at 0 with that σ and fuse the sample, so the height snaps to the baro
+    /// instead of sitting up to a metre below the ground while the GPS fixes average out.
+    /// If the sample disagrees with the GPS height beyond the gate (an unreferenced baro, a
+    /// wrong QNH), the offset absorbs the difference with the GPS's uncertainty instead.
+    /// Returns true if the reference was trusted (the sample is then fused by the caller).
+    fn init_baro(&mut self, alt: f64, h_home: f64, r: f64) -> bool {
+        let innov = alt - (h_home - self.x.pos_ned_m.z);
+        let s0 = self.cfg.baro_offset_init_m.powi(2);
+        let s = self.p[(POS + 2, POS + 2)] + s0 + r;
+        let gate = self.cfg.baro_gate_sigma;
+        self.baro_init = true;
+        if innov * innov <= gate * gate * s {
+            self.x.baro_bias_m = 0.0;
+            for j in 0..N {
+                self.p[(BAROB, j)] = 0.0;
+                self.p[(j, BAROB)] = 0.0;
+            }
+            self.p[(BAROB, BAROB)] = s0;
+            self.status.counters.baro_referenced += 1;
+            return true;
+        }
+        // b̂ = z − (h_home − p̂_D) ⇒ δb = δp_D − n: copy the p_D row, add the noise.
+        self.x.baro_bias_m = innov;
+        for j in 0..N {
+            let v = if j == BAROB { 0.0 } else { self.p[(POS + 2, j)] };
+            self.p[(BAROB, j)] = v;
+            self.p[(j, BAROB)] = v;
+        }
+        self.p[(BAROB, BAROB)] = self.p[(POS + 2, POS + 2)] + r;
+        false
     }
 
     /// Magnetometer, 3 axes of the normalised field: z = R̂ᵀ m_E + R̂ᵀ [m_E]× δθ.

@@ -78,6 +78,10 @@ pub struct EkfConfig {
     pub baro_noise_m: f64,
     /// Baro offset random walk [m/√s] (estimated as a state).
     pub baro_drift_m_sqrt_s: f64,
+    /// σ of the baro's offset against the home-referenced altitude when it is first fused [m]
+    /// (the reference error of the pressure altitude: QNH / home altitude). A first sample
+    /// beyond the gate falls back to taking the offset from the GPS height.
+    pub baro_offset_init_m: f64,
     pub baro_gate_sigma: f64,
     pub baro_timeout_s: f64,
 
@@ -162,6 +166,11 @@ impl EkfConfig {
             gps_max_speed_m_s: 150.0,
             baro_noise_m: s.baro_noise_m,
             baro_drift_m_sqrt_s: s.baro_drift_m_sqrt_s,
+            // Chosen: the barometer of the spec (NOTES §1: σ 0.3 m white plus a slow drift
+            // from zero) is referenced to the home altitude, its offset only drifts; 2 cm keeps
+            // the state's variance positive. A real board must reference the pressure altitude
+            // to the home altitude (QNH) or set this larger.
+            baro_offset_init_m: 0.02,
             baro_gate_sigma: 5.0,
             baro_timeout_s: 5.0,
             mag_noise: s.mag_noise,
@@ -180,7 +189,8 @@ impl EkfConfig {
 
     /// Every value finite and in its domain.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let pos: [(&'static str, f64); 28] = [
+        let pos: [(&'static str, f64); 29] = [
+            ("baro_offset_init_m", self.baro_offset_init_m),
             ("imu_rate_hz", self.imu_rate_hz),
             ("gyro_noise_rad_s", self.gyro_noise_rad_s),
             ("gyro_bias_init_rad_s", self.gyro_bias_init_rad_s),

@@ -86,6 +86,9 @@ pub struct EkfCounters {
     pub baro_fused: u64,
     pub baro_bad: u64,
     pub baro_gated: u64,
+    /// Baro initialisations that trusted the baro's reference (offset 0 ± `baro_offset_init_m`);
+    /// the others took the offset from the GPS height.
+    pub baro_referenced: u64,
     pub mag_fused: u64,
     pub mag_bad: u64,
     pub mag_gated: u64,
