@@ -94,6 +94,8 @@ pub enum PlantError {
     BadConfig(String),
     #[error("bad initial state: {0}")]
     BadState(String),
+    #[error("integration became non-finite at t = {time_us} us; the last finite state is kept")]
+    NonFinite { time_us: u64 },
     #[error("no trim for the requested state: {0}")]
     Trim(#[from] crate::trim::TrimError),
 }

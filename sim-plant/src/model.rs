@@ -24,6 +24,7 @@ use crate::drag::Drag;
 use crate::ground::Ground;
 use crate::math::{mat_t_vec, mat_vec, q_mul, q_to_dcm, Quat, V3};
 use crate::rotor::Rotor;
+use akro_model::InputGains;
 
 pub const N_STATE: usize = 18;
 pub type State = [f64; N_STATE];
@@ -57,6 +58,7 @@ pub struct Model {
     pub rotor: Rotor,
     pub thrust_lag_s: f64,
     pub drag: Drag,
+    gains: InputGains,
     ground: Ground,
     pub switches: ModelSwitches,
 }
@@ -94,6 +96,7 @@ impl Model {
             rotor: Rotor::new(&p.rotor, rho_kg_m3),
             thrust_lag_s: p.rotor.thrust_lag_s,
             drag: Drag::new(p),
+            gains: InputGains::new(&p.roll, &p.pitch),
             ground: Ground::new(&p.ground, b.mass_kg),
             switches,
         }
@@ -112,8 +115,14 @@ impl Model {
     /// Lateral and longitudinal input gains Aδlat(u, v), Bδlon(u, v) (eqs. 4.84, 4.88).
     #[inline]
     pub fn input_gains(&self, u_b: f64, v_b: f64) -> (f64, f64) {
-        let (r, p) = (&self.roll, &self.pitch);
-        (r[3] * (1.0 + r[4] * u_b.abs() + r[5] * v_b.abs()), p[3] * (1.0 + p[4] * u_b.abs() + p[5] * v_b.abs()))
+        self.gains.at(u_b, v_b)
+    }
+
+    /// Fraction of the weight carried by the ground, in [0, 1], from the NED z component of the
+    /// contact force (negative = pushing up).
+    #[inline]
+    fn weight_on_skids(&self, ground_force_down_n: f64) -> f64 {
+        (-ground_force_down_n * self.inv_mass / G_M_S2).clamp(0.0, 1.0)
     }
 
     /// ẋ = f(x, u, wind). `servo` = (δlat, δlon, δcol, δyaw) positions; `vi` warm-starts the
@@ -196,9 +205,20 @@ impl Model {
         dx[10] = acc[0];
         dx[11] = acc[1];
         dx[12] = acc[2];
-        let (a_lat, b_lon) = self.input_gains(v_air_b[0], v_air_b[1]);
-        dx[idx::BETA1S] = -p + rl[2] * b1s + a_lat * servo[0];
-        dx[idx::BETA1C] = -qr + pt[2] * b1c + b_lon * servo[1];
+        // Without the rotor there is no flapping: the states are held (alone, Aβ1s, Bβ1c > 0 are
+        // unstable; only the Lβ1s/Mβ1c moments close the loop, and β overflowed in 16 s).
+        if sw.rotor {
+            let (a_lat, b_lon) = self.input_gains(v_air_b[0], v_air_b[1]);
+            // Weight on the skids: the identified flapping coefficients (Aβ1s, Bβ1c > 0, NOTES §1)
+            // are valid in flight only, where the fuselage is free; against any restoring moment
+            // (the skids on the ground) they make the roll and pitch axes diverge (a real root at
+            // ≈ +Aβ1s). On the skids the flapping takes the printed, stable sign of eq. 4.75,
+            // blended by the fraction of the weight the ground carries, so lift-off is continuous
+            // and free flight is unchanged.
+            let flap_sign = 1.0 - 2.0 * self.weight_on_skids(contact.force_ned_n[2]);
+            dx[idx::BETA1S] = -p + flap_sign * rl[2] * b1s + a_lat * servo[0];
+            dx[idx::BETA1C] = -qr + flap_sign * pt[2] * b1c + b_lon * servo[1];
+        }
         dx[idx::XYAW1] = a[1][0] * r + a[1][1] * x1 + a[1][2] * x2 + b[1] * d_yaw;
         dx[idx::XYAW2] = a[2][0] * r + a[2][1] * x1 + a[2][2] * x2 + b[2] * d_yaw;
         (dx, aux)

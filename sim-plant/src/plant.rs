@@ -85,7 +85,9 @@ impl Plant {
     /// Advance by dt_s (an integer multiple of 1/rate_hz, typically 1/imu_rate = 20 ms) holding
     /// `cmd`, and return the sensor frame at the end of the interval. IMU values are the mean over
     /// the interval (delta-angle/delta-velocity like a real IMU), then clipped.
-    /// NaN/∞ in `cmd` → Err(PlantError::BadActuator) and the state is untouched.
+    /// NaN/∞ in `cmd` → Err(PlantError::BadActuator) and the state is untouched. If an integration
+    /// step would leave the finite numbers (never seen from the physical envelope; e.g. from a
+    /// state placed at 1e150 m/s) → Err(PlantError::NonFinite) and the state before the call is kept.
     pub fn step(&mut self, cmd: &ActuatorCmd, dt_s: f64) -> Result<SensorFrame, PlantError> {
         let a = cmd.as_array();
         if !a.iter().all(|v| v.is_finite()) {
@@ -96,14 +98,24 @@ impl Plant {
             return Err(PlantError::BadStep { dt_s, h_s: self.h_s });
         }
         let cmd = a.map(|v| v as f64);
+        // Last good state: restored if the integration leaves the finite numbers.
+        let saved = (self.x, self.servos.clone(), self.wind.clone(), self.vi, self.steps);
         let (mut sum_omega, mut sum_f) = ([0.0; 3], [0.0; 3]);
         for _ in 0..n as u64 {
             let servo = self.servos.update(cmd);
             if !self.wind.is_calm() {
-                let air = norm(sub([self.x[3], self.x[4], self.x[5]], self.wind.velocity_ned_m_s()));
-                self.wind.step(self.h_s, -self.x[2], air);
+                // The Dryden field is frozen in the mean wind: it passes at the speed relative to
+                // the steady wind (not to the gusty air, which would feed the gust back into its
+                // own time scale).
+                let speed = norm(sub([self.x[3], self.x[4], self.x[5]], self.wind.steady_ned_m_s()));
+                self.wind.step(self.h_s, -self.x[2], speed);
             }
             let (x, om, f) = self.model.rk4(&self.x, &servo, self.wind.velocity_ned_m_s(), &mut self.vi, self.h_s);
+            if !(x.iter().chain(&om).chain(&f).all(|v| v.is_finite()) && self.vi.is_finite()) {
+                let time_us = self.time_us();
+                (self.x, self.servos, self.wind, self.vi, self.steps) = saved;
+                return Err(PlantError::NonFinite { time_us });
+            }
             self.x = x;
             for i in 0..3 {
                 sum_omega[i] += om[i];

@@ -86,3 +86,31 @@ fn touchdown_at_half_a_metre_per_second_settles_without_bounce() {
     assert!(min_z_after > -1e-3, "bounced to {min_z_after}");
     assert!(t.vel_ned_m_s[2].abs() < 1e-3 && t.pos_ned_m[2].abs() < 1e-3 && t.on_ground);
 }
+
+/// Regression: with the identified flapping signs (Aβ1s, Bβ1c > 0) any restoring moment from the
+/// skids made the roll/pitch axes diverge: a touchdown with a small rate, or a pedal input on
+/// the ground, rolled the helicopter onto its side. Kicked on the skids with the rotor at speed
+/// and zero inputs, it must settle upright.
+#[test]
+fn kicked_on_the_skids_it_settles_upright() {
+    let p = HeliParams::akroheli();
+    for omega in [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.3, -0.3, 0.4]] {
+        let mut plant = Plant::new(&p, SimConfig::default()).unwrap();
+        plant.set_state(&InitialState { omega_b_rad_s: omega, ..Default::default() }).unwrap();
+        let mut max_tilt: f64 = 0.0;
+        for k in 0..(10.0 / DT) as usize {
+            // a small pedal sine as well (the yaw channel excites roll through the skids)
+            let d_yaw = 0.03 * (k as f64 * DT * 6.0).sin() as f32;
+            plant.step(&ActuatorCmd { d_yaw, ..Default::default() }, DT).unwrap();
+            let q = plant.truth().q_eb;
+            // tilt of the body z axis from the vertical
+            let cos_tilt = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]);
+            max_tilt = max_tilt.max(cos_tilt.clamp(-1.0, 1.0).acos());
+        }
+        let t = plant.truth();
+        println!("kick {omega:?}: max tilt {max_tilt:.4} rad, final |ω| {:.2e}", t.omega_b_rad_s.iter().map(|w| w * w).sum::<f64>().sqrt());
+        assert!(max_tilt < 0.1, "kick {omega:?}: tilted {max_tilt} rad");
+        assert!(t.on_ground);
+        assert!(t.omega_b_rad_s[0].abs() < 0.01 && t.omega_b_rad_s[1].abs() < 0.01);
+    }
+}
