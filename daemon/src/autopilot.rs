@@ -31,6 +31,9 @@ pub type Out = Reply;
 
 /// Default takeoff altitude when a takeoff command carries none (NaN p7, PX4 mode Takeoff) [m].
 pub const DEFAULT_TAKEOFF_ALT_M: f64 = 10.0;
+/// A COMMAND_LONG NAV_TAKEOFF altitude within this margin of the home elevation or above it is
+/// read as above MSL (PX4/MAVSDK), below it as above home (ArduCopter/MAVProxy) [m].
+pub const AMSL_GUESS_MARGIN_M: f64 = 50.0;
 
 pub struct Autopilot {
     pub sysid: u8,
@@ -50,6 +53,8 @@ pub struct Autopilot {
     /// The mission changed (the runner persists it).
     pub mission_dirty: bool,
     pub link_errors: u16,
+    /// SYS_STATUS drop_rate_comm [c%] (the plant link with `--board`).
+    pub link_drop_rate: u16,
     /// Last GPS fix seen in the sensor frames (GPS_RAW_INT).
     last_fix: Option<akro_frames::GpsFix>,
     last_mode: Option<FlightMode>,
@@ -99,6 +104,7 @@ impl Autopilot {
             params_dirty: false,
             mission_dirty: false,
             link_errors: 0,
+            link_drop_rate: 0,
             last_fix: None,
             last_mode: None,
             raw_out: Vec::new(),
@@ -303,6 +309,11 @@ impl Autopilot {
                     DEFAULT_TAKEOFF_ALT_M
                 } else if c.is_int && matches!(c.frame, 0 | 5) {
                     p[6] as f64 - home
+                } else if home > AMSL_GUESS_MARGIN_M && p[6] as f64 >= home - AMSL_GUESS_MARGIN_M {
+                    // PX4 semantics (what MAVSDK sends to a non-ArduPilot autopilot): p7 above MSL.
+                    // A height above home this close to the home's own elevation would be far
+                    // outside every altitude limit, so the reading is unambiguous.
+                    p[6] as f64 - home
                 } else {
                     p[6] as f64
                 };
@@ -440,7 +451,7 @@ impl Autopilot {
         let st = v.status();
         Some(match msgid {
             id::HEARTBEAT => tm::heartbeat(&st),
-            id::SYS_STATUS => tm::sys_status(&st, 0, self.link_errors),
+            id::SYS_STATUS => tm::sys_status(&st, self.link_drop_rate, self.link_errors),
             id::SYSTEM_TIME => tm::system_time(&st, now.unix_us),
             id::GPS_RAW_INT => {
                 let s = v.last_sensors();

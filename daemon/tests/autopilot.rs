@@ -166,6 +166,9 @@ fn takeoff_altitude_conventions_and_reposition() {
     assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::Takeoff { alt_m } if *alt_m == 15.0)));
     ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0., 0., 0., 0., 0., 0., f32::NAN]), &mut v);
     assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::Takeoff { alt_m } if *alt_m == 10.0)));
+    // MAVSDK (PX4 semantics) sends p7 above MSL: home 488 m + 12 m.
+    ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0., 0., 0., 0., 0., 0., 500.0]), &mut v);
+    assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::Takeoff { alt_m } if (*alt_m - 12.0).abs() < 1e-6)), "{:?}", v.commands);
     v.st.mode = FlightMode::Guided;
     let out = ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_DO_REPOSITION, [-1.0, 0., 0., 90.0, 47.4, 8.5, 520.0]), &mut v);
     assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_ACCEPTED);

@@ -89,6 +89,9 @@ def test_mavsdk_mission_and_actions(tmp_path):
             # action.takeoff / land.
             await latest.wait("health", lambda h: h.is_armable, 20)
             await action.arm()
+            # MAVSDK sends NAV_TAKEOFF with p7 above MSL (PX4 semantics); its default 2.5 m is
+            # below the compiler's 3 m floor and would be refused with a STATUSTEXT.
+            await action.set_takeoff_altitude(10.0)
             await action.takeoff()
             await latest.wait("pos", lambda p: p.relative_altitude_m > 5.0, 25)
             await action.land()

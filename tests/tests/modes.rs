@@ -101,6 +101,9 @@ fn land_here_and_force_disarm() {
     assert!(sim.truth().on_ground);
     let p = sim.truth().pos_ned_m;
     assert!(p[0].hypot(p[1]) < 1.5, "{p:?}");
+    // on the skids LAND hands over to LOITER, which can be armed again
+    assert_eq!(sim.status().mode, FlightMode::Loiter);
+    assert!(sim.status().prearm.checks.iter().all(|c| c.ok), "{:?}", sim.status().prearm);
     // force disarm in the air
     let mut sim = airborne(4, 8.0);
     sim.command(CoreCommand::ForceDisarm).unwrap();

@@ -601,6 +601,12 @@ impl FlightCore {
             self.armed = false;
             self.events.push(CoreEvent::Disarmed);
         }
+        // LAND and RTL cannot be armed in: once they have put the helicopter on its skids, the
+        // vehicle waits in LOITER (position hold, armable), as PX4 returns to Hold, so that a
+        // ground station can arm and take off again without a mode change of its own.
+        if matches!(self.mode, FlightMode::Land | FlightMode::Rtl) {
+            self.set_mode_event(FlightMode::Loiter);
+        }
         self.reset_loops();
     }
 
