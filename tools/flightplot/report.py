@@ -1,0 +1,62 @@
+"""One-page HTML flight report bundling the figures (PNG embedded as base64, SVG linked)."""
+import base64
+import html
+
+import numpy as np
+
+# ArduCopter custom-mode numbers the daemon uses (docs/akrod.md, HEARTBEAT).
+MODE_NAMES = {0: "STABILIZE", 1: "ACRO", 3: "AUTO", 4: "GUIDED", 5: "LOITER", 6: "RTL", 9: "LAND", 16: "POSHOLD"}
+
+MISSING = ("The reference path of the trajectory generator (thesis §7.2) is not in the standard telemetry; "
+           "targets shown are NAV_CONTROLLER_OUTPUT (nav_roll, nav_pitch, nav_bearing, alt_error) only. "
+           "Not logged either: rate references, the attitude reference q_ref, the heave reference velocity.")
+
+
+def summary(flight):
+    """Key figures of the flight as (label, value) rows."""
+    e = flight.get("LOCAL_POSITION_NED")
+    t0, t1 = float(e["t"][0]), float(e["t"][-1])
+    p = flight.estimate_ned_m()
+    v = np.linalg.norm(np.column_stack([e["vx"], e["vy"], e["vz"]]), axis=1)
+    step = np.linalg.norm(np.diff(p, axis=0), axis=1).sum()
+    rows = [("log", flight.path), ("MAVLink frames", f"{flight.n_frames}"),
+            ("vehicle time", f"{t0:.1f} … {t1:.1f} s ({t1 - t0:.1f} s)"),
+            ("path length (estimate)", f"{step:.0f} m"),
+            ("max altitude above home (estimate)", f"{-p[:, 2].min():.1f} m"),
+            ("max speed (estimate)", f"{v.max():.1f} m/s"),
+            ("mission items reached", ", ".join(f"#{s} at {t:.1f} s" for t, s in flight.reached) or "none"),
+            ("modes", ", ".join(f"{MODE_NAMES.get(m, m)} at {t:.1f} s" for t, m in flight.modes) or "none")]
+    if flight.has_truth:
+        s = flight.get("SIM_STATE")
+        tn = flight.truth_ned_m()
+        err = p - np.column_stack([np.interp(e["t"], s["t"], tn[:, i]) for i in range(3)])
+        rows.append(("navigation error (estimate − truth), RMS / max", f"{np.sqrt((err ** 2).sum(1).mean()):.2f} m / "
+                                                                      f"{np.linalg.norm(err, axis=1).max():.2f} m"))
+    else:
+        rows.append(("truth", "no SIM_STATE in this log (not a simulated flight)"))
+    return rows
+
+
+def write_report(flight, rendered, out_path):
+    rows = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>" for k, v in summary(flight))
+    figs = []
+    for stem, title, png, svg in rendered:
+        data = base64.b64encode(png.read_bytes()).decode("ascii")
+        figs.append(f'<figure id="{stem}"><img alt="{html.escape(title)}" src="data:image/png;base64,{data}">'
+                    f'<figcaption>{html.escape(title)} — <a href="{svg.name}">SVG</a>, '
+                    f'<a href="{png.name}">PNG</a></figcaption></figure>')
+    texts = "\n".join(f"<li>{t:.1f} s [{sev}] {html.escape(txt)}</li>" for t, sev, txt in flight.texts)
+    page = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>akro flight report</title>
+<style>body{{font-family:sans-serif;max-width:1000px;margin:auto}}img{{max-width:100%}}
+th{{text-align:left;padding-right:1em}}figure{{margin:1em 0}}figcaption{{font-size:90%;color:#444}}</style>
+</head><body>
+<h1>akro flight report</h1>
+<table>{rows}</table>
+<p><em>Missing from the telemetry:</em> {html.escape(MISSING)}</p>
+{''.join(figs)}
+<h2>Status texts</h2><ul>{texts}</ul>
+</body></html>
+"""
+    out_path.write_text(page, encoding="utf-8")
+    return out_path
