@@ -28,5 +28,6 @@ py_suites=()
 if [ ${#py_suites[@]} -gt 0 ]; then
     echo "== pytest: ${py_suites[*]} =="
     export AKROD_BIN="$PWD/target/release/akrod"
+    export SIM_PLANT_BIN="$PWD/target/release/sim-plant"
     .venv/bin/python -m pytest -q "${py_suites[@]}"
 fi

@@ -10,13 +10,15 @@ pub struct Cli {
     /// Embedded simulated plant: starts on the ground at home, disarmed.
     #[arg(long)]
     pub sim: bool,
-    /// External plant (flight board or sim-plant process): serial:PATH:BAUD | udp:ADDR:PORT | tcp:HOST:PORT.
+    /// External plant over the MAVLink HIL link (flight board or sim-plant process), lockstep:
+    /// serial:PATH:BAUD | udp:ADDR:PORT | tcp:HOST:PORT.
     #[arg(long, value_name = "ENDPOINT")]
     pub board: Option<String>,
     /// Ground-station link, repeatable: udpout:HOST:PORT, udpin:ADDR:PORT, tcpin:ADDR:PORT, tcpout:HOST:PORT, serial:PATH:BAUD.
     #[arg(long, value_name = "ENDPOINT", default_value = "udpout:127.0.0.1:14550")]
     pub gcs: Vec<String>,
-    /// Simulated time runs this many times faster than wall time; 0 = as fast as possible.
+    /// Simulated time runs this many times faster than wall time; 0 = as fast as possible
+    /// (--sim only: with --board the plant paces).
     #[arg(long, default_value_t = 1.0)]
     pub speedup: f64,
     /// Where changed parameters, the mission and the telemetry logs persist.
@@ -25,7 +27,7 @@ pub struct Cli {
     /// Home LAT,LON,ALT (deg, deg, m above MSL).
     #[arg(long, default_value = "47.397742,8.545594,488", allow_hyphen_values = true)]
     pub home: String,
-    /// Noise seed of the simulated plant.
+    /// Noise seed of the embedded simulated plant (--sim).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// MAVLink system id.
@@ -64,21 +66,24 @@ pub struct Options {
     pub cli: Cli,
     pub home: Home,
     pub gcs: Vec<Endpoint>,
+    /// `--board`: the external plant's endpoint (None: `--sim`).
+    pub board: Option<Endpoint>,
 }
 
 pub fn check(cli: Cli) -> Result<Options, String> {
-    if cli.board.is_some() {
-        return Err("--board: external plants are not yet supported (a later issue); use --sim".into());
+    if cli.sim && cli.board.is_some() {
+        return Err("choose one plant: --sim or --board, not both".into());
     }
-    if !cli.sim {
-        return Err("choose a plant: --sim (embedded simulation)".into());
+    if !cli.sim && cli.board.is_none() {
+        return Err("choose a plant: --sim (embedded simulation) or --board ENDPOINT (HIL link)".into());
     }
+    let board = cli.board.as_deref().map(crate::board::parse_board).transpose()?;
     if !cli.speedup.is_finite() || cli.speedup < 0.0 {
         return Err(format!("--speedup {}: must be ≥ 0", cli.speedup));
     }
     let home = parse_home(&cli.home)?;
     let gcs = cli.gcs.iter().map(|g| Endpoint::parse(g).map_err(|e| e.to_string())).collect::<Result<Vec<_>, _>>()?;
-    Ok(Options { cli, home, gcs })
+    Ok(Options { cli, home, gcs, board })
 }
 
 #[cfg(test)]
@@ -97,7 +102,14 @@ mod tests {
         let c = Cli::try_parse_from(["akrod", "--sim"]).unwrap();
         assert_eq!(check(c).unwrap().gcs, vec![Endpoint::UdpOut("127.0.0.1:14550".into())]);
         let c = Cli::try_parse_from(["akrod", "--board", "serial:/dev/ttyS0:57600"]).unwrap();
-        assert!(check(c).unwrap_err().contains("not yet supported"));
+        assert_eq!(check(c).unwrap().board, Some(Endpoint::Serial { path: "/dev/ttyS0".into(), baud: 57600 }));
+        let c = Cli::try_parse_from(["akrod", "--board", "tcp:127.0.0.1:4560"]).unwrap();
+        assert_eq!(check(c).unwrap().board, Some(Endpoint::TcpOut("127.0.0.1:4560".into())));
+        let c = Cli::try_parse_from(["akrod", "--sim", "--board", "tcp:127.0.0.1:4560"]).unwrap();
+        assert!(check(c).unwrap_err().contains("not both"));
+        let c = Cli::try_parse_from(["akrod", "--board", "udpin:0.0.0.0:1"]).unwrap();
+        assert!(check(c).is_err());
+        assert!(check(Cli::try_parse_from(["akrod"]).unwrap()).is_err());
         assert!(Cli::try_parse_from(["akrod", "--sim", "--sysid", "0"]).is_err());
     }
 }

@@ -2,6 +2,7 @@
 //! akrod library: MAVLink services (I/O-free state machines, time injected), links and the
 //! tokio shell used by the `akrod` binary.
 pub mod autopilot;
+pub mod board;
 pub mod cli;
 pub mod decode;
 pub mod endpoint;

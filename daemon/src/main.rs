@@ -25,8 +25,15 @@ fn main() {
         }
     };
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().expect("tokio runtime");
-    if let Err(e) = rt.block_on(akrod::run::run(opts, prepared)) {
-        eprintln!("akrod: {e}");
-        std::process::exit(1);
+    match rt.block_on(akrod::run::run(opts, prepared)) {
+        Ok(()) => {}
+        Err(e @ akrod::run::RunError::Refused(_)) => {
+            eprintln!("akrod: {e}");
+            std::process::exit(2);
+        }
+        Err(e) => {
+            eprintln!("akrod: {e}");
+            std::process::exit(1);
+        }
     }
 }

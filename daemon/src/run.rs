@@ -12,6 +12,7 @@ use crate::tlog::Tlog;
 use crate::vehicle::Vehicle;
 use crate::wire::Encoder;
 use akro_core::{CoreCommand, CoreConfig, HomeConfig};
+use mavlink::dialects::common::MavSeverity;
 use mavlink::Message;
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -68,7 +69,11 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
     cfg.limits.vertical_speed_m_s = v.lim_vz_m_s as f64;
     cfg.limits.cruise_speed_m_s = v.wpnav_speed_m_s as f64;
     cfg.limits.max_speed_m_s = v.lim_speed_max_m_s as f64;
-    let mut vehicle = SimVehicle::new(cfg, &params, controllers, cli.seed).map_err(|e| e.to_string())?;
+    let mut vehicle = match &opts.board {
+        Some(_) => SimVehicle::new_external(cfg, &params, controllers),
+        None => SimVehicle::new(cfg, &params, controllers, cli.seed),
+    }
+    .map_err(|e| e.to_string())?;
     let mut autopilot = Autopilot::new(cli.sysid, store, true);
     // The persisted mission (refused now, e.g. compiled against a changed envelope: warn, drop).
     let mfile = state_dir.join(MISSION_FILE);
@@ -155,14 +160,44 @@ impl Shell {
     }
 }
 
-pub async fn run(opts: Options, mut p: Prepared) -> Result<(), String> {
+/// Why the loop ended with an error.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum RunError {
+    /// The start was refused (a link cannot be bound/opened, no tlog): exit code 2.
+    #[error("{0}")]
+    Refused(String),
+    /// A failure while running: exit code 1.
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl From<String> for RunError {
+    fn from(s: String) -> Self {
+        RunError::Failed(s)
+    }
+}
+
+impl From<&str> for RunError {
+    fn from(s: &str) -> Self {
+        RunError::Failed(s.to_string())
+    }
+}
+
+pub async fn run(opts: Options, p: Prepared) -> Result<(), RunError> {
+    match opts.board.clone() {
+        Some(ep) => run_board(opts, p, ep).await,
+        None => run_sim(opts, p).await,
+    }
+}
+
+async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
     let (in_tx, mut in_rx) = mpsc::channel::<Inbound>(8192);
     let mut links = Vec::new();
     for (i, ep) in opts.gcs.iter().enumerate() {
-        links.push(link::spawn(i, ep.clone(), in_tx.clone()).await.map_err(|e| format!("--gcs {ep}: {e}"))?);
+        links.push(link::spawn(i, ep.clone(), in_tx.clone()).await.map_err(|e| RunError::Refused(format!("--gcs {ep}: {e}")))?);
     }
     drop(in_tx);
-    let tlog = Tlog::create(&p.state_dir, unix_us()).map_err(|e| format!("tlog in {}: {e}", p.state_dir.display()))?;
+    let tlog = Tlog::create(&p.state_dir, unix_us()).map_err(|e| RunError::Refused(format!("tlog in {}: {e}", p.state_dir.display())))?;
     eprintln!("akrod: sim ready (sysid {}, speedup {}), tlog {}, links: {}", opts.cli.sysid, opts.cli.speedup, tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
     let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
     let ap = &mut p.autopilot;
@@ -195,7 +230,7 @@ pub async fn run(opts: Options, mut p: Prepared) -> Result<(), String> {
         };
         for _ in 0..steps {
             if let Err(e) = v.step() {
-                return Err(format!("plant: {e}"));
+                return Err(RunError::Failed(e.to_string()));
             }
             let outs = ap.tick(clock(v), v);
             sh.send(outs);
@@ -224,6 +259,118 @@ pub async fn run(opts: Options, mut p: Prepared) -> Result<(), String> {
                 }
             }
             _ = tokio::time::sleep(wait) => {}
+            _ = &mut ctrl_c => break,
+            _ = sigterm.recv() => break,
+        }
+    }
+    persist(ap, &p.state_dir);
+    if let Some(t) = &mut sh.tlog {
+        let _ = t.flush();
+    }
+    Ok(())
+}
+
+fn texts(sev: MavSeverity, t: &str) -> Vec<Out> {
+    crate::services::status_texts(sev, t).into_iter().map(|msg| Out { to: None, msg }).collect()
+}
+
+/// Link id of the plant link (not a ground-station link: never routed to).
+const PLANT_LINK: LinkId = usize::MAX;
+
+/// `--board`: the plant's frames drive the core (lockstep; the HIL_SENSOR time is the clock);
+/// the services tick after each batch of frames, and on wall time while the plant is silent.
+async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint) -> Result<(), RunError> {
+    use crate::board::BoardDriver;
+    let (in_tx, mut in_rx) = mpsc::channel::<Inbound>(8192);
+    let mut links = Vec::new();
+    for (i, ep) in opts.gcs.iter().enumerate() {
+        links.push(link::spawn(i, ep.clone(), in_tx.clone()).await.map_err(|e| RunError::Refused(format!("--gcs {ep}: {e}")))?);
+    }
+    drop(in_tx);
+    let (plant_tx, mut plant_rx) = mpsc::channel::<Inbound>(8192);
+    let plant = link::spawn(PLANT_LINK, ep.clone(), plant_tx).await.map_err(|e| RunError::Refused(format!("--board {ep}: {e}")))?;
+    let tlog = Tlog::create(&p.state_dir, unix_us()).map_err(|e| RunError::Refused(format!("tlog in {}: {e}", p.state_dir.display())))?;
+    eprintln!("akrod: board ready (sysid {}, plant {ep}), tlog {}, links: {}", opts.cli.sysid, tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
+    let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
+    let ap = &mut p.autopilot;
+    let v = &mut p.vehicle;
+    let _ = v.command(CoreCommand::SetGcsLossAction(Autopilot::gcs_loss_action(&ap.params.values)));
+    let hil_cfg = akro_hil::BoardLinkConfig {
+        own_sysid: opts.cli.sysid,
+        origin: akro_hil::GeoOrigin { lat_deg: opts.home.lat_deg, lon_deg: opts.home.lon_deg, alt_msl_m: opts.home.alt_msl_m },
+        ..Default::default()
+    };
+    let mut board = BoardDriver::new(hil_cfg);
+    let wall0 = Instant::now();
+    let wall_us = move || wall0.elapsed().as_micros() as u64;
+    let mut flush_at = Instant::now();
+    let mut idle_tick_at = Instant::now();
+    let mut ctrl_c = Box::pin(tokio::signal::ctrl_c());
+    let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).map_err(|e| e.to_string())?;
+    // Poll period of the link supervision (silence 100 ms, reply 50 ms).
+    let poll = Duration::from_millis(5);
+    let mut woke_by: Option<Inbound> = None;
+    loop {
+        // Ground stations.
+        while let Ok(inb) = in_rx.try_recv() {
+            if sh.route(&inb, ap.sysid) {
+                let clock = Clock { boot_us: board.boot_us(v, wall_us()), wall_us: wall_us(), unix_us: unix_us() };
+                let outs = ap.handle(clock, &inb.frame, v);
+                sh.send(outs);
+                sh.send_raw(ap.take_raw());
+            }
+        }
+        persist(ap, &p.state_dir);
+        // The plant: every frame that arrived (each steps the core once and is answered).
+        let mut outs = Vec::new();
+        for inb in woke_by.take().into_iter().chain(std::iter::from_fn(|| plant_rx.try_recv().ok())) {
+            outs.push(board.on_bytes(wall_us(), &inb.frame.bytes, v));
+        }
+        outs.push(board.poll(wall_us(), v));
+        for o in outs {
+            for b in o.to_plant {
+                plant.send(Arc::new(b));
+            }
+            if o.core_restarted && !ap.mission.items().is_empty() {
+                if let Err(r) = v.load_mission(ap.mission.items()) {
+                    sh.send(texts(MavSeverity::MAV_SEVERITY_WARNING, &format!("stored mission not reloaded: {}", r.text)));
+                }
+            }
+            for (sev, t) in o.texts {
+                sh.send(texts(sev, &t));
+            }
+            (ap.link_drop_rate, ap.link_errors) = board.comm_status();
+            // Services after each step (telemetry runs on the sensor clock), or at 50 Hz of
+            // wall time while no frames come (heartbeat, protocol timeouts).
+            let idle = !board.connected() && idle_tick_at.elapsed() >= Duration::from_millis(20);
+            if o.steps > 0 || idle {
+                idle_tick_at = Instant::now();
+                let clock = Clock { boot_us: board.boot_us(v, wall_us()), wall_us: wall_us(), unix_us: unix_us() };
+                let outs = ap.tick(clock, v);
+                sh.send(outs);
+            }
+        }
+        if flush_at.elapsed() > Duration::from_millis(500) {
+            if let Some(t) = &mut sh.tlog {
+                let _ = t.flush();
+            }
+            flush_at = Instant::now();
+        }
+        tokio::select! {
+            r = in_rx.recv() => {
+                let Some(inb) = r else { return Err("all links closed".into()) };
+                if sh.route(&inb, ap.sysid) {
+                    let clock = Clock { boot_us: board.boot_us(v, wall_us()), wall_us: wall_us(), unix_us: unix_us() };
+                    let outs = ap.handle(clock, &inb.frame, v);
+                    sh.send(outs);
+                    sh.send_raw(ap.take_raw());
+                }
+            }
+            r = plant_rx.recv() => {
+                let Some(inb) = r else { return Err("plant link closed".into()) };
+                woke_by = Some(inb);
+            }
+            _ = tokio::time::sleep(poll) => {}
             _ = &mut ctrl_c => break,
             _ = sigterm.recv() => break,
         }

@@ -1,5 +1,7 @@
-//! The embedded simulation: flight core + `sim_plant::Plant` in one struct, stepped in lockstep
-//! (the plant's sensor timestamp is the core's clock). Implements [`Vehicle`] for the services.
+//! The vehicle: flight core + its plant. The plant is either embedded (`sim_plant::Plant`, stepped
+//! in lockstep by [`SimVehicle::step`]) or external (`--board`: frames arrive over the HIL link and
+//! are fed with [`SimVehicle::step_frame`]). Either way the sensor timestamp is the core's clock.
+//! Implements [`Vehicle`] for the services.
 
 use crate::decode::{frame_is_global, frame_is_local, ItemWire};
 use crate::services::mission::{result, MissionRefusal};
@@ -13,7 +15,13 @@ use sim_plant::{Plant, SimConfig};
 
 pub struct SimVehicle {
     pub core: FlightCore,
-    pub plant: Plant,
+    /// The embedded plant; None with an external plant (`--board`).
+    pub plant: Option<Plant>,
+    /// Truth reported by an external simulated plant (HIL_STATE_QUATERNION).
+    truth_ext: Option<TruthState>,
+    /// What rebuilds the core after an external plant restarts (new session).
+    cfg: CoreConfig,
+    controllers: akro_core::ControllerSet,
     params: HeliParams,
     home: GeoHome,
     env: Envelope,
@@ -34,31 +42,82 @@ pub enum SimError {
     Plant(#[from] sim_plant::PlantError),
     #[error("home: {0}")]
     Home(String),
+    #[error("no embedded plant (the plant is external: --board)")]
+    NoEmbeddedPlant,
 }
 
 impl SimVehicle {
     pub fn new(cfg: CoreConfig, params: &HeliParams, controllers: akro_core::ControllerSet, seed: u64) -> Result<Self, SimError> {
-        let home = GeoHome::new(cfg.home.lat_deg, cfg.home.lon_deg, cfg.home.alt_msl_m).map_err(|e| SimError::Home(e.to_string()))?;
         let sim_cfg = SimConfig {
             seed,
             home: sim_plant::Home { lat_deg: cfg.home.lat_deg, lon_deg: cfg.home.lon_deg, alt_msl_m: cfg.home.alt_msl_m },
             ..SimConfig::default()
         };
         let plant = Plant::new(params, sim_cfg)?;
-        let core = FlightCore::new(cfg, params, controllers)?;
-        Ok(Self { core, plant, params: params.clone(), home, env: Envelope::default(), cmd: ActuatorCmd::default(), last: None, dt_s: cfg.dt_s, seq_map: Vec::new() })
+        let mut v = Self::new_external(cfg, params, controllers)?;
+        v.plant = Some(plant);
+        Ok(v)
     }
 
-    /// One control period: plant → sensors → core → actuators (held for the next period).
-    pub fn step(&mut self) -> Result<(), sim_plant::PlantError> {
-        let frame = self.plant.step(&self.cmd, self.dt_s)?;
+    /// A vehicle whose plant is outside the process (`--board`): fed by [`Self::step_frame`].
+    pub fn new_external(cfg: CoreConfig, params: &HeliParams, controllers: akro_core::ControllerSet) -> Result<Self, SimError> {
+        let home = GeoHome::new(cfg.home.lat_deg, cfg.home.lon_deg, cfg.home.alt_msl_m).map_err(|e| SimError::Home(e.to_string()))?;
+        let core = FlightCore::new(cfg, params, controllers.clone())?;
+        Ok(Self {
+            core,
+            plant: None,
+            truth_ext: None,
+            cfg,
+            controllers,
+            params: params.clone(),
+            home,
+            env: Envelope::default(),
+            cmd: ActuatorCmd::default(),
+            last: None,
+            dt_s: cfg.dt_s,
+            seq_map: Vec::new(),
+        })
+    }
+
+    /// One control period of the embedded plant: plant → sensors → core → actuators (held for
+    /// the next period).
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let plant = self.plant.as_mut().ok_or(SimError::NoEmbeddedPlant)?;
+        let frame = plant.step(&self.cmd, self.dt_s)?;
         self.cmd = self.core.step(&frame);
         self.last = Some(frame);
         Ok(())
     }
 
+    /// One control period on a frame from an external plant; returns the command to answer it.
+    /// The link (akro-hil) has already rejected invalid, duplicate and out-of-order frames.
+    pub fn step_frame(&mut self, frame: &SensorFrame) -> ActuatorCmd {
+        self.cmd = self.core.step(frame);
+        self.last = Some(*frame);
+        self.cmd
+    }
+
+    /// Truth from an external simulated plant (SIM_STATE).
+    pub fn set_truth(&mut self, t: TruthState) {
+        self.truth_ext = Some(t);
+    }
+
+    /// An external plant started a new session (its clock restarted): a fresh core on the
+    /// ground at home, the last command forgotten. The caller reloads the mission.
+    pub fn restart_core(&mut self) -> Result<(), SimError> {
+        self.core = FlightCore::new(self.cfg, &self.params, self.controllers.clone())?;
+        self.cmd = ActuatorCmd::default();
+        self.last = None;
+        self.truth_ext = None;
+        Ok(())
+    }
+
+    /// Sensor clock [µs]: the embedded plant's time, or the last external frame's.
     pub fn time_us(&self) -> u64 {
-        self.plant.time_us()
+        match &self.plant {
+            Some(p) => p.time_us(),
+            None => self.last.map_or(0, |f| f.time_us),
+        }
     }
 
     /// The home line of a QGC WPL file as MAVProxy/QGC send it (seq 0 = a NAV_WAYPOINT at home,
@@ -204,7 +263,10 @@ impl Vehicle for SimVehicle {
         self.home.try_to_ned(lat_deg, lon_deg, alt_msl_m).ok()
     }
     fn truth(&self) -> Option<TruthState> {
-        Some(self.plant.truth())
+        match &self.plant {
+            Some(p) => Some(p.truth()),
+            None => self.truth_ext,
+        }
     }
     fn last_sensors(&self) -> Option<SensorFrame> {
         self.last

@@ -168,8 +168,9 @@ def test_bad_controller_file_refuses_start(tmp_path):
     p = subprocess.run([AKROD_BIN, "--sim", "--controllers", str(bad), "--state-dir", str(tmp_path / "s"), "--gcs", "udpin:127.0.0.1:0"], capture_output=True, text=True, timeout=20)
     assert p.returncode == 2
     assert "c.toml" in p.stderr and "meta" in p.stderr, p.stderr
-    p = subprocess.run([AKROD_BIN, "--board", "serial:/dev/null:57600"], capture_output=True, text=True, timeout=20)
-    assert p.returncode == 2 and "not yet supported" in p.stderr
+    # A board port that is not a serial line refuses the start, naming the endpoint.
+    p = subprocess.run([AKROD_BIN, "--board", "serial:/dev/null:57600", "--state-dir", str(tmp_path / "s")], capture_output=True, text=True, timeout=20)
+    assert p.returncode == 2 and "--board serial:/dev/null:57600" in p.stderr, p.stderr
 
 
 def test_tcp_and_udp_both_see_vehicle(tmp_path):
