@@ -122,6 +122,9 @@ fn show_mission_flies_and_is_deterministic() {
 
 /// A plant blow-up (not a flight-control failure): the simulated truth became non-finite.
 fn plant_fault(sim: &Sim) -> Option<String> {
+    if let Some((t, e)) = sim.plant_fault() {
+        return Some(format!("t {t:.2} s: plant error: {e}"));
+    }
     sim.trace().samples.iter().find_map(|s| {
         let finite = s
             .truth

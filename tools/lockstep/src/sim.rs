@@ -64,6 +64,8 @@ pub struct Sim {
     events: Vec<(f64, CoreEvent)>,
     truth_nav: bool,
     gps_outage: bool,
+    /// The first error the plant returned (a non-finite state, say): the run is then frozen.
+    plant_fault: Option<(f64, PlantError)>,
 }
 
 impl Sim {
@@ -102,6 +104,7 @@ impl Sim {
             events: Vec::new(),
             truth_nav: false,
             gps_outage: false,
+            plant_fault: None,
         })
     }
 
@@ -147,8 +150,20 @@ impl Sim {
             self.trace.push(Sample::new(self.time_s(), self.plant.truth(), &st, self.cmd));
         }
         self.ticks += 1;
-        // The core clips and sanitises its output, so the plant never rejects it.
-        self.frame = self.plant.step(&self.cmd, self.dt_s).expect("core output is finite");
+        // The core clips and sanitises its output; a plant error (a non-finite state) freezes the
+        // plant, is recorded, and fails whatever the scenario waits for, instead of a panic.
+        if self.plant_fault.is_some() {
+            return;
+        }
+        match self.plant.step(&self.cmd, self.dt_s) {
+            Ok(f) => self.frame = f,
+            Err(e) => self.plant_fault = Some((self.time_s(), e)),
+        }
+    }
+
+    /// The first plant error of this run, with its time [s].
+    pub fn plant_fault(&self) -> Option<&(f64, PlantError)> {
+        self.plant_fault.as_ref()
     }
 
     pub fn run_seconds(&mut self, t_s: f64) {
