@@ -138,16 +138,17 @@ fn plant_fault(sim: &Sim) -> Option<String> {
 }
 
 /// Robustness: 50 runs, plant parameters ±20 % (see `perturbed_params`), different seeds.
-/// Turbulence is OFF: sim-plant's Dryden model currently produces specific-force spikes above
-/// 15 g (even on the ground before takeoff, seed 1012 at t = 4.6 s) — reported to the integrator;
-/// `monte_carlo_with_light_turbulence` below flies the same runs with W20 = 7.7 m/s and reports.
+/// Turbulence is OFF here; `monte_carlo_with_light_turbulence` below flies the same runs with
+/// W20 = 7.7 m/s and reports (the Dryden blow-ups are fixed: 50/50 complete, 0 plant faults; but
+/// run 0 loses height through loop → roll → hammerhead and grazes the ground, so it is not yet an
+/// acceptance test — the altitude margins of the aerobatic sequence are open in issue 6).
 #[test]
 fn monte_carlo_50_runs_perturbed() {
     monte_carlo(false, true);
 }
 
 #[test]
-#[ignore = "sim-plant turbulence spikes (reported); run with --ignored for the figures"]
+#[ignore = "report only until the aerobatic altitude margins hold in turbulence (issue 6); run with --ignored"]
 fn monte_carlo_with_light_turbulence() {
     monte_carlo(true, false);
 }
