@@ -9,7 +9,7 @@ use crate::services::modes::{self, ModeRequest};
 use crate::services::param_table::ParamValues;
 use crate::services::params::ParamStore;
 use crate::services::streams::{id, Group, Streams};
-use crate::services::{status_texts, telemetry as tm};
+use crate::services::{core_config, status_texts, telemetry as tm};
 use crate::vehicle::Vehicle;
 use crate::wire::RawFrame;
 use akro_core::{CoreCommand, CoreEvent, FlightMode, GcsLossAction, LandedState, Sticks};
@@ -127,12 +127,7 @@ impl Autopilot {
     }
 
     pub fn gcs_loss_action(v: &ParamValues) -> GcsLossAction {
-        match v.fs_gcs_action as u8 {
-            0 => GcsLossAction::Continue,
-            2 => GcsLossAction::Rtl,
-            3 => GcsLossAction::Land,
-            _ => GcsLossAction::Hold,
-        }
+        core_config::gcs_loss_action(v)
     }
 
     fn for_us(&self, ts: u8, tc: u8) -> bool {
@@ -177,7 +172,9 @@ impl Autopilot {
                 }
             }
             decode::ID_PARAM_REQUEST_LIST | decode::ID_PARAM_REQUEST_READ | decode::ID_PARAM_SET => {
-                let o = self.params.handle(f, (self.sysid, self.compid));
+                // LIM_* / FS_EKF_* / WPNAV_SPEED go to the core at once; its refusal refuses the set.
+                let our = (self.sysid, self.compid);
+                let o = self.params.handle_with(f, our, |values, i| core_config::apply(values, i, &mut *v));
                 out.extend(o.send.into_iter().map(|msg| Reply { to: None, msg }));
                 if o.changed.is_some() {
                     self.params_dirty = true;

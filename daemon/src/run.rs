@@ -6,6 +6,7 @@ use crate::autopilot::{Autopilot, Clock, Out};
 use crate::cli::Options;
 use crate::link::{self, Inbound, LinkHandle, LinkId};
 use crate::persist::write_atomic;
+use crate::services::core_config;
 use crate::services::params::ParamStore;
 use crate::sim::SimVehicle;
 use crate::tlog::Tlog;
@@ -59,16 +60,8 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
     params.sensors.baro_noise_m = v.sim_baro_noise_m as f64;
     let mut cfg = CoreConfig::default();
     cfg.home = HomeConfig { lat_deg: opts.home.lat_deg, lon_deg: opts.home.lon_deg, alt_msl_m: opts.home.alt_msl_m };
-    cfg.failsafe.gcs_loss_action = Autopilot::gcs_loss_action(&v);
-    cfg.failsafe.ekf_fail_delay_s = v.fs_ekf_delay_s as f64;
-    cfg.failsafe.ekf_fail_descent_m_s = v.fs_ekf_descent_m_s as f64;
-    cfg.limits.stick_max_tilt_rad = (v.lim_tilt_deg as f64).to_radians();
-    cfg.limits.stick_max_rate_rad_s = (v.lim_rate_dps as f64).to_radians();
-    cfg.limits.stick_max_climb_m_s = v.lim_climb_m_s as f64;
-    cfg.limits.max_alt_m = v.lim_alt_max_m as f64;
-    cfg.limits.vertical_speed_m_s = v.lim_vz_m_s as f64;
-    cfg.limits.cruise_speed_m_s = v.wpnav_speed_m_s as f64;
-    cfg.limits.max_speed_m_s = v.lim_speed_max_m_s as f64;
+    cfg.failsafe = core_config::failsafe(&v);
+    cfg.limits = core_config::limits(&v);
     let mut vehicle = match &opts.board {
         Some(_) => SimVehicle::new_external(cfg, &params, controllers),
         None => SimVehicle::new(cfg, &params, controllers, cli.seed),

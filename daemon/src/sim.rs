@@ -205,7 +205,20 @@ impl Vehicle for SimVehicle {
             CoreCommand::SetMissionCurrent(n) => CoreCommand::SetMissionCurrent(self.to_core(n)),
             c => c,
         };
-        self.core.command(cmd)
+        // Run-time configuration is remembered for `restart_core` (a new plant session keeps it).
+        let (limits, failsafe) = match &cmd {
+            CoreCommand::SetLimits(l) => (Some(*l), None),
+            CoreCommand::SetFailsafe(f) => (None, Some(*f)),
+            _ => (None, None),
+        };
+        self.core.command(cmd)?;
+        if let Some(l) = limits {
+            self.cfg.limits = l;
+        }
+        if let Some(f) = failsafe {
+            self.cfg.failsafe = f;
+        }
+        Ok(())
     }
     fn take_events(&mut self) -> Vec<CoreEvent> {
         let events = self.core.take_events();

@@ -78,7 +78,10 @@ pub struct LimitsConfig {
     pub vertical_speed_m_s: f64,
     /// Cruise speed for guided repositioning and RTL [m/s].
     pub cruise_speed_m_s: f64,
-    /// Highest speed accepted by ChangeSpeed [m/s] (NOTES: envelope ≤ 35 m/s forward).
+    /// Highest speed accepted by ChangeSpeed [m/s]: an upper bound on top of the trajectory
+    /// compiler's own airframe limit. Whatever this says, a guided/RTL leg faster than the
+    /// level-flight cruise limit (25.6 m/s, akro-traj) is refused when it is compiled (NOTES:
+    /// envelope ≤ 35 m/s forward, reachable only in a dive).
     pub max_speed_m_s: f64,
 }
 
@@ -93,6 +96,38 @@ impl Default for LimitsConfig {
             cruise_speed_m_s: 5.0,
             max_speed_m_s: 35.0,
         }
+    }
+}
+
+/// `Ok` when `v` is finite and in (0, max]; otherwise the field and the reason.
+fn check_positive(field: &'static str, v: f64, max: f64) -> Result<(), CommandError> {
+    if v.is_finite() && v > 0.0 && v <= max {
+        Ok(())
+    } else {
+        Err(CommandError::new(Refusal::Failed, format!("{field}: {v} is outside (0, {max}]")))
+    }
+}
+
+impl FailsafeConfig {
+    /// Range check of every field (the same bounds `FlightCore::new` applies); the error names
+    /// the first bad field.
+    pub fn validate(&self) -> Result<(), CommandError> {
+        check_positive("failsafe.ekf_fail_descent_m_s", self.ekf_fail_descent_m_s, 3.0)?;
+        check_positive("failsafe.ekf_fail_delay_s", self.ekf_fail_delay_s, 30.0)
+    }
+}
+
+impl LimitsConfig {
+    /// Range check of every field (the same bounds `FlightCore::new` applies); the error names
+    /// the first bad field.
+    pub fn validate(&self) -> Result<(), CommandError> {
+        check_positive("limits.stick_max_tilt_rad", self.stick_max_tilt_rad, 1.2)?;
+        check_positive("limits.stick_max_rate_rad_s", self.stick_max_rate_rad_s, 2.0)?;
+        check_positive("limits.stick_max_climb_m_s", self.stick_max_climb_m_s, 5.0)?;
+        check_positive("limits.max_alt_m", self.max_alt_m, 1000.0)?;
+        check_positive("limits.vertical_speed_m_s", self.vertical_speed_m_s, 3.0)?;
+        check_positive("limits.cruise_speed_m_s", self.cruise_speed_m_s, 35.0)?;
+        check_positive("limits.max_speed_m_s", self.max_speed_m_s, 35.0)
     }
 }
 
@@ -276,6 +311,20 @@ pub enum CoreCommand {
         connected: bool,
     },
     SetGcsLossAction(GcsLossAction),
+    /// Replace the limits at run time (LIM_* parameters). Validated like `FlightCore::new`
+    /// (non-finite or out-of-range field → `Refusal::Failed` naming the field; nothing changes).
+    /// Applied at once, so the next tick and the next command use them: takeoff/reposition
+    /// altitude and ChangeSpeed checks, stick scaling (the stick reference restarts from the
+    /// current attitude, as at mode entry), and the guided/RTL speed set-point (set to the new
+    /// cruise speed when that changed, clamped to the new maximum speed). A trajectory being
+    /// flown (mission, takeoff, goto, RTL, land) is NOT recompiled: it keeps the speeds and
+    /// altitudes it was compiled with; the new limits apply from the next compile.
+    SetLimits(LimitsConfig),
+    /// Replace the failsafe settings at run time (FS_EKF_*, and the GCS loss action). Validated
+    /// like `FlightCore::new` (→ `Refusal::Failed` naming the field; nothing changes); applied
+    /// from the next tick: an EKF outage already running is timed against the new delay, and an
+    /// active EKF failsafe descends at the new speed.
+    SetFailsafe(FailsafeConfig),
 }
 
 /// Why a command was refused (maps onto MAV_RESULT).

@@ -4,7 +4,7 @@
 use crate::api::*;
 use crate::flight_core::{Activity, FlightCore, Purpose};
 use crate::geometry::heading_rad;
-use crate::manual::sanitize;
+use crate::manual::{sanitize, StickReference};
 use akro_traj::{cmd, compile, frame, CompiledTrajectory, Envelope, MissionItem, StartState, TrajectoryGenerator};
 
 fn deny(reason: impl Into<String>) -> CommandError {
@@ -115,7 +115,35 @@ impl FlightCore {
                 self.gcs_loss_action = a;
                 Ok(())
             }
+            CoreCommand::SetLimits(l) => self.set_limits(l),
+            CoreCommand::SetFailsafe(f) => self.set_failsafe(f),
         }
+    }
+
+    /// Run-time limits (see [`CoreCommand::SetLimits`]): validated first, all or nothing.
+    fn set_limits(&mut self, l: LimitsConfig) -> Result<(), CommandError> {
+        l.validate()?;
+        let old = self.cfg.limits;
+        self.cfg.limits = l;
+        if l.stick_max_tilt_rad != old.stick_max_tilt_rad || l.stick_max_rate_rad_s != old.stick_max_rate_rad_s {
+            // The stick scaling lives in the reference generator; a new one restarts from the
+            // current attitude (what mode entry does), so the held heading does not jump.
+            self.sticks_ref = StickReference::new(l.stick_max_tilt_rad, l.stick_max_rate_rad_s, self.cfg.dt_s);
+            self.sticks_ref.reset(&self.nav.q_eb);
+        }
+        if l.cruise_speed_m_s != old.cruise_speed_m_s {
+            self.speed_m_s = l.cruise_speed_m_s;
+        }
+        self.speed_m_s = self.speed_m_s.min(l.max_speed_m_s);
+        Ok(())
+    }
+
+    /// Run-time failsafe settings (see [`CoreCommand::SetFailsafe`]): validated first.
+    fn set_failsafe(&mut self, f: FailsafeConfig) -> Result<(), CommandError> {
+        f.validate()?;
+        self.cfg.failsafe = f;
+        self.gcs_loss_action = f.gcs_loss_action;
+        Ok(())
     }
 
     /// All pre-arm checks with their reasons.

@@ -1,4 +1,5 @@
 //! MAVLink services: I/O-free state machines; `now` is always an argument.
+pub mod core_config;
 pub mod mission;
 pub mod modes;
 pub mod param_table;

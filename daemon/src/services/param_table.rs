@@ -74,26 +74,26 @@ declare_params! {
         "GCS link-loss failsafe while airborne: 0 continue the mission, 1 hold position, 2 RTL, 3 land.";
     FS_GCS_TIMEOUT => fs_gcs_timeout_s: Real = 5.0, [1.0, 120.0], "s", false,
         "Seconds without a GCS HEARTBEAT before the link counts as lost.";
-    FS_EKF_DELAY => fs_ekf_delay_s: Real = 1.0, [0.1, 10.0], "s", true,
+    FS_EKF_DELAY => fs_ekf_delay_s: Real = 1.0, [0.1, 10.0], "s", false,
         "Seconds the EKF may be invalid before the EKF failsafe (level attitude, slow descent).";
-    FS_EKF_DESCENT => fs_ekf_descent_m_s: Real = 0.5, [0.1, 3.0], "m/s", true,
+    FS_EKF_DESCENT => fs_ekf_descent_m_s: Real = 0.5, [0.1, 3.0], "m/s", false,
         "Descent speed of the EKF failsafe.";
     FENCE_ALT_MIN => fence_alt_min_m: Real = 0.0, [0.0, 200.0], "m", false,
         "Geofence altitude floor above home while flying a mission (0 = off); a breach while airborne in AUTO/GUIDED switches to RTL.";
-    LIM_TILT_DEG => lim_tilt_deg: Real = 28.6, [5.0, 60.0], "deg", true,
+    LIM_TILT_DEG => lim_tilt_deg: Real = 28.6, [5.0, 60.0], "deg", false,
         "STABILIZE: roll/pitch angle at full stick.";
-    LIM_RATE_DPS => lim_rate_dps: Real = 86.0, [10.0, 120.0], "deg/s", true,
+    LIM_RATE_DPS => lim_rate_dps: Real = 86.0, [10.0, 120.0], "deg/s", false,
         "STABILIZE/ACRO: rate at full stick (the gyros saturate at 121 deg/s).";
-    LIM_CLIMB => lim_climb_m_s: Real = 2.0, [0.2, 5.0], "m/s", true,
+    LIM_CLIMB => lim_climb_m_s: Real = 2.0, [0.2, 5.0], "m/s", false,
         "STABILIZE: climb rate at full throttle deflection.";
-    LIM_ALT_MAX => lim_alt_max_m: Real = 120.0, [5.0, 500.0], "m", true,
+    LIM_ALT_MAX => lim_alt_max_m: Real = 120.0, [5.0, 500.0], "m", false,
         "Highest takeoff / guided altitude above home.";
-    LIM_VZ => lim_vz_m_s: Real = 1.0, [0.2, 3.0], "m/s", true,
+    LIM_VZ => lim_vz_m_s: Real = 1.0, [0.2, 3.0], "m/s", false,
         "Takeoff and landing vertical speed.";
     WPNAV_SPEED => wpnav_speed_m_s: Real = 5.0, [0.5, 20.0], "m/s", false,
-        "Cruise speed of GUIDED repositioning and RTL (DO_CHANGE_SPEED changes it in flight).";
-    LIM_SPEED_MAX => lim_speed_max_m_s: Real = 35.0, [1.0, 35.0], "m/s", true,
-        "Highest speed DO_CHANGE_SPEED accepts (flight envelope: 35 m/s forward).";
+        "Cruise speed of GUIDED repositioning and RTL (DO_CHANGE_SPEED changes it in flight; setting this parameter resets it).";
+    LIM_SPEED_MAX => lim_speed_max_m_s: Real = 35.0, [1.0, 35.0], "m/s", false,
+        "Highest speed DO_CHANGE_SPEED accepts in GUIDED/RTL: an upper bound on top of the trajectory compiler's airframe limit. Whatever this says, a GUIDED/RTL leg faster than the level-flight cruise limit (25.6 m/s, akro-traj) is refused when it is compiled (35 m/s is reachable only in a dive).";
     SR_POSITION => sr_position_hz: Real = 4.0, [0.0, 50.0], "Hz", false,
         "Rate of GLOBAL_POSITION_INT and LOCAL_POSITION_NED.";
     SR_ATTITUDE => sr_attitude_hz: Real = 10.0, [0.0, 50.0], "Hz", false,

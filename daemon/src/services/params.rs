@@ -71,6 +71,13 @@ impl ParamStore {
     }
 
     pub fn handle(&mut self, f: &RawFrame, our: (u8, u8)) -> ParamOutcome {
+        self.handle_with(f, our, |_, _| Ok(()))
+    }
+
+    /// As [`Self::handle`], but a range-checked PARAM_SET that changes a value is first offered to
+    /// `apply` (candidate values, parameter index), which makes it take effect (e.g. in the flight
+    /// core); `Err(reason)` refuses it like a range error: old value kept and echoed, STATUSTEXT.
+    pub fn handle_with(&mut self, f: &RawFrame, our: (u8, u8), mut apply: impl FnMut(&ParamValues, usize) -> Result<(), String>) -> ParamOutcome {
         let mut out = ParamOutcome::default();
         let for_us = |ts: u8, tc: u8| (ts == our.0 || ts == 0) && (tc == our.1 || tc == 0);
         match f.msgid {
@@ -101,8 +108,15 @@ impl ParamStore {
                     Some(i) => match Self::check(i, v) {
                         Ok(()) => {
                             let old = self.values.get(i);
-                            self.values.put(i, v);
                             if old != Some(v) {
+                                let mut candidate = self.values;
+                                candidate.put(i, v);
+                                if let Err(reason) = apply(&candidate, i) {
+                                    out.send.extend(status_texts(MavSeverity::MAV_SEVERITY_ERROR, &format!("PARAM_SET refused: {name}: {reason}")));
+                                    out.send.push(self.value_msg(i));
+                                    return out;
+                                }
+                                self.values = candidate;
                                 out.changed = Some(i);
                             }
                             out.send.push(self.value_msg(i));

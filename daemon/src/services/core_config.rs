@@ -1,0 +1,98 @@
+//! The flight-core configuration carried by parameters: LIM_* and WPNAV_SPEED → `LimitsConfig`,
+//! FS_GCS_ACTION and FS_EKF_* → `FailsafeConfig`. Used when the core is built and, on PARAM_SET,
+//! to apply a change at once (`CoreCommand::SetLimits` / `SetFailsafe`) or refuse it.
+
+use super::param_table::{ParamValues, PARAMS};
+use crate::vehicle::Vehicle;
+use akro_core::{CoreCommand, FailsafeConfig, GcsLossAction, LimitsConfig};
+
+/// FS_GCS_ACTION: 0 continue, 1 hold, 2 RTL, 3 land (anything else holds).
+pub fn gcs_loss_action(v: &ParamValues) -> GcsLossAction {
+    match v.fs_gcs_action as u8 {
+        0 => GcsLossAction::Continue,
+        2 => GcsLossAction::Rtl,
+        3 => GcsLossAction::Land,
+        _ => GcsLossAction::Hold,
+    }
+}
+
+/// The limits the parameters describe (degrees → radians).
+pub fn limits(v: &ParamValues) -> LimitsConfig {
+    LimitsConfig {
+        stick_max_tilt_rad: (v.lim_tilt_deg as f64).to_radians(),
+        stick_max_rate_rad_s: (v.lim_rate_dps as f64).to_radians(),
+        stick_max_climb_m_s: v.lim_climb_m_s as f64,
+        max_alt_m: v.lim_alt_max_m as f64,
+        vertical_speed_m_s: v.lim_vz_m_s as f64,
+        cruise_speed_m_s: v.wpnav_speed_m_s as f64,
+        max_speed_m_s: v.lim_speed_max_m_s as f64,
+    }
+}
+
+/// The failsafe settings the parameters describe.
+pub fn failsafe(v: &ParamValues) -> FailsafeConfig {
+    FailsafeConfig {
+        gcs_loss_action: gcs_loss_action(v),
+        ekf_fail_descent_m_s: v.fs_ekf_descent_m_s as f64,
+        ekf_fail_delay_s: v.fs_ekf_delay_s as f64,
+    }
+}
+
+/// Which core configuration a parameter belongs to (None: not the core's, or applied elsewhere).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CoreGroup {
+    Limits,
+    Failsafe,
+}
+
+pub fn group_of(name: &str) -> Option<CoreGroup> {
+    if name.starts_with("LIM_") || name == "WPNAV_SPEED" {
+        Some(CoreGroup::Limits)
+    } else if name.starts_with("FS_EKF_") {
+        Some(CoreGroup::Failsafe)
+    } else {
+        None
+    }
+}
+
+/// Hand the candidate `values` (parameter `index` just changed) to the core; Err is the core's
+/// reason for refusing them (the caller keeps the old value).
+pub fn apply<V: Vehicle>(values: &ParamValues, index: usize, v: &mut V) -> Result<(), String> {
+    let cmd = match PARAMS.get(index).and_then(|p| group_of(p.name)) {
+        Some(CoreGroup::Limits) => CoreCommand::SetLimits(limits(values)),
+        Some(CoreGroup::Failsafe) => CoreCommand::SetFailsafe(failsafe(values)),
+        None => return Ok(()),
+    };
+    v.command(cmd).map_err(|e| e.reason)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_match_the_core_defaults() {
+        let v = ParamValues::default();
+        let l = limits(&v);
+        let d = LimitsConfig::default();
+        // LIM_TILT_DEG / LIM_RATE_DPS are the core's 0.5 rad and 1.5 rad/s rounded to 0.1 deg.
+        assert!((l.stick_max_tilt_rad - d.stick_max_tilt_rad).abs() < 1e-3);
+        assert!((l.stick_max_rate_rad_s - d.stick_max_rate_rad_s).abs() < 2e-3);
+        assert_eq!((l.stick_max_climb_m_s, l.max_alt_m, l.vertical_speed_m_s), (2.0, 120.0, 1.0));
+        assert_eq!((l.cruise_speed_m_s, l.max_speed_m_s), (5.0, 35.0));
+        assert_eq!(failsafe(&v), FailsafeConfig::default());
+        assert!(l.validate().is_ok());
+    }
+
+    #[test]
+    fn every_core_parameter_has_a_group_and_no_restart() {
+        for p in PARAMS {
+            let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED";
+            assert_eq!(group_of(p.name).is_some(), core, "{}", p.name);
+            if core {
+                assert!(!p.reboot, "{} applies at once", p.name);
+            }
+        }
+        assert_eq!(group_of("FS_GCS_ACTION"), None, "applied by SetGcsLossAction");
+    }
+}

@@ -1,0 +1,167 @@
+//! PARAM_SET of the core's parameters (LIM_*, FS_EKF_*, WPNAV_SPEED) takes effect at once, without
+//! a restart: the services (`Autopilot`) wired to the embedded simulation (`SimVehicle`, real
+//! flight core and plant), driven with a fake clock that follows the sensor clock.
+
+use akro_core::{CoreCommand, CoreConfig, Refusal};
+use akrod::autopilot::{Autopilot, Clock, Out};
+use akrod::services::core_config;
+use akrod::services::param_table::ParamValues;
+use akrod::services::params::ParamStore;
+use akrod::sim::SimVehicle;
+use akrod::vehicle::Vehicle;
+use akrod::wire::{char_array, encode_v2, from_char_array, FrameParser, RawFrame};
+use mavlink::dialects::common::*;
+
+fn frame(msg: MavMessage) -> RawFrame {
+    FrameParser::new().push(&encode_v2(255, 190, 0, &msg)).remove(0)
+}
+
+fn param_set(name: &str, v: f32) -> RawFrame {
+    frame(MavMessage::PARAM_SET(PARAM_SET_DATA {
+        param_value: v,
+        target_system: 1,
+        target_component: 1,
+        param_id: char_array(name),
+        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+    }))
+}
+
+fn cmd(command: MavCmd, p: [f32; 7]) -> RawFrame {
+    frame(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1: p[0],
+        param2: p[1],
+        param3: p[2],
+        param4: p[3],
+        param5: p[4],
+        param6: p[5],
+        param7: p[6],
+        command,
+        target_system: 1,
+        target_component: 1,
+        confirmation: 0,
+    }))
+}
+
+fn param_values(out: &[Out]) -> Vec<(String, f32)> {
+    out.iter()
+        .filter_map(|o| match &o.msg {
+            MavMessage::PARAM_VALUE(d) => Some((from_char_array(&d.param_id), d.param_value)),
+            _ => None,
+        })
+        .collect()
+}
+
+/// All STATUSTEXT of `out`, chunks joined.
+fn texts(out: &[Out]) -> String {
+    out.iter()
+        .filter_map(|o| match &o.msg {
+            MavMessage::STATUSTEXT(t) => Some(from_char_array(&t.text)),
+            _ => None,
+        })
+        .collect::<Vec<_>>()
+        .join("")
+}
+
+fn ack(out: &[Out]) -> Option<MavResult> {
+    out.iter().find_map(|o| match &o.msg {
+        MavMessage::COMMAND_ACK(a) => Some(a.result),
+        _ => None,
+    })
+}
+
+/// The daemon as `run` builds it (core configured from the default parameters), no sockets.
+struct Daemon {
+    ap: Autopilot,
+    v: SimVehicle,
+}
+
+impl Daemon {
+    fn new() -> Self {
+        let values = ParamValues::default();
+        let cfg = CoreConfig { limits: core_config::limits(&values), failsafe: core_config::failsafe(&values), ..CoreConfig::default() };
+        let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
+        let v = SimVehicle::new(cfg, &akro_params::HeliParams::akroheli(), controllers, 3).unwrap();
+        Daemon { ap: Autopilot::new(1, ParamStore::new(), true), v }
+    }
+
+    /// Fake clock: boot and wall time follow the simulated sensor clock.
+    fn now(&self) -> Clock {
+        let us = self.v.time_us();
+        Clock { boot_us: us, wall_us: us, unix_us: 1_700_000_000_000_000 + us }
+    }
+
+    fn send(&mut self, f: &RawFrame) -> Vec<Out> {
+        let now = self.now();
+        self.ap.handle(now, f, &mut self.v)
+    }
+
+    /// Step the simulation until the pre-arm checks pass (at most 60 s).
+    fn ready(&mut self) {
+        for _ in 0..3000 {
+            self.v.step().unwrap();
+            let now = self.now();
+            self.ap.tick(now, &mut self.v);
+            if self.v.status().prearm.all_ok() {
+                return;
+            }
+        }
+        panic!("pre-arm: {:?}", self.v.status().prearm.first_failure());
+    }
+}
+
+#[test]
+fn lim_alt_max_refuses_a_takeoff_above_it_without_restart() {
+    let mut d = Daemon::new();
+    d.ready();
+    let out = d.send(&param_set("LIM_ALT_MAX", 20.0));
+    assert_eq!(param_values(&out), vec![("LIM_ALT_MAX".to_string(), 20.0)]);
+    assert!(!texts(&out).contains("restart"), "no restart needed: {}", texts(&out));
+    assert!(d.ap.params_dirty, "persisted");
+    assert_eq!(d.ap.params.values.lim_alt_max_m, 20.0);
+
+    let out = d.send(&cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0., 0., 0., 0., 0., 0.]));
+    assert_eq!(ack(&out), Some(MavResult::MAV_RESULT_ACCEPTED), "{}", texts(&out));
+    // 30 m above home: above the new 20 m ceiling (the default 120 m would accept it).
+    let out = d.send(&cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0., 0., 0., 0., 0., 0., 30.0]));
+    assert_eq!(ack(&out), Some(MavResult::MAV_RESULT_FAILED));
+    assert!(texts(&out).contains("outside [1, 20]"), "{}", texts(&out));
+    let out = d.send(&cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0., 0., 0., 0., 0., 0., 15.0]));
+    assert_eq!(ack(&out), Some(MavResult::MAV_RESULT_ACCEPTED), "{}", texts(&out));
+}
+
+#[test]
+fn a_value_the_core_refuses_is_refused_with_the_old_value_echoed() {
+    let mut d = Daemon::new();
+    // 119 deg/s is inside the table's 10…120 but above the core's 2 rad/s (114.6 deg/s).
+    let out = d.send(&param_set("LIM_RATE_DPS", 119.0));
+    assert_eq!(param_values(&out), vec![("LIM_RATE_DPS".to_string(), 86.0)]);
+    let t = texts(&out);
+    assert!(t.starts_with("PARAM_SET refused: LIM_RATE_DPS: limits.stick_max_rate_rad_s"), "{t}");
+    assert_eq!(d.ap.params.values.lim_rate_dps, 86.0);
+    assert!(!d.ap.params_dirty, "nothing to persist");
+    // 110 deg/s is accepted by both.
+    let out = d.send(&param_set("LIM_RATE_DPS", 110.0));
+    assert_eq!(param_values(&out), vec![("LIM_RATE_DPS".to_string(), 110.0)]);
+    assert!(d.ap.params_dirty);
+}
+
+#[test]
+fn limits_and_failsafe_reach_the_core_and_survive_a_core_restart() {
+    let mut d = Daemon::new();
+    let out = d.send(&param_set("LIM_SPEED_MAX", 10.0));
+    assert_eq!(param_values(&out), vec![("LIM_SPEED_MAX".to_string(), 10.0)]);
+    let e = d.v.command(CoreCommand::ChangeSpeed { speed_m_s: 12.0 }).unwrap_err();
+    assert_eq!(e.kind, Refusal::Failed);
+    // WPNAV_SPEED resets the guided/RTL speed set-point at once.
+    d.send(&param_set("WPNAV_SPEED", 7.0));
+    assert_eq!(d.v.status().speed_setpoint_m_s, 7.0);
+    // FS_EKF_* are range-checked by the core too (in range here: accepted, no restart text).
+    let out = d.send(&param_set("FS_EKF_DELAY", 0.5));
+    assert_eq!(param_values(&out), vec![("FS_EKF_DELAY".to_string(), 0.5)]);
+    assert!(!texts(&out).contains("restart"));
+    // A new plant session rebuilds the core: it keeps the run-time limits.
+    d.v.restart_core().unwrap();
+    assert_eq!(d.v.status().speed_setpoint_m_s, 7.0);
+    assert!(d.v.command(CoreCommand::ChangeSpeed { speed_m_s: 12.0 }).is_err());
+    d.v.command(CoreCommand::ChangeSpeed { speed_m_s: 9.0 }).unwrap();
+}
