@@ -100,34 +100,57 @@ impl Default for LimitsConfig {
 }
 
 /// `Ok` when `v` is finite and in (0, max]; otherwise the field and the reason.
-fn check_positive(field: &'static str, v: f64, max: f64) -> Result<(), CommandError> {
-    if v.is_finite() && v > 0.0 && v <= max {
-        Ok(())
-    } else {
-        Err(CommandError::new(Refusal::Failed, format!("{field}: {v} is outside (0, {max}]")))
+/// The first field of `fields` (name, value, upper bound) outside (0, max], with the reason.
+pub(crate) fn first_out_of_range(fields: &[(&'static str, f64, f64)]) -> Option<(&'static str, String)> {
+    fields
+        .iter()
+        .find(|(_, v, max)| !(v.is_finite() && *v > 0.0 && v <= max))
+        .map(|&(field, v, max)| (field, format!("{v} is outside (0, {max}]")))
+}
+
+fn check_fields(fields: &[(&'static str, f64, f64)]) -> Result<(), CommandError> {
+    match first_out_of_range(fields) {
+        None => Ok(()),
+        Some((field, reason)) => Err(CommandError::new(Refusal::Failed, format!("{field}: {reason}"))),
     }
 }
 
 impl FailsafeConfig {
+    /// Every field with its upper bound (all must lie in (0, max]): the one declaration that
+    /// `validate` and `FlightCore::new` check.
+    pub(crate) fn bounded_fields(&self) -> [(&'static str, f64, f64); 2] {
+        [
+            ("failsafe.ekf_fail_descent_m_s", self.ekf_fail_descent_m_s, 3.0),
+            ("failsafe.ekf_fail_delay_s", self.ekf_fail_delay_s, 30.0),
+        ]
+    }
+
     /// Range check of every field (the same bounds `FlightCore::new` applies); the error names
     /// the first bad field.
     pub fn validate(&self) -> Result<(), CommandError> {
-        check_positive("failsafe.ekf_fail_descent_m_s", self.ekf_fail_descent_m_s, 3.0)?;
-        check_positive("failsafe.ekf_fail_delay_s", self.ekf_fail_delay_s, 30.0)
+        check_fields(&self.bounded_fields())
     }
 }
 
 impl LimitsConfig {
+    /// Every field with its upper bound (all must lie in (0, max]): the one declaration that
+    /// `validate` and `FlightCore::new` check.
+    pub(crate) fn bounded_fields(&self) -> [(&'static str, f64, f64); 7] {
+        [
+            ("limits.stick_max_tilt_rad", self.stick_max_tilt_rad, 1.2),
+            ("limits.stick_max_rate_rad_s", self.stick_max_rate_rad_s, 2.0),
+            ("limits.stick_max_climb_m_s", self.stick_max_climb_m_s, 5.0),
+            ("limits.max_alt_m", self.max_alt_m, 1000.0),
+            ("limits.vertical_speed_m_s", self.vertical_speed_m_s, 3.0),
+            ("limits.cruise_speed_m_s", self.cruise_speed_m_s, 35.0),
+            ("limits.max_speed_m_s", self.max_speed_m_s, 35.0),
+        ]
+    }
+
     /// Range check of every field (the same bounds `FlightCore::new` applies); the error names
     /// the first bad field.
     pub fn validate(&self) -> Result<(), CommandError> {
-        check_positive("limits.stick_max_tilt_rad", self.stick_max_tilt_rad, 1.2)?;
-        check_positive("limits.stick_max_rate_rad_s", self.stick_max_rate_rad_s, 2.0)?;
-        check_positive("limits.stick_max_climb_m_s", self.stick_max_climb_m_s, 5.0)?;
-        check_positive("limits.max_alt_m", self.max_alt_m, 1000.0)?;
-        check_positive("limits.vertical_speed_m_s", self.vertical_speed_m_s, 3.0)?;
-        check_positive("limits.cruise_speed_m_s", self.cruise_speed_m_s, 35.0)?;
-        check_positive("limits.max_speed_m_s", self.max_speed_m_s, 35.0)
+        check_fields(&self.bounded_fields())
     }
 }
 

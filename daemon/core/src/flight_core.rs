@@ -703,25 +703,10 @@ fn validate_config(cfg: &CoreConfig) -> Result<(), CoreError> {
     if !(h.alt_msl_m.is_finite() && (-500.0..=9000.0).contains(&h.alt_msl_m)) {
         return bad("home.alt_msl_m", format!("{} m is outside [-500, 9000]", h.alt_msl_m));
     }
-    let l = cfg.limits;
-    let pos = |key: &'static str, v: f64, max: f64| -> Result<(), CoreError> {
-        if v.is_finite() && v > 0.0 && v <= max {
-            Ok(())
-        } else {
-            Err(CoreError::BadConfig {
-                key,
-                reason: format!("{v} is outside (0, {max}]"),
-            })
-        }
-    };
-    pos("limits.stick_max_tilt_rad", l.stick_max_tilt_rad, 1.2)?;
-    pos("limits.stick_max_rate_rad_s", l.stick_max_rate_rad_s, 2.0)?;
-    pos("limits.stick_max_climb_m_s", l.stick_max_climb_m_s, 5.0)?;
-    pos("limits.max_alt_m", l.max_alt_m, 1000.0)?;
-    pos("limits.vertical_speed_m_s", l.vertical_speed_m_s, 3.0)?;
-    pos("limits.cruise_speed_m_s", l.cruise_speed_m_s, 35.0)?;
-    pos("limits.max_speed_m_s", l.max_speed_m_s, 35.0)?;
-    pos("failsafe.ekf_fail_descent_m_s", cfg.failsafe.ekf_fail_descent_m_s, 3.0)?;
-    pos("failsafe.ekf_fail_delay_s", cfg.failsafe.ekf_fail_delay_s, 30.0)?;
+    let limits = cfg.limits.bounded_fields();
+    let failsafe = cfg.failsafe.bounded_fields();
+    if let Some((key, reason)) = crate::api::first_out_of_range(&limits).or_else(|| crate::api::first_out_of_range(&failsafe)) {
+        return bad(key, reason);
+    }
     Ok(())
 }
