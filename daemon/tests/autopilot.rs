@@ -12,8 +12,11 @@ use akrod::decode::ItemWire;
 use akrod::services::mission::MissionRefusal;
 use akrod::services::params::ParamStore;
 use akrod::vehicle::Vehicle;
-use akrod::wire::{encode_v2, FrameParser, RawFrame};
+use akrod::wire::{encode_v2, FrameParser};
 use mavlink::dialects::common::*;
+
+mod common;
+use common::{cmd, frame};
 
 struct Fake {
     st: CoreStatus,
@@ -90,25 +93,7 @@ impl Vehicle for Fake {
     }
 }
 
-fn frame(msg: MavMessage) -> RawFrame {
-    FrameParser::new().push(&encode_v2(255, 190, 0, &msg)).remove(0)
-}
 
-fn cmd(command: MavCmd, p: [f32; 7]) -> RawFrame {
-    frame(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-        param1: p[0],
-        param2: p[1],
-        param3: p[2],
-        param4: p[3],
-        param5: p[4],
-        param6: p[5],
-        param7: p[6],
-        command,
-        target_system: 1,
-        target_component: 1,
-        confirmation: 0,
-    }))
-}
 
 fn acks(out: &[akrod::autopilot::Out]) -> Vec<(MavCmd, MavResult, u8)> {
     out.iter()

@@ -9,38 +9,14 @@ use akrod::services::param_table::ParamValues;
 use akrod::services::params::ParamStore;
 use akrod::sim::SimVehicle;
 use akrod::vehicle::Vehicle;
-use akrod::wire::{char_array, encode_v2, from_char_array, FrameParser, RawFrame};
+use akrod::wire::{from_char_array, RawFrame};
 use mavlink::dialects::common::*;
 
-fn frame(msg: MavMessage) -> RawFrame {
-    FrameParser::new().push(&encode_v2(255, 190, 0, &msg)).remove(0)
-}
+mod common;
+use common::{cmd, param_set};
 
-fn param_set(name: &str, v: f32) -> RawFrame {
-    frame(MavMessage::PARAM_SET(PARAM_SET_DATA {
-        param_value: v,
-        target_system: 1,
-        target_component: 1,
-        param_id: char_array(name),
-        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
-    }))
-}
 
-fn cmd(command: MavCmd, p: [f32; 7]) -> RawFrame {
-    frame(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-        param1: p[0],
-        param2: p[1],
-        param3: p[2],
-        param4: p[3],
-        param5: p[4],
-        param6: p[5],
-        param7: p[6],
-        command,
-        target_system: 1,
-        target_component: 1,
-        confirmation: 0,
-    }))
-}
+
 
 fn param_values(out: &[Out]) -> Vec<(String, f32)> {
     out.iter()
