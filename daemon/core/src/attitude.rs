@@ -4,7 +4,7 @@
 //! added to the nominal controls u*; conditional anti-windup at servo saturation.
 
 use crate::geometry::correction_angles;
-use crate::lti::Lti;
+use akro_control::DiscreteSs;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Gain-scheduling coefficients (eqs. 4.84, 4.88) and the servo range.
@@ -65,12 +65,12 @@ pub struct AttitudeOutput {
 #[derive(Debug, Clone)]
 pub struct AttitudeController {
     cfg: AttitudeConfig,
-    axes: [Lti; 3],
+    axes: [DiscreteSs; 3],
 }
 
 impl AttitudeController {
     /// `roll`, `pitch`, `yaw`: 2 inputs (e_angle, e_rate), 1 output each.
-    pub fn new(cfg: AttitudeConfig, roll: Lti, pitch: Lti, yaw: Lti) -> Result<Self, String> {
+    pub fn new(cfg: AttitudeConfig, roll: DiscreteSs, pitch: DiscreteSs, yaw: DiscreteSs) -> Result<Self, String> {
         for (name, c) in [("roll", &roll), ("pitch", &pitch), ("yaw", &yaw)] {
             if c.n_inputs() != 2 || c.n_outputs() != 1 {
                 return Err(format!(
@@ -106,7 +106,8 @@ impl AttitudeController {
         };
         for k in 0..3 {
             let e = [err[k], i.omega_ref_b_rad_s[k] - i.omega_b_hat_rad_s[k]];
-            let u_c = gains[k] * self.axes[k].output(&e)[0];
+            // A non-finite error is refused: no correction, state untouched this tick.
+            let u_c = gains[k] * self.axes[k].output(&e).map_or(0.0, |y| y[0]);
             let raw = i.u_nom[k] + u_c;
             let cmd = raw.clamp(-lim, lim);
             // Anti-windup: while the servo is saturated and the controller pushes further into the
@@ -143,8 +144,8 @@ pub(crate) mod tests {
     use nalgebra::{DMatrix, Matrix3, Vector3 as V3};
 
     /// A hand-tuned PD on (angle, rate) error, order 0: enough to exercise the wiring.
-    pub fn pd(kp: f64, kd: f64) -> Lti {
-        Lti::gain(DMatrix::from_row_slice(1, 2, &[kp, kd]))
+    pub fn pd(kp: f64, kd: f64) -> DiscreteSs {
+        DiscreteSs::gain(DMatrix::from_row_slice(1, 2, &[kp, kd])).expect("static gain is consistent")
     }
 
     /// Roll LPV model of NOTES §1 (x = [Φ, p, β1s]) integrated with RK4.
@@ -209,7 +210,7 @@ pub(crate) mod tests {
     fn saturation_clips_and_holds_state() {
         let p = HeliParams::akroheli();
         let integ = || {
-            Lti::new(
+            DiscreteSs::new(
                 DMatrix::from_element(1, 1, 1.0),
                 DMatrix::from_row_slice(1, 2, &[0.02, 0.0]),
                 DMatrix::from_element(1, 1, 1.0),
@@ -235,7 +236,7 @@ pub(crate) mod tests {
         assert!(AttitudeController::new(
             AttitudeConfig::from_params(&p),
             pd(1.0, 1.0),
-            Lti::gain(DMatrix::zeros(1, 1)),
+            DiscreteSs::gain(DMatrix::zeros(1, 1)).unwrap(),
             pd(1.0, 1.0)
         )
         .is_err());

@@ -3,17 +3,16 @@
 //! the wiring here, so a reordered or renamed signal can never be silently miswired.
 
 use crate::api::CoreError;
-use crate::lti::Lti;
-use akro_control::ControllerSet;
+use akro_control::{ControllerSet, DiscreteSs};
 
 /// The nine loops of thesis ch. 7 as runnable controllers.
 pub struct Loops {
-    pub pos: [Lti; 3],
-    pub vel: [Lti; 2],
-    pub roll: Lti,
-    pub pitch: Lti,
-    pub yaw: Lti,
-    pub heave: Lti,
+    pub pos: [DiscreteSs; 3],
+    pub vel: [DiscreteSs; 2],
+    pub roll: DiscreteSs,
+    pub pitch: DiscreteSs,
+    pub yaw: DiscreteSs,
+    pub heave: DiscreteSs,
 }
 
 /// (loop name, inputs, outputs) the core wires (error = reference − measurement).
@@ -31,7 +30,7 @@ pub const WIRING: [(&str, &[&str], &[&str]); 9] = [
 
 impl Loops {
     pub fn from_set(set: &ControllerSet, dt_s: f64) -> Result<Self, CoreError> {
-        let mut v: Vec<Lti> = Vec::with_capacity(9);
+        let mut v: Vec<DiscreteSs> = Vec::with_capacity(9);
         for (name, inputs, outputs) in WIRING {
             let bad = |reason: String| CoreError::BadController {
                 name: name.to_string(),
@@ -48,8 +47,8 @@ impl Loops {
                 return Err(bad(format!("designed for {} Hz, the core runs at {} Hz", l.rate_hz, 1.0 / dt_s)));
             }
             let ss = &l.ss;
-            let lti = Lti::new(ss.a().clone(), ss.b().clone(), ss.c().clone(), ss.d().clone()).map_err(|e| bad(e.to_string()))?;
-            v.push(lti);
+            ss.check_usable().map_err(|e| bad(e.to_string()))?;
+            v.push(ss.clone());
         }
         let mut it = v.into_iter();
         let mut next = || it.next().expect("nine loops");

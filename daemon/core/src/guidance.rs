@@ -4,7 +4,7 @@
 //! (7.24–7.32). Everything is faded by (1 − f_akro) around aerobatics, states included (7.3).
 
 use crate::geometry::corrected_attitude;
-use crate::lti::Lti;
+use akro_control::DiscreteSs;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Output limits of the guidance loops (the H∞ loops are linear; these keep a large offset — a
@@ -62,13 +62,14 @@ pub struct GuidanceOutput {
 #[derive(Debug, Clone)]
 pub struct Guidance {
     cfg: GuidanceConfig,
-    pos: [Lti; 3],
-    vel: [Lti; 2],
+    pos: [DiscreteSs; 3],
+    vel: [DiscreteSs; 2],
     f_akro_prev: f64,
 }
 
-fn clamp_commit(k: &mut Lti, e: f64, lim: f64) -> f64 {
-    let y = k.output(&[e])[0];
+fn clamp_commit(k: &mut DiscreteSs, e: f64, lim: f64) -> f64 {
+    // A non-finite error is refused: no output, state untouched this tick.
+    let y = k.output(&[e]).map_or(0.0, |y| y[0]);
     let c = y.clamp(-lim, lim);
     // Anti-windup: hold the state while the output is limited and the error pushes further.
     if c == y || (y > lim && e < 0.0) || (y < -lim && e > 0.0) {
@@ -78,7 +79,7 @@ fn clamp_commit(k: &mut Lti, e: f64, lim: f64) -> f64 {
 }
 
 impl Guidance {
-    pub fn new(cfg: GuidanceConfig, pos: [Lti; 3], vel: [Lti; 2]) -> Result<Self, String> {
+    pub fn new(cfg: GuidanceConfig, pos: [DiscreteSs; 3], vel: [DiscreteSs; 2]) -> Result<Self, String> {
         for (i, k) in pos.iter().chain(vel.iter()).enumerate() {
             if k.n_inputs() != 1 || k.n_outputs() != 1 {
                 return Err(format!(
@@ -146,7 +147,8 @@ impl Guidance {
 
     fn scale_states(&mut self, f: f64) {
         for k in self.pos.iter_mut().chain(self.vel.iter_mut()) {
-            k.scale_state(f);
+            // f ∈ [0, 1] by construction (a ratio of fading weights).
+            k.scale_state(f).ok();
         }
     }
 
@@ -164,11 +166,11 @@ mod tests {
     use crate::geometry::yaw_quat;
     use nalgebra::DMatrix;
 
-    fn p(k: f64) -> Lti {
-        Lti::gain(DMatrix::from_element(1, 1, k))
+    fn p(k: f64) -> DiscreteSs {
+        DiscreteSs::gain(DMatrix::from_element(1, 1, k)).expect("static gain is consistent")
     }
-    fn pi(kp: f64, ki: f64) -> Lti {
-        Lti::new(
+    fn pi(kp: f64, ki: f64) -> DiscreteSs {
+        DiscreteSs::new(
             DMatrix::from_element(1, 1, 1.0),
             DMatrix::from_element(1, 1, 0.02),
             DMatrix::from_element(1, 1, ki),

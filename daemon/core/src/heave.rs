@@ -3,7 +3,7 @@
 //! down), open loop during aerobatics; the correction (again faded) is added to the nominal
 //! collective u*_3. Conditional anti-windup at the collective stops.
 
-use crate::lti::Lti;
+use akro_control::DiscreteSs;
 
 /// Flight condition of the heave loop (eq. 7.57).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -16,7 +16,7 @@ pub enum HeaveRegime {
 
 #[derive(Debug, Clone)]
 pub struct HeaveController {
-    k: Lti,
+    k: DiscreteSs,
     servo_limit: f64,
     f_akro_prev: f64,
 }
@@ -33,7 +33,7 @@ pub struct HeaveOutput {
 
 impl HeaveController {
     /// `k`: 1 input (e_w = w_ref − ŵ along 3X [m/s]), 1 output (δcol correction).
-    pub fn new(k: Lti, servo_limit: f64) -> Result<Self, String> {
+    pub fn new(k: DiscreteSs, servo_limit: f64) -> Result<Self, String> {
         if k.n_inputs() != 1 || k.n_outputs() != 1 {
             return Err(format!("heave: need 1 input and 1 output, got {}x{}", k.n_inputs(), k.n_outputs()));
         }
@@ -54,7 +54,8 @@ impl HeaveController {
             } else {
                 0.0
             };
-            self.k.scale_state(ratio);
+            // ratio ∈ [0, 1] by construction.
+            self.k.scale_state(ratio).ok();
         }
         self.f_akro_prev = f;
         let fade = 1.0 - f;
@@ -66,7 +67,7 @@ impl HeaveController {
         let u_c = if regime == HeaveRegime::Aerobatic {
             0.0
         } else {
-            fade * self.k.output(&[e])[0]
+            fade * self.k.output(&[e]).map_or(0.0, |y| y[0])
         };
         let raw = u_nom_col + u_c;
         let lim = self.servo_limit;
@@ -83,9 +84,9 @@ impl HeaveController {
         }
     }
 
-    /// Fade the controller state (thesis 7.3).
-    pub fn scale_state(&mut self, f: f64) {
-        self.k.scale_state(f);
+    /// Fade the controller state (thesis 7.3) by `f` ∈ [0, 1] (else refused, state unchanged).
+    pub fn scale_state(&mut self, f: f64) -> Result<(), akro_control::SsError> {
+        self.k.scale_state(f)
     }
 
     pub fn reset(&mut self) {
@@ -99,9 +100,9 @@ mod tests {
     use super::*;
     use nalgebra::DMatrix;
 
-    fn pi() -> Lti {
+    fn pi() -> DiscreteSs {
         // δcol correction = −(0.05 e + 0.05 ∫e): positive collective climbs (w negative) in regular flight.
-        Lti::new(
+        DiscreteSs::new(
             DMatrix::from_element(1, 1, 1.0),
             DMatrix::from_element(1, 1, 0.02),
             DMatrix::from_element(1, 1, -0.05),

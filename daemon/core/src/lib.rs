@@ -4,7 +4,9 @@
 //! Layers (one crate each, so that no I/O dependency can reach them):
 //! - [`akro_nav`]: navigation (EKF);
 //! - [`akro_traj`]: reference trajectories (ch. 6, 7.2);
-//! - [`akro_control`]: synthesised controllers (ch. 7.4–7.6);
+//! - [`akro_control`]: synthesised controllers (ch. 7.4–7.6) and the one discrete state-space
+//!   runner the loops use ([`akro_control::DiscreteSs`]: output before the state commit, for the
+//!   conditional anti-windup, and state fading, 7.3);
 //! - this crate: guidance, attitude/heave control, mode logic and the ordered `step`.
 //!
 //! The public API is in [`api`] (re-exported at the crate root) and [`FlightCore`].
@@ -14,8 +16,9 @@
 //!   and applies the velocity loops' (ΔΦ, ΔΘ) as a rotation in frame X on top of it
 //!   ([`geometry::corrected_attitude`]); identical to eq. 7.32 for α* = 0, first-order otherwise.
 //! - Re-anchoring (7.3) is applied continuously while the guidance fades back in, weighted by
-//!   f_akro, and the accumulated shift is bled back (τ 10 s, ≤ 0.5 m/s) once guided, so absolute
-//!   mission waypoints are still met.
+//!   f_akro, and the accumulated shift is bled back once guided — horizontally τ 10 s, ≤ 0.5 m/s,
+//!   vertically τ 2 s, ≤ 2 m/s (a maneuver that ended low must not hand its height deficit to the
+//!   next one) — so absolute mission waypoints and planned heights are still met.
 //! - The open-loop collective of aerobatics (eq. 7.57) is scaled by the thrust-trim ratio the
 //!   heave loop needed in guided flight (robustness to thrust-model errors).
 //! - Touchdown is detected by the skid impact (specific force > 1.25 g) or by the ground stopping
@@ -30,7 +33,6 @@ mod flight_core;
 pub mod geometry;
 pub mod guidance;
 pub mod heave;
-pub mod lti;
 pub mod manual;
 mod nav_view;
 pub mod reference;

@@ -22,7 +22,14 @@ pub enum SsError {
     /// The fading factor of `scale_state` is outside [0, 1] or not finite.
     #[error("state scale factor {0} is outside [0, 1]")]
     BadScale(f64),
+    /// `a` has a pole clearly outside the unit circle: not a usable controller (integral action
+    /// puts a pole at 1, to rounding).
+    #[error("a has spectral radius {0:.4} >= 1.001: not a usable discrete controller")]
+    Unstable(f64),
 }
+
+/// Largest spectral radius accepted by [`DiscreteSs::check_usable`].
+pub const MAX_CONTROLLER_SPECTRAL_RADIUS: f64 = 1.001;
 
 /// Discrete state-space system with its state.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,7 +39,10 @@ pub struct DiscreteSs {
     c: DMatrix<f64>,
     d: DMatrix<f64>,
     x: DVector<f64>,
+    /// x[k+1] prepared by [`output`](DiscreteSs::output), committed by [`commit`](DiscreteSs::commit).
     x_next: DVector<f64>,
+    /// y[k] of the last [`output`](DiscreteSs::output).
+    y: DVector<f64>,
 }
 
 fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), SsError> {
@@ -61,7 +71,65 @@ impl DiscreteSs {
         for (name, mat) in [("a", &a), ("b", &b), ("c", &c), ("d", &d)] {
             check_finite(name, mat)?;
         }
-        Ok(Self { a, b, c, d, x: DVector::zeros(n), x_next: DVector::zeros(n) })
+        Ok(Self { a, b, c, d, x: DVector::zeros(n), x_next: DVector::zeros(n), y: DVector::zeros(p) })
+    }
+
+    /// A static gain y = d u (order 0).
+    pub fn gain(d: DMatrix<f64>) -> Result<Self, SsError> {
+        let (p, m) = d.shape();
+        Self::new(DMatrix::zeros(0, 0), DMatrix::zeros(0, m), DMatrix::zeros(p, 0), d)
+    }
+
+    /// Refuses a system whose `a` has a pole clearly outside the unit circle.
+    pub fn check_usable(&self) -> Result<(), SsError> {
+        let rho = self.spectral_radius();
+        if rho >= MAX_CONTROLLER_SPECTRAL_RADIUS {
+            return Err(SsError::Unstable(rho));
+        }
+        Ok(())
+    }
+
+    /// y[k] = c x[k] + d u[k] with the current state; x[k+1] is prepared but NOT committed: call
+    /// [`commit`](Self::commit) to accept it, or skip it to freeze the state this sample
+    /// (conditional anti-windup while the driven servo saturates). Rejects bad inputs without
+    /// touching the state; a `commit` after a refused input keeps the state as it is.
+    pub fn output(&mut self, u: &[f64]) -> Result<&[f64], SsError> {
+        let (p, m, n) = (self.n_outputs(), self.n_inputs(), self.order());
+        let bad = if u.len() != m {
+            Some(SsError::InputLength { expected: m, got: u.len() })
+        } else {
+            u.iter().enumerate().find(|(_, v)| !v.is_finite()).map(|(index, &value)| SsError::NonFiniteInput { index, value })
+        };
+        if let Some(e) = bad {
+            self.x_next.copy_from(&self.x);
+            return Err(e);
+        }
+        for i in 0..p {
+            let mut acc = 0.0;
+            for j in 0..n {
+                acc += self.c[(i, j)] * self.x[j];
+            }
+            for (j, uj) in u.iter().enumerate() {
+                acc += self.d[(i, j)] * uj;
+            }
+            self.y[i] = acc;
+        }
+        for i in 0..n {
+            let mut acc = 0.0;
+            for j in 0..n {
+                acc += self.a[(i, j)] * self.x[j];
+            }
+            for (j, uj) in u.iter().enumerate() {
+                acc += self.b[(i, j)] * uj;
+            }
+            self.x_next[i] = acc;
+        }
+        Ok(self.y.as_slice())
+    }
+
+    /// Accepts the state update prepared by the last [`output`](Self::output).
+    pub fn commit(&mut self) {
+        std::mem::swap(&mut self.x, &mut self.x_next);
     }
 
     /// One sample: returns y[k] = c x[k] + d u[k] and advances x. Rejects bad inputs without
@@ -74,43 +142,19 @@ impl DiscreteSs {
 
     /// As [`step`](Self::step), writing the outputs into `y` (no allocation).
     pub fn step_into(&mut self, u: &[f64], y: &mut [f64]) -> Result<(), SsError> {
-        let (p, m, n) = (self.n_outputs(), self.n_inputs(), self.order());
-        if u.len() != m {
-            return Err(SsError::InputLength { expected: m, got: u.len() });
-        }
+        let p = self.n_outputs();
         if y.len() != p {
             return Err(SsError::Dimension(format!("output slice has {} entries, expected {p}", y.len())));
         }
-        if let Some((index, &value)) = u.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(SsError::NonFiniteInput { index, value });
-        }
-        for (i, yi) in y.iter_mut().enumerate() {
-            let mut acc = 0.0;
-            for j in 0..n {
-                acc += self.c[(i, j)] * self.x[j];
-            }
-            for (j, uj) in u.iter().enumerate() {
-                acc += self.d[(i, j)] * uj;
-            }
-            *yi = acc;
-        }
-        for i in 0..n {
-            let mut acc = 0.0;
-            for j in 0..n {
-                acc += self.a[(i, j)] * self.x[j];
-            }
-            for (j, uj) in u.iter().enumerate() {
-                acc += self.b[(i, j)] * uj;
-            }
-            self.x_next[i] = acc;
-        }
-        std::mem::swap(&mut self.x, &mut self.x_next);
+        y.copy_from_slice(self.output(u)?);
+        self.commit();
         Ok(())
     }
 
     /// Zeroes the state.
     pub fn reset(&mut self) {
         self.x.fill(0.0);
+        self.x_next.fill(0.0);
     }
 
     /// Multiplies the state by `f` ∈ [0, 1]: fading of controller states before and after
@@ -146,6 +190,26 @@ impl DiscreteSs {
     }
     pub fn d(&self) -> &DMatrix<f64> {
         &self.d
+    }
+
+    /// DC gain c (I − a)⁻¹ b + d, when I − a is invertible (no integrator).
+    pub fn dc_gain(&self) -> Option<DMatrix<f64>> {
+        self.gain_at(1.0)
+    }
+
+    /// Gain at the Nyquist frequency (z = −1): c (−I − a)⁻¹ b + d — the sign of the fast response.
+    pub fn nyquist_gain(&self) -> Option<DMatrix<f64>> {
+        self.gain_at(-1.0)
+    }
+
+    /// c (z I − a)⁻¹ b + d at a real z.
+    fn gain_at(&self, z: f64) -> Option<DMatrix<f64>> {
+        let n = self.order();
+        if n == 0 {
+            return Some(self.d.clone());
+        }
+        let m = DMatrix::identity(n, n) * z - &self.a;
+        m.try_inverse().map(|inv| &self.c * inv * &self.b + &self.d)
     }
 
     /// Largest eigenvalue modulus of `a` (0 for a static gain).
@@ -225,5 +289,55 @@ mod tests {
     fn spectral_radius_of_rotation() {
         let a = DMatrix::from_row_slice(2, 2, &[0.0, -0.9, 0.9, 0.0]);
         assert!((spectral_radius(&a) - 0.9).abs() < 1e-12);
+    }
+
+    /// y = kp e + ki Ts Σ e (forward Euler integrator).
+    fn pi(kp: f64, ki: f64, ts: f64) -> DiscreteSs {
+        let one = |v: f64| DMatrix::from_element(1, 1, v);
+        DiscreteSs::new(one(1.0), one(ts), one(ki), one(kp)).unwrap()
+    }
+
+    #[test]
+    fn output_then_commit_is_step_and_skipping_commit_freezes_the_state() {
+        let (mut a, mut b) = (pi(2.0, 0.5, 0.02), pi(2.0, 0.5, 0.02));
+        for k in 0..50 {
+            let e = [1.0 + 0.01 * k as f64];
+            let ya = a.step(&e).unwrap()[0];
+            let yb = b.output(&e).unwrap()[0];
+            b.commit();
+            assert_eq!(ya.to_bits(), yb.to_bits());
+        }
+        // after 50 samples of 1: kp + ki Ts 49 (the state before the last update)
+        let mut c = pi(2.0, 0.5, 0.02);
+        let y = (0..50).map(|_| c.step(&[1.0]).unwrap()[0]).last().unwrap();
+        assert!((y - (2.0 + 0.5 * 0.02 * 49.0)).abs() < 1e-12, "{y}");
+        // anti-windup: outputs without commits leave the integrator where it was
+        let mut c = pi(0.0, 1.0, 0.02);
+        for _ in 0..100 {
+            c.output(&[1.0]).unwrap();
+        }
+        assert_eq!(c.state()[0], 0.0);
+        c.output(&[1.0]).unwrap();
+        c.commit();
+        assert!((c.state()[0] - 0.02).abs() < 1e-15);
+        assert!(c.output(&[f64::NAN]).is_err());
+        assert!((c.state()[0] - 0.02).abs() < 1e-15, "a refused input leaves the state alone");
+        c.commit();
+        assert!((c.state()[0] - 0.02).abs() < 1e-15, "nor does a commit after it");
+    }
+
+    #[test]
+    fn static_gain_dc_and_nyquist_gains_and_stability_check() {
+        let one = |v: f64| DMatrix::from_element(1, 1, v);
+        let c = DiscreteSs::new(one(0.5), one(1.0), one(1.0), one(0.0)).unwrap();
+        assert!((c.dc_gain().unwrap()[(0, 0)] - 2.0).abs() < 1e-12);
+        assert!((c.nyquist_gain().unwrap()[(0, 0)] + 1.0 / 1.5).abs() < 1e-12);
+        assert!(c.check_usable().is_ok());
+        let mut g = DiscreteSs::gain(DMatrix::from_row_slice(1, 2, &[3.0, -1.0])).unwrap();
+        assert_eq!((g.n_inputs(), g.order()), (2, 0));
+        assert_eq!(g.output(&[1.0, 2.0]).unwrap(), &[1.0]);
+        assert!(pi(1.0, 1.0, 0.02).check_usable().is_ok(), "an integrator (pole at 1) is usable");
+        let bad = DiscreteSs::new(one(1.5), one(1.0), one(1.0), one(0.0)).unwrap();
+        assert!(matches!(bad.check_usable(), Err(SsError::Unstable(r)) if (r - 1.5).abs() < 1e-12));
     }
 }
