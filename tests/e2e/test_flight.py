@@ -19,12 +19,12 @@ def ll(dn, de):
 
 
 SHOW = [
-    (mav.MAV_CMD_NAV_TAKEOFF, R, [0, 0, 0, N], 0, 0, 100.0),
-    (mav.MAV_CMD_NAV_WAYPOINT, R, [0, 0, 0, N], *ll(200, 0), 100.0),
+    (mav.MAV_CMD_NAV_TAKEOFF, R, [0, 0, 0, N], 0, 0, 110.0),
+    (mav.MAV_CMD_NAV_WAYPOINT, R, [0, 0, 0, N], *ll(200, 0), 110.0),
     (31000, M, [0, 1, 0, 0], 0, 0, 0.0),  # LOOP
     (31001, M, [0, 1, 1, 0], 0, 0, 0.0),  # AILERON_ROLL right
     (31002, M, [0, 1, 0, 0], 0, 0, 0.0),  # HAMMERHEAD right
-    (mav.MAV_CMD_NAV_WAYPOINT, R, [0, 0, 0, N], *ll(0, 0), 100.0),
+    (mav.MAV_CMD_NAV_WAYPOINT, R, [0, 0, 0, N], *ll(0, 0), 110.0),
     (mav.MAV_CMD_NAV_LAND, R, [0, 0, 0, N], 0, 0, 0.0),
 ]
 

@@ -24,7 +24,8 @@ pub struct Figures {
 }
 
 pub fn fly(name: &str, maneuver: MissionItem, seed: u64) -> Figures {
-    fly_at(name, maneuver, 40.0, seed)
+    // 50 m: the aerobatic floor (15 m) plus the compiler's flown-loss margin under the roll.
+    fly_at(name, maneuver, 50.0, seed)
 }
 
 fn ref_ranges(w: &akro_lockstep::TraceView) -> ((f64, f64), (f64, f64), (f64, f64)) {
@@ -133,10 +134,10 @@ fn aileron_roll_left() {
 
 #[test]
 fn hammerhead_right() {
-    check(&fly_at("hammerhead right", items::hammerhead(2, 0.0, 1.0), 70.0, 34));
+    check(&fly_at("hammerhead right", items::hammerhead(2, 0.0, 1.0), 85.0, 34));
 }
 
 #[test]
 fn hammerhead_left() {
-    check(&fly_at("hammerhead left", items::hammerhead(2, 0.0, -1.0), 70.0, 35));
+    check(&fly_at("hammerhead left", items::hammerhead(2, 0.0, -1.0), 85.0, 35));
 }

@@ -10,7 +10,8 @@ use nalgebra::Vector3;
 #[test]
 fn half_loop_inverted_hover_and_flight_pull_out() {
     let mut sim = Sim::new(41).unwrap();
-    let alt = 50.0;
+    // 60 m: the pull-out (a 22 m half loop down) keeps the aerobatic floor + flown-loss margin.
+    let alt = 60.0;
     let m = vec![
         items::takeoff(0, alt),
         items::waypoint(1, [50.0, 0.0, -alt], 0.0, f32::NAN),

@@ -1,11 +1,12 @@
 //! The show mission (straight flight, three circle types, pirouette, loop, aileron roll,
 //! hammerhead, half loop into inverted hover and flight, pull-out, return) flies start to
 //! finish, ends in hover over the start point, and is bit-identical across two runs with the
-//! same seed. Robustness: 50 Monte Carlo runs with the plant's parameters perturbed ±20 %, light
-//! turbulence and different seeds all complete.
+//! same seed, keeping near the planned path. Robustness: 50 Monte Carlo runs with the plant's
+//! parameters perturbed ±20 %, calm and in light turbulence, different seeds: all complete and stay
+//! above 15 m.
 
 use akro_core::CoreEvent;
-use akro_lockstep::{show_mission, Sim, SimOptions, TraceView};
+use akro_lockstep::{show_mission, Sim, SimOptions, TraceView, SHOW_ALT_M};
 use sim_plant::{Turbulence, WindConfig};
 use std::time::Instant;
 
@@ -23,7 +24,13 @@ struct ShowFigures {
     maneuver_att_err_max_rad: f64,
     max_servo_step: f64,
     maneuvers: usize,
+    /// Lowest true height above ground once the mission has reached its altitude [m].
+    min_agl_m: f64,
 }
+
+/// Below this true height above ground the mission fails (the compiler's aerobatic floor is
+/// 15 m, its lowest planned point in the show is ≈ 50 m) [m].
+const MIN_AGL_M: f64 = 15.0;
 
 fn figures(sim: &Sim, finished_s: f64) -> ShowFigures {
     let p = sim.truth().pos_ned_m;
@@ -52,10 +59,17 @@ fn figures(sim: &Sim, finished_s: f64) -> ShowFigures {
         / guided.len().max(1) as f64)
         .sqrt();
     let man: Vec<_> = all.s.iter().filter(|s| s.f_akro == 1.0).copied().collect();
+    let t_up = all.s.iter().find(|s| -s.truth.pos_ned_m[2] > 0.9 * SHOW_ALT_M).map_or(f64::INFINITY, |s| s.t_s);
+    let min_agl_m = all
+        .s
+        .iter()
+        .filter(|s| s.t_s >= t_up && s.t_s <= finished_s)
+        .map(|s| -s.truth.pos_ned_m[2])
+        .fold(f64::INFINITY, f64::min);
     ShowFigures {
         finished_s,
         end_err_h_m: p[0].hypot(p[1]),
-        end_err_v_m: (p[2] + 90.0).abs(),
+        end_err_v_m: (p[2] + SHOW_ALT_M).abs(),
         guided_path_rms_m: gv.path_figures().path_rms_m,
         guided_path_max_m: dmax,
         guided_track_rms_m: trk,
@@ -66,7 +80,41 @@ fn figures(sim: &Sim, finished_s: f64) -> ShowFigures {
             .iter()
             .filter(|(_, e)| matches!(e, CoreEvent::ManeuverFinished { .. }))
             .count(),
+        min_agl_m,
     }
+}
+
+/// Largest distance of the flown (true) path from the planned one (the compiled nodes as a
+/// polyline, compiled from the start pose as the core does) between reaching the mission altitude
+/// and the end [m], the time it happens, and the farthest east the flown / planned path goes [m].
+fn off_plan(sim: &Sim, mission: &[akro_core::MissionItem], alt_m: f64, finished_s: f64) -> (f64, f64, f64, f64) {
+    use akro_core::traj::{compile, Envelope, StartState};
+    use nalgebra::Vector3;
+    let start = StartState { pos_ned_m: [0.0; 3], yaw_rad: 0.0, on_ground: true };
+    let plan = compile(mission, &start, &akro_core::params::HeliParams::akroheli(), &Envelope::default()).unwrap();
+    let pts: Vec<Vector3<f64>> = plan.nodes.iter().map(|n| Vector3::from(n.pos_ned_m)).collect();
+    let dist = |p: &Vector3<f64>| {
+        pts.windows(2)
+            .map(|w| {
+                let d = w[1] - w[0];
+                let t = if d.norm_squared() > 0.0 { ((p - w[0]).dot(&d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
+                (w[0] + d * t - p).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let all = &sim.trace().samples;
+    let t_up = all.iter().find(|s| -s.truth.pos_ned_m[2] > 0.9 * alt_m).map_or(f64::INFINITY, |s| s.t_s);
+    let (mut worst, mut t_worst, mut east) = (0.0f64, 0.0, f64::MIN);
+    for s in all.iter().filter(|s| s.t_s >= t_up && s.t_s <= finished_s).step_by(5) {
+        let p = Vector3::from(s.truth.pos_ned_m);
+        east = east.max(p.y);
+        let d = dist(&p);
+        if d > worst {
+            (worst, t_worst) = (d, s.t_s);
+        }
+    }
+    let plan_east = pts.iter().map(|p| p.y).fold(f64::MIN, f64::max);
+    (worst, t_worst, east, plan_east)
 }
 
 fn fly(o: SimOptions) -> (Sim, Result<f64, akro_lockstep::SimError>) {
@@ -99,8 +147,30 @@ fn show_mission_flies_and_is_deterministic() {
         f.maneuver_att_err_max_rad,
         f.max_servo_step
     );
+    let (off, t_off, east, plan_east) = off_plan(&a, &show_mission(), SHOW_ALT_M, t_fin);
+    println!(
+        "show: lowest {:.1} m above ground; flown path ≤ {off:.2} m from the planned one (worst at t {t_off:.1} s); \
+         farthest east flown {east:.1} m, planned {plan_east:.1} m (last waypoint before the sequence at 200 m)",
+        f.min_agl_m
+    );
+    assert!(off < 10.0, "flown path {off} m off the plan at t {t_off}");
+    assert!(east < plan_east + 10.0);
+    assert!(f.min_agl_m >= MIN_AGL_M);
     assert_eq!(f.maneuvers, 5);
-    assert!(f.end_err_h_m < 2.5 && f.end_err_v_m < 1.0);
+    // Ends in hover at the start point: the reference is there (the re-anchoring shifts are bled
+    // off), the estimate holds it; the truth adds the navigation error (GPS bias σ 0.7 m per axis
+    // and the decaying 5–10 m GPS step after aerobatics, NOTES §1: 1.6–2.7 m here).
+    let last = *a.trace().samples.last().unwrap();
+    let r = last.ref_pos_ned_m.unwrap();
+    let (ref_err, est_err) = (r[0].hypot(r[1]), (last.est_pos_ned_m[0] - r[0]).hypot(last.est_pos_ned_m[1] - r[1]));
+    let gps_step = a.plant().sensors().gps_aero_offset_m();
+    println!(
+        "show end: reference {ref_err:.2} m from the start point, estimate {est_err:.2} m from the reference, truth {:.2} m (GPS aerobatic step left {:.2} m)",
+        f.end_err_h_m,
+        gps_step[0].hypot(gps_step[1])
+    );
+    assert!(ref_err < 0.5 && est_err < 1.0);
+    assert!(f.end_err_h_m < 3.5 && f.end_err_v_m < 1.0);
     let v = a.truth().vel_ned_m_s;
     assert!(v[0].hypot(v[1]) < 0.3 && v[2].abs() < 0.3, "not hovering at the end: {v:?}");
     assert!(f.guided_path_rms_m < 2.0);
@@ -120,6 +190,66 @@ fn show_mission_flies_and_is_deterministic() {
     assert_ne!(a.trace().samples[3000].truth, c.trace().samples[3000].truth);
 }
 
+/// Height per aerobatic item of the show: for each of loop, aileron roll, hammerhead (item seq
+/// and name) the deficit below the plan at the start of its fade-in (what the guidance did not
+/// win back after the previous maneuver) and the extra height it loses inside the item beyond its planned loss
+/// (lowest point flown vs planned, less the start deficit) [m].
+fn height_vs_plan(sim: &Sim, plan: &akro_core::CompiledTrajectory) -> Vec<(&'static str, f64, f64)> {
+    let mut out = Vec::new();
+    for (seq, name) in [(11u16, "loop"), (12, "aileron roll"), (13, "hammerhead")] {
+        let pn: Vec<_> = plan.nodes.iter().filter(|n| n.item_seq == Some(seq)).collect();
+        let fl: Vec<_> = sim.trace().samples.iter().filter(|s| s.item_seq == Some(seq)).collect();
+        if pn.is_empty() || fl.is_empty() {
+            out.push((name, f64::NAN, f64::NAN));
+            continue;
+        }
+        let plan_low = pn.iter().map(|n| -n.pos_ned_m[2]).fold(f64::INFINITY, f64::min);
+        let flown_low = fl.iter().map(|s| -s.truth.pos_ned_m[2]).fold(f64::INFINITY, f64::min);
+        // At the start of the fade-in: after the guided flight between the maneuvers.
+        let (Some(p0), Some(f0)) = (pn.iter().find(|n| n.f_akro > 0.0), fl.iter().find(|s| s.f_akro > 0.0)) else {
+            out.push((name, f64::NAN, f64::NAN));
+            continue;
+        };
+        let start_deficit = -p0.pos_ned_m[2] + f0.truth.pos_ned_m[2];
+        out.push((name, start_deficit, plan_low - flown_low - start_deficit));
+    }
+    out
+}
+
+fn show_plan() -> akro_core::CompiledTrajectory {
+    use akro_core::traj::{compile, Envelope, StartState};
+    let start = StartState { pos_ned_m: [0.0; 3], yaw_rad: 0.0, on_ground: true };
+    compile(&show_mission(), &start, &akro_core::params::HeliParams::akroheli(), &Envelope::default()).unwrap()
+}
+
+/// The trajectory crate's show mission (`akro_traj::demo`, 120 m, every maneuver at its
+/// compiler-planned entry speed: loop 18, aileron roll 29 m/s in a dive, hammerhead 19) flies
+/// closed-loop, near its plan, and ends in hover over the start point.
+#[test]
+fn demo_show_mission_flies_near_its_plan() {
+    let items = akro_core::traj::demo::show_mission();
+    let mut sim = Sim::new(53).unwrap();
+    let t_fin = sim.fly_mission(items.clone(), 1200.0).unwrap();
+    sim.run_seconds(10.0);
+    let (off, t_off, east, plan_east) = off_plan(&sim, &items, 120.0, t_fin);
+    let all = &sim.trace().samples;
+    let t_up = all.iter().find(|s| -s.truth.pos_ned_m[2] > 108.0).map_or(f64::INFINITY, |s| s.t_s);
+    let min_agl = all.iter().filter(|s| s.t_s >= t_up && s.t_s <= t_fin).map(|s| -s.truth.pos_ned_m[2]).fold(f64::INFINITY, f64::min);
+    let maneuvers = sim.events().iter().filter(|(_, e)| matches!(e, CoreEvent::ManeuverFinished { .. })).count();
+    let p = sim.truth().pos_ned_m;
+    println!(
+        "demo show: finished at {t_fin:.1} s, {maneuvers} maneuvers; flown path ≤ {off:.2} m from the planned one (worst at t {t_off:.1} s); \
+         farthest east flown {east:.1} m, planned {plan_east:.1} m; lowest {min_agl:.1} m above ground; end {:.2} m / {:.2} m from the start point",
+        p[0].hypot(p[1]),
+        (p[2] + 120.0).abs()
+    );
+    assert_eq!(maneuvers, 5);
+    assert!(off < 10.0, "flown path {off} m off the plan at t {t_off}");
+    assert!(east < plan_east + 10.0);
+    assert!(min_agl >= MIN_AGL_M);
+    assert!(p[0].hypot(p[1]) < 2.5 && (p[2] + 120.0).abs() < 1.0, "{p:?}");
+}
+
 /// A plant blow-up (not a flight-control failure): the simulated truth became non-finite.
 fn plant_fault(sim: &Sim) -> Option<String> {
     if let Some((t, e)) = sim.plant_fault() {
@@ -137,29 +267,31 @@ fn plant_fault(sim: &Sim) -> Option<String> {
     })
 }
 
-/// Robustness: 50 runs, plant parameters ±20 % (see `perturbed_params`), different seeds.
-/// Turbulence is OFF here; `monte_carlo_with_light_turbulence` below flies the same runs with
-/// W20 = 7.7 m/s and reports (the Dryden blow-ups are fixed: 50/50 complete, 0 plant faults; but
-/// run 0 loses height through loop → roll → hammerhead and grazes the ground, so it is not yet an
-/// acceptance test — the altitude margins of the aerobatic sequence are open in issue 6).
+/// Robustness: 50 runs, plant parameters ±20 % (see `perturbed_params`), different seeds, calm.
 #[test]
 fn monte_carlo_50_runs_perturbed() {
-    monte_carlo(false, true);
+    monte_carlo(false);
 }
 
+/// The same 50 runs in light turbulence (Dryden, W20 = 7.7 m/s): all complete, none comes
+/// below [`MIN_AGL_M`] (the aerobatic sequence's planned losses keep the compiler's floor margin,
+/// and the height a maneuver loses beyond its plan is won back before the next one).
 #[test]
-#[ignore = "report only until the aerobatic altitude margins hold in turbulence (issue 6); run with --ignored"]
 fn monte_carlo_with_light_turbulence() {
-    monte_carlo(true, false);
+    monte_carlo(true);
 }
 
-fn monte_carlo(turbulence: bool, strict: bool) {
+fn monte_carlo(turbulence: bool) {
     let t = Instant::now();
     let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut failures = Vec::new();
     let mut faults = Vec::new();
     let mut n_perturbed = 0;
     let mut completed = 0;
+    let mut lowest = (f64::INFINITY, 0u64);
+    let plan = show_plan();
+    // Per maneuver: worst start deficit, worst extra loss [m].
+    let mut height = [("", f64::MIN, f64::MIN); 3];
     for run in 0..50u64 {
         let mut o = SimOptions::new(1000 + run);
         let (p, n) = akro_lockstep::perturbed_params(run);
@@ -189,6 +321,15 @@ fn monte_carlo(turbulence: bool, strict: bool) {
                 worst.3 = worst.3.max(f.max_servo_step);
                 worst.4 = worst.4.max(f.end_err_h_m);
                 worst.5 = worst.5.max(f.guided_track_rms_m);
+                for (k, (name, d, x)) in height_vs_plan(&sim, &plan).into_iter().enumerate() {
+                    height[k] = (name, height[k].1.max(d), height[k].2.max(x));
+                }
+                if f.min_agl_m < lowest.0 {
+                    lowest = (f.min_agl_m, run);
+                }
+                if f.min_agl_m < MIN_AGL_M {
+                    failures.push(format!("run {run}: down to {:.1} m above ground", f.min_agl_m));
+                }
                 if f.maneuvers != 5 {
                     failures.push(format!("run {run}: {} maneuvers", f.maneuvers));
                 }
@@ -199,7 +340,7 @@ fn monte_carlo(turbulence: bool, strict: bool) {
     println!(
         "monte carlo: 50 runs ({n_perturbed} independent factors ±20 %, turbulence {turbulence}), {:.1} s wall; {completed} completed, {} failed, \
          {} plant faults; worst: guided path rms {:.3} m (estimate vs reference {:.3}), guided path max {:.2} m, maneuver att err max {:.3} rad, \
-         servo step {:.3}, end offset {:.2} m",
+         servo step {:.3}, end offset {:.2} m; lowest {:.1} m above ground (run {})",
         t.elapsed().as_secs_f64(),
         failures.len(),
         faults.len(),
@@ -208,16 +349,20 @@ fn monte_carlo(turbulence: bool, strict: bool) {
         worst.1,
         worst.2,
         worst.3,
-        worst.4
+        worst.4,
+        lowest.0,
+        lowest.1
     );
+    for (name, d, x) in height {
+        println!("  {name}: worst height deficit at its start {d:.1} m, worst loss beyond its plan {x:.1} m");
+    }
     for f in &faults {
         println!("  {f}");
     }
     for f in &failures {
         println!("  FAILED {f}");
     }
-    if strict {
-        assert!(failures.is_empty(), "{failures:#?}");
-        assert!(faults.len() <= 2, "too many plant faults: {faults:#?}");
-    }
+    assert_eq!(completed, 50, "{failures:#?} {faults:#?}");
+    assert!(failures.is_empty(), "{failures:#?}");
+    assert!(faults.is_empty(), "plant faults: {faults:#?}");
 }

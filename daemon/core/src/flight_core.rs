@@ -43,9 +43,15 @@ pub(crate) enum Activity {
     BlindDescent { yaw_rad: f64, still_s: f64 },
 }
 
-/// Time constant and speed limit of the bleed-off of the re-anchoring shift [s], [m/s].
+/// Time constant and speed limit of the bleed-off of the re-anchoring shift [s], [m/s]:
+/// horizontal (the path slides back slower than the guidance follows)…
 const ANCHOR_BLEED_TAU_S: f64 = 10.0;
 const ANCHOR_BLEED_MAX_M_S: f64 = 0.5;
+/// …and vertical, faster: a maneuver that ends low leaves a height deficit the next maneuver
+/// of a sequence would inherit (loop → roll → hammerhead added them up to the ground in
+/// turbulence); the heave loop wins it back at up to 2 m/s between the maneuvers.
+const ANCHOR_BLEED_VERT_TAU_S: f64 = 2.0;
+const ANCHOR_BLEED_VERT_MAX_M_S: f64 = 2.0;
 
 /// Thrust-trim ratio (commanded / nominal collective) learnt in guided flight and applied to the
 /// open-loop collective of aerobatics (an addition to 7.6: without it a thrust model error of
@@ -113,6 +119,8 @@ pub struct FlightCore {
     pub(crate) nav_out: NavControllerOutput,
     /// Debugging aid only: a navigation solution that replaces the EKF's for the next step.
     pub(crate) nav_override: Option<NavSolution>,
+    /// Measurement switch: the EKF runs without the reference-rate aid (see `measure_without_rate_aid`).
+    rate_aid_off: bool,
     pub(crate) events: Vec<CoreEvent>,
 }
 
@@ -168,6 +176,7 @@ impl FlightCore {
             q_ref: UnitQuaternion::identity(),
             nav_out: NavControllerOutput::default(),
             nav_override: None,
+            rate_aid_off: false,
             events: Vec::new(),
         })
     }
@@ -181,7 +190,7 @@ impl FlightCore {
         self.started = true;
         self.time_us = frame.time_us;
         // 1. Navigation: EKF predict + fusion; while the gyro clips, the reference rate aids it.
-        let aid = self.reference.map(|r| RateAid {
+        let aid = self.reference.filter(|_| !self.rate_aid_off).map(|r| RateAid {
             omega_b_rad_s: r.omega_b_rad_s,
         });
         self.ekf.update(frame, aid.as_ref());
@@ -260,6 +269,18 @@ impl FlightCore {
         self.nav_override = Some(nav);
     }
 
+    /// MEASUREMENT AID (simulation): while `off`, the EKF gets no reference-rate aid while the
+    /// gyro clips, to measure what the aid buys. Never used by the product.
+    #[doc(hidden)]
+    pub fn measure_without_rate_aid(&mut self, off: bool) {
+        self.rate_aid_off = off;
+    }
+
+    /// The EKF's own status and counters (gyro clipped / aided samples, rejections).
+    pub fn ekf_status(&self) -> akro_nav::EkfStatus {
+        self.ekf.status()
+    }
+
     pub fn take_events(&mut self) -> Vec<CoreEvent> {
         std::mem::take(&mut self.events)
     }
@@ -296,13 +317,9 @@ impl FlightCore {
             self.anchor_offset_m += shift;
         } else if r.f_akro == 0.0 && self.anchor_offset_m.norm() > 1e-3 {
             self.fading_out = false;
-            // Once guided again, bleed the shift off (τ = 10 s, ≤ 0.5 m/s) so that the mission's
-            // absolute waypoints are met: the path slides back slower than the guidance follows.
-            let dt = self.cfg.dt_s;
-            let mut step = -self.anchor_offset_m * (dt / ANCHOR_BLEED_TAU_S);
-            if step.norm() > ANCHOR_BLEED_MAX_M_S * dt {
-                step *= ANCHOR_BLEED_MAX_M_S * dt / step.norm();
-            }
+            // Once guided again, bleed the shift off so that the mission's absolute waypoints and
+            // planned heights are met (see `anchor_bleed_step`).
+            let step = anchor_bleed_step(&self.anchor_offset_m, self.cfg.dt_s);
             gen.reanchor((Vector3::from(r.pos_ned_m) + step).into());
             self.anchor_offset_m += step;
         }
@@ -669,6 +686,23 @@ impl FlightCore {
     }
 }
 
+/// One tick of the bleed-off of the re-anchoring shift `offset` (the step to add to it):
+/// first-order towards zero, horizontal and vertical parts each with their own time constant
+/// and speed limit.
+fn anchor_bleed_step(offset: &Vector3<f64>, dt: f64) -> Vector3<f64> {
+    let limited = |v: Vector3<f64>, tau: f64, max_m_s: f64| {
+        let s = -v * (dt / tau);
+        if s.norm() > max_m_s * dt {
+            s * (max_m_s * dt / s.norm())
+        } else {
+            s
+        }
+    };
+    let h = limited(Vector3::new(offset.x, offset.y, 0.0), ANCHOR_BLEED_TAU_S, ANCHOR_BLEED_MAX_M_S);
+    let v = limited(Vector3::new(0.0, 0.0, offset.z), ANCHOR_BLEED_VERT_TAU_S, ANCHOR_BLEED_VERT_MAX_M_S);
+    h + v
+}
+
 /// A hover reference at `pos` with heading `yaw` (touchdown, blind phases).
 pub(crate) fn hover_sample(pos: [f64; 3], yaw: f64, hover_col: f64, vel: [f64; 3], phase: Phase) -> RefSample {
     let q = yaw_quat(yaw);
@@ -709,4 +743,27 @@ fn validate_config(cfg: &CoreConfig) -> Result<(), CoreError> {
         return bad(key, reason);
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn anchor_bleed_wins_back_height_faster_than_position() {
+        let dt = 0.02;
+        // 12 m low and 30 m off track: height back at ≤ 2 m/s, the track at ≤ 0.5 m/s.
+        let s = anchor_bleed_step(&Vector3::new(30.0, 0.0, 12.0), dt);
+        assert!((s.z + 2.0 * dt).abs() < 1e-12, "{s:?}");
+        assert!((s.x + 0.5 * dt).abs() < 1e-12, "{s:?}");
+        // Small offsets: first order, τ 2 s vertical, 10 s horizontal.
+        let s = anchor_bleed_step(&Vector3::new(1.0, 0.0, 1.0), dt);
+        assert!((s.z + dt / 2.0).abs() < 1e-12 && (s.x + dt / 10.0).abs() < 1e-12, "{s:?}");
+        // A 12 m deficit: 4 s at 2 m/s down to 4 m, then τ 2 s: 4·e⁻³ ≈ 0.2 m left after 10 s.
+        let mut o = Vector3::new(0.0, 0.0, 12.0);
+        for _ in 0..500 {
+            o += anchor_bleed_step(&o, dt);
+        }
+        assert!((o.z - 4.0 * (-3.0f64).exp()).abs() < 0.01, "{o:?}");
+    }
 }

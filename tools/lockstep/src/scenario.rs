@@ -131,13 +131,18 @@ pub mod items {
     }
 }
 
+/// Altitude of the show mission [m]: the loop → aileron roll → hammerhead sequence is planned
+/// to lose ≈ 55 m (the hammerhead exits far below its apex), and the compiler wants the lowest
+/// point ≥ the aerobatic floor (15 m) + the flown-loss margin (10 m + 40 % of the maneuver's span).
+pub const SHOW_ALT_M: f64 = 105.0;
+
 /// The show mission: straight flight at 10 m/s, nose, tail and constant-heading circles (10 m/s,
 /// 30° bank), a backward-to-forward pirouette at 8 m/s, loop, aileron roll, hammerhead, half loop
 /// into inverted hover and inverted flight at 5 m/s, pull-out, and back to hover over the start
-/// point (NED origin at 90 m).
+/// point (NED origin at [`SHOW_ALT_M`]).
 pub fn show_mission() -> Vec<MissionItem> {
     use items::*;
-    let h = 90.0;
+    let h = SHOW_ALT_M;
     let r = 17.7;
     let mut m = vec![
         takeoff(0, h),

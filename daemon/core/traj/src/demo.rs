@@ -1,4 +1,4 @@
-//! The show mission: every segment type in one flight (≈6 minutes, 1800 nodes), ending in hover at the
+//! The show mission: every segment type in one flight (≈7 minutes, 2200 nodes, at 120 m), ending in hover at the
 //! start point. Used by the benchmark and available to the flight-core and daemon tests.
 
 use crate::mission::{cmd, MissionItem};
@@ -13,7 +13,10 @@ fn it(seq: u16, c: u16, p: [f32; 4]) -> MissionItem {
 
 /// The show mission for a start on the ground at NED (0, 0, 0) heading north.
 pub fn show_mission() -> Vec<MissionItem> {
-    let alt = 75.0;
+    // High enough that every maneuver flies its compiler-planned entry (the aileron roll's
+    // 29 m/s speed gain is a ≈45 m dive) and the sequence loop → roll → hammerhead keeps the
+    // aerobatic floor plus the flown-loss margin.
+    let alt = 120.0;
     let nan = f64::NAN;
     vec![
         MissionItem::new(0, cmd::NAV_TAKEOFF).at([nan, nan, -alt]),
@@ -24,8 +27,7 @@ pub fn show_mission() -> Vec<MissionItem> {
         it(5, cmd::PIROUETTE, [1.5, 45.0, 0.0, 0.0]),
         wp(6, 120.0, 360.0, alt),
         it(7, cmd::LOOP, [0.0, 1.0, 0.0, 0.0]),
-        // 24 m/s: level speed gain (the 29 m/s default dives ≈45 m, more than this show's height).
-        it(8, cmd::AILERON_ROLL, [24.0, -1.0, 1.0, 0.0]),
+        it(8, cmd::AILERON_ROLL, [0.0, -1.0, 1.0, 0.0]),
         it(9, cmd::HAMMERHEAD, [0.0, 1.0, 0.0, 0.0]),
         wp(10, 60.0, 400.0, alt),
         it(11, cmd::TO_INVERTED, [0.0; 4]),

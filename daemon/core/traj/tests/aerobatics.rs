@@ -8,7 +8,7 @@ use common::*;
 use nalgebra::Vector3;
 
 fn fly(items: Vec<MissionItem>) -> (CompiledTrajectory, Vec<(Sample, Vector3<f64>)>) {
-    fly_from(items, 60.0)
+    fly_from(items, 90.0)
 }
 
 fn fly_from(items: Vec<MissionItem>, alt: f64) -> (CompiledTrajectory, Vec<(Sample, Vector3<f64>)>) {
@@ -77,8 +77,9 @@ fn loop_is_about_25_m() {
 fn aileron_rolls_left_and_right() {
     for dir in [1.0f32, -1.0] {
         // Thesis entry speed ≈29 m/s: beyond the 26.7 m/s level-flight limit, so the speed
-        // gain is a dive (≈10°) and the roll needs ≈60 m of height above the aerobatic floor.
-        let (t, s) = fly_from(vec![item(0, cmd::AILERON_ROLL, [0.0, dir, 1.0, 0.0])], 80.0);
+        // gain is a dive (≈10°) and the roll needs ≈60 m of height above the aerobatic floor
+        // plus the flown-loss margin (10 m + 40 % of its ≈50 m span).
+        let (t, s) = fly_from(vec![item(0, cmd::AILERON_ROLL, [0.0, dir, 1.0, 0.0])], 100.0);
         let m = common_checks(&s, MoveKind::AileronRoll, 29.0);
         let gain = of_kind(&s, MoveKind::SpeedGain);
         let dive = gain.iter().map(|x| x.0.vel.z / x.0.vel.norm().max(1e-9)).fold(0.0, f64::max).asin();

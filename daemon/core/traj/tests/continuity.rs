@@ -16,7 +16,7 @@ fn dive_speed_gain_joins_are_continuous() {
     // The aileron roll at its thesis entry speed (29 m/s): level speed gain, dive, fade-in,
     // roll, recovery, deceleration.
     let m = vec![item(0, cmd::AILERON_ROLL, [0.0, 1.0, 1.0, 0.0]), wp(1, 900.0, 0.0, 30.0)];
-    let t = compile(&m, &hover_start(80.0), &params(), &Envelope::default()).unwrap_or_else(|e| panic!("{e}"));
+    let t = compile(&m, &hover_start(110.0), &params(), &Envelope::default()).unwrap_or_else(|e| panic!("{e}"));
     assert!(t.nodes.iter().any(|n| n.vel_ned_m_s[2] > 3.0 && n.m.kind == MoveKind::SpeedGain), "no dive");
     assert!(joins_are_continuous(&t) >= 6);
 }

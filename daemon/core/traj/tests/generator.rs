@@ -92,7 +92,7 @@ fn anchoring_moves_and_rotates_the_trajectory() {
 
 #[test]
 fn reanchor_moves_the_path_to_the_helicopter() {
-    let t = compile(&aerobatic_mission(), &hover_start(90.0), &params(), &Envelope::default()).unwrap();
+    let t = compile(&aerobatic_mission(), &hover_start(130.0), &params(), &Envelope::default()).unwrap();
     let mut g = TrajectoryGenerator::new(t, 0.02);
     let mut r = g.step([0.0, 0.0, -60.0], [0.0; 3]);
     while !(r.m.kind == MoveKind::Recovery) {

@@ -123,7 +123,8 @@ fn show_mission_flies_every_maneuver_and_ends_in_hover_at_the_start() {
     assert_eq!(last.m.kind, MoveKind::Hover);
     assert!(last.pos_ned_m[0].abs() < 0.5 && last.pos_ned_m[1].abs() < 0.5, "{:?}", last.pos_ned_m);
     println!("show mission: {} nodes, {:.1} s", t.nodes.len(), t.duration_s());
-    assert!(t.duration_s() > 200.0 && t.duration_s() < 400.0);
+    // ≈7 minutes since the show climbs to 120 m (every maneuver at its planned entry speed).
+    assert!(t.duration_s() > 200.0 && t.duration_s() < 460.0);
     // Deterministic: compiling twice gives identical nodes.
     assert_eq!(t, compile(&demo::show_mission(), &ground_start(), &params(), &Envelope::default()).unwrap());
 }

@@ -95,6 +95,23 @@ fn aerobatics_below_the_aerobatic_floor() {
 }
 
 #[test]
+fn aerobatics_keep_a_margin_for_the_flown_loss_above_the_floor() {
+    // A hammerhead from hover at 55 m plans its lowest point above the 15 m floor, but not the
+    // margin of 10 m + 40 % of its span for what a flown maneuver loses beyond the plan.
+    let e = refuse(vec![item(0, cmd::HAMMERHEAD, [0.0; 4])], hover_start(55.0));
+    check(&e, Some(0), Rule::BelowFloor, DENIED);
+    assert!(e.detail.contains("margin"), "{e}");
+    let agl: f64 = e.detail.split(" m above").next().unwrap().rsplit(' ').next().unwrap().parse().unwrap();
+    assert!(agl > 15.0, "{e}");
+    // From 85 m it compiles, and the planned lowest point keeps floor + margin.
+    let t = compile(&[item(0, cmd::HAMMERHEAD, [0.0; 4])], &hover_start(85.0), &params(), &Envelope::default()).unwrap();
+    let zs = t.nodes.iter().map(|n| -n.pos_ned_m[2]);
+    let (lo, hi) = zs.fold((f64::MAX, f64::MIN), |(l, h), z| (l.min(z), h.max(z)));
+    println!("hammerhead from 85 m: lowest {lo:.1} m, span {:.1} m", hi - lo);
+    assert!(lo >= 15.0 + 10.0 + 0.4 * (hi - lo) - 1.0, "lowest {lo} span {}", hi - lo);
+}
+
+#[test]
 fn not_airborne_sequence_and_frame() {
     check(&refuse(vec![wp(0, 50.0, 0.0, 10.0)], ground_start()), Some(0), Rule::NotAirborne, INVALID_SEQUENCE);
     let mut m = vec![takeoff(0, 10.0), wp(2, 50.0, 0.0, 10.0)];
@@ -167,7 +184,7 @@ fn speed_the_airframe_cannot_hold() {
     let col = t.nodes.iter().map(|n| n.u_nom[2]).fold(0.0, f64::max);
     assert!(col > 0.8 && col <= 0.9, "{col}");
     // Entry speeds beyond what a dive can hold within the margin are refused as a control limit.
-    let e = refuse(vec![item(0, cmd::AILERON_ROLL, [35.0, 1.0, 1.0, 0.0])], hover_start(300.0));
+    let e = refuse(vec![item(0, cmd::AILERON_ROLL, [35.0, 1.0, 1.0, 0.0])], hover_start(500.0));
     check(&e, Some(0), Rule::ControlLimit, DENIED);
     assert!(e.detail.contains("δcol"), "{e}");
 }

@@ -71,17 +71,18 @@ fn return_to_launch_without_explicit_home_goes_to_the_ned_origin() {
 fn pirouette_after_waypoints_and_from_hover() {
     let env = Envelope::default();
     let p = params();
-    // From a hover start, after a waypoint, followed by a waypoint and other items.
+    // From a hover start, after a waypoint, followed by a waypoint and other items (50 m: the
+    // loop keeps the aerobatic floor + its flown-loss margin).
     for tail in [
         vec![item(3, cmd::NAV_LOITER_TIME, [2.0, 0.0, 0.0, 0.0])],
-        vec![wp(3, 350.0, 0.0, 40.0), item(4, cmd::NAV_LOITER_TIME, [2.0, 0.0, 0.0, 0.0])],
-        vec![item(3, cmd::DO_CHANGE_SPEED, [0.0, 5.0, 0.0, 0.0]), wp(4, 350.0, 30.0, 40.0), land(5)],
-        vec![wp(3, 330.0, 0.0, 40.0), wp(4, 330.0, 5.0, 40.0)],
+        vec![wp(3, 350.0, 0.0, 50.0), item(4, cmd::NAV_LOITER_TIME, [2.0, 0.0, 0.0, 0.0])],
+        vec![item(3, cmd::DO_CHANGE_SPEED, [0.0, 5.0, 0.0, 0.0]), wp(4, 350.0, 30.0, 50.0), land(5)],
+        vec![wp(3, 330.0, 0.0, 50.0), wp(4, 330.0, 5.0, 50.0)],
         vec![item(3, cmd::LOOP, [0.0, 1.0, 0.0, 0.0])],
     ] {
-        let mut m = vec![wp(0, 20.0, 0.0, 40.0), item(1, cmd::PIROUETTE, [1.0, 30.0, 0.0, 0.0]), wp(2, 300.0, 0.0, 40.0)];
+        let mut m = vec![wp(0, 20.0, 0.0, 50.0), item(1, cmd::PIROUETTE, [1.0, 30.0, 0.0, 0.0]), wp(2, 300.0, 0.0, 50.0)];
         m.extend(tail);
-        let t = compile(&m, &hover_start(40.0), &p, &env).unwrap_or_else(|e| panic!("{:?}: {e}", m.iter().map(|i| i.command).collect::<Vec<_>>()));
+        let t = compile(&m, &hover_start(50.0), &p, &env).unwrap_or_else(|e| panic!("{:?}: {e}", m.iter().map(|i| i.command).collect::<Vec<_>>()));
         assert!(t.nodes.iter().any(|n| n.m.kind == MoveKind::Pirouette && n.item_seq == Some(2)));
     }
 }
@@ -90,14 +91,15 @@ fn pirouette_after_waypoints_and_from_hover() {
 fn core_request_1_aileron_roll_keeps_the_collective_margin() {
     // traj.md item 1: takeoff, WP, AILERON_ROLL(p1 = 0), WP. The default entry (29 m/s) is
     // reached in a dive within |u*_col| ≤ 0.9; at 40 m there is no room for the dive above
-    // the 15 m aerobatic floor (refused, naming the item), at 80 m it compiles.
+    // the 15 m aerobatic floor and its flown-loss margin (refused, naming the item), at 100 m
+    // it compiles.
     let m = |alt: f64| vec![takeoff(0, alt), wp(1, 50.0, 0.0, alt), item(2, cmd::AILERON_ROLL, [0.0, 1.0, 1.0, 0.0]), wp(3, 900.0, 0.0, alt)];
     let e = compile(&m(40.0), &ground_start(), &params(), &Envelope::default()).unwrap_err();
     assert_eq!((e.item, e.rule), (Some(2), Rule::BelowFloor), "{e}");
-    let t = compile(&m(80.0), &ground_start(), &params(), &Envelope::default()).unwrap_or_else(|e| panic!("{e}"));
+    let t = compile(&m(100.0), &ground_start(), &params(), &Envelope::default()).unwrap_or_else(|e| panic!("{e}"));
     assert!(t.nodes.iter().all(|n| n.u_nom[2].abs() <= 0.9));
-    // With a level entry speed (24 m/s) 40 m suffice.
-    let mut lvl = m(40.0);
+    // With a level entry speed (24 m/s) 50 m suffice.
+    let mut lvl = m(50.0);
     lvl[2].params[0] = 24.0;
     let t = compile(&lvl, &ground_start(), &params(), &Envelope::default()).unwrap_or_else(|e| panic!("{e}"));
     assert!(t.nodes.iter().all(|n| n.u_nom[2].abs() <= 0.9));

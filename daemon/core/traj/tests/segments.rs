@@ -127,7 +127,7 @@ fn regular_segments_join_continuously_and_reconstruct() {
 #[test]
 fn aerobatic_segments_join_continuously_and_reconstruct() {
     let p = params();
-    let (t, s) = compile_detailed(&aerobatic_mission(), &hover_start(90.0), &p, &Envelope::default()).expect("compiles");
+    let (t, s) = compile_detailed(&aerobatic_mission(), &hover_start(130.0), &p, &Envelope::default()).expect("compiles");
     let kinds: std::collections::BTreeSet<String> = s.iter().map(|x| format!("{:?}", x.0.m.kind)).collect();
     for k in ["Loop", "AileronRoll", "Hammerhead", "ToInverted", "PullOut", "SpeedGain", "FadeIn", "Recovery"] {
         assert!(kinds.contains(k), "missing segment {k}: {kinds:?}");

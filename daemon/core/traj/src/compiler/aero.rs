@@ -43,6 +43,21 @@ fn direction_param(it: &MissionItem, idx: usize) -> Result<f64, CompileError> {
     }
 }
 
+/// Height a flown maneuver may lose beyond its plan [m]: a fixed part plus a fraction of its
+/// planned height span (top to lowest point, speed gain and recovery included). The open-loop
+/// collective (eq. 7.57) cannot correct a thrust or gust error inside the maneuver, and the error
+/// grows with the maneuver's size. Sized on the show Monte Carlo (50 runs, ±20 % plant, W20 =
+/// 7.7 m/s turbulence, `tests/tests/show.rs`): worst loss beyond plan 16.4 m in the 30 m loop,
+/// 17.8 m in the 21 m aileron roll (level entry), 21.2 m in the 58 m hammerhead; 10 m + 40 %
+/// gives 22 / 18.5 / 33 m.
+pub(crate) const FLOOR_MARGIN_FIXED_M: f64 = 10.0;
+pub(crate) const FLOOR_MARGIN_SPAN_FRAC: f64 = 0.4;
+
+/// The margin above the aerobatic floor for a maneuver of planned height span `span_m`.
+pub(crate) fn floor_margin_m(span_m: f64) -> f64 {
+    FLOOR_MARGIN_FIXED_M + FLOOR_MARGIN_SPAN_FRAC * span_m.max(0.0)
+}
+
 /// Collective the speed gain's steady dive is sized for: below the 0.9 margin, leaving room
 /// for the acceleration along the path and the pull-up of the maneuver.
 const DIVE_COL: f64 = 0.85;
@@ -169,11 +184,22 @@ impl<'a> Compiler<'a> {
         let u_cap = 0.97 * self.level_speed_limit_m_s();
         let u = aero::recovery_capped(&mut self.b, self.env.recovery_s, self.env.fade_s, 4.0, u_cap);
         self.flight = if u > 0.0 { Flight::Moving } else { Flight::Hover };
-        // The maneuver must stay above the aerobatic floor.
-        let lowest = self.b.samples[first_sample..].iter().map(|s| s.pos.z).fold(f64::MIN, f64::max);
+        // The maneuver must stay above the aerobatic floor, with the margin of [`floor_margin_m`]
+        // for the height a flown maneuver loses beyond its plan.
+        let zs = self.b.samples[first_sample..].iter().map(|s| s.pos.z);
+        let (highest, lowest) = zs.fold((f64::MAX, f64::MIN), |(h, l), z| (h.min(z), l.max(z)));
         let agl = self.ground_z - lowest;
-        if agl < self.env.aerobatic_floor_agl_m {
-            return Err(err(it.seq, Rule::BelowFloor, format!("maneuver reaches {agl:.1} m above ground < aerobatic floor {:.1} m", self.env.aerobatic_floor_agl_m)));
+        let margin = floor_margin_m(lowest - highest);
+        if agl < self.env.aerobatic_floor_agl_m + margin {
+            return Err(err(
+                it.seq,
+                Rule::BelowFloor,
+                format!(
+                    "maneuver reaches {agl:.1} m above ground < aerobatic floor {:.1} m + {margin:.1} m margin for a {:.0} m tall maneuver",
+                    self.env.aerobatic_floor_agl_m,
+                    lowest - highest
+                ),
+            ));
         }
         self.mark(it.seq);
         self.b.item = None;

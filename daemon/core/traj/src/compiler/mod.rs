@@ -641,7 +641,10 @@ impl<'a> Compiler<'a> {
         }
         // Speed: cruise, the envelope for the sideslip, the bank limit (eq. 6.16) and the yaw
         // rate u/r.
-        let side_ok = self.env.max_side_speed_m_s;
+        // 0.5 % below the sideways limit: the circle's construction overshoots its speed by up
+        // to ≈ 0.4 % (entry blend), which the final envelope check refuses (found by the
+        // property test: NAV_LOITER_TURNS nose-in, r 21.5 m, cruise 20 m/s).
+        let side_ok = 0.995 * self.env.max_side_speed_m_s;
         let u_env = match mode {
             CircleMode::NoseForward => self.env.max_fwd_speed_m_s,
             CircleMode::NoseIn | CircleMode::TailIn => side_ok,
