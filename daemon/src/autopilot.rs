@@ -9,7 +9,7 @@ use crate::services::modes::{self, ModeRequest};
 use crate::services::param_table::ParamValues;
 use crate::services::params::ParamStore;
 use crate::services::streams::{id, Group, Streams};
-use crate::services::{core_config, status_texts, telemetry as tm};
+use crate::services::{core_config, ident, reference, status_texts, telemetry as tm};
 use crate::vehicle::Vehicle;
 use crate::wire::RawFrame;
 use akro_core::{CoreCommand, CoreEvent, FlightMode, GcsLossAction, LandedState, Sticks};
@@ -64,6 +64,9 @@ pub struct Autopilot {
     last_reached: Option<u16>,
     /// The mission ran to its end (MISSION_CURRENT.mission_state COMPLETE) until restarted.
     mission_complete: bool,
+    /// Messages for the tlog only (the identification log), drained by the shell with
+    /// `take_tlog_only`; never sent to a ground station.
+    tlog_out: Vec<MavMessage>,
 }
 
 fn ack(cmd: u16, result: u8, to: Peer) -> Out {
@@ -110,6 +113,7 @@ impl Autopilot {
             raw_out: Vec::new(),
             last_reached: None,
             mission_complete: false,
+            tlog_out: Vec::new(),
         };
         s.apply_stream_params();
         s
@@ -370,6 +374,8 @@ impl Autopilot {
                     None => Err((RESULT_DENIED, "reposition: position invalid".into())),
                 }
             }
+            // AKRO_IDENT (MAV_CMD_USER_1): identification sweep start/stop (services::ident).
+            ident::MAV_CMD_AKRO_IDENT => ident::command(&p, &self.params.values, v),
             // SET_MESSAGE_INTERVAL
             511 => {
                 if p[0].is_finite() && self.streams.set_interval(p[0] as u32, p[1]) {
@@ -457,6 +463,9 @@ impl Autopilot {
             id::ATTITUDE => tm::attitude(&st),
             id::ATTITUDE_QUATERNION => tm::attitude_quaternion(&st),
             id::LOCAL_POSITION_NED => tm::local_position_ned(&st),
+            // The reference path R*: only while a trajectory is flown.
+            id::POSITION_TARGET_LOCAL_NED => reference::position_target_local_ned(&st)?,
+            id::ATTITUDE_TARGET => reference::attitude_target(&st)?,
             id::GLOBAL_POSITION_INT => tm::global_position_int(&st),
             id::SERVO_OUTPUT_RAW => tm::servo_output_raw(&st),
             id::MISSION_CURRENT => {
@@ -481,6 +490,11 @@ impl Autopilot {
 }
 
 impl Autopilot {
+    /// Messages for the tlog only (see `tlog_out`).
+    pub fn take_tlog_only(&mut self) -> Vec<MavMessage> {
+        std::mem::take(&mut self.tlog_out)
+    }
+
     /// Raw frames to send (see `raw_out`).
     pub fn take_raw(&mut self) -> Vec<(Option<Peer>, u32, Vec<u8>)> {
         std::mem::take(&mut self.raw_out)
@@ -527,7 +541,17 @@ impl Autopilot {
                 CoreEvent::FailsafeTriggered(k) => out.extend(text(MavSeverity::MAV_SEVERITY_CRITICAL, &format!("failsafe: {k:?}"))),
                 CoreEvent::FailsafeCleared(k) => out.extend(text(MavSeverity::MAV_SEVERITY_INFO, &format!("failsafe cleared: {k:?}"))),
                 CoreEvent::ManeuverStarted { .. } | CoreEvent::ManeuverFinished { .. } => {}
+                e @ (CoreEvent::IdentStarted(_) | CoreEvent::IdentFinished { .. } | CoreEvent::IdentAborted { .. }) => {
+                    if let Some((sev, t)) = ident::event_text(&e) {
+                        out.extend(text(sev, &t));
+                    }
+                }
             }
+        }
+        // Identification log: every control tick of a sweep (or all, LOG_IDENT = 1), tlog only.
+        v.set_tick_log(self.params.values.log_ident != 0.0);
+        for s in v.take_tick_log() {
+            self.tlog_out.extend(ident::tick_records(&s.frame, &s.status));
         }
         let st = v.status();
         // A mode change is announced at once (HEARTBEAT + CURRENT_MODE), not at the next 1 Hz slot.

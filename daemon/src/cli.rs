@@ -36,6 +36,11 @@ pub struct Cli {
     /// Controller file (default: the shipped params/controllers_50hz.toml, embedded).
     #[arg(long, value_name = "FILE")]
     pub controllers: Option<PathBuf>,
+    /// Embedded plant only (--sim): the simulated helicopter flies the airframe in FILE (format of
+    /// params/akroheli.toml), while the flight core keeps the nominal airframe (identification
+    /// of a perturbed airframe). The SIM_* sensor-noise parameters still apply.
+    #[arg(long, value_name = "FILE")]
+    pub plant_airframe: Option<PathBuf>,
     /// Print the parameter table as Markdown (docs/params.md) and exit.
     #[arg(long)]
     pub params_md: bool,
@@ -77,6 +82,9 @@ pub fn check(cli: Cli) -> Result<Options, String> {
     if !cli.sim && cli.board.is_none() {
         return Err("choose a plant: --sim (embedded simulation) or --board ENDPOINT (HIL link)".into());
     }
+    if cli.board.is_some() && cli.plant_airframe.is_some() {
+        return Err("--plant-airframe applies to the embedded plant (--sim); an external plant takes its own (sim-plant --airframe FILE)".into());
+    }
     let board = cli.board.as_deref().map(crate::board::parse_board).transpose()?;
     if !cli.speedup.is_finite() || cli.speedup < 0.0 {
         return Err(format!("--speedup {}: must be ≥ 0", cli.speedup));
@@ -111,5 +119,9 @@ mod tests {
         assert!(check(c).is_err());
         assert!(check(Cli::try_parse_from(["akrod"]).unwrap()).is_err());
         assert!(Cli::try_parse_from(["akrod", "--sim", "--sysid", "0"]).is_err());
+        let c = Cli::try_parse_from(["akrod", "--sim", "--plant-airframe", "x.toml"]).unwrap();
+        assert_eq!(check(c).unwrap().cli.plant_airframe, Some(PathBuf::from("x.toml")));
+        let c = Cli::try_parse_from(["akrod", "--board", "tcp:127.0.0.1:4560", "--plant-airframe", "x.toml"]).unwrap();
+        assert!(check(c).unwrap_err().contains("sim-plant --airframe"));
     }
 }

@@ -52,19 +52,34 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         None => ("params/controllers_50hz.toml (embedded)".to_string(), akro_core::ControllerSet::SHIPPED_50HZ.to_string()),
     };
     let controllers = akro_core::ControllerSet::from_toml_str(&ctext).map_err(|e| format!("controller file {cname}: {e}"))?;
+    // The SIM_* parameters set the simulated sensor noise (of the core's EKF tuning and of the
+    // plant, whichever airframe it flies).
+    let sim_noise = |params: &mut akro_params::HeliParams| {
+        params.sensors.gps_h_noise_m = v.sim_gps_noise_m as f64;
+        params.sensors.gps_h_bias_m = v.sim_gps_bias_m as f64;
+        params.sensors.gyro_noise_rad_s = v.sim_gyro_noise as f64;
+        params.sensors.accel_noise_m_s2 = v.sim_acc_noise as f64;
+        params.sensors.baro_noise_m = v.sim_baro_noise_m as f64;
+    };
     let mut params = akro_params::HeliParams::akroheli();
-    params.sensors.gps_h_noise_m = v.sim_gps_noise_m as f64;
-    params.sensors.gps_h_bias_m = v.sim_gps_bias_m as f64;
-    params.sensors.gyro_noise_rad_s = v.sim_gyro_noise as f64;
-    params.sensors.accel_noise_m_s2 = v.sim_acc_noise as f64;
-    params.sensors.baro_noise_m = v.sim_baro_noise_m as f64;
+    sim_noise(&mut params);
     let mut cfg = CoreConfig::default();
     cfg.home = HomeConfig { lat_deg: opts.home.lat_deg, lon_deg: opts.home.lon_deg, alt_msl_m: opts.home.alt_msl_m };
     cfg.failsafe = core_config::failsafe(&v);
     cfg.limits = core_config::limits(&v);
+    // --plant-airframe: the embedded plant flies that airframe (with the SIM_* sensor noise),
+    // the core keeps the nominal one.
+    let plant_params = match &cli.plant_airframe {
+        Some(path) => {
+            let mut p = akro_params::HeliParams::from_file(path).map_err(|e| format!("--plant-airframe {e}"))?;
+            sim_noise(&mut p);
+            p
+        }
+        None => params.clone(),
+    };
     let mut vehicle = match &opts.board {
         Some(_) => SimVehicle::new_external(cfg, &params, controllers),
-        None => SimVehicle::new(cfg, &params, controllers, cli.seed),
+        None => SimVehicle::with_plant_airframe(cfg, &params, &plant_params, controllers, cli.seed),
     }
     .map_err(|e| e.to_string())?;
     let mut autopilot = Autopilot::new(cli.sysid, store, true);
@@ -87,6 +102,8 @@ struct Shell {
     /// (sysid, compid) → link it was last heard on.
     routes: HashMap<(u8, u8), LinkId>,
     enc: Encoder,
+    /// Encoder of the tlog-only records (own sequence numbers: the GCS links see no gaps).
+    tlog_enc: Encoder,
     tlog: Option<Tlog>,
 }
 
@@ -109,6 +126,15 @@ impl Shell {
                         l.send(bytes.clone());
                     }
                 }
+            }
+        }
+    }
+
+    /// Messages for the tlog only (the identification log), never sent to a link.
+    fn log_only(&mut self, msgs: Vec<mavlink::dialects::common::MavMessage>) {
+        if let Some(t) = &mut self.tlog {
+            for m in msgs {
+                let _ = t.write(unix_us(), &self.tlog_enc.encode(&m));
             }
         }
     }
@@ -192,7 +218,7 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
     drop(in_tx);
     let tlog = Tlog::create(&p.state_dir, unix_us()).map_err(|e| RunError::Refused(format!("tlog in {}: {e}", p.state_dir.display())))?;
     eprintln!("akrod: sim ready (sysid {}, speedup {}), tlog {}, links: {}", opts.cli.sysid, opts.cli.speedup, tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
-    let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
+    let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog_enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
     let ap = &mut p.autopilot;
     let v = &mut p.vehicle;
     let _ = v.command(CoreCommand::SetGcsLossAction(Autopilot::gcs_loss_action(&ap.params.values)));
@@ -227,6 +253,7 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
             }
             let outs = ap.tick(clock(v), v);
             sh.send(outs);
+            sh.log_only(ap.take_tlog_only());
         }
         if flush_at.elapsed() > Duration::from_millis(500) {
             if let Some(t) = &mut sh.tlog {
@@ -284,7 +311,7 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
     let plant = link::spawn(PLANT_LINK, ep.clone(), plant_tx).await.map_err(|e| RunError::Refused(format!("--board {ep}: {e}")))?;
     let tlog = Tlog::create(&p.state_dir, unix_us()).map_err(|e| RunError::Refused(format!("tlog in {}: {e}", p.state_dir.display())))?;
     eprintln!("akrod: board ready (sysid {}, plant {ep}), tlog {}, links: {}", opts.cli.sysid, tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
-    let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
+    let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog_enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
     let ap = &mut p.autopilot;
     let v = &mut p.vehicle;
     let _ = v.command(CoreCommand::SetGcsLossAction(Autopilot::gcs_loss_action(&ap.params.values)));
@@ -341,6 +368,7 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
                 let clock = Clock { boot_us: board.boot_us(v, wall_us()), wall_us: wall_us(), unix_us: unix_us() };
                 let outs = ap.tick(clock, v);
                 sh.send(outs);
+                sh.log_only(ap.take_tlog_only());
             }
         }
         if flush_at.elapsed() > Duration::from_millis(500) {

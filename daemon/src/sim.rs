@@ -5,7 +5,7 @@
 
 use crate::decode::{frame_is_global, frame_is_local, ItemWire};
 use crate::services::mission::{result, MissionRefusal};
-use crate::vehicle::Vehicle;
+use crate::vehicle::{TickSample, Vehicle};
 use akro_core::{CommandError, CoreCommand, CoreConfig, CoreEvent, CoreStatus, FlightCore, LandedState};
 use akro_frames::{ActuatorCmd, SensorFrame, TruthState};
 use akro_nav::geo::GeoHome;
@@ -32,7 +32,13 @@ pub struct SimVehicle {
     /// They differ when the mission starts with a QGC WPL home line (not flown) or without a
     /// takeoff (an implicit takeoff is inserted, as PX4 does).
     seq_map: Vec<Option<u16>>,
+    /// Per-tick records for the identification log (see `Vehicle::take_tick_log`).
+    tick_log: Vec<TickSample>,
+    tick_log_all: bool,
 }
+
+/// Ticks kept when nobody drains the log (10 s at 50 Hz); older ones are dropped.
+const TICK_LOG_MAX: usize = 500;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
@@ -48,12 +54,24 @@ pub enum SimError {
 
 impl SimVehicle {
     pub fn new(cfg: CoreConfig, params: &HeliParams, controllers: akro_core::ControllerSet, seed: u64) -> Result<Self, SimError> {
+        Self::with_plant_airframe(cfg, params, params, controllers, seed)
+    }
+
+    /// The embedded plant flies `plant_params` while the flight core keeps its nominal
+    /// `params` (`--plant-airframe`: how an identification proves it measures the airframe).
+    pub fn with_plant_airframe(
+        cfg: CoreConfig,
+        params: &HeliParams,
+        plant_params: &HeliParams,
+        controllers: akro_core::ControllerSet,
+        seed: u64,
+    ) -> Result<Self, SimError> {
         let sim_cfg = SimConfig {
             seed,
             home: sim_plant::Home { lat_deg: cfg.home.lat_deg, lon_deg: cfg.home.lon_deg, alt_msl_m: cfg.home.alt_msl_m },
             ..SimConfig::default()
         };
-        let plant = Plant::new(params, sim_cfg)?;
+        let plant = Plant::new(plant_params, sim_cfg)?;
         let mut v = Self::new_external(cfg, params, controllers)?;
         v.plant = Some(plant);
         Ok(v)
@@ -76,6 +94,8 @@ impl SimVehicle {
             last: None,
             dt_s: cfg.dt_s,
             seq_map: Vec::new(),
+            tick_log: Vec::new(),
+            tick_log_all: false,
         })
     }
 
@@ -86,7 +106,17 @@ impl SimVehicle {
         let frame = plant.step(&self.cmd, self.dt_s)?;
         self.cmd = self.core.step(&frame);
         self.last = Some(frame);
+        self.record_tick(&frame);
         Ok(())
+    }
+
+    fn record_tick(&mut self, frame: &SensorFrame) {
+        if self.tick_log_all || self.core.ident_status().is_some() {
+            if self.tick_log.len() >= TICK_LOG_MAX {
+                self.tick_log.remove(0);
+            }
+            self.tick_log.push(TickSample { frame: *frame, status: self.core.status() });
+        }
     }
 
     /// One control period on a frame from an external plant; returns the command to answer it.
@@ -94,6 +124,7 @@ impl SimVehicle {
     pub fn step_frame(&mut self, frame: &SensorFrame) -> ActuatorCmd {
         self.cmd = self.core.step(frame);
         self.last = Some(*frame);
+        self.record_tick(frame);
         self.cmd
     }
 
@@ -283,5 +314,11 @@ impl Vehicle for SimVehicle {
     }
     fn last_sensors(&self) -> Option<SensorFrame> {
         self.last
+    }
+    fn set_tick_log(&mut self, all_ticks: bool) {
+        self.tick_log_all = all_ticks;
+    }
+    fn take_tick_log(&mut self) -> Vec<TickSample> {
+        std::mem::take(&mut self.tick_log)
     }
 }

@@ -7,6 +7,14 @@ use crate::services::mission::MissionRefusal;
 use akro_core::{CommandError, CoreCommand, CoreEvent, CoreStatus};
 use akro_frames::{SensorFrame, TruthState};
 
+/// One control tick as the identification log records it: the sensor frame the core stepped on
+/// and its status right after that step.
+#[derive(Debug, Clone)]
+pub struct TickSample {
+    pub frame: SensorFrame,
+    pub status: CoreStatus,
+}
+
 pub trait Vehicle {
     fn status(&self) -> CoreStatus;
     fn command(&mut self, cmd: CoreCommand) -> Result<(), CommandError>;
@@ -20,4 +28,11 @@ pub trait Vehicle {
     fn truth(&self) -> Option<TruthState>;
     /// The last sensor frame (HIGHRES_IMU, GPS_RAW_INT).
     fn last_sensors(&self) -> Option<SensorFrame>;
+    /// Record every control tick (not only those of an identification sweep) from now on.
+    fn set_tick_log(&mut self, _all_ticks: bool) {}
+    /// The ticks recorded since the last call: every tick while an identification sweep runs,
+    /// or every tick after `set_tick_log(true)`.
+    fn take_tick_log(&mut self) -> Vec<TickSample> {
+        Vec::new()
+    }
 }

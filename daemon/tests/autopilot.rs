@@ -45,6 +45,7 @@ impl Fake {
                 nav_controller: NavControllerOutput::default(),
                 home: HomeConfig::default(),
                 speed_setpoint_m_s: 5.0,
+                ident: None,
             },
             commands: vec![],
             events: vec![],

@@ -23,6 +23,26 @@ impl HeliParams {
     }
 }
 
+/// Why an airframe file could not be used: unreadable, or refused by the loader (which names
+/// the key).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FileError {
+    #[error("{path}: {reason}")]
+    Read { path: String, reason: String },
+    #[error("{path}: {source}")]
+    Load { path: String, source: LoadError },
+}
+
+impl HeliParams {
+    /// Reads and validates an airframe file in the format of `params/akroheli.toml` (e.g. a
+    /// perturbed airframe for the simulated plant, or the output of an identification).
+    pub fn from_file(path: &std::path::Path) -> Result<Self, FileError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| FileError::Read { path: p.clone(), reason: e.to_string() })?;
+        Self::from_toml_str(&text).map_err(|source| FileError::Load { path: p, source })
+    }
+}
+
 /// Standard gravity used by every model of the workspace [m/s²].
 pub const G_M_S2: f64 = 9.80665;
 
@@ -65,6 +85,22 @@ mod tests {
         assert_eq!(HeliParams::from_toml_str(&text), Err(LoadError::MissingKey("heave.zaz".into())));
         let text = AKROHELI_TOML.replace("zw    = { value = -81.9500, unit = \"1/s^2\", source = \"app. B.2.3\" }", "zw = -81.95");
         assert!(matches!(HeliParams::from_toml_str(&text), Err(LoadError::Malformed { key, .. }) if key == "heave.zw"));
+    }
+
+    #[test]
+    fn file_errors_name_the_file_and_the_key() {
+        let dir = std::env::temp_dir().join(format!("akro-params-file-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("good.toml");
+        std::fs::write(&good, AKROHELI_TOML.replace("value = 6.75,", "value = 7.5,")).unwrap();
+        assert_eq!(HeliParams::from_file(&good).unwrap().body.mass_kg, 7.5);
+        let bad = dir.join("bad.toml");
+        std::fs::write(&bad, AKROHELI_TOML.replace("value = 6.75,", "value = 600.0,")).unwrap();
+        let e = HeliParams::from_file(&bad).unwrap_err().to_string();
+        assert!(e.contains("bad.toml") && e.contains("body.mass_kg"), "{e}");
+        let e = HeliParams::from_file(&dir.join("missing.toml")).unwrap_err();
+        assert!(matches!(&e, FileError::Read { path, .. } if path.ends_with("missing.toml")), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

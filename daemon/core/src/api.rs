@@ -348,6 +348,16 @@ pub enum CoreCommand {
     /// from the next tick: an EKF outage already running is timed against the new delay, and an
     /// active EKF failsafe descends at the new speed.
     SetFailsafe(FailsafeConfig),
+    /// Start the identification sweep (thesis 5.2, eqs. 5.4–5.7): Δu is added to the one channel
+    /// on top of what the active mode commands (BYPASS: the pilot's sticks; otherwise the
+    /// controllers' output), before the servo clip. Refused (`Denied`) when disarmed, on the
+    /// ground, during an aerobatic maneuver (f_akro > 0), in LAND/RTL, with a failsafe active or
+    /// while a sweep runs; a bad configuration is `Failed` naming the field. The sweep stops by
+    /// itself at 2·t1 ([`CoreEvent::IdentFinished`]) and is aborted on disarm, LAND/RTL, a
+    /// failsafe, touchdown or the start of a maneuver ([`CoreEvent::IdentAborted`]).
+    StartIdent(crate::ident::ChirpConfig),
+    /// Stop the sweep now (`IdentAborted`, "stopped by command"); nothing running: no-op.
+    StopIdent,
 }
 
 /// Why a command was refused (maps onto MAV_RESULT).
@@ -445,6 +455,17 @@ pub enum CoreEvent {
     /// The maneuver ended and guidance re-engaged at the re-anchored path (thesis 7.3).
     ManeuverFinished {
         item_seq: u16,
+    },
+    /// An identification sweep started (the configuration it runs with).
+    IdentStarted(crate::ident::ChirpConfig),
+    /// The sweep ran its full 2·t1.
+    IdentFinished {
+        channel: crate::ident::IdentChannel,
+    },
+    /// The sweep was stopped early, and why.
+    IdentAborted {
+        channel: crate::ident::IdentChannel,
+        reason: String,
     },
 }
 
@@ -564,6 +585,17 @@ pub struct NavControllerOutput {
     pub xtrack_error_m: f64,
 }
 
+/// The identification sweep running now (CoreStatus::ident).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IdentStatus {
+    pub channel: crate::ident::IdentChannel,
+    /// Δu added this tick (before the servo clip) [servo units].
+    pub delta_u: f64,
+    /// Time since the start [s] and the whole duration 2·t1 [s].
+    pub elapsed_s: f64,
+    pub duration_s: f64,
+}
+
 /// Snapshot of the core for telemetry (cheap to copy out each tick).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CoreStatus {
@@ -587,6 +619,8 @@ pub struct CoreStatus {
     pub home: HomeConfig,
     /// Guided/RTL cruise speed [m/s].
     pub speed_setpoint_m_s: f64,
+    /// The identification sweep, None when off.
+    pub ident: Option<IdentStatus>,
 }
 
 /// Errors creating the core.

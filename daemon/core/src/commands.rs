@@ -117,7 +117,26 @@ impl FlightCore {
             }
             CoreCommand::SetLimits(l) => self.set_limits(l),
             CoreCommand::SetFailsafe(f) => self.set_failsafe(f),
+            CoreCommand::StartIdent(c) => self.start_ident(c),
+            CoreCommand::StopIdent => {
+                self.ident_abort("stopped by command");
+                Ok(())
+            }
         }
+    }
+
+    /// Identification sweep (see [`CoreCommand::StartIdent`]): state first, then the config.
+    fn start_ident(&mut self, c: crate::ident::ChirpConfig) -> Result<(), CommandError> {
+        if let Some(why) = self.ident_blocker() {
+            return Err(deny(format!("identification refused: {why}")));
+        }
+        if self.ident.is_some() {
+            return Err(deny("identification refused: a sweep is running (stop it first)"));
+        }
+        let chirp = crate::ident::Chirp::new(c, self.cfg.dt_s).map_err(|e| failed(format!("identification: {e}")))?;
+        self.ident = Some(chirp);
+        self.events.push(CoreEvent::IdentStarted(c));
+        Ok(())
     }
 
     /// Run-time limits (see [`CoreCommand::SetLimits`]): validated first, all or nothing.
@@ -223,6 +242,7 @@ impl FlightCore {
     }
 
     pub(crate) fn disarm(&mut self) {
+        self.ident_abort("disarmed");
         if self.armed {
             self.armed = false;
             self.events.push(CoreEvent::Disarmed);

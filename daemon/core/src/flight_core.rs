@@ -114,6 +114,9 @@ pub struct FlightCore {
     /// Debugging aid only: a navigation solution that replaces the EKF's for the next step.
     pub(crate) nav_override: Option<NavSolution>,
     pub(crate) events: Vec<CoreEvent>,
+    /// Identification sweep in progress (thesis 5.2) and what it added this tick.
+    pub(crate) ident: Option<crate::ident::Chirp>,
+    pub(crate) ident_status: Option<IdentStatus>,
 }
 
 impl FlightCore {
@@ -169,6 +172,8 @@ impl FlightCore {
             nav_out: NavControllerOutput::default(),
             nav_override: None,
             events: Vec::new(),
+            ident: None,
+            ident_status: None,
         })
     }
 
@@ -199,6 +204,10 @@ impl FlightCore {
             Activity::Stick => self.fly_sticks(),
             Activity::Bypass => {
                 self.reference = None;
+                // Landed state from height, as in the other pilot modes (an identification sweep
+                // in bypass needs to know the helicopter is in the air).
+                let airborne = self.nav.valid.pos_vert && self.nav.pos_ned_m.z < -0.5;
+                self.set_landed(if airborne { LandedState::InAir } else { LandedState::OnGround });
                 bypass(self.sticks)
             }
             Activity::BlindDescent { .. } => self.fly_blind_descent(),
@@ -210,6 +219,11 @@ impl FlightCore {
             let prev = self.actuators.d_col as f64;
             let d = GROUND_COL_SLEW_PER_S * self.cfg.dt_s;
             u[2] = u[2].clamp(prev - d, prev + d);
+        }
+        // 6a. Identification sweep: u = u_mode + Δu on one channel (eq. 5.4), before the clip.
+        self.ident_status = self.ident_tick();
+        if let Some(s) = self.ident_status {
+            u[s.channel.index()] += s.delta_u;
         }
         let lim = self.params.servo.limit;
         let clip = |v: f64| if v.is_finite() { v.clamp(-lim, lim) as f32 } else { 0.0 };
@@ -250,7 +264,14 @@ impl FlightCore {
             nav_controller: self.nav_out,
             home: self.cfg.home,
             speed_setpoint_m_s: self.speed_m_s,
+            ident: self.ident_status,
         }
+    }
+
+    /// The identification sweep this tick (None when off); cheaper than `status()`, for the
+    /// per-tick identification log.
+    pub fn ident_status(&self) -> Option<IdentStatus> {
+        self.ident_status
     }
 
     /// DEBUGGING AID (truth-fed navigation in simulation): the next `step` uses `nav` instead of
@@ -484,6 +505,56 @@ impl FlightCore {
     }
 
     // ----- supervision --------------------------------------------------------------------
+
+    /// Why a sweep may not run now (None: it may). Checked at the start and every tick.
+    pub(crate) fn ident_blocker(&self) -> Option<&'static str> {
+        if !self.armed {
+            Some("disarmed")
+        } else if self.landed == LandedState::OnGround {
+            Some("on the ground")
+        } else if matches!(self.mode, FlightMode::Land | FlightMode::Rtl) {
+            Some("landing (LAND/RTL)")
+        } else if self.failsafe.ekf || self.failsafe.gcs_link {
+            Some("failsafe active")
+        } else if self.in_maneuver.is_some() || self.reference.is_some_and(|r| r.f_akro > 0.0 || r.aerobatic) {
+            Some("maneuver (f_akro > 0)")
+        } else {
+            None
+        }
+    }
+
+    /// One tick of the identification sweep: abort it when it may no longer run, finish it at
+    /// 2·t1, else its Δu for this tick.
+    fn ident_tick(&mut self) -> Option<IdentStatus> {
+        let channel = self.ident.as_ref()?.config().channel;
+        if let Some(reason) = self.ident_blocker() {
+            self.ident_abort(reason);
+            return None;
+        }
+        let chirp = self.ident.as_mut()?;
+        let elapsed_s = chirp.elapsed_s();
+        match chirp.update() {
+            crate::ident::ChirpOutput::Running(delta_u) => Some(IdentStatus {
+                channel,
+                delta_u,
+                elapsed_s,
+                duration_s: chirp.config().duration_s(),
+            }),
+            crate::ident::ChirpOutput::Done => {
+                self.ident = None;
+                self.events.push(CoreEvent::IdentFinished { channel });
+                None
+            }
+        }
+    }
+
+    /// Stop the sweep (if one runs) with an `IdentAborted` event.
+    pub(crate) fn ident_abort(&mut self, reason: &str) {
+        if let Some(c) = self.ident.take() {
+            self.ident_status = None;
+            self.events.push(CoreEvent::IdentAborted { channel: c.config().channel, reason: reason.to_string() });
+        }
+    }
 
     fn supervise_nav(&mut self) {
         let navigated = matches!(self.activity, Activity::Traj { .. } | Activity::Touchdown { .. });

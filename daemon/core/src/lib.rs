@@ -30,6 +30,7 @@ mod flight_core;
 pub mod geometry;
 pub mod guidance;
 pub mod heave;
+pub mod ident;
 pub mod lti;
 pub mod manual;
 mod nav_view;
@@ -38,6 +39,7 @@ pub mod reference;
 pub use api::*;
 pub use controllers::WIRING;
 pub use flight_core::FlightCore;
+pub use ident::{Chirp, ChirpConfig, ChirpError, IdentChannel};
 
 pub use akro_control::ControllerSet;
 pub use akro_traj::{CompiledTrajectory, MissionItem};

@@ -1,9 +1,11 @@
 //! MAVLink services: I/O-free state machines; `now` is always an argument.
 pub mod core_config;
+pub mod ident;
 pub mod mission;
 pub mod modes;
 pub mod param_table;
 pub mod params;
+pub mod reference;
 pub mod streams;
 pub mod telemetry;
 

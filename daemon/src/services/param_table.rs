@@ -95,9 +95,9 @@ declare_params! {
     LIM_SPEED_MAX => lim_speed_max_m_s: Real = 35.0, [1.0, 35.0], "m/s", false,
         "Highest speed DO_CHANGE_SPEED accepts in GUIDED/RTL: an upper bound on top of the trajectory compiler's airframe limit. Whatever this says, a GUIDED/RTL leg faster than the level-flight cruise limit (25.6 m/s, akro-traj) is refused when it is compiled (35 m/s is reachable only in a dive).";
     SR_POSITION => sr_position_hz: Real = 4.0, [0.0, 50.0], "Hz", false,
-        "Rate of GLOBAL_POSITION_INT and LOCAL_POSITION_NED.";
+        "Rate of GLOBAL_POSITION_INT, LOCAL_POSITION_NED and POSITION_TARGET_LOCAL_NED (reference path, while a trajectory is flown).";
     SR_ATTITUDE => sr_attitude_hz: Real = 10.0, [0.0, 50.0], "Hz", false,
-        "Rate of ATTITUDE and ATTITUDE_QUATERNION.";
+        "Rate of ATTITUDE, ATTITUDE_QUATERNION and ATTITUDE_TARGET (reference attitude q_ref, while a trajectory is flown).";
     SR_EXT_STAT => sr_ext_stat_hz: Real = 2.0, [0.0, 50.0], "Hz", false,
         "Rate of SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT, NAV_CONTROLLER_OUTPUT, EXTENDED_SYS_STATE.";
     SR_EXTRA2 => sr_extra2_hz: Real = 4.0, [0.0, 50.0], "Hz", false,
@@ -118,6 +118,18 @@ declare_params! {
         "Simulation: accelerometer white noise sigma per sample.";
     SIM_BARO_NOISE => sim_baro_noise_m: Real = 0.3, [0.0, 10.0], "m", true,
         "Simulation: barometric altitude white noise sigma.";
+    ID_AXIS => id_axis: Int = 1.0, [1.0, 4.0], "", false,
+        "Identification sweep (AKRO_IDENT, MAV_CMD_USER_1 31010): channel 1 d_lat, 2 d_lon, 3 d_col, 4 d_yaw (thesis 5.2).";
+    ID_AMP => id_amp: Real = 0.05, [0.001, 0.3], "", false,
+        "Identification sweep amplitude A (servo units, full deflection 1), eq. 5.6.";
+    ID_W0 => id_w0_rad_s: Real = 2.0, [0.05, 100.0], "rad/s", false,
+        "Identification sweep start/end frequency omega0, eq. 5.7 (must be below ID_W1).";
+    ID_W1 => id_w1_rad_s: Real = 60.0, [0.1, 141.0], "rad/s", false,
+        "Identification sweep highest frequency omega1, reached at ID_T1 (at most 0.9 x Nyquist of the 50 Hz loop = 141.4 rad/s).";
+    ID_T1 => id_t1_s: Real = 30.0, [2.0, 300.0], "s", false,
+        "Identification sweep: time from omega0 up to omega1; the frequency then falls back to omega0 over another ID_T1 (whole sweep 2 x ID_T1).";
+    LOG_IDENT => log_ident: Int = 0.0, [0.0, 1.0], "", false,
+        "1: write HIGHRES_IMU, ATTITUDE_QUATERNION, LOCAL_POSITION_NED and ACTUATOR_CONTROL_TARGET to the tlog at every control tick (always done while a sweep runs).";
 }
 
 /// Index of a parameter by name.

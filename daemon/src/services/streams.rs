@@ -17,6 +17,8 @@ pub mod id {
     pub const SERVO_OUTPUT_RAW: u32 = 36;
     pub const MISSION_CURRENT: u32 = 42;
     pub const NAV_CONTROLLER_OUTPUT: u32 = 62;
+    pub const ATTITUDE_TARGET: u32 = 83;
+    pub const POSITION_TARGET_LOCAL_NED: u32 = 85;
     pub const VFR_HUD: u32 = 74;
     pub const SIM_STATE: u32 = 108;
     pub const HIGHRES_IMU: u32 = 105;
@@ -45,8 +47,8 @@ pub fn group_of(msg: u32) -> Option<Group> {
     Some(match msg {
         HEARTBEAT | SYSTEM_TIME | HOME_POSITION | CURRENT_MODE => Group::Fixed,
         SYS_STATUS | GPS_RAW_INT | MISSION_CURRENT | NAV_CONTROLLER_OUTPUT | EXTENDED_SYS_STATE => Group::ExtStatus,
-        GLOBAL_POSITION_INT | LOCAL_POSITION_NED => Group::Position,
-        ATTITUDE | ATTITUDE_QUATERNION => Group::Attitude,
+        GLOBAL_POSITION_INT | LOCAL_POSITION_NED | POSITION_TARGET_LOCAL_NED => Group::Position,
+        ATTITUDE | ATTITUDE_QUATERNION | ATTITUDE_TARGET => Group::Attitude,
         VFR_HUD => Group::Extra2,
         SERVO_OUTPUT_RAW => Group::RcChan,
         SIM_STATE => Group::Sim,
@@ -68,6 +70,8 @@ pub const ALL: &[u32] = &[
     id::ATTITUDE_QUATERNION,
     id::GLOBAL_POSITION_INT,
     id::LOCAL_POSITION_NED,
+    id::ATTITUDE_TARGET,
+    id::POSITION_TARGET_LOCAL_NED,
     id::VFR_HUD,
     id::SERVO_OUTPUT_RAW,
     id::SIM_STATE,
@@ -172,6 +176,8 @@ mod tests {
         assert_eq!(counts[&id::SIM_STATE], 100);
         assert_eq!(counts[&id::HEARTBEAT], 10);
         assert_eq!(counts[&id::ATTITUDE], 40);
+        assert_eq!(counts[&id::ATTITUDE_TARGET], 40, "the reference attitude streams with the Attitude group");
+        assert_eq!(group_of(id::POSITION_TARGET_LOCAL_NED), Some(Group::Position));
         assert!(!counts.contains_key(&id::HIGHRES_IMU));
         assert!(s.set_interval(id::HIGHRES_IMU, 50_000.0));
         assert!(s.set_interval(id::ATTITUDE, -1.0));

@@ -26,6 +26,10 @@ pub struct Cli {
     /// Home LAT,LON,ALT [deg, deg, m MSL] (default 47.397742,8.545594,488).
     #[arg(long, value_name = "LAT,LON,ALT", allow_hyphen_values = true)]
     pub home: Option<String>,
+    /// Airframe file (format of params/akroheli.toml) the plant flies instead of the shipped
+    /// AkroHeli (e.g. a perturbed airframe to identify); errors name the file and the key.
+    #[arg(long, value_name = "FILE")]
+    pub airframe: Option<std::path::PathBuf>,
     /// Steady wind N,E,D [m/s].
     #[arg(long, value_name = "N,E,D", allow_hyphen_values = true)]
     pub wind: Option<String>,
@@ -84,6 +88,8 @@ mod tests {
         assert!(path_baud("/dev/ttyUSB0").is_err());
         let c = Cli::try_parse_from(["sim-plant", "--tcp", "127.0.0.1:4560", "--wind", "-3,2,0"]).unwrap();
         assert_eq!(c.wind.as_deref(), Some("-3,2,0"));
+        let c = Cli::try_parse_from(["sim-plant", "--tcp", "127.0.0.1:0", "--airframe", "a.toml"]).unwrap();
+        assert_eq!(c.airframe, Some(std::path::PathBuf::from("a.toml")));
         assert!(Cli::try_parse_from(["sim-plant"]).is_err(), "a link is required");
         assert!(Cli::try_parse_from(["sim-plant", "--tcp", "a:1", "--udp", "b:2"]).is_err(), "one link");
     }

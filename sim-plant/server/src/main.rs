@@ -17,7 +17,10 @@ use cli::Cli;
 use transport::Transport;
 
 fn setup(cli: &Cli) -> Result<run::Runner, String> {
-    let params = HeliParams::akroheli();
+    let params = match &cli.airframe {
+        Some(path) => HeliParams::from_file(path).map_err(|e| format!("--airframe {e}"))?,
+        None => HeliParams::akroheli(),
+    };
     let mut cfg = SimConfig { seed: cli.seed, ..Default::default() };
     if let Some(h) = &cli.home {
         let [lat, lon, alt] = cli::triple(h, "--home")?;
