@@ -1,6 +1,8 @@
 """The thesis-style figures (Gerig 2008 ch. 8): flight path with glyphs (Figs. 8.23, 8.27, 8.32,
 8.36), per-axis angle/rate/control (Figs. 8.1-8.7), velocity along the path (Figs. 8.3, 8.11) and
-the guidance errors. Each builder returns a matplotlib Figure; `FIGURES` lists them in report order."""
+the guidance errors. Each builder returns a matplotlib Figure; `FIGURES` lists them in report order.
+The reference is the logged R* (POSITION_TARGET_LOCAL_NED, ATTITUDE_TARGET) when the log has it,
+else the targets NAV_CONTROLLER_OUTPUT carries (logs of older daemons)."""
 import matplotlib
 
 matplotlib.use("Agg")
@@ -79,11 +81,22 @@ def _paths(flight):
     return out
 
 
+def _ref_path(flight):
+    """The logged reference path R* (NED), or None for logs without POSITION_TARGET_LOCAL_NED."""
+    return flight.reference_ned_m() if flight.has("POSITION_TARGET_LOCAL_NED") else None
+
+
+REF_PATH_LABEL = "reference path R* (POSITION_TARGET_LOCAL_NED)"
+
+
 def fig_path_3d(flight):
     fig = plt.figure(figsize=(8, 6.5))
     ax = fig.add_subplot(projection="3d")
     paths = _paths(flight)
+    ref = _ref_path(flight)
     size = _glyph_size(*(p for _, _, p, _ in paths))
+    if ref is not None:
+        ax.plot(ref[:, 1], ref[:, 0], -ref[:, 2], color=C_REF, lw=0.9, ls=":", label=REF_PATH_LABEL, zorder=5)
     for name, t, p, c in paths:
         ax.plot(p[:, 1], p[:, 0], -p[:, 2], color=c, lw=1.0, label=f"path, {name}")
     # Glyphs on the truth if there is one (true attitude), else on the estimate.
@@ -97,7 +110,7 @@ def fig_path_3d(flight):
     ax.set_ylabel("North [m]")
     ax.set_zlabel("altitude above home [m]")
     ax.set_title("Flight path (3-D)")
-    _equal_3d(ax, [p for _, _, p, _ in paths])
+    _equal_3d(ax, [p for _, _, p, _ in paths] + ([ref] if ref is not None else []))
     ax.legend(loc="upper left", fontsize=7)
     fig.tight_layout()
     return fig
@@ -140,6 +153,9 @@ def fig_path_top(flight):
     fig, ax = plt.subplots(figsize=(7, 7))
     paths = _paths(flight)
     size = _glyph_size(*(p for _, _, p, _ in paths))
+    ref = _ref_path(flight)
+    if ref is not None:
+        ax.plot(ref[:, 1], ref[:, 0], color=C_REF, lw=0.9, ls=":", label=REF_PATH_LABEL, zorder=5)
     for name, t, p, c in paths:
         ax.plot(p[:, 1], p[:, 0], color=c, lw=1.0, label=f"path, {name}")
     name, t, p, c = paths[-1]
@@ -177,7 +193,14 @@ def _fig_axis(flight, axis):
         s = flight.get("SIM_STATE")
         axes[0].plot(s["t"], wrapped_deg(s[s_angle]), color=C_TRUE, lw=0.9, ls="--", label=f"{sym} truth")
         axes[1].plot(s["t"], np.degrees(s[s_gyro]), color=C_TRUE, lw=0.9, ls="--", label=f"{rsym} truth")
-    if flight.has("NAV_CONTROLLER_OUTPUT"):
+    if flight.has("ATTITUDE_TARGET"):
+        # The logged reference: q_ref of calcQuatRef (eq. 7.32) and the reference body rates.
+        r = flight.get("ATTITUDE_TARGET")
+        axes[0].plot(r["t"], wrapped_deg(r[axis]), color=C_REF, lw=0.8, ls=":", label=f"{sym} reference (ATTITUDE_TARGET q_ref)")
+        axes[1].plot(r["t"], np.degrees(r[f"body_{axis}_rate"]), color=C_REF, lw=0.8, ls=":",
+                     label=f"{rsym} reference (ATTITUDE_TARGET)")
+    elif flight.has("NAV_CONTROLLER_OUTPUT"):
+        # Older logs: the target reconstructed from NAV_CONTROLLER_OUTPUT.
         n = flight.get("NAV_CONTROLLER_OUTPUT")
         ref = wrapped_deg(np.radians(n[target]))
         axes[0].plot(n["t"], ref, color=C_REF, lw=0.8, ls=":", label=f"{sym} target (NAV_CONTROLLER_OUTPUT.{target})")
@@ -220,7 +243,11 @@ def fig_axis_heave(flight):
         s = flight.get("SIM_STATE")
         axes[0].plot(s["t"], -flight.truth_ned_m()[:, 2], color=C_TRUE, lw=0.9, ls="--", label="h truth")
         axes[1].plot(s["t"], -s["vd"], color=C_TRUE, lw=0.9, ls="--", label="climb rate truth")
-    if flight.has("NAV_CONTROLLER_OUTPUT"):
+    if flight.has("POSITION_TARGET_LOCAL_NED"):
+        r = flight.get("POSITION_TARGET_LOCAL_NED")
+        axes[0].plot(r["t"], -r["z"], color=C_REF, lw=0.8, ls=":", label="h reference (POSITION_TARGET_LOCAL_NED)")
+        axes[1].plot(r["t"], -r["vz"], color=C_REF, lw=0.8, ls=":", label="climb rate reference")
+    elif flight.has("NAV_CONTROLLER_OUTPUT"):
         n = flight.get("NAV_CONTROLLER_OUTPUT")
         # alt_error = target - current (MAVLink definition): target = estimate + error.
         h_est = np.interp(n["t"], e["t"], -e["z"])
@@ -240,6 +267,10 @@ def fig_velocity(flight):
         s = flight.get("SIM_STATE")
         axes[0].plot(s["t"], np.linalg.norm(np.column_stack([s["vn"], s["ve"], s["vd"]]), axis=1),
                      color=C_TRUE, lw=0.9, ls="--", label="|v| truth")
+    if flight.has("POSITION_TARGET_LOCAL_NED"):
+        r = flight.get("POSITION_TARGET_LOCAL_NED")
+        axes[0].plot(r["t"], np.linalg.norm(np.column_stack([r["vx"], r["vy"], r["vz"]]), axis=1), color=C_REF, lw=0.8,
+                     ls=":", label="|v| reference (POSITION_TARGET_LOCAL_NED)")
     axes[0].set_ylabel("speed along path |v| [m/s]")
     for k, name, c in (("vx", "v_N", "tab:red"), ("vy", "v_E", "tab:purple"), ("vz", "v_D", "tab:brown")):
         axes[1].plot(e["t"], e[k], color=c, lw=0.9, label=f"{name} estimate")

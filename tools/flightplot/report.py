@@ -7,9 +7,11 @@ import numpy as np
 # ArduCopter custom-mode numbers the daemon uses (docs/akrod.md, HEARTBEAT).
 MODE_NAMES = {0: "STABILIZE", 1: "ACRO", 3: "AUTO", 4: "GUIDED", 5: "LOITER", 6: "RTL", 9: "LAND", 16: "POSHOLD"}
 
-MISSING = ("The reference path of the trajectory generator (thesis §7.2) is not in the standard telemetry; "
-           "targets shown are NAV_CONTROLLER_OUTPUT (nav_roll, nav_pitch, nav_bearing, alt_error) only. "
-           "Not logged either: rate references, the attitude reference q_ref, the heave reference velocity.")
+MISSING = ("This log has no reference path R*: it was not in the standard telemetry of the daemon that wrote "
+           "it (before the POSITION_TARGET_LOCAL_NED / ATTITUDE_TARGET streams); targets shown are NAV_CONTROLLER_OUTPUT (nav_roll, nav_pitch, nav_bearing, "
+           "alt_error) only, without rate references or the attitude reference q_ref.")
+LOGGED = ("Reference: the trajectory generator's path R* (thesis §7.2) as logged, POSITION_TARGET_LOCAL_NED "
+          "(position, velocity) and ATTITUDE_TARGET (q_ref, reference body rates, nominal collective).")
 
 
 def summary(flight):
@@ -26,6 +28,11 @@ def summary(flight):
             ("max speed (estimate)", f"{v.max():.1f} m/s"),
             ("mission items reached", ", ".join(f"#{s} at {t:.1f} s" for t, s in flight.reached) or "none"),
             ("modes", ", ".join(f"{MODE_NAMES.get(m, m)} at {t:.1f} s" for t, m in flight.modes) or "none")]
+    if flight.has("POSITION_TARGET_LOCAL_NED"):
+        r = flight.get("POSITION_TARGET_LOCAL_NED")
+        ref = flight.reference_ned_m()
+        dev = np.linalg.norm(np.column_stack([np.interp(r["t"], e["t"], p[:, i]) for i in range(3)]) - ref, axis=1)
+        rows.append(("path error (estimate − reference R*), RMS / max", f"{np.sqrt((dev ** 2).mean()):.2f} m / {dev.max():.2f} m"))
     if flight.has_truth:
         s = flight.get("SIM_STATE")
         tn = flight.truth_ned_m()
@@ -35,6 +42,13 @@ def summary(flight):
     else:
         rows.append(("truth", "no SIM_STATE in this log (not a simulated flight)"))
     return rows
+
+
+def reference_note(flight):
+    """What the figures show as the reference (HTML)."""
+    if flight.has_reference:
+        return html.escape(LOGGED)
+    return "<em>Missing from the telemetry:</em> " + html.escape(MISSING)
 
 
 def write_report(flight, rendered, out_path):
@@ -53,7 +67,7 @@ th{{text-align:left;padding-right:1em}}figure{{margin:1em 0}}figcaption{{font-si
 </head><body>
 <h1>akro flight report</h1>
 <table>{rows}</table>
-<p><em>Missing from the telemetry:</em> {html.escape(MISSING)}</p>
+<p>{reference_note(flight)}</p>
 {''.join(figs)}
 <h2>Status texts</h2><ul>{texts}</ul>
 </body></html>

@@ -37,6 +37,24 @@ FIELDS = {
     "VFR_HUD": ("groundspeed", "alt", "climb", "throttle"),
     "MISSION_CURRENT": ("seq",),
     "HOME_POSITION": ("latitude", "longitude", "altitude"),
+    # The reference path R* (akrod streams it while a trajectory is flown; older logs lack it).
+    "POSITION_TARGET_LOCAL_NED": ("x", "y", "z", "vx", "vy", "vz"),
+    "ATTITUDE_TARGET": ("roll", "pitch", "yaw", "body_roll_rate", "body_pitch_rate", "body_yaw_rate", "thrust"),
+}
+
+
+def euler_zyx(q):
+    """Roll, pitch, yaw [rad] of a quaternion [w, x, y, z] (ZYX, as the daemon's ATTITUDE)."""
+    w, x, y, z = (float(v) for v in q)
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+# Message types whose kept values are derived rather than copied (ATTITUDE_TARGET carries q_ref).
+DERIVED = {
+    "ATTITUDE_TARGET": lambda m: (*euler_zyx(m.q), m.body_roll_rate, m.body_pitch_rate, m.body_yaw_rate, m.thrust),
 }
 
 
@@ -60,6 +78,15 @@ class Flight:
     @property
     def has_truth(self):
         return self.has("SIM_STATE")
+
+    @property
+    def has_reference(self):
+        """The logged reference path R* (POSITION_TARGET_LOCAL_NED / ATTITUDE_TARGET) is present."""
+        return self.has("POSITION_TARGET_LOCAL_NED") or self.has("ATTITUDE_TARGET")
+
+    def reference_ned_m(self):
+        s = self.get("POSITION_TARGET_LOCAL_NED")
+        return np.column_stack([s["x"], s["y"], s["z"]])
 
     def truth_ned_m(self):
         """SIM_STATE position as NED metres from home."""
@@ -169,7 +196,9 @@ def read_tlog(path):
             t_s = msg.time_usec * 1e-6
         if t_s is None:                      # nothing time-stamped yet
             continue
-        if mtype in rows:
+        if mtype in DERIVED:
+            rows[mtype].append((t_s,) + tuple(float(v) for v in DERIVED[mtype](msg)))
+        elif mtype in rows:
             rows[mtype].append((t_s,) + tuple(float(getattr(msg, f)) for f in FIELDS[mtype]))
         elif mtype == "MISSION_ITEM_REACHED":
             flight.reached.append((t_s, msg.seq))
