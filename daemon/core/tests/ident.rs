@@ -239,7 +239,7 @@ fn aborted_on_land_failsafe_and_disarm() {
 fn a_maneuver_aborts_the_sweep_and_refuses_a_new_one() {
     let mut r = Rig::ready();
     let it = |seq, c, params, pos| MissionItem::new(seq, c).with_params(params).at(pos);
-    let alt = 40.0;
+    let alt = 60.0; // the loop clears the compiler's aerobatic floor margin
     let items = vec![
         it(0, cmd::NAV_TAKEOFF, [0.0, 0.0, 0.0, f32::NAN], [f64::NAN, f64::NAN, -alt]),
         it(1, cmd::NAV_WAYPOINT, [0.0, 0.0, 0.0, f32::NAN], [50.0, 0.0, -alt]),
