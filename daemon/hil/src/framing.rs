@@ -1,14 +1,18 @@
-//! MAVLink byte framing for the plant link: an incremental parser (bytes in, CRC-checked typed
-//! messages out, resynchronising after garbage) and a MAVLink 2 encoder with its own sequence.
+//! MAVLink byte framing, the one framer of akro (the plant link here, akrod's ground-station
+//! links through `akrod::wire`): an incremental parser (bytes in; CRC-checked raw frames or typed
+//! messages out; byte-wise resynchronisation after garbage, every rejected candidate counted) and
+//! a MAVLink 2 encoder with its own sequence. Message coding and CRC are rust-mavlink's.
 //!
-//! Kept here (rather than rust-mavlink's blocking readers) so that both link ends stay pure:
-//! the shell feeds whatever bytes arrived and gets whole messages back.
+//! Hand-written rather than rust-mavlink's readers: those (mavlink 0.21 `read_v2_raw_message`,
+//! `PeekReader`) pull from a blocking `Read` and skip frames with a bad CRC silently, while both
+//! link ends here are pure (the shell feeds whatever bytes arrived) and SYS_STATUS must count
+//! the corrupt frames; rust-mavlink's incremental `FrameDecoder` is crate-private.
 
 use mavlink::dialects::common::MavMessage;
 use mavlink::{calculate_crc, MavlinkVersion, Message};
 
-const STX_V1: u8 = 0xFE;
-const STX_V2: u8 = 0xFD;
+pub const STX_V1: u8 = 0xFE;
+pub const STX_V2: u8 = 0xFD;
 const INCOMPAT_SIGNED: u8 = 0x01;
 const SIGNATURE_LEN: usize = 13;
 /// Bytes kept while hunting for a frame start in a stream of garbage (largest frame is 280).
@@ -22,10 +26,46 @@ pub struct Sender {
     pub seq: u8,
 }
 
+/// One CRC-valid frame as received (what a router forwards and a tlog records, unchanged).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawFrame {
+    pub version: MavlinkVersion,
+    pub seq: u8,
+    pub sysid: u8,
+    pub compid: u8,
+    pub msgid: u32,
+    /// Payload as sent (MAVLink 2 may be truncated: trailing zeros removed).
+    pub payload: Vec<u8>,
+    /// The whole frame as received.
+    pub bytes: Vec<u8>,
+}
+
+impl RawFrame {
+    pub fn sender(&self) -> Sender {
+        Sender { sysid: self.sysid, compid: self.compid, seq: self.seq }
+    }
+
+    /// Payload padded with zeros to at least `n` bytes (MAVLink 2 truncation).
+    pub fn padded(&self, n: usize) -> Vec<u8> {
+        let mut p = self.payload.clone();
+        if p.len() < n {
+            p.resize(n, 0);
+        }
+        p
+    }
+
+    /// Decode with the common dialect (None for invalid enum values and the like).
+    pub fn decode(&self) -> Option<MavMessage> {
+        MavMessage::parse(self.version, self.msgid, &self.payload).ok()
+    }
+}
+
 /// What the parser threw away; the link adds them to its SYS_STATUS error counters.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
 pub struct ParserStats {
-    /// Frames with a valid CRC that decoded into a message.
+    /// Frames with a valid CRC (raw frames handed out, or decoded / undecodable messages).
+    pub frames: u64,
+    /// Frames with a valid CRC that decoded into a message (typed parsing only).
     pub messages: u64,
     /// Candidate frames whose CRC failed (or whose message id the dialect does not know).
     pub bad_crc: u64,
@@ -71,6 +111,37 @@ impl StreamParser {
 
     /// As [`push`](Self::push), handing each message to `f` (no allocation per call).
     pub fn push_with(&mut self, data: &[u8], mut f: impl FnMut(Sender, MavMessage)) {
+        self.scan(data, |stats, frame| {
+            let p = &frame.bytes[frame.payload.0..frame.payload.1];
+            match MavMessage::parse(frame.version, frame.msgid, p) {
+                Ok(msg) => {
+                    stats.messages += 1;
+                    f(frame.sender, msg);
+                }
+                Err(_) => stats.undecodable += 1,
+            }
+        });
+    }
+
+    /// Append `data` and return every complete, CRC-valid frame now buffered, undecoded.
+    pub fn push_raw(&mut self, data: &[u8]) -> Vec<RawFrame> {
+        let mut out = Vec::new();
+        self.scan(data, |_, c| {
+            out.push(RawFrame {
+                version: c.version,
+                seq: c.sender.seq,
+                sysid: c.sender.sysid,
+                compid: c.sender.compid,
+                msgid: c.msgid,
+                payload: c.bytes[c.payload.0..c.payload.1].to_vec(),
+                bytes: c.bytes.to_vec(),
+            })
+        });
+        out
+    }
+
+    /// The one scanning loop: resynchronise on start bytes, hand out CRC-valid frames.
+    fn scan(&mut self, data: &[u8], mut f: impl FnMut(&mut ParserStats, FrameRef<'_>)) {
         self.buf.extend_from_slice(data);
         let mut at = 0usize;
         loop {
@@ -90,14 +161,8 @@ impl StreamParser {
                     at += 1;
                 }
                 Candidate::Frame { sender, version, msgid, payload, len } => {
-                    let p = &self.buf[at + payload.0..at + payload.1];
-                    match MavMessage::parse(version, msgid, p) {
-                        Ok(msg) => {
-                            self.stats.messages += 1;
-                            f(sender, msg);
-                        }
-                        Err(_) => self.stats.undecodable += 1,
-                    }
+                    self.stats.frames += 1;
+                    f(&mut self.stats, FrameRef { sender, version, msgid, payload, bytes: &self.buf[at..at + len] });
                     at += len;
                 }
             }
@@ -109,6 +174,16 @@ impl StreamParser {
             self.buf.drain(..cut);
         }
     }
+}
+
+/// A CRC-valid frame inside the parser's buffer.
+struct FrameRef<'a> {
+    sender: Sender,
+    version: MavlinkVersion,
+    msgid: u32,
+    /// Payload range within `bytes`.
+    payload: (usize, usize),
+    bytes: &'a [u8],
 }
 
 fn candidate(b: &[u8]) -> Candidate {
@@ -148,6 +223,42 @@ fn candidate(b: &[u8]) -> Candidate {
     Candidate::Frame { sender, version, msgid, payload: (hdr, hdr + len), len: total }
 }
 
+/// Append one MAVLink 2 frame of `payload` (truncated per spec: trailing zeros dropped, one
+/// byte kept) to `out`.
+fn frame_v2_into(sysid: u8, compid: u8, seq: u8, msgid: u32, payload: &[u8], out: &mut Vec<u8>) {
+    let mut n = payload.len();
+    while n > 1 && payload[n - 1] == 0 {
+        n -= 1;
+    }
+    let start = out.len();
+    out.extend_from_slice(&[STX_V2, n as u8, 0, 0, seq, sysid, compid]);
+    out.extend_from_slice(&[(msgid & 0xFF) as u8, (msgid >> 8 & 0xFF) as u8, (msgid >> 16 & 0xFF) as u8]);
+    out.extend_from_slice(&payload[..n]);
+    let crc = calculate_crc(&out[start + 1..], MavMessage::extra_crc(msgid));
+    out.extend_from_slice(&crc.to_le_bytes());
+}
+
+/// One message as a MAVLink 2 frame.
+pub fn encode_v2(sysid: u8, compid: u8, seq: u8, msg: &MavMessage) -> Vec<u8> {
+    let mut payload = [0u8; 255];
+    let n = msg.ser(MavlinkVersion::V2, &mut payload);
+    let mut out = Vec::with_capacity(12 + n);
+    frame_v2_into(sysid, compid, seq, msg.message_id(), &payload[..n], &mut out);
+    out
+}
+
+/// One message as a MAVLink 1 frame (tests: MAVLink 1 is accepted on input).
+pub fn encode_v1(sysid: u8, compid: u8, seq: u8, msg: &MavMessage) -> Vec<u8> {
+    let mut payload = [0u8; 255];
+    let n = msg.ser(MavlinkVersion::V1, &mut payload);
+    let id = msg.message_id();
+    let mut out = vec![STX_V1, n as u8, seq, sysid, compid, id as u8];
+    out.extend_from_slice(&payload[..n]);
+    let crc = calculate_crc(&out[1..], MavMessage::extra_crc(id));
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
+}
+
 /// MAVLink 2 encoder for one (sysid, compid) with a running sequence number.
 #[derive(Debug, Clone)]
 pub struct FrameEncoder {
@@ -161,27 +272,33 @@ impl FrameEncoder {
         Self { sysid, compid, seq: 0 }
     }
 
+    fn next_seq(&mut self) -> u8 {
+        let s = self.seq;
+        self.seq = self.seq.wrapping_add(1);
+        s
+    }
+
     /// Append one MAVLink 2 frame (payload truncated per spec) to `out`.
     pub fn encode_into(&mut self, msg: &MavMessage, out: &mut Vec<u8>) {
         let mut payload = [0u8; 255];
-        let mut n = msg.ser(MavlinkVersion::V2, &mut payload);
-        while n > 1 && payload[n - 1] == 0 {
-            n -= 1;
-        }
-        let id = msg.message_id();
-        let start = out.len();
-        out.extend_from_slice(&[STX_V2, n as u8, 0, 0, self.seq, self.sysid, self.compid]);
-        out.extend_from_slice(&[(id & 0xFF) as u8, (id >> 8 & 0xFF) as u8, (id >> 16 & 0xFF) as u8]);
-        out.extend_from_slice(&payload[..n]);
-        let crc = calculate_crc(&out[start + 1..], MavMessage::extra_crc(id));
-        out.extend_from_slice(&crc.to_le_bytes());
-        self.seq = self.seq.wrapping_add(1);
+        let n = msg.ser(MavlinkVersion::V2, &mut payload);
+        let seq = self.next_seq();
+        frame_v2_into(self.sysid, self.compid, seq, msg.message_id(), &payload[..n], out);
     }
 
     /// One MAVLink 2 frame as a new buffer.
     pub fn encode(&mut self, msg: &MavMessage) -> Vec<u8> {
         let mut out = Vec::with_capacity(64);
         self.encode_into(msg, &mut out);
+        out
+    }
+
+    /// A frame from a raw payload (what the typed dialect cannot build, e.g. a COMMAND_ACK for
+    /// a command id it does not know); the CRC_EXTRA is the dialect's for `msgid`.
+    pub fn encode_raw(&mut self, msgid: u32, payload: &[u8]) -> Vec<u8> {
+        let seq = self.next_seq();
+        let mut out = Vec::with_capacity(12 + payload.len());
+        frame_v2_into(self.sysid, self.compid, seq, msgid, payload, &mut out);
         out
     }
 }
@@ -232,6 +349,39 @@ mod tests {
         }
         assert!(p.buf.len() <= MAX_BUFFER);
         assert_eq!(p.stats().skipped_bytes, 100_000);
+    }
+
+    #[test]
+    fn raw_frames_keep_the_bytes_and_both_versions() {
+        use mavlink::dialects::common::{MavAutopilot, MavModeFlag, MavState, MavType, HEARTBEAT_DATA};
+        let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: 3,
+            mavtype: MavType::MAV_TYPE_HELICOPTER,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_GENERIC,
+            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+            system_status: MavState::MAV_STATE_STANDBY,
+            mavlink_version: 3,
+        });
+        let v2 = encode_v2(1, 1, 7, &hb);
+        let v1 = encode_v1(255, 190, 8, &hb);
+        let mut p = StreamParser::new();
+        let frames = p.push_raw(&[v2.clone(), v1.clone()].concat());
+        assert_eq!(frames.len(), 2);
+        assert_eq!((frames[0].version, frames[0].bytes.clone()), (MavlinkVersion::V2, v2.clone()));
+        assert_eq!((frames[1].version, frames[1].sender()), (MavlinkVersion::V1, Sender { sysid: 255, compid: 190, seq: 8 }));
+        assert_eq!(frames[0].decode(), Some(hb.clone()));
+        assert_eq!(frames[1].decode(), Some(hb.clone()));
+        assert_eq!(p.stats().frames, 2);
+        // The encoder and the free function agree; raw payloads are framed the same way.
+        let mut enc = FrameEncoder::new(1, 1);
+        for _ in 0..7 {
+            enc.encode(&hb);
+        }
+        assert_eq!(enc.encode(&hb), v2);
+        let mut enc = FrameEncoder::new(1, 1);
+        let mut payload = [0u8; 255];
+        let n = hb.ser(MavlinkVersion::V2, &mut payload);
+        assert_eq!(StreamParser::new().push(&enc.encode_raw(0, &payload[..n])), vec![(Sender { sysid: 1, compid: 1, seq: 0 }, hb)]);
     }
 
     #[test]
