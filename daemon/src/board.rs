@@ -5,8 +5,11 @@
 //! events become STATUSTEXTs; a restarted plant gets a fresh core.
 
 use crate::endpoint::Endpoint;
+pub use crate::frame_timing::GapStats;
+use crate::frame_timing::FrameTiming;
 use crate::sim::SimVehicle;
 use crate::vehicle::Vehicle;
+use akro_core::CoreCommand;
 use akro_hil::{BoardEvent, BoardLinkConfig, HilBoardLink, Rejected};
 use mavlink::dialects::common::MavSeverity;
 
@@ -42,11 +45,45 @@ pub struct BoardDriver {
     /// (boot µs, wall µs) when the frames stopped (or before the first): the clock then runs on
     /// wall time so that heartbeats continue.
     silent_since: Option<(u64, u64)>,
+    /// Sensor-frame period and gaps (CTL_RATE_HZ check, free-running plants, lost frames).
+    timing: FrameTiming,
 }
 
 impl BoardDriver {
     pub fn new(cfg: BoardLinkConfig) -> Self {
-        Self { link: HilBoardLink::new(cfg), boot_offset_us: 0, last_boot_us: 0, silent_since: Some((0, 0)) }
+        Self {
+            link: HilBoardLink::new(cfg),
+            boot_offset_us: 0,
+            last_boot_us: 0,
+            silent_since: Some((0, 0)),
+            timing: FrameTiming::new(0),
+        }
+    }
+
+    /// Sensor gaps since start (all plant sessions).
+    pub fn gap_stats(&self) -> GapStats {
+        self.timing.gaps()
+    }
+
+    /// One line for the log at exit: frames, gaps, frames the plant stepped before our reply.
+    pub fn summary(&self) -> String {
+        let s = self.link.stats();
+        format!(
+            "plant link: {} frames accepted, {} gaps ({} periods missed), {} frames stepped before our reply (command held), {} replies missing, {} link losses",
+            s.frames_accepted,
+            self.gap_stats().gaps,
+            self.gap_stats().missed_periods,
+            s.frames_unanswered,
+            s.replies_missing,
+            s.link_losses
+        )
+    }
+
+    /// Check the plant's sensor period against the core's control period: frames at another
+    /// rate are still flown (one core step each) but reported, once per plant session.
+    pub fn expect_period_us(mut self, period_us: u64) -> Self {
+        self.timing = FrameTiming::new(period_us);
+        self
     }
 
     pub fn link(&self) -> &HilBoardLink {
@@ -100,6 +137,9 @@ impl BoardDriver {
                         let at = b + wall_us.saturating_sub(w);
                         self.boot_offset_us = at.max(self.last_boot_us).saturating_sub(f.time_us).max(self.boot_offset_us);
                     }
+                    for w in self.timing.on_frame(f.time_us) {
+                        out.texts.push((MavSeverity::MAV_SEVERITY_WARNING, w));
+                    }
                     let cmd = v.step_frame(&f);
                     out.steps += 1;
                     let armed = v.status().armed;
@@ -120,14 +160,18 @@ impl BoardDriver {
                 }
                 BoardEvent::LinkLost { silent_us } => {
                     self.silent_since = Some((self.last_boot_us, wall_us));
+                    // The core refuses arming until frames flow again (pre-arm "plant_link").
+                    let _ = v.command(CoreCommand::PlantLink { ok: false });
                     out.texts.push((MavSeverity::MAV_SEVERITY_CRITICAL, format!("failsafe: plant link lost (no sensor frame for {} ms)", silent_us / 1000)));
                 }
                 BoardEvent::LinkRestored { silent_us } => {
+                    let _ = v.command(CoreCommand::PlantLink { ok: true });
                     out.texts.push((MavSeverity::MAV_SEVERITY_INFO, format!("plant link restored after {} ms", silent_us / 1000)));
                 }
                 BoardEvent::PlantReset => {
                     // The first frame of every session carries RESET; only a restart after frames
                     // were flown needs a fresh core (its clock would refuse the earlier times).
+                    self.timing.new_session();
                     if v.last_sensors().is_some() {
                         self.boot_offset_us = self.last_boot_us;
                         match v.restart_core() {

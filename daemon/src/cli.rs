@@ -36,6 +36,22 @@ pub struct Cli {
     /// Controller file (default: the shipped params/controllers_50hz.toml, embedded).
     #[arg(long, value_name = "FILE")]
     pub controllers: Option<PathBuf>,
+    /// Load this mission (QGC WPL, as `wp save` writes it) at start, compiled like an upload;
+    /// a refused mission refuses the start (exit code 2, with the reason). Replaces the stored one.
+    #[arg(long, value_name = "FILE")]
+    pub mission: Option<PathBuf>,
+    /// Deterministic start: at the first core step at or after this sensor/sim time [s] the
+    /// daemon arms and starts the mission (AUTO), the commands a GCS would send; a refusal
+    /// stops the daemon (exit code 1, with the reason). Needs a mission (--mission or stored).
+    #[arg(long, value_name = "SECONDS")]
+    pub arm_at: Option<f64>,
+    /// Stop (exit code 0) at the first core step at or after this sensor/sim time [s].
+    #[arg(long, value_name = "SECONDS")]
+    pub duration: Option<f64>,
+    /// --sim: write the embedded plant's truth of every step to this CSV file
+    /// (akro_hil::truth_csv, the format of `sim-plant --truth-csv`).
+    #[arg(long, value_name = "FILE")]
+    pub truth_csv: Option<PathBuf>,
     /// Print the parameter table as Markdown (docs/params.md) and exit.
     #[arg(long)]
     pub params_md: bool,
@@ -81,6 +97,16 @@ pub fn check(cli: Cli) -> Result<Options, String> {
     if !cli.speedup.is_finite() || cli.speedup < 0.0 {
         return Err(format!("--speedup {}: must be ≥ 0", cli.speedup));
     }
+    for (name, v) in [("--arm-at", cli.arm_at), ("--duration", cli.duration)] {
+        if let Some(v) = v {
+            if !(v.is_finite() && v >= 0.0 && v <= 1e6) {
+                return Err(format!("{name} {v}: must be a time in [0, 1e6] s"));
+            }
+        }
+    }
+    if cli.truth_csv.is_some() && cli.board.is_some() {
+        return Err("--truth-csv is for --sim: with --board the plant writes the truth (sim-plant --truth-csv)".into());
+    }
     let home = parse_home(&cli.home)?;
     let gcs = cli.gcs.iter().map(|g| Endpoint::parse(g).map_err(|e| e.to_string())).collect::<Result<Vec<_>, _>>()?;
     Ok(Options { cli, home, gcs, board })
@@ -111,5 +137,14 @@ mod tests {
         assert!(check(c).is_err());
         assert!(check(Cli::try_parse_from(["akrod"]).unwrap()).is_err());
         assert!(Cli::try_parse_from(["akrod", "--sim", "--sysid", "0"]).is_err());
+        let c = Cli::try_parse_from(["akrod", "--sim", "--arm-at", "12.5", "--duration", "400", "--mission", "m.waypoints"]).unwrap();
+        let o = check(c).unwrap();
+        assert_eq!((o.cli.arm_at, o.cli.duration), (Some(12.5), Some(400.0)));
+        for (name, bad) in [("--arm-at", "--arm-at=-1"), ("--arm-at", "--arm-at=nan"), ("--duration", "--duration=inf")] {
+            let c = Cli::try_parse_from(["akrod", "--sim", bad]).unwrap();
+            assert!(check(c).unwrap_err().contains(name), "{bad}");
+        }
+        let c = Cli::try_parse_from(["akrod", "--board", "tcp:127.0.0.1:4560", "--truth-csv", "t.csv"]).unwrap();
+        assert!(check(c).unwrap_err().contains("sim-plant --truth-csv"));
     }
 }

@@ -6,6 +6,7 @@ pub mod board;
 pub mod cli;
 pub mod decode;
 pub mod endpoint;
+pub mod frame_timing;
 pub mod link;
 pub mod mission_file;
 pub mod persist;

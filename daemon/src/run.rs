@@ -46,19 +46,39 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         store.load_toml(&pfile.display().to_string(), &text).map_err(|e| e.to_string())?;
     }
     let v = store.values;
-    // Controllers: the shipped file or --controllers (named file, key and reason on error).
+    // Controllers: the shipped file of CTL_RATE_HZ or --controllers (named file, key and reason
+    // on error); the file's rate is the core's step and the embedded plant's IMU rate.
+    let rate_hz = v.ctl_rate_hz as u32;
     let (cname, ctext) = match &cli.controllers {
         Some(p) => (p.display().to_string(), std::fs::read_to_string(p).map_err(|e| format!("--controllers {}: {e}", p.display()))?),
-        None => ("params/controllers_50hz.toml (embedded)".to_string(), akro_core::ControllerSet::SHIPPED_50HZ.to_string()),
+        None => {
+            let text = match rate_hz {
+                100 => akro_core::ControllerSet::SHIPPED_100HZ,
+                200 => akro_core::ControllerSet::SHIPPED_200HZ,
+                // (the parameter table allows only 50, 100, 200)
+                _ => akro_core::ControllerSet::SHIPPED_50HZ,
+            };
+            (format!("params/controllers_{rate_hz}hz.toml (embedded)"), text.to_string())
+        }
     };
     let controllers = akro_core::ControllerSet::from_toml_str(&ctext).map_err(|e| format!("controller file {cname}: {e}"))?;
+    if cli.controllers.is_some() && controllers.rate_hz != rate_hz as f64 {
+        tracing::warn!("--controllers {cname} is designed for {} Hz: that rate is used, not CTL_RATE_HZ {rate_hz}", controllers.rate_hz);
+    }
     let mut params = akro_params::HeliParams::akroheli();
-    params.sensors.gps_h_noise_m = v.sim_gps_noise_m as f64;
-    params.sensors.gps_h_bias_m = v.sim_gps_bias_m as f64;
-    params.sensors.gyro_noise_rad_s = v.sim_gyro_noise as f64;
-    params.sensors.accel_noise_m_s2 = v.sim_acc_noise as f64;
-    params.sensors.baro_noise_m = v.sim_baro_noise_m as f64;
+    params.sensors.imu_rate_hz = controllers.rate_hz;
+    // The plant integrates a whole number of RK4 steps per IMU sample, at 500 Hz or more.
+    params.sim.rate_hz = controllers.rate_hz * (params.sim.rate_hz / controllers.rate_hz).ceil();
+    // The decimal the parameter was set to, not the f32's binary neighbour: SIM_GPS_NOISE 0.8
+    // is the 0.8 of akroheli.toml, so the embedded plant draws the same noise as `sim-plant`.
+    let dec = core_config::decimal_f64;
+    params.sensors.gps_h_noise_m = dec(v.sim_gps_noise_m);
+    params.sensors.gps_h_bias_m = dec(v.sim_gps_bias_m);
+    params.sensors.gyro_noise_rad_s = dec(v.sim_gyro_noise);
+    params.sensors.accel_noise_m_s2 = dec(v.sim_acc_noise);
+    params.sensors.baro_noise_m = dec(v.sim_baro_noise_m);
     let mut cfg = CoreConfig::default();
+    cfg.dt_s = 1.0 / controllers.rate_hz;
     cfg.home = HomeConfig { lat_deg: opts.home.lat_deg, lon_deg: opts.home.lon_deg, alt_msl_m: opts.home.alt_msl_m };
     cfg.failsafe = core_config::failsafe(&v);
     cfg.limits = core_config::limits(&v);
@@ -79,7 +99,30 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
             Err(e) => tracing::warn!("{}: {e}", mfile.display()),
         }
     }
+    // --mission: like an upload (compiled now, stored, persisted); a refusal refuses the start.
+    if let Some(path) = &cli.mission {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("--mission {}: {e}", path.display()))?;
+        let items = crate::mission_file::from_wpl(&text).map_err(|e| format!("--mission {}: {e}", path.display()))?;
+        vehicle.load_mission(&items).map_err(|r| format!("--mission {}: refused: {}", path.display(), r.text))?;
+        autopilot.mission.set_items(items);
+        autopilot.mission_dirty = true;
+    }
+    if let Some(t) = cli.arm_at {
+        if autopilot.mission.items().is_empty() {
+            return Err("--arm-at: no mission to start (give --mission FILE or upload one first)".into());
+        }
+        vehicle.set_auto_start(t);
+    }
     Ok(Prepared { vehicle, autopilot, state_dir })
+}
+
+fn v_rate_hz(v: &SimVehicle) -> f64 {
+    (1.0 / v.dt_s() * 1e3).round() / 1e3
+}
+
+/// `--duration`: the sensor time [µs] to stop at.
+fn stop_at_us(opts: &Options) -> Option<u64> {
+    opts.cli.duration.map(|d| (d * 1e6).round() as u64)
 }
 
 struct Shell {
@@ -191,7 +234,7 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
     }
     drop(in_tx);
     let tlog = Tlog::create(&p.state_dir, unix_us()).map_err(|e| RunError::Refused(format!("tlog in {}: {e}", p.state_dir.display())))?;
-    eprintln!("akrod: sim ready (sysid {}, speedup {}), tlog {}, links: {}", opts.cli.sysid, opts.cli.speedup, tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
+    eprintln!("akrod: sim ready (sysid {}, speedup {}, control {} Hz), tlog {}, links: {}", opts.cli.sysid, opts.cli.speedup, v_rate_hz(&p.vehicle), tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
     let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
     let ap = &mut p.autopilot;
     let v = &mut p.vehicle;
@@ -199,12 +242,17 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
     let speedup = opts.cli.speedup;
     let wall0 = Instant::now();
     let sim0 = v.time_us();
-    let dt_us = 20_000u64;
+    let dt_us = (v.dt_s() * 1e6).round() as u64;
     let clock = |v: &SimVehicle| Clock { boot_us: v.time_us(), wall_us: wall0.elapsed().as_micros() as u64, unix_us: unix_us() };
     let mut flush_at = Instant::now();
     let mut ctrl_c = Box::pin(tokio::signal::ctrl_c());
     let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).map_err(|e| e.to_string())?;
-    loop {
+    let stop_at = stop_at_us(&opts);
+    let mut truth_csv = match &opts.cli.truth_csv {
+        Some(path) => Some(TruthCsv::create(path).map_err(RunError::Refused)?),
+        None => None,
+    };
+    'run: loop {
         // 1. Everything that arrived.
         while let Ok(inb) = in_rx.try_recv() {
             if sh.route(&inb, ap.sysid) {
@@ -225,8 +273,18 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
             if let Err(e) = v.step() {
                 return Err(RunError::Failed(e.to_string()));
             }
+            if let (Some(w), Some(t)) = (&mut truth_csv, v.truth()) {
+                w.write(&t)?;
+            }
+            if let Some(e) = v.take_auto_start_error() {
+                sh.send(texts(MavSeverity::MAV_SEVERITY_CRITICAL, &e));
+                return Err(RunError::Failed(e));
+            }
             let outs = ap.tick(clock(v), v);
             sh.send(outs);
+            if stop_at.is_some_and(|t| v.time_us() >= t) {
+                break 'run;
+            }
         }
         if flush_at.elapsed() > Duration::from_millis(500) {
             if let Some(t) = &mut sh.tlog {
@@ -260,7 +318,34 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
     if let Some(t) = &mut sh.tlog {
         let _ = t.flush();
     }
+    if let Some(w) = &mut truth_csv {
+        w.flush()?;
+    }
     Ok(())
+}
+
+/// `--truth-csv` (akro_hil::truth_csv lines).
+struct TruthCsv {
+    path: PathBuf,
+    w: std::io::BufWriter<std::fs::File>,
+}
+
+impl TruthCsv {
+    fn create(path: &std::path::Path) -> Result<Self, String> {
+        use std::io::Write;
+        let f = std::fs::File::create(path).map_err(|e| format!("--truth-csv {}: {e}", path.display()))?;
+        let mut w = std::io::BufWriter::new(f);
+        writeln!(w, "{}", akro_hil::truth_csv::HEADER).map_err(|e| format!("--truth-csv {}: {e}", path.display()))?;
+        Ok(Self { path: path.to_path_buf(), w })
+    }
+    fn write(&mut self, t: &akro_frames::TruthState) -> Result<(), RunError> {
+        use std::io::Write;
+        writeln!(self.w, "{}", akro_hil::truth_csv::row(t)).map_err(|e| RunError::Failed(format!("--truth-csv {}: {e}", self.path.display())))
+    }
+    fn flush(&mut self) -> Result<(), RunError> {
+        use std::io::Write;
+        self.w.flush().map_err(|e| RunError::Failed(format!("--truth-csv {}: {e}", self.path.display())))
+    }
 }
 
 fn texts(sev: MavSeverity, t: &str) -> Vec<Out> {
@@ -283,7 +368,7 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
     let (plant_tx, mut plant_rx) = mpsc::channel::<Inbound>(8192);
     let plant = link::spawn(PLANT_LINK, ep.clone(), plant_tx).await.map_err(|e| RunError::Refused(format!("--board {ep}: {e}")))?;
     let tlog = Tlog::create(&p.state_dir, unix_us()).map_err(|e| RunError::Refused(format!("tlog in {}: {e}", p.state_dir.display())))?;
-    eprintln!("akrod: board ready (sysid {}, plant {ep}), tlog {}, links: {}", opts.cli.sysid, tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
+    eprintln!("akrod: board ready (sysid {}, plant {ep}, control {} Hz), tlog {}, links: {}", opts.cli.sysid, v_rate_hz(&p.vehicle), tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
     let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
     let ap = &mut p.autopilot;
     let v = &mut p.vehicle;
@@ -293,7 +378,7 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
         origin: akro_hil::GeoOrigin { lat_deg: opts.home.lat_deg, lon_deg: opts.home.lon_deg, alt_msl_m: opts.home.alt_msl_m },
         ..Default::default()
     };
-    let mut board = BoardDriver::new(hil_cfg);
+    let mut board = BoardDriver::new(hil_cfg).expect_period_us((v.dt_s() * 1e6).round() as u64);
     let wall0 = Instant::now();
     let wall_us = move || wall0.elapsed().as_micros() as u64;
     let mut flush_at = Instant::now();
@@ -303,6 +388,7 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
     // Poll period of the link supervision (silence 100 ms, reply 50 ms).
     let poll = Duration::from_millis(5);
     let mut woke_by: Option<Inbound> = None;
+    let stop_at = stop_at_us(&opts);
     loop {
         // Ground stations.
         while let Ok(inb) = in_rx.try_recv() {
@@ -320,6 +406,11 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
             outs.push(board.on_bytes(wall_us(), &inb.frame.bytes, v));
         }
         outs.push(board.poll(wall_us(), v));
+        if let Some(e) = v.take_auto_start_error() {
+            sh.send(texts(MavSeverity::MAV_SEVERITY_CRITICAL, &e));
+            return Err(RunError::Failed(e));
+        }
+        let done = stop_at.is_some_and(|t| v.time_us() >= t);
         for o in outs {
             for b in o.to_plant {
                 plant.send(Arc::new(b));
@@ -342,6 +433,9 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
                 let outs = ap.tick(clock, v);
                 sh.send(outs);
             }
+        }
+        if done {
+            break;
         }
         if flush_at.elapsed() > Duration::from_millis(500) {
             if let Some(t) = &mut sh.tlog {
@@ -372,6 +466,7 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
     if let Some(t) = &mut sh.tlog {
         let _ = t.flush();
     }
+    eprintln!("akrod: {}", board.summary());
     Ok(())
 }
 

@@ -32,6 +32,10 @@ pub struct SimVehicle {
     /// They differ when the mission starts with a QGC WPL home line (not flown) or without a
     /// takeoff (an implicit takeoff is inserted, as PX4 does).
     seq_map: Vec<Option<u16>>,
+    /// `--arm-at`: sensor time [µs] of the deterministic start (None: none, or done).
+    auto_start_us: Option<u64>,
+    /// Why the deterministic start was refused (the shell stops with it).
+    auto_start_error: Option<String>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -76,6 +80,8 @@ impl SimVehicle {
             last: None,
             dt_s: cfg.dt_s,
             seq_map: Vec::new(),
+            auto_start_us: None,
+            auto_start_error: None,
         })
     }
 
@@ -86,7 +92,32 @@ impl SimVehicle {
         let frame = plant.step(&self.cmd, self.dt_s)?;
         self.cmd = self.core.step(&frame);
         self.last = Some(frame);
+        self.auto_start(frame.time_us);
         Ok(())
+    }
+
+    /// `--arm-at`: at the first step at or after `at_s` of sensor time, arm and start the
+    /// mission (what a GCS sends: COMPONENT_ARM_DISARM, MISSION_START 0). Run inside the step,
+    /// so the embedded and the `--board` vehicle get the commands between the same two steps.
+    pub fn set_auto_start(&mut self, at_s: f64) {
+        self.auto_start_us = Some((at_s * 1e6).round() as u64);
+    }
+
+    /// The reason the deterministic start was refused (once).
+    pub fn take_auto_start_error(&mut self) -> Option<String> {
+        self.auto_start_error.take()
+    }
+
+    fn auto_start(&mut self, now_us: u64) {
+        let Some(at) = self.auto_start_us else { return };
+        if now_us < at {
+            return;
+        }
+        self.auto_start_us = None;
+        let r = self.command(CoreCommand::Arm).and_then(|()| self.command(CoreCommand::MissionStart { first_item: 0 }));
+        if let Err(e) = r {
+            self.auto_start_error = Some(format!("--arm-at {:.3} s: refused at {:.3} s: {}", at as f64 * 1e-6, now_us as f64 * 1e-6, e.reason));
+        }
     }
 
     /// One control period on a frame from an external plant; returns the command to answer it.
@@ -94,6 +125,7 @@ impl SimVehicle {
     pub fn step_frame(&mut self, frame: &SensorFrame) -> ActuatorCmd {
         self.cmd = self.core.step(frame);
         self.last = Some(*frame);
+        self.auto_start(frame.time_us);
         self.cmd
     }
 
@@ -110,6 +142,11 @@ impl SimVehicle {
         self.last = None;
         self.truth_ext = None;
         Ok(())
+    }
+
+    /// Control period [s] (1 / the controllers' rate, CTL_RATE_HZ).
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
     }
 
     /// Sensor clock [µs]: the embedded plant's time, or the last external frame's.

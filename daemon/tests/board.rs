@@ -2,7 +2,7 @@
 //! what the `sim-plant` binary runs) and the daemon side (`BoardDriver` + an external
 //! `SimVehicle`) exchange bytes in memory, in lockstep, with an injected wall clock.
 
-use akro_core::{CoreCommand, CoreConfig, LandedState};
+use akro_core::{CoreCommand, CoreConfig, CoreEvent, FailsafeKind, LandedState};
 use akro_frames::SensorFrame;
 use akro_hil::mavlink::dialects::common::{HilSensorUpdatedFlags, MavMessage, HIL_SENSOR_DATA};
 use akro_hil::{BoardLinkConfig, FrameEncoder, HilPlantServer, PlantAction, PlantServerConfig};
@@ -188,6 +188,11 @@ fn silence_is_a_failsafe_and_the_clock_keeps_running() {
     let lost = d.poll(now + 101_000, &mut ext);
     assert_eq!(lost.texts.len(), 1);
     assert!(lost.texts[0].1.starts_with("failsafe: plant link lost"), "{:?}", lost.texts);
+    // The core is told: failsafe flag, pre-arm refuses, the event goes out as STATUSTEXT.
+    let st = ext.status();
+    assert!(st.failsafe.plant_link);
+    assert!(st.prearm.checks.iter().any(|c| c.name == "plant_link" && !c.ok && c.reason == "plant link lost (no sensor frames)"), "{:?}", st.prearm);
+    assert!(ext.take_events().contains(&CoreEvent::FailsafeTriggered(FailsafeKind::PlantLink)));
     assert!(d.poll(now + 500_000, &mut ext).texts.is_empty());
     assert!(!d.connected());
     // Telemetry time goes on on wall time (heartbeats), monotonic.
@@ -199,6 +204,8 @@ fn silence_is_a_failsafe_and_the_clock_keeps_running() {
     let outs = exchange(&mut p, &mut d, &mut ext, &mut now, 5);
     let t = texts(&outs);
     assert!(t.iter().any(|t| t.starts_with("plant link restored")), "{t:?}");
+    assert!(!ext.status().failsafe.plant_link);
+    assert!(ext.take_events().contains(&CoreEvent::FailsafeCleared(FailsafeKind::PlantLink)));
     assert!(d.connected());
     assert_eq!(ext.time_us(), 55 * 20_000);
     assert!(d.boot_us(&ext, now) >= b2, "clock never goes back");
@@ -223,4 +230,71 @@ fn restarted_plant_gets_a_fresh_core() {
     assert_eq!(ext.status().time_us, 10 * 20_000);
     assert!(d.boot_us(&ext, now) >= boot);
     assert!(!ext.status().armed);
+}
+
+#[test]
+fn a_plant_at_another_sensor_rate_is_reported_once_per_session() {
+    let mut ext = external();
+    let mut now = 0;
+    // The core expects 100 Hz (CTL_RATE_HZ 100); the plant sends 50 Hz frames.
+    let mut d = BoardDriver::new(BoardLinkConfig::default()).expect_period_us(10_000);
+    let mut p = PlantSide::new(1);
+    let t = texts(&exchange(&mut p, &mut d, &mut ext, &mut now, 30));
+    let hits: Vec<&String> = t.iter().filter(|t| t.contains("does not match")).collect();
+    assert_eq!(hits.len(), 1, "{t:?}");
+    assert!(hits[0].starts_with("plant sensor period 20.0 ms (50 Hz) does not match the control rate 100 Hz"), "{}", hits[0]);
+    // A new plant session is checked again.
+    // (the period is learnt over the first 10 intervals of a session)
+    let mut p2 = PlantSide::new(1);
+    let t = texts(&exchange(&mut p2, &mut d, &mut ext, &mut now, 15));
+    assert_eq!(t.iter().filter(|t| t.contains("does not match")).count(), 1, "{t:?}");
+    // The matching rate says nothing.
+    let mut d = BoardDriver::new(BoardLinkConfig::default()).expect_period_us(20_000);
+    let mut ext = external();
+    let mut p = PlantSide::new(1);
+    assert!(!texts(&exchange(&mut p, &mut d, &mut ext, &mut now, 30)).iter().any(|t| t.contains("does not match")));
+}
+
+#[test]
+fn frames_missing_from_a_free_running_plant_are_counted_as_gaps() {
+    let cfg = CoreConfig::default();
+    let sim_cfg = SimConfig {
+        seed: SEED,
+        home: sim_plant::Home { lat_deg: cfg.home.lat_deg, lon_deg: cfg.home.lon_deg, alt_msl_m: cfg.home.alt_msl_m },
+        ..SimConfig::default()
+    };
+    let mut p = PlantSide {
+        plant: Plant::new(&akro_params::HeliParams::akroheli(), sim_cfg).unwrap(),
+        server: HilPlantServer::new(PlantServerConfig { mode: akro_hil::PlantMode::FreeRun, speedup: 1.0, own_sysid: 1, ..Default::default() }).unwrap(),
+    };
+    let mut ext = external();
+    let mut d = BoardDriver::new(BoardLinkConfig::default()).expect_period_us(20_000);
+    let mut all = Vec::new();
+    let mut frame = 0;
+    // 80 periods of wall time; frames 30, 31 and 50 are lost on the line (3 periods, 2 gaps).
+    for k in 0..80u64 {
+        let now = 20_000 * (k + 1);
+        while let Some(b) = p.next_bytes(now) {
+            let is_frame = akro_hil::StreamParser::new().push(&b).iter().any(|(_, m)| matches!(m, MavMessage::HIL_SENSOR(_)));
+            if is_frame {
+                frame += 1;
+            }
+            if is_frame && [30, 31, 50].contains(&frame) {
+                continue;
+            }
+            let o = d.on_bytes(now, &b, &mut ext);
+            for r in &o.to_plant {
+                p.server.on_bytes(now, r);
+            }
+            all.push(o);
+        }
+        all.push(d.poll(now, &mut ext));
+    }
+    assert_eq!(d.gap_stats(), akrod::board::GapStats { gaps: 2, missed_periods: 3 });
+    let t = texts(&all);
+    // The first gap is reported at once, the next not within 10 s; no rate complaint.
+    assert_eq!(t.iter().filter(|t| t.contains("period(s) missed")).count(), 1, "{t:?}");
+    assert!(t.iter().any(|t| t.starts_with("plant link: 2 sensor period(s) missed at 0.64 s, last command held")), "{t:?}");
+    assert!(!t.iter().any(|t| t.contains("does not match")), "{t:?}");
+    assert!(d.summary().contains("2 gaps (3 periods missed)"), "{}", d.summary());
 }

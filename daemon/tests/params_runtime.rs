@@ -106,19 +106,31 @@ fn lim_alt_max_refuses_a_takeoff_above_it_without_restart() {
 }
 
 #[test]
-fn a_value_the_core_refuses_is_refused_with_the_old_value_echoed() {
+fn a_rate_above_the_core_bound_is_refused_with_the_old_value_echoed() {
     let mut d = Daemon::new();
-    // 119 deg/s is inside the table's 10…120 but above the core's 2 rad/s (114.6 deg/s).
+    // 119 deg/s is above the core's 2 rad/s (114.6 deg/s): the table's range is that bound.
     let out = d.send(&param_set("LIM_RATE_DPS", 119.0));
     assert_eq!(param_values(&out), vec![("LIM_RATE_DPS".to_string(), 86.0)]);
     let t = texts(&out);
-    assert!(t.starts_with("PARAM_SET refused: LIM_RATE_DPS: limits.stick_max_rate_rad_s"), "{t}");
+    assert_eq!(t, "PARAM_SET refused: LIM_RATE_DPS: 119 outside 10..114.5");
     assert_eq!(d.ap.params.values.lim_rate_dps, 86.0);
     assert!(!d.ap.params_dirty, "nothing to persist");
-    // 110 deg/s is accepted by both.
-    let out = d.send(&param_set("LIM_RATE_DPS", 110.0));
-    assert_eq!(param_values(&out), vec![("LIM_RATE_DPS".to_string(), 110.0)]);
+    // The top of the range is accepted by both.
+    let out = d.send(&param_set("LIM_RATE_DPS", 114.5));
+    assert_eq!(param_values(&out), vec![("LIM_RATE_DPS".to_string(), 114.5)]);
     assert!(d.ap.params_dirty);
+}
+
+#[test]
+fn change_speed_above_the_cruise_limit_is_denied_with_the_reason() {
+    let mut d = Daemon::new();
+    let out = d.send(&cmd(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, 30.0, -1.0, 0., 0., 0., 0.]));
+    assert_eq!(ack(&out), Some(MavResult::MAV_RESULT_DENIED));
+    assert!(texts(&out).contains("the cruise limit is 25.6 m/s"), "{}", texts(&out));
+    assert_eq!(d.v.status().speed_setpoint_m_s, 5.0);
+    let out = d.send(&cmd(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, 20.0, -1.0, 0., 0., 0., 0.]));
+    assert_eq!(ack(&out), Some(MavResult::MAV_RESULT_ACCEPTED));
+    assert_eq!(d.v.status().speed_setpoint_m_s, 20.0);
 }
 
 #[test]

@@ -10,7 +10,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from conftest import AKROD_BIN, REPO, free_port, keepalive, upload, wait_for
+from conftest import AKROD_BIN, REPO, command, free_port, keepalive, upload, wait_for
 
 SIM_PLANT_BIN = os.environ.get("SIM_PLANT_BIN", str(REPO / "target" / "release" / "sim-plant"))
 HOME = (47.397742, 8.545594)
@@ -155,6 +155,18 @@ def test_board_reports_killed_plant_and_keeps_heartbeat(tmp_path):
                 beats += 1
         assert beats >= 2, beats
         assert daemon.poll() is None
+        # The flight core knows: its failsafe flag shows in HEARTBEAT/SYS_STATUS, arming is refused.
+        S = mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_PREARM_CHECK
+        st = wait_for(m, "SYS_STATUS", timeout=3)
+        assert st is not None and st.onboard_control_sensors_health & S == 0, st
+        hb = wait_for(m, "HEARTBEAT", lambda h: h.get_srcSystem() == 1, timeout=3)
+        assert hb is not None and hb.system_status == mav.MAV_STATE_CRITICAL, hb
+        # (landed later in this test: disarm first, the plant being gone the core cannot land)
+        command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196)
+        a = command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        assert a is not None and a.result == mav.MAV_RESULT_DENIED, a
+        refused = wait_for(m, "STATUSTEXT", lambda s: "plant link lost" in s.text and "PreArm" in s.text, timeout=3)
+        assert refused is not None, "no pre-arm reason"
         # A new plant on the same port: the daemon reconnects by itself (TCP retry every 1 s) and
         # starts over with a fresh core on the ground, disarmed, the mission kept.
         plant, port2 = start_plant(speedup=2, port=port)
@@ -163,6 +175,8 @@ def test_board_reports_killed_plant_and_keeps_heartbeat(tmp_path):
         assert back is not None, "reconnect not reported"
         hb = wait_for(m, "HEARTBEAT", lambda h: h.get_srcSystem() == 1 and not h.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED, timeout=3)
         assert hb is not None, "not disarmed after the plant restart"
+        st = wait_for(m, "SYS_STATUS", lambda st: st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS, timeout=5)
+        assert st is not None, "plant-link failsafe not cleared after the reconnect"
         arm_and_start(m)
         up = wait_for(m, "GLOBAL_POSITION_INT", lambda p: p.relative_alt > 3000, timeout=30)
         assert up is not None, "did not fly again after the reconnect"

@@ -4,7 +4,10 @@ figures (SIM_STATE truth) match the same mission flown by `akrod --sim` (embedde
 seed) within 10 %.
 
 Missions: (a) hover — takeoff to 10 m, LOITER_TIME 30 s, land; (b) a shortened show — takeoff to
-60 m, waypoint 200 m north, LOOP, waypoint home, land. Figures: hover position RMS about its mean
+60 m, waypoint 200 m north, LOOP, waypoint home, land; (c) the full show mission
+(tests/data/show_mission.waypoints: loiter turns, pirouette, loop, aileron roll, hammerhead,
+inverted flight) with the deterministic start (`--mission --arm-at --duration`): truth
+bit-identical to the embedded run and its tracking figures (tlog) equal. Figures: hover position RMS about its mean
 (3-D, during the loiter after a 5 s settling), max truth distance from the planned path (hover:
 the vertical segment home..10 m; show: the vertical north-down plane through home that holds
 every leg and the loop).
@@ -312,3 +315,47 @@ def test_serial_show_matches_embedded(tmp_path, needs_socat):
     assert within(fs["path_rms_m"], fe["path_rms_m"]), (fs, fe)
     assert within(fs["loop_top_m"], fe["loop_top_m"]), (fs, fe)
     assert ser["wall_s"] < 60.0
+
+
+@pytest.mark.timeout(300)
+def test_serial_full_show_is_identical_to_embedded(tmp_path, needs_socat):
+    """(c): lockstep as fast as the line goes (sim-plant --speedup 0). A socat pty does not pace
+    at the baud rate, so the rate printed is the pty's; a real 921600-baud line carries 92 kB/s
+    each way: HIL_SENSOR 74 + HIL_STATE_QUATERNION 76 (+ HIL_GPS 48 once a second) ≈ 151 bytes
+    per frame to the daemon, HIL_ACTUATOR_CONTROLS 93 back ⇒ ≈ 610 frames/s ≈ 12× real time
+    (the show's 420 s in ≈ 35 s)."""
+    import test_deterministic as det
+    socat, pty_plant, pty_daemon = start_pty_pair()
+    truth = tmp_path / "serial.csv"
+    plant = None
+    try:
+        plant = subprocess.Popen([SIM_PLANT_BIN, "--serial", f"{pty_plant}:{BAUD}", "--seed", str(det.SEED), "--speedup", "0", "--stats-period", "0",
+                                  "--duration", str(det.DURATION_S), "--truth-csv", str(truth)], stderr=subprocess.PIPE, text=True)
+        line = plant.stderr.readline()
+        assert "listening on" in line, line
+        t0 = time.monotonic()
+        r = subprocess.run(det.akrod_args(tmp_path / "s_ser", ["--board", f"serial:{pty_daemon}:{BAUD}"]), capture_output=True, text=True, timeout=240)
+        wall = time.monotonic() - t0
+        assert r.returncode == 0, r.stderr
+        rest = plant.communicate(timeout=30)[1]
+        assert plant.returncode == 0 and "done:" in rest, rest
+        done = next(l for l in rest.splitlines() if "done:" in l)
+        assert "bad_crc=0" in done and "skipped_bytes=0" in done, done
+    finally:
+        if plant is not None and plant.poll() is None:
+            plant.kill()
+            plant.wait()
+        stop(socat)
+    emb = det.fly_embedded(tmp_path)
+    a, b = emb.read_text().splitlines(), truth.read_text().splitlines()
+    assert len(a) == len(b) == det.DURATION_S * 50 + 1, (len(a), len(b))
+    det.check_show_truth(a)
+    fe, fs = det.tlog_figures(tmp_path / "s_emb"), det.tlog_figures(tmp_path / "s_ser")
+    print(f"full show serial:   {fs}\nfull show embedded: {fe}")
+    print(f"serial: {det.DURATION_S} s simulated in {wall:.1f} s wall ({det.DURATION_S / wall:.0f}x real time); {done.strip()}")
+    assert fe["finished"] and fe["reached"] == set(range(16)), fe
+    assert fs["finished"] and fs["reached"] == fe["reached"], fs
+    for k in ("xtrack_max_m", "xtrack_rms_m", "alt_err_max_m"):
+        assert within(fs[k], fe[k]), (k, fs[k], fe[k])
+    d = det.first_difference(a, b)
+    assert d is None, f"truth differs from line {d}: {a[d]!r} vs {b[d]!r}"

@@ -79,9 +79,9 @@ pub struct LimitsConfig {
     /// Cruise speed for guided repositioning and RTL [m/s].
     pub cruise_speed_m_s: f64,
     /// Highest speed accepted by ChangeSpeed [m/s]: an upper bound on top of the trajectory
-    /// compiler's own airframe limit. Whatever this says, a guided/RTL leg faster than the
-    /// level-flight cruise limit (25.6 m/s, akro-traj) is refused when it is compiled (NOTES:
-    /// envelope ≤ 35 m/s forward, reachable only in a dive).
+    /// compiler's own airframe limit. Whatever this says, ChangeSpeed above the level-flight
+    /// cruise limit (25.6 m/s, akro-traj) is refused at once (NOTES: envelope ≤ 35 m/s
+    /// forward, reachable only in a dive).
     pub max_speed_m_s: f64,
 }
 
@@ -133,12 +133,16 @@ impl FailsafeConfig {
 }
 
 impl LimitsConfig {
+    /// Upper bound of `stick_max_rate_rad_s` [rad/s] (the gyros clip at 2.12 rad/s): the one
+    /// declaration, also of the daemon's LIM_RATE_DPS range.
+    pub const MAX_STICK_RATE_RAD_S: f64 = 2.0;
+
     /// Every field with its upper bound (all must lie in (0, max]): the one declaration that
     /// `validate` and `FlightCore::new` check.
     pub(crate) fn bounded_fields(&self) -> [(&'static str, f64, f64); 7] {
         [
             ("limits.stick_max_tilt_rad", self.stick_max_tilt_rad, 1.2),
-            ("limits.stick_max_rate_rad_s", self.stick_max_rate_rad_s, 2.0),
+            ("limits.stick_max_rate_rad_s", self.stick_max_rate_rad_s, Self::MAX_STICK_RATE_RAD_S),
             ("limits.stick_max_climb_m_s", self.stick_max_climb_m_s, 5.0),
             ("limits.max_alt_m", self.max_alt_m, 1000.0),
             ("limits.vertical_speed_m_s", self.vertical_speed_m_s, 3.0),
@@ -319,6 +323,8 @@ pub enum CoreCommand {
     /// trajectory is one continuous path).
     SetMissionCurrent(u16),
     /// DO_CHANGE_SPEED in GUIDED/RTL (missions carry their speeds in the compiled trajectory).
+    /// Above `limits.max_speed_m_s` → `Refusal::Failed`; above what the trajectory compiler
+    /// accepts for a level leg (cruise limit 25.6 m/s) → `Refusal::Denied` with its reason.
     ChangeSpeed {
         speed_m_s: f64,
     },
@@ -334,6 +340,13 @@ pub enum CoreCommand {
         connected: bool,
     },
     SetGcsLossAction(GcsLossAction),
+    /// The daemon's plant-link supervision (`--board`: the flight board / sim-plant link).
+    /// `ok = false` (no sensor frame for > 100 ms) raises [`FailsafeKind::PlantLink`]: the
+    /// pre-arm check "plant_link" refuses arming; `ok = true` clears it. The core cannot fly
+    /// without frames, so nothing else changes (the board bridge's own failsafe acts).
+    PlantLink {
+        ok: bool,
+    },
     /// Replace the limits at run time (LIM_* parameters). Validated like `FlightCore::new`
     /// (non-finite or out-of-range field → `Refusal::Failed` naming the field; nothing changes).
     /// Applied at once, so the next tick and the next command use them: takeoff/reposition
@@ -417,6 +430,8 @@ pub enum FailsafeKind {
     Ekf,
     /// GCS link lost: the configured [`GcsLossAction`].
     GcsLink,
+    /// Plant link (sensor frames in, actuator commands out) silent: arming refused.
+    PlantLink,
 }
 
 /// Something that happened during a step or a command (drained by `take_events`).
@@ -543,6 +558,7 @@ impl PreArmReport {
 pub struct FailsafeFlags {
     pub ekf: bool,
     pub gcs_link: bool,
+    pub plant_link: bool,
 }
 
 /// NAV_CONTROLLER_OUTPUT content.

@@ -99,6 +99,7 @@ impl FlightCore {
                 if !(speed_m_s.is_finite() && speed_m_s > 0.0 && speed_m_s <= max) {
                     return Err(failed(format!("speed {speed_m_s} m/s outside (0, {max}]")));
                 }
+                self.check_cruise_speed(speed_m_s)?;
                 self.speed_m_s = speed_m_s;
                 Ok(())
             }
@@ -111,12 +112,43 @@ impl FlightCore {
                 self.gcs_link(connected);
                 Ok(())
             }
+            CoreCommand::PlantLink { ok } => {
+                self.plant_link(ok);
+                Ok(())
+            }
             CoreCommand::SetGcsLossAction(a) => {
                 self.gcs_loss_action = a;
                 Ok(())
             }
             CoreCommand::SetLimits(l) => self.set_limits(l),
             CoreCommand::SetFailsafe(f) => self.set_failsafe(f),
+        }
+    }
+
+    /// The guided/RTL legs are compiled with this speed later: the compiler's own speed rules
+    /// (envelope, level-flight cruise limit 25.6 m/s) decide now, so the refusal comes with the
+    /// command and not with the next compile. A lone DO_CHANGE_SPEED item is what it checks.
+    fn check_cruise_speed(&self, speed_m_s: f64) -> Result<(), CommandError> {
+        let item = MissionItem {
+            seq: 0,
+            command: cmd::DO_CHANGE_SPEED,
+            frame: frame::MISSION,
+            params: [0.0, speed_m_s as f32, -1.0, 0.0],
+            pos_ned_m: [f64::NAN; 3],
+            autocontinue: true,
+        };
+        let p = self.nav.pos_ned_m;
+        let start = StartState {
+            pos_ned_m: [p.x, p.y, p.z],
+            yaw_rad: heading_rad(&self.nav.q_eb),
+            on_ground: !self.airborne(),
+        };
+        match compile(&[item], &start, &self.params, &Envelope::default()) {
+            Err(e) if matches!(e.rule, akro_traj::Rule::SpeedOverEnvelope | akro_traj::Rule::ControlLimit) => {
+                Err(CommandError::new(Refusal::Denied, format!("change speed: {}", e.detail)))
+            }
+            // Anything else is about the (absent) legs, not the speed.
+            _ => Ok(()),
         }
     }
 
@@ -161,6 +193,8 @@ impl FlightCore {
         };
         PreArmReport {
             checks: vec![
+                // First: without frames every other check reports stale state.
+                check("plant_link", !self.failsafe.plant_link, "plant link lost (no sensor frames)"),
                 check("sensors", self.started, "no sensor data yet"),
                 check("attitude", v.attitude && v.heading, "EKF attitude/heading not aligned"),
                 check(
@@ -194,7 +228,7 @@ impl FlightCore {
         }
         let report = self.prearm_report();
         // The manual bypass does not need navigation (identification flights).
-        let needed = |c: &PreArmCheck| self.mode != FlightMode::Bypass || matches!(c.name, "landed" | "sensors");
+        let needed = |c: &PreArmCheck| self.mode != FlightMode::Bypass || matches!(c.name, "landed" | "sensors" | "plant_link");
         if let Some(c) = report.checks.iter().find(|c| !c.ok && needed(c)) {
             let kind = if matches!(c.name, "sensors" | "attitude" | "position" | "gps_settle") {
                 Refusal::TemporarilyRejected
@@ -549,6 +583,19 @@ impl FlightCore {
         } else {
             Ok(())
         }
+    }
+
+    /// Plant-link supervision (see [`CoreCommand::PlantLink`]): only the flag and its events.
+    fn plant_link(&mut self, ok: bool) {
+        if self.failsafe.plant_link == !ok {
+            return;
+        }
+        self.failsafe.plant_link = !ok;
+        self.events.push(if ok {
+            CoreEvent::FailsafeCleared(FailsafeKind::PlantLink)
+        } else {
+            CoreEvent::FailsafeTriggered(FailsafeKind::PlantLink)
+        });
     }
 
     fn gcs_link(&mut self, connected: bool) {

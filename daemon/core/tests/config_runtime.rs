@@ -105,9 +105,10 @@ fn bad_limits_are_refused_naming_the_field_and_change_nothing() {
         core.command(CoreCommand::SetLimits(l)).unwrap();
         core.command(CoreCommand::SetLimits(ok)).unwrap();
     }
-    // Nothing of the refused sets leaked: ChangeSpeed still accepts up to the default 35 m/s.
-    core.command(CoreCommand::ChangeSpeed { speed_m_s: 30.0 }).unwrap();
-    assert_eq!(core.status().speed_setpoint_m_s, 30.0);
+    // Nothing of the refused sets leaked (max 10 m/s): ChangeSpeed still accepts 20 m/s (up to the
+    // compiler's cruise limit, 25.6 m/s, below the default 35 m/s).
+    core.command(CoreCommand::ChangeSpeed { speed_m_s: 20.0 }).unwrap();
+    assert_eq!(core.status().speed_setpoint_m_s, 20.0);
 }
 
 #[test]

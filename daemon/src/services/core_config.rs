@@ -6,6 +6,12 @@ use super::param_table::{ParamValues, PARAMS};
 use crate::vehicle::Vehicle;
 use akro_core::{CoreCommand, FailsafeConfig, GcsLossAction, LimitsConfig};
 
+/// An f32 parameter as the decimal it was written as (its shortest round-trip text), not its
+/// binary value widened: 0.8f32 → 0.8, where `0.8f32 as f64` is 0.800000011920929.
+pub fn decimal_f64(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(x as f64)
+}
+
 /// FS_GCS_ACTION: 0 continue, 1 hold, 2 RTL, 3 land (anything else holds).
 pub fn gcs_loss_action(v: &ParamValues) -> GcsLossAction {
     match v.fs_gcs_action as u8 {
@@ -82,6 +88,38 @@ mod tests {
         assert_eq!((l.cruise_speed_m_s, l.max_speed_m_s), (5.0, 35.0));
         assert_eq!(failsafe(&v), FailsafeConfig::default());
         assert!(l.validate().is_ok());
+    }
+
+    #[test]
+    fn every_core_parameter_range_is_inside_the_core_bounds() {
+        // Each LIM_* / FS_EKF_* / WPNAV_SPEED at both ends of its table range (the others at
+        // their defaults) is accepted by the core: the table never allows what the core refuses.
+        for (i, p) in PARAMS.iter().enumerate().filter(|(_, p)| group_of(p.name).is_some()) {
+            for x in [p.min, p.max] {
+                let mut v = ParamValues::default();
+                v.put(i, x);
+                let ok = match group_of(p.name) {
+                    Some(CoreGroup::Limits) => limits(&v).validate(),
+                    _ => failsafe(&v).validate(),
+                };
+                assert!(ok.is_ok(), "{} = {x}: {:?}", p.name, ok);
+            }
+        }
+        let rate = PARAMS.iter().find(|p| p.name == "LIM_RATE_DPS").unwrap();
+        assert_eq!(rate.max, 114.5, "2 rad/s = 114.59 deg/s, rounded down");
+        let mut v = ParamValues::default();
+        v.lim_rate_dps = 114.6;
+        assert!(limits(&v).validate().is_err(), "just above: the core refuses");
+    }
+
+    #[test]
+    fn decimals_survive_the_f32_table() {
+        assert_eq!(decimal_f64(0.8), 0.8);
+        assert_eq!(decimal_f64(0.003), 0.003);
+        assert_eq!(decimal_f64(0.3), 0.3);
+        assert_ne!(0.8f32 as f64, 0.8, "why decimal_f64 exists");
+        assert_eq!(decimal_f64(1.5), 1.5, "exact binaries stay");
+        assert!(decimal_f64(f32::NAN).is_nan());
     }
 
     #[test]

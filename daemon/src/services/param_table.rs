@@ -29,14 +29,20 @@ pub struct ParamMeta {
     pub default: f32,
     pub min: f32,
     pub max: f32,
+    /// The only values allowed inside [min, max] (empty: any).
+    pub choices: &'static [f32],
     pub unit: &'static str,
     /// Takes effect at the next start of the daemon (consumed when the core/plant is built).
     pub reboot: bool,
     pub description: &'static str,
 }
 
+/// LIM_RATE_DPS's upper bound: the core's `LimitsConfig::MAX_STICK_RATE_RAD_S` in deg/s, rounded
+/// down to 0.1 so that the f32 table value converted back stays inside the core's bound.
+const LIM_RATE_MAX_DPS: f32 = ((akro_core::LimitsConfig::MAX_STICK_RATE_RAD_S.to_degrees() * 10.0).floor() / 10.0) as f32;
+
 macro_rules! declare_params {
-    ($( $name:ident => $field:ident : $kind:ident = $default:expr, [$min:expr, $max:expr], $unit:literal, $reboot:literal, $doc:literal; )*) => {
+    ($( $name:ident => $field:ident : $kind:ident = $default:expr, [$min:expr, $max:expr $(; $($choice:expr),+)?], $unit:literal, $reboot:literal, $doc:literal; )*) => {
         /// Current values of every parameter (field per parameter, in the declaration's units).
         #[derive(Debug, Clone, Copy, PartialEq)]
         pub struct ParamValues { $( #[doc = $doc] pub $field: f32, )* }
@@ -48,7 +54,7 @@ macro_rules! declare_params {
         /// The table, in declaration order (the MAVLink param_index).
         pub const PARAMS: &[ParamMeta] = &[
             $( ParamMeta { name: stringify!($name), kind: Kind::$kind, default: $default, min: $min, max: $max,
-                           unit: $unit, reboot: $reboot, description: $doc }, )*
+                           choices: &[$($($choice),+)?], unit: $unit, reboot: $reboot, description: $doc }, )*
         ];
 
         impl ParamValues {
@@ -82,8 +88,8 @@ declare_params! {
         "Geofence altitude floor above home while flying a mission (0 = off); a breach while airborne in AUTO/GUIDED switches to RTL.";
     LIM_TILT_DEG => lim_tilt_deg: Real = 28.6, [5.0, 60.0], "deg", false,
         "STABILIZE: roll/pitch angle at full stick.";
-    LIM_RATE_DPS => lim_rate_dps: Real = 86.0, [10.0, 120.0], "deg/s", false,
-        "STABILIZE/ACRO: rate at full stick (the gyros saturate at 121 deg/s).";
+    LIM_RATE_DPS => lim_rate_dps: Real = 86.0, [10.0, LIM_RATE_MAX_DPS], "deg/s", false,
+        "STABILIZE/ACRO: rate at full stick (the core's bound 2 rad/s, rounded down to 0.1 deg/s; the gyros saturate at 121 deg/s).";
     LIM_CLIMB => lim_climb_m_s: Real = 2.0, [0.2, 5.0], "m/s", false,
         "STABILIZE: climb rate at full throttle deflection.";
     LIM_ALT_MAX => lim_alt_max_m: Real = 120.0, [5.0, 500.0], "m", false,
@@ -108,6 +114,8 @@ declare_params! {
         "Rate of SIM_STATE (simulation truth; 10 Hz or more by contract).";
     SYSID_MYGCS => sysid_mygcs: Int = 255.0, [1.0, 255.0], "", false,
         "System id of the ground station whose HEARTBEAT keeps the GCS link alive.";
+    CTL_RATE_HZ => ctl_rate_hz: Int = 50.0, [50.0, 200.0; 50.0, 100.0, 200.0], "Hz", true,
+        "Control rate: the core's step, the shipped controller file params/controllers_<rate>hz.toml (embedded) and the embedded plant's IMU rate; --controllers overrides the file (its rate wins).";
     SIM_GPS_NOISE => sim_gps_noise_m: Real = 0.8, [0.0, 50.0], "m", true,
         "Simulation: GPS horizontal white noise sigma per axis.";
     SIM_GPS_BIAS => sim_gps_bias_m: Real = 0.7, [0.0, 50.0], "m", true,
@@ -133,12 +141,16 @@ pub fn markdown() -> String {
          | name | default | range | unit | restart | description |\n|---|---|---|---|---|---|\n",
     );
     for p in PARAMS {
+        let range = if p.choices.is_empty() {
+            format!("{} … {}", p.min, p.max)
+        } else {
+            p.choices.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ")
+        };
         s.push_str(&format!(
-            "| `{}` | {} | {} … {} | {} | {} | {} |\n",
+            "| `{}` | {} | {} | {} | {} | {} |\n",
             p.name,
             p.default,
-            p.min,
-            p.max,
+            range,
             p.unit,
             if p.reboot { "yes" } else { "no" },
             p.description
@@ -157,6 +169,8 @@ mod tests {
         for (i, p) in PARAMS.iter().enumerate() {
             assert!(p.name.len() <= 16, "{} too long", p.name);
             assert!(p.min <= p.default && p.default <= p.max, "{} default out of range", p.name);
+            assert!(p.choices.is_empty() || p.choices.contains(&p.default), "{} default is not a choice", p.name);
+            assert!(p.choices.iter().all(|c| (p.min..=p.max).contains(c)), "{} choice out of range", p.name);
             assert_eq!(v.get(i), Some(p.default));
             assert_eq!(index_of(p.name), Some(i));
             if p.kind == Kind::Int {

@@ -59,6 +59,10 @@ impl ParamStore {
         if p.kind == Kind::Int && v.fract() != 0.0 {
             return Err(format!("{}: {v} is not an integer", p.name));
         }
+        if !p.choices.is_empty() && !p.choices.contains(&v) {
+            let list = p.choices.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ");
+            return Err(format!("{}: {v} is not one of {list}", p.name));
+        }
         Ok(())
     }
 
@@ -217,6 +221,24 @@ mod tests {
         // Another system's request is not ours.
         let o = s.handle(&set("WPNAV_SPEED", 6.0), (2, 1));
         assert!(o.send.is_empty());
+    }
+
+    #[test]
+    fn ctl_rate_takes_one_of_its_rates_after_a_restart() {
+        let mut s = ParamStore::new();
+        let o = s.handle(&set("CTL_RATE_HZ", 100.0), (1, 1));
+        assert_eq!(values(&o), vec![("CTL_RATE_HZ".into(), 100.0)]);
+        assert_eq!(o.changed, index_of("CTL_RATE_HZ"));
+        let texts: Vec<String> = o.send.iter().filter_map(|m| match m { MavMessage::STATUSTEXT(t) => Some(from_char_array(&t.text)), _ => None }).collect();
+        assert_eq!(texts, vec!["CTL_RATE_HZ takes effect after a restart".to_string()]);
+        // Inside 50…200 but not a shipped rate: refused, old value echoed.
+        for bad in [75.0, 150.0, 49.0, 400.0] {
+            let o = s.handle(&set("CTL_RATE_HZ", bad), (1, 1));
+            assert_eq!(o.changed, None, "{bad}");
+            assert_eq!(values(&o), vec![("CTL_RATE_HZ".into(), 100.0)]);
+        }
+        assert_eq!(ParamStore::check(index_of("CTL_RATE_HZ").unwrap(), 75.0).unwrap_err(), "CTL_RATE_HZ: 75 is not one of 50, 100, 200");
+        assert!(ParamStore::new().load_toml("p.toml", "CTL_RATE_HZ = 120\n").is_err(), "a hand-edited file is checked too");
     }
 
     #[test]

@@ -20,7 +20,7 @@ pub fn heartbeat(st: &CoreStatus) -> MavMessage {
         FlightMode::Stabilize => base |= MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED | MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
         FlightMode::Acro | FlightMode::Bypass => base |= MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
     }
-    let system_status = if st.failsafe.ekf || st.failsafe.gcs_link {
+    let system_status = if st.failsafe.ekf || st.failsafe.gcs_link || st.failsafe.plant_link {
         MavState::MAV_STATE_CRITICAL
     } else if st.armed {
         MavState::MAV_STATE_ACTIVE
@@ -56,11 +56,15 @@ pub fn sys_status(st: &CoreStatus, drop_rate_comm: u16, errors_comm: u16) -> Mav
         | S::MAV_SYS_STATUS_PREARM_CHECK;
     let mut health = S::empty();
     let nav = &st.nav;
-    if !st.ekf.gyro_clipped {
+    // A silent plant link (--board) carries neither the IMU nor the servo commands.
+    let plant_ok = !st.failsafe.plant_link;
+    if !st.ekf.gyro_clipped && plant_ok {
         health |= S::MAV_SYS_STATUS_SENSOR_3D_GYRO;
     }
-    health |= S::MAV_SYS_STATUS_SENSOR_3D_ACCEL | S::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
-    if st.ekf.compass_variance < 1.0 {
+    if plant_ok {
+        health |= S::MAV_SYS_STATUS_SENSOR_3D_ACCEL | S::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+    }
+    if st.ekf.compass_variance < 1.0 && plant_ok {
         health |= S::MAV_SYS_STATUS_SENSOR_3D_MAG;
     }
     if nav.pos_v_valid {

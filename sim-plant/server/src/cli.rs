@@ -32,6 +32,10 @@ pub struct Cli {
     /// Dryden turbulence with wind speed at 20 ft W20 [m/s] (MIL-F-8785C).
     #[arg(long, value_name = "W20")]
     pub turbulence: Option<f64>,
+    /// IMU (frame) rate [Hz]: one HIL_SENSOR per sample; 50 (akroheli.toml), 100 or 200 to
+    /// match the daemon's CTL_RATE_HZ. The plant integrates at the next multiple ≥ 500 Hz.
+    #[arg(long, value_name = "HZ")]
+    pub imu_rate: Option<f64>,
     /// Free-running: step at real time × speedup holding the last command (default: lockstep).
     #[arg(long)]
     pub free_run: bool,
@@ -50,6 +54,9 @@ pub struct Cli {
     /// Stop after this much simulated time [s].
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Write the truth of every step to this CSV file (akro_hil::truth_csv; compare runs bit for bit).
+    #[arg(long, value_name = "FILE")]
+    pub truth_csv: Option<std::path::PathBuf>,
 }
 
 /// "a,b,c" → three finite numbers.

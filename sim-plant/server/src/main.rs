@@ -5,6 +5,7 @@ mod cli;
 mod run;
 mod transport;
 
+use std::io::Write;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -17,7 +18,15 @@ use cli::Cli;
 use transport::Transport;
 
 fn setup(cli: &Cli) -> Result<run::Runner, String> {
-    let params = HeliParams::akroheli();
+    let mut params = HeliParams::akroheli();
+    if let Some(hz) = cli.imu_rate {
+        if !(hz.is_finite() && (1.0..=1000.0).contains(&hz)) {
+            return Err(format!("--imu-rate {hz}: must be in [1, 1000] Hz"));
+        }
+        params.sensors.imu_rate_hz = hz;
+        // A whole number of RK4 steps per IMU sample, at least the configured integration rate.
+        params.sim.rate_hz = hz * (params.sim.rate_hz / hz).ceil();
+    }
     let mut cfg = SimConfig { seed: cli.seed, ..Default::default() };
     if let Some(h) = &cli.home {
         let [lat, lon, alt] = cli::triple(h, "--home")?;
@@ -57,11 +66,20 @@ fn setup(cli: &Cli) -> Result<run::Runner, String> {
             return Err(format!("--duration {d} must be > 0"));
         }
     }
+    let truth_csv = match &cli.truth_csv {
+        Some(p) => {
+            let mut w = std::io::BufWriter::new(std::fs::File::create(p).map_err(|e| format!("--truth-csv {}: {e}", p.display()))?);
+            writeln!(w, "{}", akro_hil::truth_csv::HEADER).map_err(|e| format!("--truth-csv {}: {e}", p.display()))?;
+            Some(w)
+        }
+        None => None,
+    };
     eprintln!(
-        "sim-plant: listening on {} ({}, speedup {}, seed {}, sysid {})",
+        "sim-plant: listening on {} ({}, speedup {}, imu {} Hz, seed {}, sysid {})",
         link.describe(),
         if cli.free_run { "free-running" } else { "lockstep" },
         cli.speedup,
+        params.sensors.imu_rate_hz,
         cli.seed,
         cli.sysid
     );
@@ -72,6 +90,7 @@ fn setup(cli: &Cli) -> Result<run::Runner, String> {
         dt_s,
         stats_period: (cli.stats_period > 0.0).then(|| Duration::from_secs_f64(cli.stats_period)),
         duration_s: cli.duration,
+        truth_csv,
     })
 }
 

@@ -1,5 +1,6 @@
 //! The plant loop: HilPlantServer decides, the Plant steps, the Transport moves bytes.
 
+use std::io::Write;
 use std::time::{Duration, Instant};
 
 use akro_hil::{HilPlantServer, PlantAction};
@@ -22,6 +23,8 @@ pub struct Runner {
     pub dt_s: f64,
     pub stats_period: Option<Duration>,
     pub duration_s: Option<f64>,
+    /// `--truth-csv`: one line per step.
+    pub truth_csv: Option<std::io::BufWriter<std::fs::File>>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -30,6 +33,8 @@ pub enum RunError {
     Plant(#[from] sim_plant::PlantError),
     #[error("codec: {0}")]
     Codec(#[from] akro_hil::CodecError),
+    #[error("truth csv: {0}")]
+    TruthCsv(#[from] std::io::Error),
 }
 
 fn percentile(sorted: &[u32], p: f64) -> u32 {
@@ -55,6 +60,9 @@ impl Runner {
                     PlantAction::Step { cmd, gap: _ } => {
                         let frame = self.plant.step(&cmd, self.dt_s)?;
                         let truth = self.plant.truth();
+                        if let Some(w) = &mut self.truth_csv {
+                            writeln!(w, "{}", akro_hil::truth_csv::row(&truth))?;
+                        }
                         let b = self.server.frame_bytes(now, &frame, Some(&truth))?;
                         self.write(now, &b);
                         st.steps += 1;
@@ -65,6 +73,9 @@ impl Runner {
             };
             if end_us.is_some_and(|e| self.plant.time_us() >= e) {
                 self.print(&mut st, t0.elapsed(), "done");
+                if let Some(w) = &mut self.truth_csv {
+                    w.flush()?;
+                }
                 return Ok(());
             }
             let now = now_us();

@@ -40,6 +40,8 @@ fn bad_options_are_refused() {
         &["--tcp", "127.0.0.1:0", "--turbulence", "-2"],
         &["--serial", "/dev/ttyUSB0"],
         &["--tcp", "not-an-address"],
+        &["--tcp", "127.0.0.1:0", "--imu-rate", "0"],
+        &["--tcp", "127.0.0.1:0", "--imu-rate", "nan"],
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_sim-plant")).args(args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));

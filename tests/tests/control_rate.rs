@@ -1,0 +1,44 @@
+//! GIVEN the flight core at a control rate of 100 or 200 Hz (the shipped controller file of that
+//! rate, dt = 1/rate, the IMU at the same rate) WHEN it takes off to 10 m and holds position for
+//! 60 s THEN it hovers within the bounds of `hover.rs` (50 Hz, the thesis rate, flown alongside).
+
+use akro_core::ControllerSet;
+use akro_lockstep::{Sim, SimOptions};
+
+/// Hover RMS (horizontal, north, east, vertical) [m] and attitude error RMS [rad].
+fn hover_at(rate_hz: u32, seed: u64) -> [f64; 5] {
+    let mut o = SimOptions::new(seed);
+    o.controllers_toml = match rate_hz {
+        50 => ControllerSet::SHIPPED_50HZ,
+        100 => ControllerSet::SHIPPED_100HZ,
+        _ => ControllerSet::SHIPPED_200HZ,
+    }
+    .to_string();
+    o.core.dt_s = 1.0 / rate_hz as f64;
+    for p in [&mut o.plant_params, &mut o.core_params] {
+        p.sensors.imu_rate_hz = rate_hz as f64;
+        // The plant integrates an integer number of RK4 steps per IMU sample (≥ 500 Hz).
+        p.sim.rate_hz = rate_hz as f64 * (500.0 / rate_hz as f64).ceil();
+    }
+    let mut sim = Sim::with(o).unwrap();
+    sim.wait_nav_ready(60.0).unwrap();
+    sim.takeoff(10.0, 40.0).unwrap();
+    sim.run_seconds(10.0);
+    let t0 = sim.time_s();
+    sim.run_seconds(60.0);
+    let w = sim.trace().since(t0);
+    let f = w.hover_figures(w.s[0].ref_pos_ned_m.unwrap());
+    [f.rms_h_m, f.rms_n_m, f.rms_e_m, f.rms_v_m, f.att_rms_rad]
+}
+
+#[test]
+fn hover_at_50_100_and_200_hz() {
+    for rate in [50u32, 100, 200] {
+        let f @ [h, n, e, v, att] = hover_at(rate, 7);
+        println!("{rate} Hz: hover RMS horizontal {h:.3} m (north {n:.3}, east {e:.3}), vertical {v:.3} m; attitude error RMS {att:.4} rad");
+        assert!(n <= 0.5 && e <= 0.8, "{rate} Hz: {f:?}");
+        assert!(h <= 0.9, "{rate} Hz: {f:?}");
+        assert!(v <= 0.3, "{rate} Hz: {f:?}");
+        assert!(att <= 0.02, "{rate} Hz: {f:?}");
+    }
+}
