@@ -18,7 +18,8 @@ from conftest import AKROD_BIN, REPO, free_port
 
 SIM_PLANT_BIN = os.environ.get("SIM_PLANT_BIN", str(REPO / "target" / "release" / "sim-plant"))
 MISSION = REPO / "tests" / "data" / "show_mission.waypoints"
-SEED, ARM_AT_S, DURATION_S = 5, 30, 420
+# The demo show (akro_traj::demo::show_mission) flies at 120 m and takes ≈ 480 s after the start.
+SEED, ARM_AT_S, DURATION_S, SHOW_ALT_M = 5, 30, 530, 120.0
 
 
 def akrod_args(state_dir, plant):
@@ -84,13 +85,13 @@ def tlog_figures(state_dir):
 
 
 def check_show_truth(lines):
-    """It is the show: up to 75 m, inverted (negative thrust), back home in hover at the end."""
+    """It is the show: up to SHOW_ALT_M, inverted (negative thrust), back home in hover at the end."""
     rows = list(csv.DictReader(lines))
     alt = [-float(r["pos_d_m"]) for r in rows]
     thrust = [float(r["thrust_n"]) for r in rows]
     end = rows[-1]
-    assert max(alt) > 70 and min(thrust) < -50, (max(alt), min(thrust))
-    assert abs(float(end["pos_n_m"])) < 5 and abs(float(end["pos_e_m"])) < 5 and abs(-float(end["pos_d_m"]) - 75) < 3, end
+    assert max(alt) > SHOW_ALT_M - 5 and min(thrust) < -50, (max(alt), min(thrust))
+    assert abs(float(end["pos_n_m"])) < 5 and abs(float(end["pos_e_m"])) < 5 and abs(-float(end["pos_d_m"]) - SHOW_ALT_M) < 3, end
 
 
 def first_difference(a, b):

@@ -323,7 +323,7 @@ def test_serial_full_show_is_identical_to_embedded(tmp_path, needs_socat):
     at the baud rate, so the rate printed is the pty's; a real 921600-baud line carries 92 kB/s
     each way: HIL_SENSOR 74 + HIL_STATE_QUATERNION 76 (+ HIL_GPS 48 once a second) ≈ 151 bytes
     per frame to the daemon, HIL_ACTUATOR_CONTROLS 93 back ⇒ ≈ 610 frames/s ≈ 12× real time
-    (the show's 420 s in ≈ 35 s)."""
+    (the show's 530 s in ≈ 45 s)."""
     import test_deterministic as det
     socat, pty_plant, pty_daemon = start_pty_pair()
     truth = tmp_path / "serial.csv"
