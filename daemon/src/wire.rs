@@ -107,6 +107,22 @@ impl FrameParser {
         }
         out
     }
+
+    /// Bytes held back waiting for the rest of a frame.
+    pub fn pending(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// The line went quiet inside a "frame": its start byte was noise. Skip that byte and return
+    /// the frames found in the rest of what is buffered.
+    pub fn resync(&mut self) -> Vec<RawFrame> {
+        if self.buf.is_empty() {
+            return Vec::new();
+        }
+        self.buf.remove(0);
+        self.stats.skipped_bytes += 1;
+        self.push(&[])
+    }
 }
 
 enum Parse {
@@ -308,6 +324,27 @@ mod tests {
         s2.extend(&good);
         let mut p2 = FrameParser::new();
         assert_eq!(p2.push(&s2).len(), 1);
+    }
+
+    #[test]
+    fn resync_frees_frames_held_behind_a_stray_start_byte() {
+        // v1 start byte, "length" 0xFD, msgid 0xFD (STATUSTEXT, known): 261 bytes announced,
+        // and the two good frames after it are only 42 bytes.
+        let good = encode_v2(1, 1, 0, &hb());
+        let mut stream = vec![0xFE, 0xFD, 0xFE, 0xFD, 0xFE, 0xFD];
+        stream.extend(&good);
+        stream.extend(&good);
+        let mut p = FrameParser::new();
+        assert!(p.push(&stream).is_empty());
+        assert_eq!(p.pending(), stream.len());
+        let mut frames = Vec::new();
+        while p.pending() > 0 {
+            frames.extend(p.resync());
+        }
+        assert_eq!(frames.len(), 2);
+        assert_eq!(frames[0].decode(), Some(hb()));
+        assert_eq!(p.stats.skipped_bytes, 6);
+        assert!(p.resync().is_empty());
     }
 
     #[test]
