@@ -102,6 +102,22 @@ impl StreamParser {
         self.buf.clear();
     }
 
+    /// Bytes held back waiting for the rest of a frame.
+    pub fn pending(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// The line went quiet inside a "frame": its start byte was noise (a serial line that
+    /// stalls). Skip that byte and return the raw frames found in the rest of the buffer.
+    pub fn resync_raw(&mut self) -> Vec<RawFrame> {
+        if self.buf.is_empty() {
+            return Vec::new();
+        }
+        self.buf.remove(0);
+        self.stats.skipped_bytes += 1;
+        self.push_raw(&[])
+    }
+
     /// Append `data` and return every complete, CRC-valid message now buffered, in order.
     pub fn push(&mut self, data: &[u8]) -> Vec<(Sender, MavMessage)> {
         let mut out = Vec::new();
