@@ -24,6 +24,7 @@ cargo test --release --workspace 2>&1
 py_suites=()
 [ -d tools/synth/tests ] && py_suites+=(tools/synth/tests)
 [ -d tools/flightplot/tests ] && py_suites+=(tools/flightplot/tests)
+[ -d tools/sysid/tests ] && py_suites+=(tools/sysid/tests)
 [ -d tests/e2e ] && py_suites+=(tests/e2e)
 if [ ${#py_suites[@]} -gt 0 ]; then
     echo "== pytest: ${py_suites[*]} =="
