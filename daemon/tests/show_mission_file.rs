@@ -62,7 +62,7 @@ fn the_file_is_the_demo_and_the_daemon_accepts_it() {
     let on_disk = std::fs::read_to_string(PATH).expect("tests/data/show_mission.waypoints (AKRO_BLESS=1 writes it)");
     assert_eq!(on_disk, text, "stale: AKRO_BLESS=1 cargo test -p akrod --test show_mission_file");
     let items = from_wpl(&on_disk).unwrap();
-    assert_eq!(items.len(), 16);
+    assert_eq!(items.len(), akro_traj::demo::show_mission().len());
     let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
     let mut v = SimVehicle::new(CoreConfig::default(), &akro_params::HeliParams::akroheli(), controllers, 1).unwrap();
     v.load_mission(&items).unwrap_or_else(|r| panic!("refused: {}", r.text));

@@ -18,8 +18,9 @@ from conftest import AKROD_BIN, REPO, free_port
 
 SIM_PLANT_BIN = os.environ.get("SIM_PLANT_BIN", str(REPO / "target" / "release" / "sim-plant"))
 MISSION = REPO / "tests" / "data" / "show_mission.waypoints"
-# The demo show (akro_traj::demo::show_mission) flies at 120 m and takes ≈ 480 s after the start.
-SEED, ARM_AT_S, DURATION_S, SHOW_ALT_M = 5, 30, 530, 120.0
+# The demo show (akro_traj::demo::show_mission, 14 items) flies at 102 m and ends in hover over the
+# start ≈ 260 s after arming.
+SEED, ARM_AT_S, DURATION_S, SHOW_ALT_M, SHOW_ITEMS = 5, 30, 330, 102.0, 14
 
 
 def akrod_args(state_dir, plant):
@@ -109,7 +110,7 @@ def test_show_mission_embedded_and_tcp_lockstep_are_bit_identical(tmp_path):
     check_show_truth(a)
     fe, ft = tlog_figures(tmp_path / "s_emb"), tlog_figures(tmp_path / "s_tcp")
     print(f"embedded: {fe}\ntcp:      {ft}")
-    assert fe["finished"] and fe["reached"] == set(range(16)), fe
+    assert fe["finished"] and fe["reached"] == set(range(SHOW_ITEMS)), fe
     assert ft == fe, "the services saw the same flight"
     rtf = DURATION_S / wall
     print(f"{steps} steps bit-identical; TCP lockstep {wall:.2f} s wall (connect to end) for {DURATION_S} s = {rtf:.0f}x real time")

@@ -5,8 +5,8 @@ seed) within 10 %.
 
 Missions: (a) hover — takeoff to 10 m, LOITER_TIME 30 s, land; (b) a shortened show — takeoff to
 60 m, waypoint 200 m north, LOOP, waypoint home, land; (c) the full show mission
-(tests/data/show_mission.waypoints: loiter turns, pirouette, loop, aileron roll, hammerhead,
-inverted flight) with the deterministic start (`--mission --arm-at --duration`): truth
+(tests/data/show_mission.waypoints: loiter turns, pirouette, aileron roll, hammerhead, inverted
+flight, loop) with the deterministic start (`--mission --arm-at --duration`): truth
 bit-identical to the embedded run and its tracking figures (tlog) equal. Figures: hover position RMS about its mean
 (3-D, during the loiter after a 5 s settling), max truth distance from the planned path (hover:
 the vertical segment home..10 m; show: the vertical north-down plane through home that holds
@@ -323,7 +323,7 @@ def test_serial_full_show_is_identical_to_embedded(tmp_path, needs_socat):
     at the baud rate, so the rate printed is the pty's; a real 921600-baud line carries 92 kB/s
     each way: HIL_SENSOR 74 + HIL_STATE_QUATERNION 76 (+ HIL_GPS 48 once a second) ≈ 151 bytes
     per frame to the daemon, HIL_ACTUATOR_CONTROLS 93 back ⇒ ≈ 610 frames/s ≈ 12× real time
-    (the show's 530 s in ≈ 45 s)."""
+    (the show's 330 s in ≈ 28 s)."""
     import test_deterministic as det
     socat, pty_plant, pty_daemon = start_pty_pair()
     truth = tmp_path / "serial.csv"
@@ -353,7 +353,7 @@ def test_serial_full_show_is_identical_to_embedded(tmp_path, needs_socat):
     fe, fs = det.tlog_figures(tmp_path / "s_emb"), det.tlog_figures(tmp_path / "s_ser")
     print(f"full show serial:   {fs}\nfull show embedded: {fe}")
     print(f"serial: {det.DURATION_S} s simulated in {wall:.1f} s wall ({det.DURATION_S / wall:.0f}x real time); {done.strip()}")
-    assert fe["finished"] and fe["reached"] == set(range(16)), fe
+    assert fe["finished"] and fe["reached"] == set(range(det.SHOW_ITEMS)), fe
     assert fs["finished"] and fs["reached"] == fe["reached"], fs
     for k in ("xtrack_max_m", "xtrack_rms_m", "alt_err_max_m"):
         assert within(fs[k], fe[k]), (k, fs[k], fe[k])

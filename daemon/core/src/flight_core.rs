@@ -44,9 +44,11 @@ pub(crate) enum Activity {
 }
 
 /// Time constant and speed limit of the bleed-off of the re-anchoring shift [s], [m/s]:
-/// horizontal (the path slides back slower than the guidance follows)…
+/// horizontal (the path slides back slower than the guidance follows; 1 m/s so that a 30 m
+/// along-track shift after the last maneuver is gone within the ≈ 45 s of a leg home joined in
+/// flight — at 0.5 m/s the demo show ended up to 28 m from its start point in turbulence)…
 const ANCHOR_BLEED_TAU_S: f64 = 10.0;
-const ANCHOR_BLEED_MAX_M_S: f64 = 0.5;
+const ANCHOR_BLEED_MAX_M_S: f64 = 1.0;
 /// …and vertical, faster: a maneuver that ends low leaves a height deficit the next maneuver
 /// of a sequence would inherit (loop → roll → hammerhead added them up to the ground in
 /// turbulence); the heave loop wins it back at up to 2 m/s between the maneuvers.
@@ -823,10 +825,10 @@ mod tests {
     #[test]
     fn anchor_bleed_wins_back_height_faster_than_position() {
         let dt = 0.02;
-        // 12 m low and 30 m off track: height back at ≤ 2 m/s, the track at ≤ 0.5 m/s.
+        // 12 m low and 30 m off track: height back at ≤ 2 m/s, the track at ≤ 1 m/s.
         let s = anchor_bleed_step(&Vector3::new(30.0, 0.0, 12.0), dt);
         assert!((s.z + 2.0 * dt).abs() < 1e-12, "{s:?}");
-        assert!((s.x + 0.5 * dt).abs() < 1e-12, "{s:?}");
+        assert!((s.x + 1.0 * dt).abs() < 1e-12, "{s:?}");
         // Small offsets: first order, τ 2 s vertical, 10 s horizontal.
         let s = anchor_bleed_step(&Vector3::new(1.0, 0.0, 1.0), dt);
         assert!((s.z + dt / 2.0).abs() < 1e-12 && (s.x + dt / 10.0).abs() < 1e-12, "{s:?}");

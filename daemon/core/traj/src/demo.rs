@@ -1,5 +1,16 @@
-//! The show mission: every segment type in one flight (≈7 minutes, 2200 nodes, at 120 m), ending in hover at the
-//! start point. Used by the benchmark and available to the flight-core and daemon tests.
+//! The show mission of issue 6: every maneuver type in one flight of ≈ 4 minutes (249 s compiled,
+//! 1248 nodes, 2.3 km of track, at 102 m): takeoff, nose-in circle, pirouette, aileron roll, hammerhead, half loop
+//! into inverted flight, inverted hover, pull-out, loop, and back to hover over the start point.
+//! Used by the benchmarks, the closed-loop and daemon tests and the e2e tests.
+//!
+//! Its order follows the height each maneuver needs and loses (compiled from hover at 100 m,
+//! the compiler's floor margin of [`crate::compile`] is 10 m + 40 % of a maneuver's span above
+//! the 15 m aerobatic floor): the aileron roll's 29 m/s dive needs the most (≈ 48 m below its
+//! entry) and comes first; the hammerhead (−33 m) turns the sequence back toward the start; the
+//! half loop into inverted flight wins 35 m back before the pull-out into hover (−22 m) and the
+//! loop (−8 m, from hover: a settled entry); after the loop the compiler joins the last leg in
+//! flight and climbs the ≈ 47 m back at 12 m/s on the way home. The footprint is a strip of
+//! ≈ 940 m × 55 m north of the start (the 440 s show before it: 1350 m × 135 m).
 
 use crate::mission::{cmd, MissionItem};
 
@@ -11,29 +22,34 @@ fn it(seq: u16, c: u16, p: [f32; 4]) -> MissionItem {
     MissionItem::new(seq, c).with_params(p)
 }
 
+/// Altitude of the show [m]: the hammerhead's exit, its lowest point, keeps the floor margin
+/// (49.3 m planned ≥ 48.6 m).
+pub const SHOW_ALT_M: f64 = 102.0;
+
 /// The show mission for a start on the ground at NED (0, 0, 0) heading north.
 pub fn show_mission() -> Vec<MissionItem> {
-    // High enough that every maneuver flies its compiler-planned entry (the aileron roll's
-    // 29 m/s speed gain is a ≈45 m dive) and the sequence loop → roll → hammerhead keeps the
-    // aerobatic floor plus the flown-loss margin.
-    let alt = 120.0;
+    let alt = SHOW_ALT_M;
     let nan = f64::NAN;
     vec![
         MissionItem::new(0, cmd::NAV_TAKEOFF).at([nan, nan, -alt]),
         it(1, cmd::DO_CHANGE_SPEED, [0.0, 10.0, 0.0, 0.0]),
-        wp(2, 120.0, 0.0, alt),
-        wp(3, 120.0, 120.0, alt),
-        it(4, cmd::NAV_LOITER_TURNS, [1.0, 1.0, 15.0, 0.0]).at([120.0, 150.0, -alt]),
-        it(5, cmd::PIROUETTE, [1.5, 45.0, 0.0, 0.0]),
-        wp(6, 120.0, 360.0, alt),
-        it(7, cmd::LOOP, [0.0, 1.0, 0.0, 0.0]),
-        it(8, cmd::AILERON_ROLL, [0.0, -1.0, 1.0, 0.0]),
-        it(9, cmd::HAMMERHEAD, [0.0, 1.0, 0.0, 0.0]),
-        wp(10, 60.0, 400.0, alt),
-        it(11, cmd::TO_INVERTED, [0.0; 4]),
-        it(12, cmd::NAV_LOITER_TIME, [5.0, 0.0, 0.0, f32::NAN]),
-        it(13, cmd::TO_REGULAR, [5.0, 0.0, 0.0, 0.0]),
-        wp(14, 0.0, 0.0, alt),
-        it(15, cmd::NAV_LOITER_TIME, [5.0, 0.0, 0.0, 0.0]),
+        // One nose-in turn, r 12 m, entered at the start point.
+        it(2, cmd::NAV_LOITER_TURNS, [1.0, 1.0, 12.0, 0.0]).at([0.0, 12.0, -alt]),
+        // One turn at 90°/s on the 150 m leg north.
+        it(3, cmd::PIROUETTE, [1.0, 90.0, 0.0, 0.0]),
+        wp(4, 150.0, 0.0, alt),
+        // Each maneuver at its compiler-planned entry speed (p1 = 0): roll 29 m/s, hammerhead
+        // 19, half loop 20, loop 18.
+        it(5, cmd::AILERON_ROLL, [0.0, -1.0, 1.0, 0.0]),
+        it(6, cmd::HAMMERHEAD, [0.0, 1.0, 0.0, 0.0]),
+        it(7, cmd::TO_INVERTED, [0.0; 4]),
+        it(8, cmd::NAV_LOITER_TIME, [5.0, 0.0, 0.0, f32::NAN]),
+        // Pull-out from inverted hover into hover: the loop then starts from a settled hover.
+        it(9, cmd::TO_REGULAR, [0.0; 4]),
+        it(10, cmd::LOOP, [0.0, 1.0, 0.0, 0.0]),
+        // Home at 12 m/s: the climb back after the loop fits before the start point.
+        it(11, cmd::DO_CHANGE_SPEED, [0.0, 12.0, 0.0, 0.0]),
+        wp(12, 0.0, 0.0, alt),
+        it(13, cmd::NAV_LOITER_TIME, [5.0, 0.0, 0.0, f32::NAN]),
     ]
 }

@@ -9,7 +9,7 @@
 //! of every segment, stored as [`Node`]s), and the [`TrajectoryGenerator`] replays it (Fig. 7.2).
 //!
 //! Layout: `segments/` the segment library (hover, vertical, straight/pirouette, acceleration,
-//! curves/circles, aerobatics), `builder` the 50 Hz synthesis buffer (nominal rates by
+//! climb in forward flight, curves/circles, aerobatics), `builder` the 50 Hz synthesis buffer (nominal rates by
 //! differentiation of the attitude, u* from `controls`), `compiler/` the mission compiler,
 //! `spline` + `generator` the on-board reconstruction.
 //!
@@ -30,6 +30,11 @@
 //! - Aerobatic entries at the thesis speeds: hammerhead 19 m/s and loop 18 m/s (≈27 m tall) from
 //!   level flight; the aileron roll's 29 m/s lies beyond the level-flight limit, so its speed
 //!   gain is a shallow dive (≈10°, `segments::accel::dive_speed_gain`; ≈48 m of height).
+//! - After an aerobatic maneuver the next waypoint's leg is joined in flight where it fits (the
+//!   thesis is silent): slow to cruise, a fly-by curve onto the leg, and the height the maneuver
+//!   lost climbed back at speed at the envelope's climb rate (`segments::climb`) instead of a
+//!   stop and a climb in hover; otherwise (a set heading, a pirouette, no room, the collective
+//!   margin) the leg starts from hover as before.
 
 pub mod builder;
 mod compiler;

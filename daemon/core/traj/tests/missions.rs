@@ -3,6 +3,7 @@
 mod common;
 use akro_traj::*;
 use common::*;
+use nalgebra::Vector3;
 
 fn basic_mission() -> Vec<MissionItem> {
     vec![
@@ -122,9 +123,24 @@ fn show_mission_flies_every_maneuver_and_ends_in_hover_at_the_start() {
     let last = t.nodes.last().unwrap();
     assert_eq!(last.m.kind, MoveKind::Hover);
     assert!(last.pos_ned_m[0].abs() < 0.5 && last.pos_ned_m[1].abs() < 0.5, "{:?}", last.pos_ned_m);
-    println!("show mission: {} nodes, {:.1} s", t.nodes.len(), t.duration_s());
-    // ≈7 minutes since the show climbs to 120 m (every maneuver at its planned entry speed).
-    assert!(t.duration_s() > 200.0 && t.duration_s() < 460.0);
+    assert!((last.pos_ned_m[2] + demo::SHOW_ALT_M).abs() < 0.05, "{:?}", last.pos_ned_m);
+    // Issue 6: ≈ 4 minutes from takeoff to the final hover, on a compact strip north of the start.
+    let (n, e) = t.nodes.iter().fold((f64::MIN, 0.0f64), |(n, e), x| (n.max(x.pos_ned_m[0]), e.max(x.pos_ned_m[1].abs())));
+    let track: f64 = t.nodes.windows(2).map(|w| (Vector3::from(w[1].pos_ned_m) - Vector3::from(w[0].pos_ned_m)).norm()).sum();
+    println!("show mission: {} nodes, {:.1} s, {track:.0} m of track, north ≤ {n:.0} m, |east| ≤ {e:.0} m", t.nodes.len(), t.duration_s());
+    assert!(t.duration_s() > 220.0 && t.duration_s() < 260.0, "{}", t.duration_s());
+    assert!(n < 950.0 && e < 40.0 && track < 2500.0);
+    // Every maneuver at its compiler-planned entry speed (p1 = 0), the roll's as a dive.
+    for it in demo::show_mission().iter().filter(|it| [cmd::LOOP, cmd::AILERON_ROLL, cmd::HAMMERHEAD, cmd::TO_INVERTED].contains(&it.command)) {
+        assert_eq!(it.params[0], 0.0, "{it:?}");
+    }
+    assert!(t.nodes.iter().any(|n| n.vel_ned_m_s[2] > 3.0 && n.m.kind == MoveKind::SpeedGain));
+    // The leg home after the loop is joined in flight: no hover between the loop and the start.
+    let loop_end = t.item_end_node.iter().find(|(q, _)| *q == 10).unwrap().1;
+    let home = t.item_end_node.iter().find(|(q, _)| *q == 12).unwrap().1;
+    let between = &t.nodes[loop_end..home];
+    assert!(between.iter().all(|n| !matches!(n.m.kind, MoveKind::Hover | MoveKind::HoverRotate | MoveKind::Vertical)));
+    assert!(between.iter().any(|n| n.m.kind == MoveKind::Curve) && between.iter().any(|n| n.vel_ned_m_s[2] < -1.9));
     // Deterministic: compiling twice gives identical nodes.
     assert_eq!(t, compile(&demo::show_mission(), &ground_start(), &params(), &Envelope::default()).unwrap());
 }

@@ -112,6 +112,24 @@ fn aerobatics_keep_a_margin_for_the_flown_loss_above_the_floor() {
 }
 
 #[test]
+fn a_refusal_below_the_aerobatic_floor_says_how_much_higher_to_enter() {
+    let e = refuse(vec![item(0, cmd::HAMMERHEAD, [0.0; 4])], hover_start(55.0));
+    check(&e, Some(0), Rule::BelowFloor, DENIED);
+    let raise: f64 = e.detail.strip_prefix("raise the entry by ≥ ").and_then(|r| r.split(' ').next()).and_then(|r| r.parse().ok()).unwrap_or_else(|| panic!("{e}"));
+    println!("{e}");
+    assert!(raise >= 1.0 && raise.fract() == 0.0, "{e}");
+    // The advice fits the first two 50-byte STATUSTEXT chunks of the daemon's refusal text.
+    let text = format!("mission refused: {e}");
+    let advice = format!("raise the entry by ≥ {raise:.0} m");
+    assert!(text.find(&advice).unwrap() + advice.len() <= 100, "{text}");
+    // Exactly that much higher compiles; a metre less is still refused.
+    compile(&[item(0, cmd::HAMMERHEAD, [0.0; 4])], &hover_start(55.0 + raise), &params(), &Envelope::default()).unwrap_or_else(|e| panic!("{e}"));
+    let e2 = refuse(vec![item(0, cmd::HAMMERHEAD, [0.0; 4])], hover_start(55.0 + raise - 1.0));
+    check(&e2, Some(0), Rule::BelowFloor, DENIED);
+    assert!(e2.detail.starts_with("raise the entry by ≥ 1 m"), "{e2}");
+}
+
+#[test]
 fn not_airborne_sequence_and_frame() {
     check(&refuse(vec![wp(0, 50.0, 0.0, 10.0)], ground_start()), Some(0), Rule::NotAirborne, INVALID_SEQUENCE);
     let mut m = vec![takeoff(0, 10.0), wp(2, 50.0, 0.0, 10.0)];

@@ -58,6 +58,12 @@ pub(crate) fn floor_margin_m(span_m: f64) -> f64 {
     FLOOR_MARGIN_FIXED_M + FLOOR_MARGIN_SPAN_FRAC * span_m.max(0.0)
 }
 
+/// Whole metres by which a maneuver whose lowest point is `agl_m` above ground must enter higher
+/// to keep `need_m` (rounded up: raising it by that much always suffices).
+pub(crate) fn raise_by_m(agl_m: f64, need_m: f64) -> f64 {
+    (need_m - agl_m).max(0.0).ceil()
+}
+
 /// Collective the speed gain's steady dive is sized for: below the 0.9 margin, leaving room
 /// for the acceleration along the path and the pull-up of the maneuver.
 const DIVE_COL: f64 = 0.85;
@@ -190,14 +196,17 @@ impl<'a> Compiler<'a> {
         let (highest, lowest) = zs.fold((f64::MAX, f64::MIN), |(h, l), z| (h.min(z), l.max(z)));
         let agl = self.ground_z - lowest;
         let margin = floor_margin_m(lowest - highest);
-        if agl < self.env.aerobatic_floor_agl_m + margin {
+        let need = self.env.aerobatic_floor_agl_m + margin;
+        if agl < need {
+            // What the operator has to change first (within the first two 50-byte STATUSTEXT
+            // chunks after "mission refused: item N: below altitude floor: "), then the figures.
             return Err(err(
                 it.seq,
                 Rule::BelowFloor,
                 format!(
-                    "maneuver reaches {agl:.1} m above ground < aerobatic floor {:.1} m + {margin:.1} m margin for a {:.0} m tall maneuver",
+                    "raise the entry by ≥ {:.0} m: lowest {agl:.1} m above ground < {:.0} + {margin:.0} m margin",
+                    raise_by_m(agl, need),
                     self.env.aerobatic_floor_agl_m,
-                    lowest - highest
                 ),
             ));
         }

@@ -10,7 +10,7 @@ use crate::mission::{cmd, frame, MissionItem, StartState};
 use crate::node::{CompiledTrajectory, MoveKind, DT_NODE_S};
 use crate::quat::V3;
 use crate::segments::curve::{circle, CircleMode};
-use crate::segments::{accel, curve, hover, straight, vertical, wrap_pi};
+use crate::segments::{accel, climb, curve, hover, straight, vertical, wrap_pi};
 use akro_params::HeliParams;
 use std::f64::consts::{PI, TAU};
 
@@ -299,8 +299,13 @@ impl<'a> Compiler<'a> {
         }
         self.check_point(it.seq, target)?;
         if self.pending.is_none() && self.flight == Flight::Moving {
-            // After an aerobatic maneuver: back to hover before the next leg.
-            self.stop();
+            // After an aerobatic maneuver: the leg is joined in flight (curve, climb back at
+            // speed) when it can be; else, and always for a leg with a set heading or a
+            // pirouette, back to hover before the leg.
+            let plain = !hdg.is_finite() && self.pirouette.is_none();
+            if !(plain && self.join_leg_in_flight(it.seq, target)) {
+                self.stop();
+            }
         }
         let from = self.pending.map_or(self.b.pos(), |p| p.target);
         let dh = ((target.x - from.x).powi(2) + (target.y - from.y).powi(2)).sqrt();
@@ -333,6 +338,90 @@ impl<'a> Compiler<'a> {
             self.mark(seq);
         }
         Ok(())
+    }
+
+    /// Joins the leg to `target` in flight after an aerobatic maneuver instead of stopping:
+    /// slows to the cruise speed (if faster), turns with a fly-by curve (corner bank) so that the
+    /// new track points at the target, and wins back the height the maneuver lost (the
+    /// hammerhead exits ≈ 30 m below its entry) in forward flight at the envelope's climb rate
+    /// (`segments::climb`) instead of stopping and climbing in hover. True: moving along the
+    /// leg at its altitude, the leg goes on as after a fly-by corner. False: nothing flown when
+    /// the target is behind more than the fly-by limit, too close, or the curve or the climb
+    /// would leave the collective margin; or, when the whole climb does not fit before the
+    /// target, the part that fits has been flown and the caller stops (the rest is climbed in
+    /// hover).
+    fn join_leg_in_flight(&mut self, seq: u16, target: V3) -> bool {
+        let cur = self.b.pos();
+        let u0 = self.b.last().u_x;
+        if u0 < 2.0 || self.b.beta.abs() > 1e-6 {
+            return false;
+        }
+        let (w, wd, a) = (self.env.max_climb_m_s, self.env.max_vert_accel_m_s2, self.env.max_accel_m_s2);
+        let u = self.cruise.min(u0).min(self.env.speed_limit_m_s(0.0));
+        let chi = self.b.chi;
+        let e = V3::new(chi.cos(), chi.sin(), 0.0);
+        // Where the slow-down ends, then the curve's Δχ by fixed point: after the curve the
+        // track must point at the target (the curve displaces the start of the new track).
+        let p0 = cur + e * accel::plan(u0, u, a).1;
+        let bearing = |p: V3| (target.y - p.y).atan2(target.x - p.x);
+        let mut dchi = wrap_pi(bearing(p0) - chi);
+        for _ in 0..8 {
+            dchi = wrap_pi(bearing(p0 + self.curve_displacement(chi, u, dchi)) - chi);
+        }
+        if dchi.abs() > MAX_FLYBY_RAD {
+            return false;
+        }
+        let p1 = p0 + self.curve_displacement(chi, u, dchi);
+        let e1 = V3::new((chi + dchi).cos(), (chi + dchi).sin(), 0.0);
+        let d = V3::new(target.x - p1.x, target.y - p1.y, 0.0);
+        let (along, lateral) = (d.dot(&e1), (d - e1 * d.dot(&e1)).norm());
+        let d_stop = accel::plan(u, 0.0, a).1;
+        if lateral > 0.25 * SAME_POINT_M || along < d_stop || !self.curve_keeps_margin(u, dchi) {
+            return false;
+        }
+        let dh_up = cur.z - target.z;
+        // Height the room before the stop allows at u (the climb-rate profile of 6.3.3).
+        let room_s = (along - d_stop) / u;
+        let dh_room = if room_s >= 2.0 * w / wd { w * (room_s - w / wd) } else { 0.25 * wd * room_s * room_s };
+        let mut dh_climb = if dh_up > SAME_ALT_M { dh_up.min(dh_room) } else { 0.0 };
+        // The synthesised profile is quantised to whole samples: shrink until it fits.
+        while dh_climb > SAME_ALT_M && climb::plan(dh_climb, u, w, wd).1 > along - d_stop {
+            dh_climb *= 0.98;
+        }
+        if dh_climb > SAME_ALT_M && !self.climb_keeps_margin(u, dh_climb) {
+            return false;
+        }
+        self.b.item = Some(seq);
+        accel::change_speed(&mut self.b, u, 0.0, MoveKind::Decelerate);
+        let bank = self.corner_bank();
+        curve::curve(&mut self.b, dchi, bank);
+        if dh_climb > SAME_ALT_M {
+            climb::climb_along_track(&mut self.b, dh_climb, w, wd);
+        }
+        self.b.item = None;
+        dh_up - dh_climb <= SAME_ALT_M
+    }
+
+    /// Whether a curve by `dchi` at `u` m/s from level flight keeps every nominal control
+    /// within its margin.
+    fn curve_keeps_margin(&self, u: f64, dchi: f64) -> bool {
+        let mut b = Builder::new(self.b.params, self.env, V3::new(0.0, 0.0, -100.0), 0.0, MoveKind::Hover);
+        accel::change_speed(&mut b, u, 0.0, MoveKind::Accelerate);
+        straight::straight(&mut b, MoveKind::Straight, u);
+        curve::curve(&mut b, dchi, self.corner_bank());
+        straight::straight(&mut b, MoveKind::Straight, u);
+        b.finish_checked().1.is_none()
+    }
+
+    /// Whether a climb by `dh_up` at `u` m/s (from level flight at `u`) keeps every nominal
+    /// control within its margin.
+    fn climb_keeps_margin(&self, u: f64, dh_up: f64) -> bool {
+        let mut b = Builder::new(self.b.params, self.env, V3::new(0.0, 0.0, -100.0), 0.0, MoveKind::Hover);
+        accel::change_speed(&mut b, u, 0.0, MoveKind::Accelerate);
+        straight::straight(&mut b, MoveKind::Straight, u);
+        climb::climb_along_track(&mut b, dh_up, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2);
+        straight::straight(&mut b, MoveKind::Straight, u);
+        b.finish_checked().1.is_none()
     }
 
     /// Decelerates to hover along the current track (after aerobatics).

@@ -3,6 +3,7 @@
 
 pub mod accel;
 pub mod aerobatic;
+pub mod climb;
 pub mod curve;
 pub mod hover;
 pub mod straight;
