@@ -176,9 +176,12 @@ impl Autopilot {
                 }
             }
             decode::ID_PARAM_REQUEST_LIST | decode::ID_PARAM_REQUEST_READ | decode::ID_PARAM_SET => {
-                // LIM_* / FS_EKF_* / WPNAV_SPEED go to the core at once; its refusal refuses the set.
+                // LIM_* / FS_EKF_* / WPNAV_SPEED go to the core at once, SIM_* to the embedded
+                // plant's sensors; a refusal refuses the set.
                 let our = (self.sysid, self.compid);
-                let o = self.params.handle_with(f, our, |values, i| core_config::apply(values, i, &mut *v));
+                let o = self.params.handle_with(f, our, |values, i| {
+                    core_config::apply(values, i, &mut *v).and_then(|()| crate::services::sim_noise::apply(values, i, &mut *v))
+                });
                 out.extend(o.send.into_iter().map(|msg| Reply { to: None, msg }));
                 if o.changed.is_some() {
                     self.params_dirty = true;

@@ -107,9 +107,16 @@ impl BoardDriver {
         self.last_boot_us
     }
 
-    /// SYS_STATUS (drop_rate_comm c%, errors_comm) of the plant link.
+    /// SYS_STATUS (drop_rate_comm c%, errors_comm) of the plant link alone.
     pub fn comm_status(&self) -> (u16, u16) {
         (self.link.drop_rate_comm(), self.link.errors_comm())
+    }
+
+    /// The plant link's part of the SYS_STATUS counts (`link::sys_status_comm`): sensor frames
+    /// received, and corrupt frames plus rejected messages.
+    pub fn comm_counts(&self) -> crate::link::CommCounts {
+        let s = self.link.stats();
+        crate::link::CommCounts { frames: s.frames_received, corrupt: self.link.errors_comm() as u64, skipped_bytes: 0 }
     }
 
     /// Bytes received from the plant at wall time `wall_us`.

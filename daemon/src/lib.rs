@@ -7,6 +7,7 @@ pub mod cli;
 pub mod decode;
 pub mod endpoint;
 pub mod frame_timing;
+pub mod hil_log;
 pub mod link;
 pub mod mission_file;
 pub mod persist;

@@ -4,6 +4,7 @@
 
 use crate::autopilot::{Autopilot, Clock, Out};
 use crate::cli::Options;
+use crate::hil_log;
 use crate::link::{self, Inbound, LinkHandle, LinkId};
 use crate::persist::write_atomic;
 use crate::services::core_config;
@@ -66,20 +67,21 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         tracing::warn!("--controllers {cname} is designed for {} Hz: that rate is used, not CTL_RATE_HZ {rate_hz}", controllers.rate_hz);
     }
     let mut params = akro_params::HeliParams::akroheli();
-    // The SIM_* parameters set the simulated sensor noise (of the core's EKF tuning and of the
-    // plant, whichever airframe it flies), and the control rate sets the plant's IMU rate.
+    // The SIM_* parameters at start set the simulated sensor noise (of the core's EKF tuning and
+    // of the plant, whichever airframe it flies; a PARAM_SET later changes only the plant's), and
+    // the control rate sets the plant's IMU rate.
     // The decimal the parameter was set to, not the f32's binary neighbour: SIM_GPS_NOISE 0.8
     // is the 0.8 of akroheli.toml, so the embedded plant draws the same noise as `sim-plant`.
-    let dec = core_config::decimal_f64;
     let sim_plant = |params: &mut akro_params::HeliParams| {
         params.sensors.imu_rate_hz = controllers.rate_hz;
         // The plant integrates a whole number of RK4 steps per IMU sample, at 500 Hz or more.
         params.sim.rate_hz = controllers.rate_hz * (params.sim.rate_hz / controllers.rate_hz).ceil();
-        params.sensors.gps_h_noise_m = dec(v.sim_gps_noise_m);
-        params.sensors.gps_h_bias_m = dec(v.sim_gps_bias_m);
-        params.sensors.gyro_noise_rad_s = dec(v.sim_gyro_noise);
-        params.sensors.accel_noise_m_s2 = dec(v.sim_acc_noise);
-        params.sensors.baro_noise_m = dec(v.sim_baro_noise_m);
+        let n = crate::services::sim_noise::noise(&v);
+        params.sensors.gps_h_noise_m = n.gps_h_noise_m;
+        params.sensors.gps_h_bias_m = n.gps_h_bias_m;
+        params.sensors.gyro_noise_rad_s = n.gyro_noise_rad_s;
+        params.sensors.accel_noise_m_s2 = n.accel_noise_m_s2;
+        params.sensors.baro_noise_m = n.baro_noise_m;
     };
     sim_plant(&mut params);
     let mut cfg = CoreConfig::default();
@@ -151,6 +153,11 @@ struct Shell {
 }
 
 impl Shell {
+    /// What every ground-station link's parsers counted.
+    fn gcs_comm(&self) -> link::CommCounts {
+        self.links.iter().fold(link::CommCounts::default(), |a, l| a + l.counters.get())
+    }
+
     fn send(&mut self, outs: Vec<Out>) {
         for o in outs {
             if let mavlink::dialects::common::MavMessage::STATUSTEXT(t) = &o.msg {
@@ -170,6 +177,13 @@ impl Shell {
                     }
                 }
             }
+        }
+    }
+
+    /// A plant-link frame for the tlog (LOG_HIL), as it went over the link.
+    fn log_plant(&mut self, bytes: &[u8]) {
+        if let Some(t) = &mut self.tlog {
+            let _ = t.write(unix_us(), bytes);
         }
     }
 
@@ -306,6 +320,7 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
                 sh.send(texts(MavSeverity::MAV_SEVERITY_CRITICAL, &e));
                 return Err(RunError::Failed(e));
             }
+            (ap.link_drop_rate, ap.link_errors) = link::sys_status_comm(sh.gcs_comm());
             let outs = ap.tick(clock(v), v);
             sh.send(outs);
             sh.log_only(ap.take_tlog_only());
@@ -428,8 +443,12 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
         }
         persist(ap, &p.state_dir);
         // The plant: every frame that arrived (each steps the core once and is answered).
+        let log_hil = ap.params.values.log_hil != 0.0;
         let mut outs = Vec::new();
         for inb in woke_by.take().into_iter().chain(std::iter::from_fn(|| plant_rx.try_recv().ok())) {
+            if log_hil && hil_log::logged_from_plant(inb.frame.msgid) {
+                sh.log_plant(&inb.frame.bytes);
+            }
             outs.push(board.on_bytes(wall_us(), &inb.frame.bytes, v));
         }
         outs.push(board.poll(wall_us(), v));
@@ -440,6 +459,9 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
         let done = stop_at.is_some_and(|t| v.time_us() >= t);
         for o in outs {
             for b in o.to_plant {
+                if log_hil && hil_log::logged_to_plant(&b) {
+                    sh.log_plant(&b);
+                }
                 plant.send(Arc::new(b));
             }
             if o.core_restarted && !ap.mission.items().is_empty() {
@@ -450,7 +472,7 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
             for (sev, t) in o.texts {
                 sh.send(texts(sev, &t));
             }
-            (ap.link_drop_rate, ap.link_errors) = board.comm_status();
+            (ap.link_drop_rate, ap.link_errors) = link::sys_status_comm(sh.gcs_comm() + board.comm_counts());
             // Services after each step (telemetry runs on the sensor clock), or at 50 Hz of
             // wall time while no frames come (heartbeat, protocol timeouts).
             let idle = !board.connected() && idle_tick_at.elapsed() >= Duration::from_millis(20);

@@ -352,6 +352,12 @@ impl Vehicle for SimVehicle {
     fn last_sensors(&self) -> Option<SensorFrame> {
         self.last
     }
+    fn set_sensor_noise(&mut self, noise: &sim_plant::sensors::SensorNoise) -> Result<(), String> {
+        match &mut self.plant {
+            Some(p) => p.set_sensor_noise(noise).map_err(|e| e.to_string()),
+            None => Ok(()),
+        }
+    }
     fn set_tick_log(&mut self, all_ticks: bool) {
         self.tick_log_all = all_ticks;
     }

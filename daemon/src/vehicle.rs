@@ -28,6 +28,11 @@ pub trait Vehicle {
     fn truth(&self) -> Option<TruthState>;
     /// The last sensor frame (HIGHRES_IMU, GPS_RAW_INT).
     fn last_sensors(&self) -> Option<SensorFrame>;
+    /// Change the simulated plant's sensor noise from the next frame on (SIM_* parameters). A
+    /// vehicle without an embedded plant (a board, a test fake) ignores it.
+    fn set_sensor_noise(&mut self, _noise: &sim_plant::sensors::SensorNoise) -> Result<(), String> {
+        Ok(())
+    }
     /// Record every control tick (not only those of an identification sweep) from now on.
     fn set_tick_log(&mut self, _all_ticks: bool) {}
     /// The ticks recorded since the last call: every tick while an identification sweep runs,

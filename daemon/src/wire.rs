@@ -34,6 +34,11 @@ impl FrameParser {
         self.inner.resync_raw()
     }
 
+    /// The end of a datagram: a partial frame left over was cut off (counted, dropped).
+    pub fn finish(&mut self) {
+        self.inner.finish()
+    }
+
     /// What was thrown away (bad CRC, skipped bytes) and how many frames came out.
     pub fn stats(&self) -> &ParserStats {
         self.inner.stats()

@@ -168,6 +168,10 @@ fn rejected_frames_never_reach_the_core() {
     let (drop, errors) = d.comm_status();
     assert_eq!(errors, 4);
     assert_eq!(drop, 4 * 10_000 / 14, "4 of 14 received frames dropped");
+    // Its part of the all-links SYS_STATUS counts: 14 received, 4 errors: 4 / 18 = 22.22 %.
+    let c = d.comm_counts();
+    assert_eq!((c.frames, c.corrupt), (14, 4));
+    assert_eq!(akrod::link::sys_status_comm(c), (2222, 4));
     // The plant goes on as if nothing happened.
     exchange(&mut p, &mut d, &mut ext, &mut now, 5);
     assert_eq!(ext.time_us(), 15 * 20_000);

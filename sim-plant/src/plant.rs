@@ -230,6 +230,11 @@ impl Plant {
         trim::solve_level(&m, self.rho_kg_m3, speed_m_s, dir_b, inverted)
     }
 
+    /// Change the sensor noise levels from the next step on (akrod's SIM_* parameters).
+    pub fn set_sensor_noise(&mut self, n: &crate::sensors::SensorNoise) -> Result<(), PlantError> {
+        self.sensors.set_noise(n)
+    }
+
     /// The sensor models (true biases for estimator tests).
     pub fn sensors(&self) -> &SensorSuite {
         &self.sensors

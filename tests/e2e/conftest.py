@@ -50,6 +50,10 @@ class Daemon:
 
     def connect(self, source_system=255, port=None):
         m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port or self.port}", source_system=source_system, source_component=190)
+        # At --speedup 10 the telemetry is ≈ 580 datagrams/s and the default receive buffer holds
+        # ≈ 115 of them: a test busy for 0.2 s would lose replies in its own kernel buffer
+        # (test_udp_flood.py). Ask for 4 MB (the kernel caps it at net.core.rmem_max).
+        m.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 * 1024 * 1024)
         # udpout needs a first packet for the daemon to learn our address.
         m.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
         hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=10)

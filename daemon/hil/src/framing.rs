@@ -73,6 +73,10 @@ pub struct ParserStats {
     pub undecodable: u64,
     /// Bytes skipped while resynchronising.
     pub skipped_bytes: u64,
+    /// Stretches of skipped bytes (noise, corrupt or cut frames), each ended by a valid frame or
+    /// still going: how many packets were lost to corruption, whatever their length (SYS_STATUS
+    /// `errors_comm`). A stretch split over several pushes counts once.
+    pub corrupt_runs: u64,
 }
 
 /// Incremental MAVLink v1/v2 stream parser.
@@ -80,6 +84,8 @@ pub struct ParserStats {
 pub struct StreamParser {
     buf: Vec<u8>,
     stats: ParserStats,
+    /// Inside a stretch of skipped bytes (since the last valid frame).
+    in_noise: bool,
 }
 
 enum Candidate {
@@ -100,11 +106,21 @@ impl StreamParser {
     /// Forget buffered partial frames (a new connection starts a new byte stream).
     pub fn reset(&mut self) {
         self.buf.clear();
+        self.in_noise = false;
     }
 
     /// Bytes held back waiting for the rest of a frame.
     pub fn pending(&self) -> usize {
         self.buf.len()
+    }
+
+    /// The end of a unit that carries whole frames (a UDP datagram): a partial frame still
+    /// buffered was cut off. It is dropped and counted as skipped (a corrupt stretch).
+    pub fn finish(&mut self) {
+        let n = self.buf.len() as u64;
+        self.buf.clear();
+        self.skipped(n);
+        self.in_noise = false;
     }
 
     /// The line went quiet inside a "frame": its start byte was noise (a serial line that
@@ -114,7 +130,7 @@ impl StreamParser {
             return Vec::new();
         }
         self.buf.remove(0);
-        self.stats.skipped_bytes += 1;
+        self.skipped(1);
         self.push_raw(&[])
     }
 
@@ -161,10 +177,11 @@ impl StreamParser {
         self.buf.extend_from_slice(data);
         let mut at = 0usize;
         loop {
+            let from = at;
             while at < self.buf.len() && self.buf[at] != STX_V1 && self.buf[at] != STX_V2 {
                 at += 1;
-                self.stats.skipped_bytes += 1;
             }
+            self.skipped((at - from) as u64);
             if at >= self.buf.len() {
                 break;
             }
@@ -173,11 +190,12 @@ impl StreamParser {
                 Candidate::Bad => {
                     // Not a frame after all: skip its start byte and hunt on.
                     self.stats.bad_crc += 1;
-                    self.stats.skipped_bytes += 1;
+                    self.skipped(1);
                     at += 1;
                 }
                 Candidate::Frame { sender, version, msgid, payload, len } => {
                     self.stats.frames += 1;
+                    self.in_noise = false;
                     f(&mut self.stats, FrameRef { sender, version, msgid, payload, bytes: &self.buf[at..at + len] });
                     at += len;
                 }
@@ -186,8 +204,19 @@ impl StreamParser {
         self.buf.drain(..at);
         if self.buf.len() > MAX_BUFFER {
             let cut = self.buf.len() - 280;
-            self.stats.skipped_bytes += cut as u64;
+            self.skipped(cut as u64);
             self.buf.drain(..cut);
+        }
+    }
+
+    /// `n` bytes were not part of a frame: count them, and a new corrupt stretch if one starts.
+    fn skipped(&mut self, n: u64) {
+        if n > 0 {
+            self.stats.skipped_bytes += n;
+            if !self.in_noise {
+                self.in_noise = true;
+                self.stats.corrupt_runs += 1;
+            }
         }
     }
 }
@@ -349,6 +378,42 @@ mod tests {
         assert_eq!(got[0].1, msg(42));
         assert!(p.stats().bad_crc >= 1);
         assert!(p.stats().skipped_bytes >= 6);
+    }
+
+    #[test]
+    fn corrupt_stretches_count_once_however_long_or_split() {
+        let mut enc = FrameEncoder::new(7, 9);
+        let good = enc.encode(&msg(1));
+        let mut bad = enc.encode(&msg(2));
+        bad[12] ^= 0x01; // payload bit: CRC fails
+        // clean, [bad CRC + 50 noise bytes], clean, [200 noise bytes split over 3 pushes], clean
+        let mut p = StreamParser::new();
+        assert_eq!(p.push(&good).len(), 1);
+        assert_eq!(p.stats().corrupt_runs, 0, "a clean stream has none");
+        let noise: Vec<u8> = (0..250u32).map(|i| (i * 37 % 251) as u8 & 0x7F).collect();
+        assert_eq!(p.push(&[bad.clone(), noise[..50].to_vec(), good.clone()].concat()).len(), 1);
+        assert_eq!(p.stats().corrupt_runs, 1, "the bad frame and the noise after it: one stretch");
+        for part in noise[50..].chunks(70) {
+            assert!(p.push(part).is_empty());
+        }
+        assert_eq!(p.push(&good).len(), 1);
+        assert_eq!(p.stats().corrupt_runs, 2);
+        assert_eq!(p.stats().frames, 3);
+        assert!(p.stats().bad_crc >= 1);
+        // A datagram cut inside a frame: the rest is one stretch (finish), the next unit starts clean.
+        let mut d = StreamParser::new();
+        assert_eq!(d.push(&[good.clone(), good[..7].to_vec()].concat()).len(), 1);
+        assert_eq!(d.stats().corrupt_runs, 0, "a partial frame may still complete");
+        d.finish();
+        assert_eq!((d.stats().corrupt_runs, d.stats().skipped_bytes, d.pending()), (1, 7, 0));
+        d.finish();
+        assert_eq!(d.stats().corrupt_runs, 1, "nothing buffered: nothing cut");
+        // A new connection starts clean: noise right after it is a new stretch.
+        assert!(p.push(&noise[..10]).is_empty());
+        assert_eq!(p.stats().corrupt_runs, 3);
+        p.reset();
+        assert!(p.push(&noise[..10]).is_empty());
+        assert_eq!(p.stats().corrupt_runs, 4);
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //!   same path every [`REOPEN_PERIOD`] until it is back; meanwhile outbound bytes are discarded. A
 //!   write that merely times out (a stalled line) drops that frame and keeps the port.
 
-use super::{Inbound, LinkId, Outbound};
+use super::{Inbound, LinkCounters, LinkId, Outbound};
 use crate::services::streams;
 use crate::wire::FrameParser;
 use serialport::SerialPort;
@@ -107,23 +107,23 @@ fn open(path: &str, baud: u32) -> std::io::Result<Box<dyn SerialPort>> {
 }
 
 /// Open the port (an error refuses the start) and run the link on its own threads.
-pub fn spawn(id: LinkId, path: &str, baud: u32, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>) -> std::io::Result<()> {
+pub fn spawn(id: LinkId, path: &str, baud: u32, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>, counters: Arc<LinkCounters>) -> std::io::Result<()> {
     let port = open(path, baud)?;
     let path = path.to_string();
-    std::thread::Builder::new().name(format!("serial-{id}")).spawn(move || run(id, &path, baud, port, inbound, rx))?;
+    std::thread::Builder::new().name(format!("serial-{id}")).spawn(move || run(id, &path, baud, port, inbound, rx, counters))?;
     Ok(())
 }
 
 /// Writer loop plus supervision: one reader thread per opened port; reopen after an unplug.
-fn run(id: LinkId, path: &str, baud: u32, mut port: Box<dyn SerialPort>, inbound: mpsc::Sender<Inbound>, mut rx: mpsc::Receiver<Outbound>) {
+fn run(id: LinkId, path: &str, baud: u32, mut port: Box<dyn SerialPort>, inbound: mpsc::Sender<Inbound>, mut rx: mpsc::Receiver<Outbound>, counters: Arc<LinkCounters>) {
     let t0 = Instant::now();
     let mut budget = LineBudget::new(baud);
     loop {
         let up = Arc::new(AtomicBool::new(true));
         let reader = match port.try_clone() {
             Ok(r) => Some(std::thread::spawn({
-                let (up, inbound) = (up.clone(), inbound.clone());
-                move || read_loop(id, r, inbound, up)
+                let (up, inbound, counters) = (up.clone(), inbound.clone(), counters.clone());
+                move || read_loop(id, r, inbound, up, &counters)
             })),
             Err(e) => {
                 tracing::warn!("serial {path}: {e}");
@@ -172,8 +172,9 @@ fn run(id: LinkId, path: &str, baud: u32, mut port: Box<dyn SerialPort>, inbound
 }
 
 /// Parse what arrives until the port fails or the writer gives it up (`up` false).
-fn read_loop(id: LinkId, mut reader: Box<dyn SerialPort>, inbound: mpsc::Sender<Inbound>, up: Arc<AtomicBool>) {
+fn read_loop(id: LinkId, mut reader: Box<dyn SerialPort>, inbound: mpsc::Sender<Inbound>, up: Arc<AtomicBool>, counters: &LinkCounters) {
     let mut parser = FrameParser::new();
+    let mut counted = *parser.stats();
     let mut buf = [0u8; 1024];
     let mut last_rx = Instant::now();
     let (mut reported, mut last_report) = (0u64, Instant::now());
@@ -208,6 +209,8 @@ fn read_loop(id: LinkId, mut reader: Box<dyn SerialPort>, inbound: mpsc::Sender<
                 false
             }
         };
+        counters.add(&counted, parser.stats());
+        counted = *parser.stats();
         if !delivered {
             break;
         }
@@ -315,7 +318,8 @@ mod tests {
         let (mut m1, s1) = pair();
         let (in_tx, mut in_rx) = mpsc::channel(16);
         let (out_tx, out_rx) = mpsc::channel(16);
-        spawn(3, link.to_str().unwrap(), 57600, in_tx, out_rx).unwrap();
+        let counters = Arc::new(LinkCounters::default());
+        spawn(3, link.to_str().unwrap(), 57600, in_tx, out_rx, counters.clone()).unwrap();
         let mut enc = Encoder::new(255, 190);
         let hb = enc.encode(&MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
         m1.set_timeout(Duration::from_secs(2)).unwrap();
@@ -345,6 +349,8 @@ mod tests {
             }
         };
         assert_eq!(got.link, 3);
+        // Both ports' frames are counted on the link's counters (the vehicle task reads them).
+        assert!(counters.get().frames >= 2 && counters.get().corrupt == 0, "{:?}", counters.get());
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

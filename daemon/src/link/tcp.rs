@@ -1,7 +1,7 @@
 //! TCP links: `tcpin` serves any number of clients (each with its own frame parser), `tcpout`
 //! connects to a server and reconnects every second while it is away.
 
-use super::{Inbound, LinkId, Outbound};
+use super::{Inbound, LinkCounters, LinkId, Outbound};
 use crate::wire::FrameParser;
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -13,7 +13,7 @@ use tokio::sync::{broadcast, mpsc};
 /// Per-client fan-out depth; a client that lags this far behind loses frames (telemetry).
 const CLIENT_QUEUE: usize = 4096;
 
-async fn serve_stream(id: LinkId, stream: TcpStream, inbound: mpsc::Sender<Inbound>, mut out: broadcast::Receiver<Outbound>) {
+async fn serve_stream(id: LinkId, stream: TcpStream, inbound: mpsc::Sender<Inbound>, mut out: broadcast::Receiver<Outbound>, counters: Arc<LinkCounters>) {
     let _ = stream.set_nodelay(true);
     let (mut rd, mut wr) = stream.into_split();
     let mut parser = FrameParser::new();
@@ -24,7 +24,10 @@ async fn serve_stream(id: LinkId, stream: TcpStream, inbound: mpsc::Sender<Inbou
                 match r {
                     Ok(0) | Err(_) => return,
                     Ok(n) => {
-                        for frame in parser.push(&buf[..n]) {
+                        let before = *parser.stats();
+                        let frames = parser.push(&buf[..n]);
+                        counters.add(&before, parser.stats());
+                        for frame in frames {
                             if inbound.send(Inbound { link: id, frame }).await.is_err() {
                                 return;
                             }
@@ -55,24 +58,24 @@ fn fan_out(mut rx: mpsc::Receiver<Outbound>) -> broadcast::Sender<Outbound> {
     btx
 }
 
-pub async fn spawn_in(id: LinkId, addr: SocketAddr, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>) -> std::io::Result<()> {
+pub async fn spawn_in(id: LinkId, addr: SocketAddr, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>, counters: Arc<LinkCounters>) -> std::io::Result<()> {
     let listener = TcpListener::bind(addr).await?;
     let btx = fan_out(rx);
     tokio::spawn(async move {
         loop {
             let Ok((stream, _)) = listener.accept().await else { continue };
-            tokio::spawn(serve_stream(id, stream, inbound.clone(), btx.subscribe()));
+            tokio::spawn(serve_stream(id, stream, inbound.clone(), btx.subscribe(), counters.clone()));
         }
     });
     Ok(())
 }
 
-pub fn spawn_out(id: LinkId, dest: String, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>) {
+pub fn spawn_out(id: LinkId, dest: String, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>, counters: Arc<LinkCounters>) {
     let btx = Arc::new(fan_out(rx));
     tokio::spawn(async move {
         loop {
             if let Ok(stream) = TcpStream::connect(&dest).await {
-                serve_stream(id, stream, inbound.clone(), btx.subscribe()).await;
+                serve_stream(id, stream, inbound.clone(), btx.subscribe(), counters.clone()).await;
             }
             if inbound.is_closed() {
                 return;

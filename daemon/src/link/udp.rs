@@ -2,10 +2,11 @@
 //! a table of peers (everyone heard from recently, plus the fixed destination of `udpout`), not to
 //! a single last-sender address, so that several GCSs on one port all see the vehicle.
 
-use super::{Inbound, LinkId, Outbound};
+use super::{Inbound, LinkCounters, LinkId, Outbound};
 use crate::wire::FrameParser;
 use std::collections::HashMap;
 use std::net::SocketAddr;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::net::UdpSocket;
 use tokio::sync::mpsc;
@@ -13,7 +14,7 @@ use tokio::sync::mpsc;
 /// A peer that has not sent anything for this long is dropped from the table.
 const PEER_EXPIRY: Duration = Duration::from_secs(30);
 
-async fn run(id: LinkId, sock: UdpSocket, fixed: Option<SocketAddr>, inbound: mpsc::Sender<Inbound>, mut rx: mpsc::Receiver<Outbound>) {
+async fn run(id: LinkId, sock: UdpSocket, fixed: Option<SocketAddr>, inbound: mpsc::Sender<Inbound>, mut rx: mpsc::Receiver<Outbound>, counters: Arc<LinkCounters>) {
     let mut peers: HashMap<SocketAddr, Instant> = HashMap::new();
     let mut buf = vec![0u8; 65536];
     loop {
@@ -21,7 +22,11 @@ async fn run(id: LinkId, sock: UdpSocket, fixed: Option<SocketAddr>, inbound: mp
             r = sock.recv_from(&mut buf) => {
                 let Ok((n, from)) = r else { continue };
                 peers.insert(from, Instant::now());
-                for frame in FrameParser::new().push(&buf[..n]) {
+                let mut parser = FrameParser::new();
+                let frames = parser.push(&buf[..n]);
+                parser.finish(); // a datagram carries whole frames: what is left was cut off
+                counters.add(&Default::default(), parser.stats());
+                for frame in frames {
                     if inbound.send(Inbound { link: id, frame }).await.is_err() {
                         return;
                     }
@@ -45,20 +50,20 @@ async fn run(id: LinkId, sock: UdpSocket, fixed: Option<SocketAddr>, inbound: mp
 }
 
 /// `udpout:HOST:PORT`: send to the destination from an ephemeral port.
-pub async fn spawn_out(id: LinkId, dest: &str, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>) -> std::io::Result<()> {
+pub async fn spawn_out(id: LinkId, dest: &str, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>, counters: Arc<LinkCounters>) -> std::io::Result<()> {
     let dest: SocketAddr = tokio::net::lookup_host(dest)
         .await?
         .next()
         .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, format!("cannot resolve {dest}")))?;
     let bind: SocketAddr = if dest.is_ipv4() { "0.0.0.0:0".parse().unwrap() } else { "[::]:0".parse().unwrap() };
     let sock = UdpSocket::bind(bind).await?;
-    tokio::spawn(run(id, sock, Some(dest), inbound, rx));
+    tokio::spawn(run(id, sock, Some(dest), inbound, rx, counters));
     Ok(())
 }
 
 /// `udpin:ADDR:PORT`: serve whoever sends to the port.
-pub async fn spawn_in(id: LinkId, addr: SocketAddr, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>) -> std::io::Result<()> {
+pub async fn spawn_in(id: LinkId, addr: SocketAddr, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>, counters: Arc<LinkCounters>) -> std::io::Result<()> {
     let sock = UdpSocket::bind(addr).await?;
-    tokio::spawn(run(id, sock, None, inbound, rx));
+    tokio::spawn(run(id, sock, None, inbound, rx, counters));
     Ok(())
 }

@@ -6,6 +6,7 @@ pub mod modes;
 pub mod param_table;
 pub mod params;
 pub mod reference;
+pub mod sim_noise;
 pub mod streams;
 pub mod telemetry;
 

@@ -116,16 +116,16 @@ declare_params! {
         "System id of the ground station whose HEARTBEAT keeps the GCS link alive.";
     CTL_RATE_HZ => ctl_rate_hz: Int = 50.0, [50.0, 200.0; 50.0, 100.0, 200.0], "Hz", true,
         "Control rate: the core's step, the shipped controller file params/controllers_<rate>hz.toml (embedded) and the embedded plant's IMU rate; --controllers overrides the file (its rate wins).";
-    SIM_GPS_NOISE => sim_gps_noise_m: Real = 0.8, [0.0, 50.0], "m", true,
-        "Simulation: GPS horizontal white noise sigma per axis.";
-    SIM_GPS_BIAS => sim_gps_bias_m: Real = 0.7, [0.0, 50.0], "m", true,
-        "Simulation: GPS horizontal Gauss-Markov bias sigma per axis.";
-    SIM_GYRO_NOISE => sim_gyro_noise: Real = 0.003, [0.0, 1.0], "rad/s", true,
-        "Simulation: gyro white noise sigma per sample.";
-    SIM_ACC_NOISE => sim_acc_noise: Real = 0.05, [0.0, 5.0], "m/s/s", true,
-        "Simulation: accelerometer white noise sigma per sample.";
-    SIM_BARO_NOISE => sim_baro_noise_m: Real = 0.3, [0.0, 10.0], "m", true,
-        "Simulation: barometric altitude white noise sigma.";
+    SIM_GPS_NOISE => sim_gps_noise_m: Real = 0.8, [0.0, 50.0], "m", false,
+        "Simulation (--sim): GPS horizontal white noise sigma per axis. Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
+    SIM_GPS_BIAS => sim_gps_bias_m: Real = 0.7, [0.0, 50.0], "m", false,
+        "Simulation (--sim): GPS horizontal Gauss-Markov bias sigma per axis (the current bias is rescaled to the new sigma). Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
+    SIM_GYRO_NOISE => sim_gyro_noise: Real = 0.003, [0.0, 1.0], "rad/s", false,
+        "Simulation (--sim): gyro white noise sigma per sample. Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
+    SIM_ACC_NOISE => sim_acc_noise: Real = 0.05, [0.0, 5.0], "m/s/s", false,
+        "Simulation (--sim): accelerometer white noise sigma per sample. Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
+    SIM_BARO_NOISE => sim_baro_noise_m: Real = 0.3, [0.0, 10.0], "m", false,
+        "Simulation (--sim): barometric altitude white noise sigma. Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
     ID_AXIS => id_axis: Int = 1.0, [1.0, 4.0], "", false,
         "Identification sweep (AKRO_IDENT, MAV_CMD_USER_1 31010): channel 1 d_lat, 2 d_lon, 3 d_col, 4 d_yaw (thesis 5.2).";
     ID_AMP => id_amp: Real = 0.05, [0.001, 0.3], "", false,
@@ -138,6 +138,8 @@ declare_params! {
         "Identification sweep: time from omega0 up to omega1; the frequency then falls back to omega0 over another ID_T1 (whole sweep 2 x ID_T1).";
     LOG_IDENT => log_ident: Int = 0.0, [0.0, 1.0], "", false,
         "1: write HIGHRES_IMU, ATTITUDE_QUATERNION, LOCAL_POSITION_NED and ACTUATOR_CONTROL_TARGET to the tlog at every control tick (always done while a sweep runs).";
+    LOG_HIL => log_hil: Int = 1.0, [0.0, 1.0], "", false,
+        "--board: 1 writes the plant link's HIL_SENSOR, HIL_GPS, HIL_STATE_QUATERNION (received) and HIL_ACTUATOR_CONTROLS (sent) to the tlog, with the wall time stamp of every record (about 14 kB/s at 50 Hz); 0 leaves them out (long flights).";
 }
 
 /// Index of a parameter by name.

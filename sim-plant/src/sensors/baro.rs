@@ -10,7 +10,7 @@ use crate::atmosphere::isa;
 
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Baro {
-    noise_m: f64,
+    pub(super) noise_m: f64,
     drift_m_sqrt_s: f64,
     /// Current drift of the pressure altitude [m].
     pub drift_m: f64,

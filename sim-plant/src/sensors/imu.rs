@@ -10,10 +10,10 @@ use super::noise::gauss3;
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Imu {
     gyro_range: f64,
-    gyro_noise: f64,
+    pub(super) gyro_noise: f64,
     gyro_rw: f64,
     accel_range: f64,
-    accel_noise: f64,
+    pub(super) accel_noise: f64,
     accel_rw: f64,
     /// Current biases (turn-on value plus the random walk so far).
     pub gyro_bias_rad_s: [f64; 3],

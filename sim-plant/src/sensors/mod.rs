@@ -11,7 +11,7 @@ pub(crate) mod noise;
 use akro_frames::{SensorFrame, TruthState};
 use akro_params::HeliParams;
 
-use crate::config::Home;
+use crate::config::{Home, PlantError};
 use crate::math::norm;
 use noise::{rng_for, stream};
 
@@ -25,6 +25,40 @@ pub struct SensorSuite {
     mag: mag::Mag,
     default_dt_s: f64,
     last_time_us: Option<u64>,
+}
+
+/// The white-noise and bias levels a running simulation may change (akrod's SIM_* parameters).
+/// Every draw is scaled by its level, so a change alters no random stream: the same changes at
+/// the same sample times give the same frames.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorNoise {
+    /// GPS horizontal white noise σ per axis [m].
+    pub gps_h_noise_m: f64,
+    /// GPS horizontal Gauss-Markov bias σ per axis [m].
+    pub gps_h_bias_m: f64,
+    /// Gyro white noise σ per sample [rad/s].
+    pub gyro_noise_rad_s: f64,
+    /// Accelerometer white noise σ per sample [m/s²].
+    pub accel_noise_m_s2: f64,
+    /// Barometric altitude white noise σ [m].
+    pub baro_noise_m: f64,
+}
+
+impl SensorNoise {
+    /// Every level finite and ≥ 0, or the name of the first that is not.
+    pub fn validate(&self) -> Result<(), String> {
+        let all = [
+            ("gps_h_noise_m", self.gps_h_noise_m),
+            ("gps_h_bias_m", self.gps_h_bias_m),
+            ("gyro_noise_rad_s", self.gyro_noise_rad_s),
+            ("accel_noise_m_s2", self.accel_noise_m_s2),
+            ("baro_noise_m", self.baro_noise_m),
+        ];
+        match all.iter().find(|(_, x)| !(x.is_finite() && *x >= 0.0)) {
+            Some((name, x)) => Err(format!("sensor noise {name} = {x} is not a finite value >= 0")),
+            None => Ok(()),
+        }
+    }
 }
 
 impl SensorSuite {
@@ -67,6 +101,33 @@ impl SensorSuite {
             baro: Some(self.baro.sample(truth.alt_msl_m, dt_s)),
             gps: self.gps.sample(truth, rate, dt_s),
         }
+    }
+
+    /// The noise levels in use.
+    pub fn noise(&self) -> SensorNoise {
+        SensorNoise {
+            gps_h_noise_m: self.gps.h_noise_m,
+            gps_h_bias_m: self.gps.bias_n.sigma,
+            gyro_noise_rad_s: self.imu.gyro_noise,
+            accel_noise_m_s2: self.imu.accel_noise,
+            baro_noise_m: self.baro.noise_m,
+        }
+    }
+
+    /// Change the noise levels from the next sample on (a bad level changes nothing).
+    /// The GPS bias keeps its current value scaled to the new σ (it stays in the stationary
+    /// distribution of the new process); from σ = 0 it grows with its correlation time.
+    pub fn set_noise(&mut self, n: &SensorNoise) -> Result<(), PlantError> {
+        n.validate().map_err(PlantError::BadConfig)?;
+        self.gps.h_noise_m = n.gps_h_noise_m;
+        for b in [&mut self.gps.bias_n, &mut self.gps.bias_e] {
+            b.x = if b.sigma > 0.0 { b.x * n.gps_h_bias_m / b.sigma } else { 0.0 };
+            b.sigma = n.gps_h_bias_m;
+        }
+        self.imu.gyro_noise = n.gyro_noise_rad_s;
+        self.imu.accel_noise = n.accel_noise_m_s2;
+        self.baro.noise_m = n.baro_noise_m;
+        Ok(())
     }
 
     /// True current gyro bias [rad/s] (for estimator tests).

@@ -1,0 +1,116 @@
+//! PARAM_SET of the SIM_* sensor-noise parameters changes the embedded plant's sensors from the
+//! next frame, deterministically, without a restart; out-of-range values are
+//! refused with the old value echoed. Services (`Autopilot`) wired to the embedded simulation
+//! (`SimVehicle`: real core and plant) with a fake clock that follows the sensor clock.
+
+use akro_core::CoreConfig;
+use akro_frames::SensorFrame;
+use akrod::autopilot::{Autopilot, Clock, Out};
+use akrod::services::core_config;
+use akrod::services::param_table::ParamValues;
+use akrod::services::params::ParamStore;
+use akrod::sim::SimVehicle;
+use akrod::vehicle::Vehicle;
+use akrod::wire::from_char_array;
+use mavlink::dialects::common::*;
+
+mod common;
+use common::param_set;
+
+struct Daemon {
+    ap: Autopilot,
+    v: SimVehicle,
+}
+
+impl Daemon {
+    fn new() -> Self {
+        let values = ParamValues::default();
+        let cfg = CoreConfig { limits: core_config::limits(&values), failsafe: core_config::failsafe(&values), ..CoreConfig::default() };
+        let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
+        let v = SimVehicle::new(cfg, &akro_params::HeliParams::akroheli(), controllers, 5).unwrap();
+        Daemon { ap: Autopilot::new(1, ParamStore::new(), true), v }
+    }
+
+    fn now(&self) -> Clock {
+        let us = self.v.time_us();
+        Clock { boot_us: us, wall_us: us, unix_us: 1_700_000_000_000_000 + us }
+    }
+
+    fn set(&mut self, name: &str, x: f32) -> Vec<Out> {
+        let now = self.now();
+        self.ap.handle(now, &param_set(name, x), &mut self.v)
+    }
+
+    /// `n` control steps on the ground; the frames the core saw.
+    fn run(&mut self, n: usize) -> Vec<SensorFrame> {
+        (0..n)
+            .map(|_| {
+                self.v.step().unwrap();
+                let now = self.now();
+                self.ap.tick(now, &mut self.v);
+                self.v.last_sensors().unwrap()
+            })
+            .collect()
+    }
+}
+
+fn echoed(out: &[Out], name: &str) -> Option<f32> {
+    out.iter().find_map(|o| match &o.msg {
+        MavMessage::PARAM_VALUE(d) if from_char_array(&d.param_id) == name => Some(d.param_value),
+        _ => None,
+    })
+}
+
+/// Scatter of the GPS fixes' north position [m] about their mean (on the ground: truth fixed).
+fn gps_north_sigma(frames: &[SensorFrame]) -> f64 {
+    let lat: Vec<f64> = frames.iter().filter_map(|f| f.gps.map(|g| g.lat_e7 as f64 * 1e-7 * 111_195.0)).collect();
+    // First differences / √2: the white part, free of the slowly varying bias.
+    let d: Vec<f64> = lat.windows(2).map(|w| w[1] - w[0]).collect();
+    let m = d.iter().sum::<f64>() / d.len() as f64;
+    (d.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (d.len() - 1) as f64).sqrt() / 2f64.sqrt()
+}
+
+#[test]
+fn sim_gps_noise_applies_at_once_without_a_restart() {
+    let mut d = Daemon::new();
+    let before = d.run(300 * 50); // 300 s at 50 Hz: 300 fixes
+    let o = d.set("SIM_GPS_NOISE", 5.0);
+    assert_eq!(echoed(&o, "SIM_GPS_NOISE"), Some(5.0));
+    let texts: Vec<String> = o.iter().filter_map(|o| if let MavMessage::STATUSTEXT(t) = &o.msg { Some(from_char_array(&t.text)) } else { None }).collect();
+    assert!(texts.is_empty(), "no 'takes effect after a restart': {texts:?}");
+    assert_eq!(d.v.plant.as_ref().unwrap().sensors().noise().gps_h_noise_m, 5.0);
+    let after = d.run(300 * 50);
+    let (s0, s1) = (gps_north_sigma(&before), gps_north_sigma(&after));
+    eprintln!("GPS north white sigma: {s0:.2} m before, {s1:.2} m after SIM_GPS_NOISE 5");
+    assert!((0.6..1.0).contains(&s0), "{s0}");
+    assert!((4.2..5.8).contains(&s1), "{s1}");
+}
+
+#[test]
+fn the_same_changes_at_the_same_sim_times_give_the_same_run() {
+    let run = |change_at: usize| {
+        let mut d = Daemon::new();
+        let mut frames = d.run(change_at);
+        d.set("SIM_GYRO_NOISE", 0.02);
+        d.set("SIM_BARO_NOISE", 2.0);
+        frames.extend(d.run(1000));
+        (frames, d.v.truth().unwrap())
+    };
+    let (a, b, c) = (run(500), run(500), run(501));
+    assert_eq!(a.0, b.0, "sensor frames bit-identical");
+    assert_eq!(a.1, b.1, "truth bit-identical");
+    assert_eq!(a.0[..500], c.0[..500], "identical up to the change");
+    assert_ne!(a.0[500], c.0[500], "the change shows in the first frame after it");
+}
+
+#[test]
+fn out_of_range_noise_is_refused_with_the_old_value() {
+    let mut d = Daemon::new();
+    d.run(10);
+    let noise = d.v.plant.as_ref().unwrap().sensors().noise();
+    for bad in [-1.0, 51.0, f32::NAN] {
+        let o = d.set("SIM_GPS_NOISE", bad);
+        assert_eq!(echoed(&o, "SIM_GPS_NOISE"), Some(0.8), "{bad}");
+        assert_eq!(d.v.plant.as_ref().unwrap().sensors().noise(), noise);
+    }
+}
