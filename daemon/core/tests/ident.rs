@@ -5,13 +5,13 @@
 
 use akro_core::traj::cmd;
 use akro_core::{
-    ChirpConfig, ControllerSet, CoreCommand, CoreConfig, CoreEvent, FlightCore, FlightMode, IdentChannel, LandedState, MissionItem, Refusal,
+    ChirpConfig, CoreCommand, CoreEvent, FlightCore, FlightMode, IdentChannel, LandedState, MissionItem, Refusal,
 };
 use akro_frames::ActuatorCmd;
-use akro_params::HeliParams;
-use sim_plant::{Plant, SimConfig};
+use sim_plant::Plant;
 
-const DT_S: f64 = 0.02;
+mod common;
+use common::DT_S;
 
 struct Rig {
     core: FlightCore,
@@ -22,14 +22,8 @@ struct Rig {
 
 impl Rig {
     fn new() -> Self {
-        let p = HeliParams::akroheli();
-        let controllers = ControllerSet::from_toml_str(ControllerSet::SHIPPED_50HZ).unwrap();
-        let cfg = CoreConfig::default();
-        let sim = SimConfig {
-            home: sim_plant::Home { lat_deg: cfg.home.lat_deg, lon_deg: cfg.home.lon_deg, alt_msl_m: cfg.home.alt_msl_m },
-            ..SimConfig::default()
-        };
-        Rig { core: FlightCore::new(cfg, &p, controllers).unwrap(), plant: Plant::new(&p, sim).unwrap(), cmd: ActuatorCmd::default(), events: vec![] }
+        let (core, plant) = common::core_and_plant();
+        Rig { core, plant, cmd: ActuatorCmd::default(), events: vec![] }
     }
 
     fn t_s(&self) -> f64 {

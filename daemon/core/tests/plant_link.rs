@@ -2,12 +2,12 @@
 //! (status flag, events once per change) and the "plant_link" pre-arm check refuses arming,
 //! also in BYPASS; in the air only the flag changes (the core cannot fly without frames).
 
-use akro_core::{ControllerSet, CoreCommand, CoreConfig, CoreEvent, FailsafeKind, FlightCore, FlightMode, LandedState, Refusal};
+use akro_core::{CoreCommand, CoreEvent, FailsafeKind, FlightCore, FlightMode, LandedState, Refusal};
 use akro_frames::ActuatorCmd;
-use akro_params::HeliParams;
-use sim_plant::{Plant, SimConfig};
+use sim_plant::Plant;
 
-const DT_S: f64 = 0.02;
+mod common;
+use common::DT_S;
 
 struct Rig {
     core: FlightCore,
@@ -18,14 +18,8 @@ struct Rig {
 impl Rig {
     /// On the ground, ticked until every pre-arm check passes.
     fn ready() -> Self {
-        let p = HeliParams::akroheli();
-        let controllers = ControllerSet::from_toml_str(ControllerSet::SHIPPED_50HZ).unwrap();
-        let cfg = CoreConfig::default();
-        let sim = SimConfig {
-            home: sim_plant::Home { lat_deg: cfg.home.lat_deg, lon_deg: cfg.home.lon_deg, alt_msl_m: cfg.home.alt_msl_m },
-            ..SimConfig::default()
-        };
-        let mut r = Rig { core: FlightCore::new(cfg, &p, controllers).unwrap(), plant: Plant::new(&p, sim).unwrap(), cmd: ActuatorCmd::default() };
+        let (core, plant) = common::core_and_plant();
+        let mut r = Rig { core, plant, cmd: ActuatorCmd::default() };
         for _ in 0..3000 {
             r.step(1);
             if r.core.status().prearm.all_ok() {
