@@ -44,7 +44,8 @@ struct Show {
 /// hammerhead, inverted hover and flight.
 const LOCKSTEP_SHOW: Show = Show { name: "lockstep show", items: show_mission, alt_m: SHOW_ALT_M, tracked: &[(11, "loop"), (12, "aileron roll"), (13, "hammerhead")] };
 
-/// `akro_traj::demo::show_mission` (102 m, ≈ 4 minutes): every maneuver at its planned entry.
+/// `akro_traj::demo::show_mission` (102 m, ≈ 4 minutes): the roll entered level at 22 m/s, every
+/// other maneuver at its planned entry.
 const DEMO_SHOW: Show = Show {
     name: "demo show",
     items: akro_core::traj::demo::show_mission,
@@ -52,16 +53,16 @@ const DEMO_SHOW: Show = Show {
     tracked: &[(5, "aileron roll"), (6, "hammerhead"), (7, "half loop"), (9, "pull-out"), (10, "loop")],
 };
 
-/// The demo show with its aileron roll entered at 22 m/s from level flight (as in the lockstep
-/// show) instead of the compiler's 29 m/s dive entry; everything else as planned.
-fn demo_show_roll_22() -> Vec<MissionItem> {
+/// The demo show with its aileron roll at the compiler's default entry (p1 = 0: the 29 m/s dive of
+/// the thesis, 8.3.4) instead of the shipped 22 m/s level entry; everything else as shipped.
+fn demo_show_roll_29() -> Vec<MissionItem> {
     let mut m = akro_core::traj::demo::show_mission();
     let roll = m.iter_mut().find(|it| it.command == akro_core::traj::cmd::AILERON_ROLL).unwrap();
-    roll.params[0] = 22.0;
+    roll.params[0] = 0.0;
     m
 }
 
-const DEMO_SHOW_ROLL_22: Show = Show { name: "demo show, roll at 22 m/s", items: demo_show_roll_22, ..DEMO_SHOW };
+const DEMO_SHOW_ROLL_29: Show = Show { name: "demo show, roll at the default 29 m/s dive", items: demo_show_roll_29, ..DEMO_SHOW };
 
 /// Below this true height above ground the mission fails (the compiler's aerobatic floor is
 /// 15 m, its lowest planned point in the show is ≈ 50 m) [m].
@@ -278,8 +279,8 @@ fn show_plan(show: &Show) -> akro_core::CompiledTrajectory {
     compile(&(show.items)(), &start, &akro_core::params::HeliParams::akroheli(), &Envelope::default()).unwrap()
 }
 
-/// The 4-minute demo show of issue 6 (`akro_traj::demo`, 102 m, every maneuver at its
-/// compiler-planned entry speed: aileron roll 29 m/s in a dive, hammerhead 19, half loop 20, loop
+/// The 4-minute demo show of issue 6 (`akro_traj::demo`, 102 m, the aileron roll entered level at
+/// 22 m/s, the others at their compiler-planned entry speed: hammerhead 19, half loop 20, loop
 /// 18) flies closed-loop, within 7 m of its plan (the footprint is the plan's), and ends in hover
 /// over the start point at the show altitude.
 #[test]
@@ -351,12 +352,11 @@ fn monte_carlo_with_light_turbulence() {
 }
 
 /// The demo show's compact sequence (roll → hammerhead → half loop → pull-out → loop, the last
-/// leg joined in flight and climbed at speed) in the same light turbulence, with the roll entered
-/// at 22 m/s from level flight: the sequence plans the compiler's floor margins to the full (the
-/// hammerhead exits at 49 m, 0.7 m above floor + margin), and they hold.
+/// leg joined in flight and climbed at speed) in the same light turbulence, as shipped (the roll
+/// entered at 22 m/s from level flight): the compiler's floor margins hold on all 50 plants.
 #[test]
 fn monte_carlo_demo_show_with_light_turbulence() {
-    monte_carlo(true, &DEMO_SHOW_ROLL_22);
+    monte_carlo(true, &DEMO_SHOW);
 }
 
 /// The demo show as planned, its aileron roll at the compiler's 29 m/s dive entry, over the same
@@ -367,8 +367,8 @@ fn monte_carlo_demo_show_with_light_turbulence() {
 #[test]
 #[ignore = "the 29 m/s aileron roll's dive saturates the collective on 2/50 (calm) and 6/50 (turbulent) perturbed plants"]
 fn monte_carlo_demo_show_roll_at_29_m_s() {
-    monte_carlo(false, &DEMO_SHOW);
-    monte_carlo(true, &DEMO_SHOW);
+    monte_carlo(false, &DEMO_SHOW_ROLL_29);
+    monte_carlo(true, &DEMO_SHOW_ROLL_29);
 }
 
 fn monte_carlo(turbulence: bool, show: &Show) {

@@ -1,16 +1,16 @@
-//! The show mission of issue 6: every maneuver type in one flight of ≈ 4 minutes (249 s compiled,
-//! 1248 nodes, 2.3 km of track, at 102 m): takeoff, nose-in circle, pirouette, aileron roll, hammerhead, half loop
-//! into inverted flight, inverted hover, pull-out, loop, and back to hover over the start point.
-//! Used by the benchmarks, the closed-loop and daemon tests and the e2e tests.
+//! The show mission of issue 6: every maneuver type in one flight of ≈ 4 minutes (237 s compiled,
+//! 1185 nodes, 1.7 km of track, at 102 m): takeoff, nose-in circle, pirouette, aileron roll,
+//! hammerhead, half loop into inverted flight, inverted hover, pull-out, loop, and back to hover
+//! over the start point. Used by the benchmarks, the closed-loop and daemon tests and the e2e tests.
 //!
 //! Its order follows the height each maneuver needs and loses (compiled from hover at 100 m,
 //! the compiler's floor margin of [`crate::compile`] is 10 m + 40 % of a maneuver's span above
-//! the 15 m aerobatic floor): the aileron roll's 29 m/s dive needs the most (≈ 48 m below its
-//! entry) and comes first; the hammerhead (−33 m) turns the sequence back toward the start; the
-//! half loop into inverted flight wins 35 m back before the pull-out into hover (−22 m) and the
-//! loop (−8 m, from hover: a settled entry); after the loop the compiler joins the last leg in
-//! flight and climbs the ≈ 47 m back at 12 m/s on the way home. The footprint is a strip of
-//! ≈ 940 m × 55 m north of the start (the 440 s show before it: 1350 m × 135 m).
+//! the 15 m aerobatic floor): the aileron roll (entered level at 22 m/s) comes first; the
+//! hammerhead (−33 m) turns the sequence back toward the start; the half loop into inverted
+//! flight wins 35 m back before the pull-out into hover (−22 m) and the loop (−8 m, from hover: a
+//! settled entry); after the loop the compiler joins the last leg in flight and climbs back at
+//! 12 m/s on the way home, the rest in hover at the start. The footprint is a strip of
+//! ≈ 640 m × 45 m north of the start (the 440 s show before it: 1350 m × 135 m).
 
 use crate::mission::{cmd, MissionItem};
 
@@ -22,8 +22,8 @@ fn it(seq: u16, c: u16, p: [f32; 4]) -> MissionItem {
     MissionItem::new(seq, c).with_params(p)
 }
 
-/// Altitude of the show [m]: the hammerhead's exit, its lowest point, keeps the floor margin
-/// (49.3 m planned ≥ 48.6 m).
+/// Altitude of the show [m]: the lowest point of the sequence (the hammerhead's exit) keeps the
+/// compiler's floor margin.
 pub const SHOW_ALT_M: f64 = 102.0;
 
 /// The show mission for a start on the ground at NED (0, 0, 0) heading north.
@@ -38,9 +38,12 @@ pub fn show_mission() -> Vec<MissionItem> {
         // One turn at 90°/s on the 150 m leg north.
         it(3, cmd::PIROUETTE, [1.0, 90.0, 0.0, 0.0]),
         wp(4, 150.0, 0.0, alt),
-        // Each maneuver at its compiler-planned entry speed (p1 = 0): roll 29 m/s, hammerhead
-        // 19, half loop 20, loop 18.
-        it(5, cmd::AILERON_ROLL, [0.0, -1.0, 1.0, 0.0]),
+        // The roll entered level at 22 m/s (p1): the compiler's default 29 m/s entry is a dive
+        // that saturates the collective on weak airframes (2/50 calm, 6/50 turbulent runs of the
+        // ±20 % Monte Carlo go below the floor, tests/tests/show.rs); at 22 m/s all 50 hold.
+        // The other maneuvers at their compiler-planned entry (p1 = 0): hammerhead 19, half
+        // loop 20, loop 18 m/s.
+        it(5, cmd::AILERON_ROLL, [22.0, -1.0, 1.0, 0.0]),
         it(6, cmd::HAMMERHEAD, [0.0, 1.0, 0.0, 0.0]),
         it(7, cmd::TO_INVERTED, [0.0; 4]),
         it(8, cmd::NAV_LOITER_TIME, [5.0, 0.0, 0.0, f32::NAN]),

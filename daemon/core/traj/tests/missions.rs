@@ -130,16 +130,24 @@ fn show_mission_flies_every_maneuver_and_ends_in_hover_at_the_start() {
     println!("show mission: {} nodes, {:.1} s, {track:.0} m of track, north ≤ {n:.0} m, |east| ≤ {e:.0} m", t.nodes.len(), t.duration_s());
     assert!(t.duration_s() > 220.0 && t.duration_s() < 260.0, "{}", t.duration_s());
     assert!(n < 950.0 && e < 40.0 && track < 2500.0);
-    // Every maneuver at its compiler-planned entry speed (p1 = 0), the roll's as a dive.
+    // Every maneuver at its compiler-planned entry speed (p1 = 0), but the roll: entered level at
+    // 22 m/s (the default 29 m/s dive is not robust to weak airframes, tests/tests/show.rs).
     for it in demo::show_mission().iter().filter(|it| [cmd::LOOP, cmd::AILERON_ROLL, cmd::HAMMERHEAD, cmd::TO_INVERTED].contains(&it.command)) {
-        assert_eq!(it.params[0], 0.0, "{it:?}");
+        assert_eq!(it.params[0], if it.command == cmd::AILERON_ROLL { 22.0 } else { 0.0 }, "{it:?}");
     }
-    assert!(t.nodes.iter().any(|n| n.vel_ned_m_s[2] > 3.0 && n.m.kind == MoveKind::SpeedGain));
-    // The leg home after the loop is joined in flight: no hover between the loop and the start.
+    assert!(t.nodes.iter().any(|n| n.m.kind == MoveKind::SpeedGain));
+    // The leg home after the loop is joined in flight and climbs at speed; what of the height does
+    // not fit before the start point is climbed in hover there (the compact show's last leg is short).
     let loop_end = t.item_end_node.iter().find(|(q, _)| *q == 10).unwrap().1;
     let home = t.item_end_node.iter().find(|(q, _)| *q == 12).unwrap().1;
     let between = &t.nodes[loop_end..home];
-    assert!(between.iter().all(|n| !matches!(n.m.kind, MoveKind::Hover | MoveKind::HoverRotate | MoveKind::Vertical)));
+    let hover_s: f64 = between
+        .windows(2)
+        .filter(|w| matches!(w[0].m.kind, MoveKind::Hover | MoveKind::HoverRotate | MoveKind::Vertical))
+        .map(|w| w[1].t_s - w[0].t_s)
+        .sum();
+    println!("show mission: {hover_s:.1} s of hover/vertical climb between the loop and the start point");
+    assert!(hover_s < 30.0, "{hover_s}");
     assert!(between.iter().any(|n| n.m.kind == MoveKind::Curve) && between.iter().any(|n| n.vel_ned_m_s[2] < -1.9));
     // Deterministic: compiling twice gives identical nodes.
     assert_eq!(t, compile(&demo::show_mission(), &ground_start(), &params(), &Envelope::default()).unwrap());
