@@ -349,7 +349,12 @@ mod tests {
             }
         };
         assert_eq!(got.link, 3);
-        // Both ports' frames are counted on the link's counters (the vehicle task reads them).
+        // Both ports' frames are counted on the link's counters (the vehicle task reads them); the
+        // reader adds a read's counts after delivering its frames, so wait for them briefly.
+        let end = Instant::now() + Duration::from_secs(2);
+        while counters.get().frames < 2 && Instant::now() < end {
+            std::thread::sleep(Duration::from_millis(5));
+        }
         assert!(counters.get().frames >= 2 && counters.get().corrupt == 0, "{:?}", counters.get());
         let _ = std::fs::remove_dir_all(&dir);
     }
