@@ -20,14 +20,7 @@ fn hover_at(rate_hz: u32, seed: u64) -> [f64; 5] {
         // The plant integrates an integer number of RK4 steps per IMU sample (≥ 500 Hz).
         p.sim.rate_hz = rate_hz as f64 * (500.0 / rate_hz as f64).ceil();
     }
-    let mut sim = Sim::with(o).unwrap();
-    sim.wait_nav_ready(60.0).unwrap();
-    sim.takeoff(10.0, 40.0).unwrap();
-    sim.run_seconds(10.0);
-    let t0 = sim.time_s();
-    sim.run_seconds(60.0);
-    let w = sim.trace().since(t0);
-    let f = w.hover_figures(w.s[0].ref_pos_ned_m.unwrap());
+    let f = Sim::with(o).unwrap().hover_hold(10.0, 10.0, 60.0).unwrap();
     [f.rms_h_m, f.rms_n_m, f.rms_e_m, f.rms_v_m, f.att_rms_rad]
 }
 

@@ -38,14 +38,7 @@ fn hover_120_s() {
         gm_ms_about_window_mean(s.gps_h_bias_m, s.gps_bias_tau_s, 120.0).sqrt()
     );
     for seed in [7u64, 8, 9] {
-        let mut sim = Sim::new(seed).unwrap();
-        sim.wait_nav_ready(60.0).unwrap();
-        sim.takeoff(10.0, 40.0).unwrap();
-        sim.run_seconds(10.0);
-        let t0 = sim.time_s();
-        sim.run_seconds(120.0);
-        let w = sim.trace().since(t0);
-        let f = w.hover_figures(w.s[0].ref_pos_ned_m.unwrap());
+        let f = Sim::new(seed).unwrap().hover_hold(10.0, 10.0, 120.0).unwrap();
         println!(
             "seed {seed}: hover RMS about the mean: horizontal {:.3} m (north {:.3}, east {:.3}), vertical {:.3} m; mean offset from the setpoint {:.2?} m; \
              attitude error RMS {:.4} rad; navigation error RMS (horizontal, about its mean) {:.3} m",
@@ -78,14 +71,7 @@ fn hover_120_s_without_gps_bias() {
     for seed in [7u64, 8, 9] {
         let mut o = SimOptions::new(seed);
         o.plant_params.sensors.gps_h_bias_m = 0.0;
-        let mut sim = Sim::with(o).unwrap();
-        sim.wait_nav_ready(60.0).unwrap();
-        sim.takeoff(10.0, 40.0).unwrap();
-        sim.run_seconds(10.0);
-        let t0 = sim.time_s();
-        sim.run_seconds(120.0);
-        let w = sim.trace().since(t0);
-        let f = w.hover_figures(w.s[0].ref_pos_ned_m.unwrap());
+        let f = Sim::with(o).unwrap().hover_hold(10.0, 10.0, 120.0).unwrap();
         println!(
             "seed {seed}, GPS bias 0: hover RMS about the mean: horizontal {:.3} m (north {:.3}, east {:.3}), vertical {:.3} m; mean offset {:.2?} m; \
              attitude error RMS {:.4} rad; navigation error RMS (horizontal, about its mean) {:.3} m",

@@ -21,4 +21,4 @@ pub use trace::uq;
 pub use perturb::{perturbed_params, perturbed_params_masked};
 pub use scenario::*;
 pub use sim::{Sim, SimError, SimOptions};
-pub use trace::{Sample, Trace, TraceView};
+pub use trace::{HoverFigures, Sample, Trace, TraceView};

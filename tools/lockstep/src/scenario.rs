@@ -2,6 +2,7 @@
 //! mission, each waiting in simulated time with a timeout.
 
 use crate::sim::{Sim, SimError};
+use crate::trace::HoverFigures;
 use akro_core::traj::{cmd, frame, MissionItem};
 use akro_core::{CoreCommand, CoreEvent, LandedState};
 
@@ -34,6 +35,21 @@ impl Sim {
                 format!("takeoff: height {:.2} m", -self.truth().pos_ned_m[2]),
             ))
         }
+    }
+
+    /// From the ground: wait for navigation (≤ 60 s), take off to `alt_m` (≤ 40 s), settle for
+    /// `settle_s`, then hold position for `hold_s`; the hover figures of the hold about its
+    /// reference point.
+    pub fn hover_hold(&mut self, alt_m: f64, settle_s: f64, hold_s: f64) -> Result<HoverFigures, SimError> {
+        self.wait_nav_ready(60.0)?;
+        self.takeoff(alt_m, 40.0)?;
+        self.run_seconds(settle_s);
+        let t0 = self.time_s();
+        self.run_seconds(hold_s);
+        let w = self.trace().since(t0);
+        // After a takeoff the core holds a hover trajectory: every sample carries its reference.
+        let setpoint = w.s[0].ref_pos_ned_m.expect("a hover reference after the takeoff");
+        Ok(w.hover_figures(setpoint))
     }
 
     /// From the ground: wait for navigation, load `items`, arm in AUTO, fly until the mission
