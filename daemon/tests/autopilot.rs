@@ -2,11 +2,8 @@
 //! The MAVLink services wired together (`Autopilot`), driven with a scripted fake vehicle and a
 //! fake clock: no sockets, no flight core.
 
-use akro_core::{
-    CommandError, CoreCommand, CoreEvent, CoreStatus, EkfHealth, FailsafeFlags, FlightMode, HomeConfig, LandedState, NavControllerOutput, NavState,
-    PreArmReport, Refusal,
-};
-use akro_frames::{ActuatorCmd, SensorFrame, TruthState};
+use akro_core::{CommandError, CoreCommand, CoreEvent, CoreStatus, FlightMode, LandedState, NavState, Refusal};
+use akro_frames::{SensorFrame, TruthState};
 use akrod::autopilot::{Autopilot, Clock};
 use akrod::decode::ItemWire;
 use akrod::services::mission::MissionRefusal;
@@ -30,22 +27,8 @@ impl Fake {
     fn new() -> Self {
         Self {
             st: CoreStatus {
-                time_us: 0,
-                mode: FlightMode::Stabilize,
-                armed: false,
-                landed: LandedState::OnGround,
                 nav: NavState { att_valid: true, pos_h_valid: true, pos_v_valid: true, ..Default::default() },
-                ekf: EkfHealth::default(),
-                reference: None,
-                actuators: ActuatorCmd::default(),
-                mission_current: None,
-                mission_items: 0,
-                prearm: PreArmReport::default(),
-                failsafe: FailsafeFlags::default(),
-                nav_controller: NavControllerOutput::default(),
-                home: HomeConfig::default(),
-                speed_setpoint_m_s: 5.0,
-                ident: None,
+                ..CoreStatus::default()
             },
             commands: vec![],
             events: vec![],

@@ -4,8 +4,7 @@
 //! become STATUSTEXT, and the recorded ticks go to the tlog only.
 
 use akro_core::{
-    ChirpConfig, CommandError, CoreCommand, CoreEvent, CoreStatus, EkfHealth, FailsafeFlags, FlightMode, HomeConfig, IdentChannel, IdentStatus,
-    LandedState, NavControllerOutput, NavState, PreArmReport, Refusal,
+    ChirpConfig, CommandError, CoreCommand, CoreEvent, CoreStatus, FlightMode, IdentChannel, IdentStatus, LandedState, NavState, Refusal,
 };
 use akro_frames::{ActuatorCmd, ImuSample, SensorFrame, TruthState};
 use akrod::autopilot::{Autopilot, Clock};
@@ -25,17 +24,8 @@ fn status(time_us: u64) -> CoreStatus {
         armed: true,
         landed: LandedState::InAir,
         nav: NavState { att_valid: true, pos_h_valid: true, pos_v_valid: true, q_eb: [1.0, 0.0, 0.0, 0.0], pos_ned_m: [1.0, 2.0, -20.0], ..Default::default() },
-        ekf: EkfHealth::default(),
-        reference: None,
         actuators: ActuatorCmd { d_lat: 0.01, d_lon: -0.02, d_col: 0.35, d_yaw: 0.04 },
-        mission_current: None,
-        mission_items: 0,
-        prearm: PreArmReport::default(),
-        failsafe: FailsafeFlags::default(),
-        nav_controller: NavControllerOutput::default(),
-        home: HomeConfig::default(),
-        speed_setpoint_m_s: 5.0,
-        ident: None,
+        ..CoreStatus::default()
     }
 }
 

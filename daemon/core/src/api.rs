@@ -639,6 +639,31 @@ pub struct CoreStatus {
     pub ident: Option<IdentStatus>,
 }
 
+impl Default for CoreStatus {
+    /// The status of a core before its first step: STABILIZE, disarmed, on the ground, no
+    /// mission, the default limits' cruise speed (what `FlightCore::new` starts from).
+    fn default() -> Self {
+        Self {
+            time_us: 0,
+            mode: FlightMode::Stabilize,
+            armed: false,
+            landed: LandedState::OnGround,
+            nav: NavState::default(),
+            ekf: EkfHealth::default(),
+            reference: None,
+            actuators: ActuatorCmd::default(),
+            mission_current: None,
+            mission_items: 0,
+            prearm: PreArmReport::default(),
+            failsafe: FailsafeFlags::default(),
+            nav_controller: NavControllerOutput::default(),
+            home: HomeConfig::default(),
+            speed_setpoint_m_s: LimitsConfig::default().cruise_speed_m_s,
+            ident: None,
+        }
+    }
+}
+
 /// Errors creating the core.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CoreError {

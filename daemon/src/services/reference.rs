@@ -60,7 +60,6 @@ pub fn attitude_target(st: &CoreStatus) -> Option<MavMessage> {
 mod tests {
     use super::*;
     use akro_core::{ReferenceState, *};
-    use akro_frames::ActuatorCmd;
 
     fn status(reference: Option<ReferenceState>) -> CoreStatus {
         CoreStatus {
@@ -68,18 +67,8 @@ mod tests {
             mode: FlightMode::Auto,
             armed: true,
             landed: LandedState::InAir,
-            nav: NavState::default(),
-            ekf: EkfHealth::default(),
             reference,
-            actuators: ActuatorCmd::default(),
-            mission_current: None,
-            mission_items: 0,
-            prearm: PreArmReport::default(),
-            failsafe: FailsafeFlags::default(),
-            nav_controller: NavControllerOutput::default(),
-            home: HomeConfig::default(),
-            speed_setpoint_m_s: 5.0,
-            ident: None,
+            ..CoreStatus::default()
         }
     }
 
