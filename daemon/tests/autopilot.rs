@@ -4,7 +4,7 @@
 
 use akro_core::{CommandError, CoreCommand, CoreEvent, CoreStatus, FlightMode, LandedState, NavState, Refusal};
 use akro_frames::{SensorFrame, TruthState};
-use akrod::autopilot::{Autopilot, Clock};
+use akrod::autopilot::Autopilot;
 use akrod::decode::ItemWire;
 use akrod::services::mission::MissionRefusal;
 use akrod::services::params::ParamStore;
@@ -13,7 +13,7 @@ use akrod::wire::{encode_v2, FrameParser};
 use mavlink::dialects::common::*;
 
 mod common;
-use common::{cmd, frame};
+use common::{clock_at as now, cmd, frame};
 
 struct Fake {
     st: CoreStatus,
@@ -88,10 +88,6 @@ fn acks(out: &[akrod::autopilot::Out]) -> Vec<(MavCmd, MavResult, u8)> {
         .collect()
 }
 
-fn now(t_s: f64) -> Clock {
-    let us = (t_s * 1e6) as u64;
-    Clock { boot_us: us, wall_us: us, unix_us: 1_700_000_000_000_000 + us }
-}
 
 #[test]
 fn arm_disarm_force_and_refusal_reason() {

@@ -7,7 +7,7 @@ use akro_core::{
     ChirpConfig, CommandError, CoreCommand, CoreEvent, CoreStatus, FlightMode, IdentChannel, IdentStatus, LandedState, NavState, Refusal,
 };
 use akro_frames::{ActuatorCmd, ImuSample, SensorFrame, TruthState};
-use akrod::autopilot::{Autopilot, Clock};
+use akrod::autopilot::Autopilot;
 use akrod::decode::ItemWire;
 use akrod::services::mission::MissionRefusal;
 use akrod::services::params::ParamStore;
@@ -15,7 +15,7 @@ use akrod::vehicle::{TickSample, Vehicle};
 use mavlink::dialects::common::*;
 
 mod common;
-use common::{cmd, param_set};
+use common::{clock_at as now, cmd, param_set};
 
 fn status(time_us: u64) -> CoreStatus {
     CoreStatus {
@@ -69,10 +69,6 @@ impl Vehicle for Fake {
     }
 }
 
-fn now(t_s: f64) -> Clock {
-    let us = (t_s * 1e6) as u64;
-    Clock { boot_us: us, wall_us: us, unix_us: 1_700_000_000_000_000 + us }
-}
 
 fn ack_and_texts(out: &[akrod::autopilot::Out]) -> (Option<MavResult>, Vec<String>) {
     let mut ack = None;

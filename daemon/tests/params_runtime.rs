@@ -2,21 +2,14 @@
 //! a restart: the services (`Autopilot`) wired to the embedded simulation (`SimVehicle`, real
 //! flight core and plant), driven with a fake clock that follows the sensor clock.
 
-use akro_core::{CoreCommand, CoreConfig, Refusal};
-use akrod::autopilot::{Autopilot, Clock, Out};
-use akrod::services::core_config;
-use akrod::services::param_table::ParamValues;
-use akrod::services::params::ParamStore;
-use akrod::sim::SimVehicle;
+use akro_core::{CoreCommand, Refusal};
+use akrod::autopilot::Out;
 use akrod::vehicle::Vehicle;
-use akrod::wire::{from_char_array, RawFrame};
+use akrod::wire::from_char_array;
 use mavlink::dialects::common::*;
 
 mod common;
-use common::{cmd, param_set};
-
-
-
+use common::{cmd, param_set, SimDaemon};
 
 fn param_values(out: &[Out]) -> Vec<(String, f32)> {
     out.iter()
@@ -45,38 +38,11 @@ fn ack(out: &[Out]) -> Option<MavResult> {
     })
 }
 
-/// The daemon as `run` builds it (core configured from the default parameters), no sockets.
-struct Daemon {
-    ap: Autopilot,
-    v: SimVehicle,
-}
-
-impl Daemon {
-    fn new() -> Self {
-        let values = ParamValues::default();
-        let cfg = CoreConfig { limits: core_config::limits(&values), failsafe: core_config::failsafe(&values), ..CoreConfig::default() };
-        let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
-        let v = SimVehicle::new(cfg, &akro_params::HeliParams::akroheli(), controllers, 3).unwrap();
-        Daemon { ap: Autopilot::new(1, ParamStore::new(), true), v }
-    }
-
-    /// Fake clock: boot and wall time follow the simulated sensor clock.
-    fn now(&self) -> Clock {
-        let us = self.v.time_us();
-        Clock { boot_us: us, wall_us: us, unix_us: 1_700_000_000_000_000 + us }
-    }
-
-    fn send(&mut self, f: &RawFrame) -> Vec<Out> {
-        let now = self.now();
-        self.ap.handle(now, f, &mut self.v)
-    }
-
+impl SimDaemon {
     /// Step the simulation until the pre-arm checks pass (at most 60 s).
     fn ready(&mut self) {
         for _ in 0..3000 {
-            self.v.step().unwrap();
-            let now = self.now();
-            self.ap.tick(now, &mut self.v);
+            self.step();
             if self.v.status().prearm.all_ok() {
                 return;
             }
@@ -87,7 +53,7 @@ impl Daemon {
 
 #[test]
 fn lim_alt_max_refuses_a_takeoff_above_it_without_restart() {
-    let mut d = Daemon::new();
+    let mut d = SimDaemon::new(3);
     d.ready();
     let out = d.send(&param_set("LIM_ALT_MAX", 20.0));
     assert_eq!(param_values(&out), vec![("LIM_ALT_MAX".to_string(), 20.0)]);
@@ -107,7 +73,7 @@ fn lim_alt_max_refuses_a_takeoff_above_it_without_restart() {
 
 #[test]
 fn a_rate_above_the_core_bound_is_refused_with_the_old_value_echoed() {
-    let mut d = Daemon::new();
+    let mut d = SimDaemon::new(3);
     // 119 deg/s is above the core's 2 rad/s (114.6 deg/s): the table's range is that bound.
     let out = d.send(&param_set("LIM_RATE_DPS", 119.0));
     assert_eq!(param_values(&out), vec![("LIM_RATE_DPS".to_string(), 86.0)]);
@@ -123,7 +89,7 @@ fn a_rate_above_the_core_bound_is_refused_with_the_old_value_echoed() {
 
 #[test]
 fn change_speed_above_the_cruise_limit_is_denied_with_the_reason() {
-    let mut d = Daemon::new();
+    let mut d = SimDaemon::new(3);
     let out = d.send(&cmd(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, 30.0, -1.0, 0., 0., 0., 0.]));
     assert_eq!(ack(&out), Some(MavResult::MAV_RESULT_DENIED));
     assert!(texts(&out).contains("the cruise limit is 25.6 m/s"), "{}", texts(&out));
@@ -135,7 +101,7 @@ fn change_speed_above_the_cruise_limit_is_denied_with_the_reason() {
 
 #[test]
 fn limits_and_failsafe_reach_the_core_and_survive_a_core_restart() {
-    let mut d = Daemon::new();
+    let mut d = SimDaemon::new(3);
     let out = d.send(&param_set("LIM_SPEED_MAX", 10.0));
     assert_eq!(param_values(&out), vec![("LIM_SPEED_MAX".to_string(), 10.0)]);
     let e = d.v.command(CoreCommand::ChangeSpeed { speed_m_s: 12.0 }).unwrap_err();

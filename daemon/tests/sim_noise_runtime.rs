@@ -3,51 +3,25 @@
 //! refused with the old value echoed. Services (`Autopilot`) wired to the embedded simulation
 //! (`SimVehicle`: real core and plant) with a fake clock that follows the sensor clock.
 
-use akro_core::CoreConfig;
 use akro_frames::SensorFrame;
-use akrod::autopilot::{Autopilot, Clock, Out};
-use akrod::services::core_config;
-use akrod::services::param_table::ParamValues;
-use akrod::services::params::ParamStore;
-use akrod::sim::SimVehicle;
+use akrod::autopilot::Out;
 use akrod::vehicle::Vehicle;
 use akrod::wire::from_char_array;
 use mavlink::dialects::common::*;
 
 mod common;
-use common::param_set;
+use common::{param_set, SimDaemon};
 
-struct Daemon {
-    ap: Autopilot,
-    v: SimVehicle,
-}
-
-impl Daemon {
-    fn new() -> Self {
-        let values = ParamValues::default();
-        let cfg = CoreConfig { limits: core_config::limits(&values), failsafe: core_config::failsafe(&values), ..CoreConfig::default() };
-        let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
-        let v = SimVehicle::new(cfg, &akro_params::HeliParams::akroheli(), controllers, 5).unwrap();
-        Daemon { ap: Autopilot::new(1, ParamStore::new(), true), v }
-    }
-
-    fn now(&self) -> Clock {
-        let us = self.v.time_us();
-        Clock { boot_us: us, wall_us: us, unix_us: 1_700_000_000_000_000 + us }
-    }
-
+impl SimDaemon {
     fn set(&mut self, name: &str, x: f32) -> Vec<Out> {
-        let now = self.now();
-        self.ap.handle(now, &param_set(name, x), &mut self.v)
+        self.send(&param_set(name, x))
     }
 
     /// `n` control steps on the ground; the frames the core saw.
     fn run(&mut self, n: usize) -> Vec<SensorFrame> {
         (0..n)
             .map(|_| {
-                self.v.step().unwrap();
-                let now = self.now();
-                self.ap.tick(now, &mut self.v);
+                self.step();
                 self.v.last_sensors().unwrap()
             })
             .collect()
@@ -72,7 +46,7 @@ fn gps_north_sigma(frames: &[SensorFrame]) -> f64 {
 
 #[test]
 fn sim_gps_noise_applies_at_once_without_a_restart() {
-    let mut d = Daemon::new();
+    let mut d = SimDaemon::new(5);
     let before = d.run(300 * 50); // 300 s at 50 Hz: 300 fixes
     let o = d.set("SIM_GPS_NOISE", 5.0);
     assert_eq!(echoed(&o, "SIM_GPS_NOISE"), Some(5.0));
@@ -89,7 +63,7 @@ fn sim_gps_noise_applies_at_once_without_a_restart() {
 #[test]
 fn the_same_changes_at_the_same_sim_times_give_the_same_run() {
     let run = |change_at: usize| {
-        let mut d = Daemon::new();
+        let mut d = SimDaemon::new(5);
         let mut frames = d.run(change_at);
         d.set("SIM_GYRO_NOISE", 0.02);
         d.set("SIM_BARO_NOISE", 2.0);
@@ -105,7 +79,7 @@ fn the_same_changes_at_the_same_sim_times_give_the_same_run() {
 
 #[test]
 fn out_of_range_noise_is_refused_with_the_old_value() {
-    let mut d = Daemon::new();
+    let mut d = SimDaemon::new(5);
     d.run(10);
     let noise = d.v.plant.as_ref().unwrap().sensors().noise();
     for bad in [-1.0, 51.0, f32::NAN] {

@@ -1,6 +1,13 @@
-//! Frames a ground station would send, for the daemon's integration tests.
+//! What the daemon's integration tests share: frames a ground station would send, a fake clock
+//! that follows the sensor clock, and the services wired to the embedded simulation.
 #![allow(dead_code)]
 
+use akro_core::CoreConfig;
+use akrod::autopilot::{Autopilot, Clock, Out};
+use akrod::services::core_config;
+use akrod::services::param_table::ParamValues;
+use akrod::services::params::ParamStore;
+use akrod::sim::SimVehicle;
 use akrod::wire::{char_array, encode_v2, FrameParser, RawFrame};
 use mavlink::dialects::common::*;
 
@@ -35,4 +42,47 @@ pub fn param_set(name: &str, v: f32) -> RawFrame {
         param_id: char_array(name),
         param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
     }))
+}
+
+/// Fake clock at sensor time `t_s` [s]: boot and wall time are the sensor time.
+pub fn clock_at(t_s: f64) -> Clock {
+    clock_at_us((t_s * 1e6) as u64)
+}
+
+pub fn clock_at_us(us: u64) -> Clock {
+    Clock { boot_us: us, wall_us: us, unix_us: 1_700_000_000_000_000 + us }
+}
+
+/// The daemon as `run` builds it (core configured from the default parameters) around the
+/// embedded simulation (real flight core and plant), no sockets; its clock is the sensor clock.
+pub struct SimDaemon {
+    pub ap: Autopilot,
+    pub v: SimVehicle,
+}
+
+impl SimDaemon {
+    pub fn new(seed: u64) -> Self {
+        let values = ParamValues::default();
+        let cfg = CoreConfig { limits: core_config::limits(&values), failsafe: core_config::failsafe(&values), ..CoreConfig::default() };
+        let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
+        let v = SimVehicle::new(cfg, &akro_params::HeliParams::akroheli(), controllers, seed).unwrap();
+        SimDaemon { ap: Autopilot::new(1, ParamStore::new(), true), v }
+    }
+
+    pub fn now(&self) -> Clock {
+        clock_at_us(self.v.time_us())
+    }
+
+    /// A frame from the GCS; the services' answers.
+    pub fn send(&mut self, f: &RawFrame) -> Vec<Out> {
+        let now = self.now();
+        self.ap.handle(now, f, &mut self.v)
+    }
+
+    /// One control step of the simulation, then the services' tick.
+    pub fn step(&mut self) {
+        self.v.step().unwrap();
+        let now = self.now();
+        self.ap.tick(now, &mut self.v);
+    }
 }
