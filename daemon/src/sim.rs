@@ -33,7 +33,7 @@ pub struct SimVehicle {
     /// takeoff (an implicit takeoff is inserted, as PX4 does).
     seq_map: Vec<Option<u16>>,
     /// Per-tick records for the identification log (see `Vehicle::take_tick_log`).
-    tick_log: Vec<TickSample>,
+    tick_log: std::collections::VecDeque<TickSample>,
     tick_log_all: bool,
     /// `--arm-at`: sensor time [µs] of the deterministic start (None: none, or done).
     auto_start_us: Option<u64>,
@@ -98,7 +98,7 @@ impl SimVehicle {
             last: None,
             dt_s: cfg.dt_s,
             seq_map: Vec::new(),
-            tick_log: Vec::new(),
+            tick_log: std::collections::VecDeque::new(),
             tick_log_all: false,
             auto_start_us: None,
             auto_start_error: None,
@@ -120,9 +120,9 @@ impl SimVehicle {
     fn record_tick(&mut self, frame: &SensorFrame) {
         if self.tick_log_all || self.core.ident_status().is_some() {
             if self.tick_log.len() >= TICK_LOG_MAX {
-                self.tick_log.remove(0);
+                self.tick_log.pop_front();
             }
-            self.tick_log.push(TickSample { frame: *frame, status: self.core.status() });
+            self.tick_log.push_back(TickSample { frame: *frame, status: self.core.status() });
         }
     }
 
@@ -362,6 +362,6 @@ impl Vehicle for SimVehicle {
         self.tick_log_all = all_ticks;
     }
     fn take_tick_log(&mut self) -> Vec<TickSample> {
-        std::mem::take(&mut self.tick_log)
+        self.tick_log.drain(..).collect()
     }
 }
