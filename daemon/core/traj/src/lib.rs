@@ -51,7 +51,7 @@ pub mod segments;
 mod spline;
 mod tilt;
 
-pub use compiler::{compile, compile_detailed};
+pub use compiler::{compile, compile_detailed, compile_from};
 pub use controls::NominalControls;
 pub use envelope::Envelope;
 pub use error::{CompileError, Rule};

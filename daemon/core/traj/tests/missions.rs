@@ -152,3 +152,23 @@ fn show_mission_flies_every_maneuver_and_ends_in_hover_at_the_start() {
     // Deterministic: compiling twice gives identical nodes.
     assert_eq!(t, compile(&demo::show_mission(), &ground_start(), &params(), &Envelope::default()).unwrap());
 }
+
+#[test]
+fn compile_from_starts_mid_mission_with_the_mission_seqs() {
+    let p = params();
+    let items = basic_mission();
+    let t = compile_from(&items, 2, &hover_start(10.0), &p, &Envelope::default()).expect("compiles from item 2");
+    let seqs: Vec<u16> = t.item_end_node.iter().map(|x| x.0).collect();
+    assert_eq!(seqs, vec![2, 3, 4, 5], "items before the start are not flown, seqs are the mission's");
+    assert!(t.nodes.iter().filter_map(|n| n.item_seq).all(|s| s >= 2));
+    // Item 2 is reached at (60, 50, 10).
+    let n2 = t.nodes[t.item_end_node[0].1].pos_ned_m;
+    assert!(((n2[0] - 60.0).powi(2) + (n2[1] - 50.0).powi(2)).sqrt() < 12.0, "{n2:?}");
+    let e = compile_from(&items, 6, &hover_start(10.0), &p, &Envelope::default()).unwrap_err();
+    assert_eq!((e.item, e.rule), (Some(6), Rule::BadSequence));
+    // A refusal names the mission's seq: an item 3 below the floor.
+    let mut bad = items.clone();
+    bad[3] = wp(3, 0.0, 50.0, 1.0);
+    let e = compile_from(&bad, 1, &hover_start(10.0), &p, &Envelope::default()).unwrap_err();
+    assert_eq!(e.item, Some(3), "{e}");
+}

@@ -90,6 +90,32 @@ pub fn compile_detailed(items: &[MissionItem], start: &StartState, params: &Heli
     compile_inner(items, start, params, env, true)
 }
 
+/// Compiles the mission starting at item `first_seq` (mid-mission start, resume after an
+/// interruption): `items` is the whole mission (seq == index, so jump targets keep their meaning)
+/// and the items before `first_seq` are not flown. Seqs in the result are the mission's.
+pub fn compile_from(items: &[MissionItem], first_seq: u16, start: &StartState, params: &HeliParams, env: &Envelope) -> Result<CompiledTrajectory, CompileError> {
+    let first = first_seq as usize;
+    if first >= items.len() {
+        return Err(CompileError::new(Some(first_seq), Rule::BadSequence, format!("start item {first_seq} is beyond the last item {}", items.len().saturating_sub(1))));
+    }
+    let offset = first_seq;
+    let rest: Vec<MissionItem> = items[first..]
+        .iter()
+        .map(|it| MissionItem { seq: it.seq.wrapping_sub(offset), ..*it })
+        .collect();
+    let mut t = compile(&rest, start, params, env).map_err(|mut e| {
+        e.item = e.item.map(|s| s + offset);
+        e
+    })?;
+    for (s, _) in &mut t.item_end_node {
+        *s += offset;
+    }
+    for n in &mut t.nodes {
+        n.item_seq = n.item_seq.map(|s| s + offset);
+    }
+    Ok(t)
+}
+
 fn compile_inner(items: &[MissionItem], start: &StartState, params: &HeliParams, env: &Envelope, detailed: bool) -> Result<(CompiledTrajectory, Vec<(Sample, V3)>), CompileError> {
     if !start.pos_ned_m.iter().all(|v| v.is_finite()) || !start.yaw_rad.is_finite() {
         return Err(CompileError::new(None, Rule::Synthesis, "start state is not finite"));
