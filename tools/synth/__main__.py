@@ -12,7 +12,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from . import config, output, pipeline
+from . import config, output, pipeline, staleness
 from .errors import SynthError
 
 
@@ -33,7 +33,8 @@ def main(argv: list[str] | None = None) -> int:
     args.out_dir.mkdir(parents=True, exist_ok=True)
     for rate in settings["rates_hz"]:
         path = args.out_dir / f"controllers_{rate:g}hz.toml"
-        path.write_text(output.dumps(pipeline.controller_doc(rate, results), pipeline.header(rate)))
+        digest = staleness.inputs_digest(rate, args.params, args.weights)
+        path.write_text(output.dumps(pipeline.controller_doc(rate, results, digest), pipeline.header(rate)))
         print(f"wrote {path}")
     if not args.no_report:
         from . import report

@@ -85,7 +85,9 @@ def _mat(m: np.ndarray) -> list[list[float]]:
     return [[float(x) for x in row] for row in np.atleast_2d(m)]
 
 
-def controller_doc(rate: float, results: list[LoopResult]) -> dict:
+def controller_doc(rate: float, results: list[LoopResult], inputs_sha256: str) -> dict:
+    """The controller file of one rate; `inputs_sha256` is staleness.inputs_digest of the inputs
+    the results were made from."""
     doc = {"meta": {
         "format_version": 1,
         "rate_hz": float(rate),
@@ -95,6 +97,7 @@ def controller_doc(rate: float, results: list[LoopResult]) -> dict:
         "discretisation": "controller: Tustin with prewarping at the loop's gain crossover; design plant: zero-order hold",
         "state_update": "u[k] = c x[k] + d e[k]; x[k+1] = a x[k] + b e[k]",
         "loops": [r.design.name for r in results],
+        "inputs_sha256": inputs_sha256,
     }}
     for r in results:
         d, dd = r.design, r.discrete[rate]
