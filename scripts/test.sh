@@ -18,17 +18,43 @@ fi
 bash scripts/venv.sh
 export PATH="$PWD/.venv/bin:$PATH"
 
+logs=$(mktemp -d)
+trap 'rm -rf "$logs"' EXIT
+
+# Both runners run even when the first fails; the last line sums them up.
 echo "== cargo test (release) =="
-cargo test --release --workspace 2>&1
+t0=$SECONDS
+set +e
+cargo test --release --workspace 2>&1 | tee "$logs/cargo.log"
+cargo_rc=${PIPESTATUS[0]}
+set -e
+cargo_s=$((SECONDS - t0))
 
 py_suites=()
 [ -d tools/synth/tests ] && py_suites+=(tools/synth/tests)
 [ -d tools/flightplot/tests ] && py_suites+=(tools/flightplot/tests)
 [ -d tools/sysid/tests ] && py_suites+=(tools/sysid/tests)
 [ -d tests/e2e ] && py_suites+=(tests/e2e)
+py_rc=0
+t0=$SECONDS
 if [ ${#py_suites[@]} -gt 0 ]; then
     echo "== pytest: ${py_suites[*]} =="
     export AKROD_BIN="$PWD/target/release/akrod"
     export SIM_PLANT_BIN="$PWD/target/release/sim-plant"
-    .venv/bin/python -m pytest -q "${py_suites[@]}"
+    set +e
+    .venv/bin/python -m pytest -q "${py_suites[@]}" 2>&1 | tee "$logs/pytest.log"
+    py_rc=${PIPESTATUS[0]}
+    set -e
 fi
+py_s=$((SECONDS - t0))
+
+# cargo: the sum of every "test result:" line; pytest: its final counts line.
+cargo_counts=$(awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i; if ($(i+1) ~ /^ignored/) g += $i } }
+    END { printf "%d passed, %d failed, %d ignored", p, f, g }' "$logs/cargo.log")
+py_counts=$(grep -E '[0-9]+ (passed|failed|errors?|skipped)' "$logs/pytest.log" 2>/dev/null | tail -n 1 |
+    awk '{ gsub(/[,=]/, " "); for (i = 1; i < NF; i++) { if ($(i+1) ~ /^passed/) p = $i; if ($(i+1) ~ /^(failed|errors?)$/) f += $i; if ($(i+1) ~ /^skipped/) k = $i } }
+    END { printf "%d passed, %d failed, %d skipped", p, f, k }')
+verdict=OK
+[ "$cargo_rc" = 0 ] && [ "$py_rc" = 0 ] || verdict=FAILED
+echo "== summary: cargo test ${cargo_counts} (${cargo_s} s, exit ${cargo_rc}); pytest ${py_counts} (${py_s} s, exit ${py_rc}); ${verdict} =="
+[ "$verdict" = OK ]

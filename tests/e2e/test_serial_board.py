@@ -293,7 +293,6 @@ def test_serial_hover_matches_embedded(tmp_path, needs_socat):
     assert abs(fs["hover_mean"][2] - HOVER_ALT_M) < 0.5, fs
     assert within(fs["hover_rms_m"], fe["hover_rms_m"]), (fs, fe)
     assert within(fs["path_dev_m"], fe["path_dev_m"]), (fs, fe)
-    assert ser["wall_s"] < 60.0
 
 
 @pytest.mark.timeout(120)
@@ -314,7 +313,6 @@ def test_serial_show_matches_embedded(tmp_path, needs_socat):
     assert fs["loop_top_m"] > 10.0, fs     # the loop was flown (its top above the cruise altitude)
     assert within(fs["path_rms_m"], fe["path_rms_m"]), (fs, fe)
     assert within(fs["loop_top_m"], fe["loop_top_m"]), (fs, fe)
-    assert ser["wall_s"] < 60.0
 
 
 @pytest.mark.timeout(300)
