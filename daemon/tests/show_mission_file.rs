@@ -60,8 +60,19 @@ fn the_file_is_the_demo_and_the_daemon_accepts_it() {
         std::fs::write(PATH, &text).unwrap();
     }
     let on_disk = std::fs::read_to_string(PATH).expect("tests/data/show_mission.waypoints (AKRO_BLESS=1 writes it)");
-    assert_eq!(on_disk, text, "stale: AKRO_BLESS=1 cargo test -p akrod --test show_mission_file");
     let items = from_wpl(&on_disk).unwrap();
+    // Item by item, not text: the coordinates go through libm (geodesy), whose last bit may differ
+    // on another machine and move a rounded 1e-7° by one unit (1 cm).
+    let want = show_items();
+    assert_eq!(items.len(), want.len(), "stale: AKRO_BLESS=1 cargo test -p akrod --test show_mission_file");
+    for (a, b) in items.iter().zip(&want) {
+        let same = (a.seq, a.frame, a.command, a.autocontinue) == (b.seq, b.frame, b.command, b.autocontinue)
+            && a.params.iter().zip(&b.params).all(|(p, q)| p == q || (p.is_nan() && q.is_nan()))
+            && (a.x - b.x).abs() <= 1
+            && (a.y - b.y).abs() <= 1
+            && (a.z - b.z).abs() <= 1e-3;
+        assert!(same, "stale item {}: {a:?} vs {b:?} (AKRO_BLESS=1 cargo test -p akrod --test show_mission_file)", a.seq);
+    }
     assert_eq!(items.len(), akro_traj::demo::show_mission().len());
     let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
     let mut v = SimVehicle::new(CoreConfig::default(), &akro_params::HeliParams::akroheli(), controllers, 1).unwrap();
