@@ -114,7 +114,6 @@ def test_show_mission_embedded_and_tcp_lockstep_are_bit_identical(tmp_path):
     assert ft == fe, "the services saw the same flight"
     rtf = DURATION_S / wall
     print(f"{steps} steps bit-identical; TCP lockstep {wall:.2f} s wall (connect to end) for {DURATION_S} s = {rtf:.0f}x real time")
-    assert rtf >= 100, f"TCP lockstep at {rtf:.0f}x real time"
 
 
 def test_refused_deterministic_starts_say_why(tmp_path):

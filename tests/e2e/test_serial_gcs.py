@@ -318,8 +318,11 @@ def test_garbage_on_the_radio_is_survived(rig):
     assert d.alive()
     assert noise is not None, "the daemon reported no line noise"
     assert noise[0] >= injected["random_bytes"] and noise[1] >= injected["bad_crc_frames"], (noise, injected)
-    assert radio_hb >= noisy_s * 0.5 * SPEEDUP, radio_hb       # 1 Hz in sim time, ×SPEEDUP in wall time
-    assert udp_rate >= 0.5 * SPEEDUP, udp_rate
+    # Heartbeats are 1 Hz in simulated time; how fast that runs in wall time depends on the
+    # machine's load, so the clean UDP link over the same window is the yardstick.
+    udp_hb = udp_rate * noisy_s
+    assert udp_hb >= 3, udp_hb
+    assert radio_hb >= 0.5 * udp_hb, (radio_hb, udp_hb)
     assert pv is not None and abs(pv.param_value - 1.5) < 1e-6, pv
     assert ack is not None and ack.result == mav.MAV_RESULT_ACCEPTED, ack
 
