@@ -1,4 +1,4 @@
-"""Identification flights against the real akrod (--sim --speedup 0) and the sysid tool (thesis ch. 5).
+"""Identification flights against the real akrod (--sim --speedup 25) and the sysid tool (thesis ch. 5).
 
 GIVEN the nominal airframe WHEN tools/sysid/fly.py flies hover chirps on each axis, forward and
 sideways legs at 5/10/15 m/s (sideways 5/10) with roll/pitch chirps and steady legs, and
@@ -69,13 +69,18 @@ def perturbed_airframe(path):
     return {sec: {k: new.get((sec, k), val[(sec, k)]) for k in t} for sec, t in raw.items()}
 
 
+FLY_SPEEDUP = 25
+
+
 def fly(tmp, name, seed, fly_args, extra=()):
     state = tmp / name
-    d = Daemon(state, speedup=0, extra=["--seed", str(seed), *extra]).start()
+    # A bounded speedup, not 0: as fast as possible is ≈ 100× here (≈ 6000 datagrams/s), more than
+    # a Python client on a loaded core reads, and a lost "ident: done" STATUSTEXT fails the flight.
+    d = Daemon(state, speedup=FLY_SPEEDUP, extra=["--seed", str(seed), *extra]).start()
     try:
         ap = argparse.ArgumentParser()
         add_arguments(ap)
-        rc = fly_run(ap.parse_args(["--connect", f"udpout:127.0.0.1:{d.port}", "--timeout", "120", *fly_args]))
+        rc = fly_run(ap.parse_args(["--connect", f"udpout:127.0.0.1:{d.port}", "--timeout", "600", *fly_args]))
     finally:
         d.stop()
     assert rc == 0, f"identification flight {name} failed"
@@ -135,7 +140,7 @@ def nominal_fit(flights):
     return fit(flights["nominal"], flights["tmp"] / "fit_nominal", "--validate", str(flights["validation"]))
 
 
-@pytest.mark.timeout(300)
+@pytest.mark.timeout(1200)
 def test_nominal_airframe_within_5_percent(nominal_fit):
     ref = tomllib.loads(REFERENCE.read_text())
     phys = {s: {k: e["value"] for k, e in t.items()} for s, t in ref.items()}
@@ -183,7 +188,7 @@ def test_tilt_law_and_outputs(nominal_fit, flights):
         d.stop()
 
 
-@pytest.mark.timeout(300)
+@pytest.mark.timeout(1200)
 def test_perturbed_airframe_identified_to_perturbed_values(flights):
     res = fit(flights["perturbed"], flights["tmp"] / "fit_perturbed")     # nominal reference file
     phys = flights["perturbed_phys"]

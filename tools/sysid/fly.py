@@ -47,6 +47,11 @@ class Vehicle:
         from pymavlink import mavutil
         self.mavutil = mavutil
         self.m = mavutil.mavlink_connection(conn_str, source_system=255, source_component=190)
+        if hasattr(self.m, "port") and hasattr(self.m.port, "setsockopt"):
+            # UDP: telemetry at a high --speedup outruns the default 208 kB receive buffer in a
+            # fraction of a second of not reading (docs/akrod.md "Telemetry at high --speedup").
+            import socket
+            self.m.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 * 1024 * 1024)
         self.deadline = time.time() + wall_timeout_s
         self.t_s, self.speed, self.alt, self.seq, self.armed, self.pos = 0.0, 0.0, 0.0, -1, False, (0.0, 0.0, 0.0)
         self.texts = []

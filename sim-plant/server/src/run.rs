@@ -67,6 +67,11 @@ impl Runner {
                         self.write(now, &b);
                         st.steps += 1;
                         st.steps_since_print += 1;
+                        // A free-running plant catching up after an overrun steps several times
+                        // in this loop: stop at the duration, not after the burst.
+                        if end_us.is_some_and(|e| self.plant.time_us() >= e) {
+                            break 0;
+                        }
                     }
                     PlantAction::Wait { until_us } => break until_us,
                 }
