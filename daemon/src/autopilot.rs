@@ -9,7 +9,7 @@ use crate::services::modes::{self, ModeRequest};
 use crate::services::param_table::ParamValues;
 use crate::services::params::ParamStore;
 use crate::services::streams::{id, Group, Streams};
-use crate::services::{core_config, ident, reference, status_texts, telemetry as tm};
+use crate::services::{core_config, fence, ident, reference, status_texts, telemetry as tm};
 use crate::vehicle::Vehicle;
 use crate::wire::RawFrame;
 use akro_core::{CoreCommand, CoreEvent, FlightMode, GcsLossAction, LandedState, Sticks};
@@ -52,6 +52,13 @@ pub struct Autopilot {
     pub params_dirty: bool,
     /// The mission changed (the runner persists it).
     pub mission_dirty: bool,
+    /// The fence / rally list changed (the runner persists them).
+    pub plans_dirty: bool,
+    /// The fence/rally list ids and whether the FENCE_* settings the core has are current
+    /// (None/false: hand them over at the next tick; `resync_core` after a core restart).
+    fence_sent: Option<u32>,
+    rally_sent: Option<u32>,
+    fence_cfg_sent: bool,
     pub link_errors: u16,
     /// SYS_STATUS drop_rate_comm [c%] (the plant link with `--board`).
     pub link_drop_rate: u16,
@@ -106,6 +113,10 @@ impl Autopilot {
             sim,
             params_dirty: false,
             mission_dirty: false,
+            plans_dirty: false,
+            fence_sent: None,
+            rally_sent: None,
+            fence_cfg_sent: false,
             link_errors: 0,
             link_drop_rate: 0,
             last_fix: None,
@@ -156,6 +167,7 @@ impl Autopilot {
                     return out;
                 }
                 let before = self.mission.mission_id;
+                let plans_before = (self.mission.fence_id, self.mission.rally_id);
                 let vv = std::cell::RefCell::new(&mut *v);
                 let mut accept = |items: &[decode::ItemWire]| vv.borrow_mut().load_mission(items);
                 let mut clear = || vv.borrow_mut().load_mission(&[]);
@@ -163,6 +175,10 @@ impl Autopilot {
                 if self.mission.mission_id != before {
                     self.mission_dirty = true;
                     self.mission_complete = false;
+                }
+                if (self.mission.fence_id, self.mission.rally_id) != plans_before {
+                    self.plans_dirty = true;
+                    out.extend(self.sync_fence(v));
                 }
             }
             decode::ID_MISSION_SET_CURRENT => {
@@ -377,6 +393,21 @@ impl Autopilot {
                     None => Err((RESULT_DENIED, "reposition: position invalid".into())),
                 }
             }
+            // DO_FENCE_ENABLE: p1 0 disable, 1 enable (sets FENCE_ENABLE, persisted); ArduPilot's
+            // 2 "disable the floor only" is refused.
+            207 => {
+                if p[0] == 0.0 || p[0] == 1.0 {
+                    match self.params.set("FENCE_ENABLE", p[0]) {
+                        Ok(_) => {
+                            self.params_dirty = true;
+                            core(v.command(CoreCommand::SetFenceConfig(fence::config(&self.params.values))))
+                        }
+                        Err(e) => Err((RESULT_DENIED, e)),
+                    }
+                } else {
+                    Err((RESULT_DENIED, format!("fence enable: p1 {} is neither 0 nor 1", p[0])))
+                }
+            }
             // AKRO_IDENT (MAV_CMD_USER_1): identification sweep start/stop (services::ident).
             ident::MAV_CMD_AKRO_IDENT => ident::command(&p, &self.params.values, v),
             // SET_MESSAGE_INTERVAL
@@ -487,6 +518,8 @@ impl Autopilot {
             id::EXTENDED_SYS_STATE => tm::extended_sys_state(&st),
             id::HOME_POSITION => tm::home_position(&st),
             id::CURRENT_MODE => tm::current_mode(&st, self.intended_mode),
+            // Only while the fence is enabled (ArduPilot).
+            id::FENCE_STATUS if st.fence.enabled => fence::fence_status(&st.fence),
             _ => return None,
         })
     }
@@ -503,9 +536,46 @@ impl Autopilot {
         std::mem::take(&mut self.raw_out)
     }
 
+    /// The core was rebuilt (board link restart): hand it the fence and rally points again.
+    pub fn resync_core(&mut self) {
+        (self.fence_sent, self.rally_sent, self.fence_cfg_sent) = (None, None, false);
+    }
+
+    /// Hand the core what changed of the FENCE_* settings, the fence zones and the rally points
+    /// (converted to local NED about home). The lists were validated on upload, so a refusal
+    /// here is unexpected: reported, and the core keeps what it had.
+    fn sync_fence<V: Vehicle>(&mut self, v: &mut V) -> Vec<Out> {
+        let mut out = Vec::new();
+        let mut fail = |what: &str, e: String| out.extend(text(MavSeverity::MAV_SEVERITY_ERROR, &format!("{what} not applied: {e}")));
+        if !self.fence_cfg_sent {
+            self.fence_cfg_sent = true;
+            if let Err(e) = v.command(CoreCommand::SetFenceConfig(fence::config(&self.params.values))) {
+                fail("fence settings", e.reason);
+            }
+        }
+        let home_alt = v.status().home.alt_msl_m;
+        if self.fence_sent != Some(self.mission.fence_id) {
+            self.fence_sent = Some(self.mission.fence_id);
+            let g = fence::fence_geometry(self.mission.fence(), home_alt, |a, b, c| v.to_ned(a, b, c));
+            match g.and_then(|g| v.command(CoreCommand::SetFence(g)).map_err(|e| e.reason)) {
+                Ok(()) => {}
+                Err(e) => fail("fence", e),
+            }
+        }
+        if self.rally_sent != Some(self.mission.rally_id) {
+            self.rally_sent = Some(self.mission.rally_id);
+            let r = fence::rally_points(self.mission.rally(), home_alt, |a, b, c| v.to_ned(a, b, c));
+            match r.and_then(|r| v.command(CoreCommand::SetRallyPoints(r)).map_err(|e| e.reason)) {
+                Ok(()) => {}
+                Err(e) => fail("rally points", e),
+            }
+        }
+        out
+    }
+
     /// After each core step: core events, due telemetry, link supervision, fence, protocol timeouts.
     pub fn tick<V: Vehicle>(&mut self, now: Clock, v: &mut V) -> Vec<Out> {
-        let mut out = Vec::new();
+        let mut out = self.sync_fence(v);
         if let Some(g) = v.last_sensors().and_then(|s| s.gps) {
             self.last_fix = Some(g);
         }

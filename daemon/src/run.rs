@@ -24,6 +24,9 @@ use tokio::sync::mpsc;
 
 pub const PARAMS_FILE: &str = "params.toml";
 pub const MISSION_FILE: &str = "mission.waypoints";
+/// The geofence and rally lists (QGC WPL like the mission, mission type implied by the file).
+pub const FENCE_FILE: &str = "fence.waypoints";
+pub const RALLY_FILE: &str = "rally.waypoints";
 
 fn unix_us() -> u64 {
     SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_micros() as u64).unwrap_or(0)
@@ -114,6 +117,17 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
                 Err(r) => tracing::warn!("{}: stored mission not loaded: {}", mfile.display(), r.text),
             },
             Err(e) => tracing::warn!("{}: {e}", mfile.display()),
+        }
+    }
+    // The persisted fence and rally points: refused now (a corrupt or hand-edited file) →
+    // warn and start without them, like the mission.
+    for (name, mt) in [(FENCE_FILE, crate::decode::MISSION_TYPE_FENCE), (RALLY_FILE, crate::decode::MISSION_TYPE_RALLY)] {
+        let f = state_dir.join(name);
+        if let Ok(text) = std::fs::read_to_string(&f) {
+            match crate::mission_file::from_wpl(&text).and_then(|items| autopilot.mission.set_plan(mt, items).map_err(|r| r.text)) {
+                Ok(()) => {}
+                Err(e) => tracing::warn!("{}: not loaded: {e}", f.display()),
+            }
         }
     }
     // --mission: like an upload (compiled now, stored, persisted); a refusal refuses the start.
@@ -464,6 +478,9 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
                 }
                 plant.send(Arc::new(b));
             }
+            if o.core_restarted {
+                ap.resync_core();
+            }
             if o.core_restarted && !ap.mission.items().is_empty() {
                 if let Err(r) = v.load_mission(ap.mission.items()) {
                     sh.send(texts(MavSeverity::MAV_SEVERITY_WARNING, &format!("stored mission not reloaded: {}", r.text)));
@@ -531,6 +548,14 @@ fn persist(ap: &mut Autopilot, dir: &std::path::Path) {
         ap.mission_dirty = false;
         if let Err(e) = write_atomic(&dir.join(MISSION_FILE), crate::mission_file::to_wpl(ap.mission.items()).as_bytes()) {
             tracing::error!("saving mission: {e}");
+        }
+    }
+    if ap.plans_dirty {
+        ap.plans_dirty = false;
+        for (name, items) in [(FENCE_FILE, ap.mission.fence()), (RALLY_FILE, ap.mission.rally())] {
+            if let Err(e) = write_atomic(&dir.join(name), crate::mission_file::to_wpl(items).as_bytes()) {
+                tracing::error!("saving {name}: {e}");
+            }
         }
     }
 }

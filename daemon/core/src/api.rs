@@ -371,6 +371,13 @@ pub enum CoreCommand {
     StartIdent(crate::ident::ChirpConfig),
     /// Stop the sweep now (`IdentAborted`, "stopped by command"); nothing running: no-op.
     StopIdent,
+    /// Replace the geofence zones (local NED about home; the daemon converts the uploaded
+    /// MAV_MISSION_TYPE_FENCE items). Invalid geometry → `Failed` naming the zone.
+    SetFence(crate::geofence::FenceGeometry),
+    /// Replace the fence settings (FENCE_* parameters, DO_FENCE_ENABLE); validated first.
+    SetFenceConfig(crate::geofence::FenceConfig),
+    /// Replace the rally points (local NED): RTL flies to the nearest of home and these.
+    SetRallyPoints(Vec<[f64; 3]>),
 }
 
 /// Why a command was refused (maps onto MAV_RESULT).
@@ -637,6 +644,8 @@ pub struct CoreStatus {
     pub speed_setpoint_m_s: f64,
     /// The identification sweep, None when off.
     pub ident: Option<IdentStatus>,
+    /// Geofence state (FENCE_STATUS, SYS_STATUS geofence bits).
+    pub fence: crate::geofence::FenceStatus,
 }
 
 impl Default for CoreStatus {
@@ -660,6 +669,7 @@ impl Default for CoreStatus {
             home: HomeConfig::default(),
             speed_setpoint_m_s: LimitsConfig::default().cruise_speed_m_s,
             ident: None,
+            fence: crate::geofence::FenceStatus::default(),
         }
     }
 }

@@ -127,6 +127,9 @@ impl FlightCore {
                 self.ident_abort("stopped by command");
                 Ok(())
             }
+            CoreCommand::SetFence(g) => self.set_fence(g),
+            CoreCommand::SetFenceConfig(c) => self.set_fence_config(c),
+            CoreCommand::SetRallyPoints(r) => self.set_rally_points(r),
         }
     }
 
@@ -237,6 +240,13 @@ impl FlightCore {
                     },
                 ),
                 check("failsafe", !self.failsafe.ekf, "EKF failsafe active"),
+                {
+                    let p = self.nav.pos_ned_m;
+                    match self.fence.prearm([p.x, p.y, p.z]) {
+                        Ok(()) => check("fence", true, ""),
+                        Err(why) => check("fence", false, &why),
+                    }
+                },
             ],
         }
     }
@@ -301,7 +311,7 @@ impl FlightCore {
         }
     }
 
-    fn set_mode(&mut self, m: FlightMode) -> Result<(), CommandError> {
+    pub(crate) fn set_mode(&mut self, m: FlightMode) -> Result<(), CommandError> {
         if m.needs_position() && (self.armed || m == FlightMode::Auto) {
             self.nav_ok()?;
         }
@@ -443,10 +453,12 @@ impl FlightCore {
         Ok(())
     }
 
-    /// RTL: to home (the NED origin) at the current altitude, then land. (The compiler's
-    /// NAV_RETURN_TO_LAUNCH returns to the pose it compiles from, which is here.)
+    /// RTL: to home (the NED origin) or the nearest rally point at the current altitude, then
+    /// land. (The compiler's NAV_RETURN_TO_LAUNCH returns to the pose it compiles from, which is
+    /// here.)
     fn start_rtl(&mut self) -> Result<(), CommandError> {
         let p = self.nav.pos_ned_m;
+        let [hx, hy] = self.rtl_target_ne();
         let mut items = vec![MissionItem {
             seq: 0,
             command: cmd::DO_CHANGE_SPEED,
@@ -455,13 +467,13 @@ impl FlightCore {
             pos_ned_m: [f64::NAN; 3],
             autocontinue: true,
         }];
-        if p.x.hypot(p.y) > 2.0 {
+        if (p.x - hx).hypot(p.y - hy) > 2.0 {
             items.push(MissionItem {
                 seq: 1,
                 command: cmd::NAV_WAYPOINT,
                 frame: frame::LOCAL_NED,
                 params: [0.0, 0.0, 0.0, f32::NAN],
-                pos_ned_m: [0.0, 0.0, p.z],
+                pos_ned_m: [hx, hy, p.z],
                 autocontinue: true,
             });
         }
@@ -471,7 +483,7 @@ impl FlightCore {
             command: cmd::NAV_LAND,
             frame: frame::LOCAL_NED,
             params: [0.0, 0.0, 0.0, f32::NAN],
-            pos_ned_m: [0.0, 0.0, 0.0],
+            pos_ned_m: [hx, hy, 0.0],
             autocontinue: true,
         });
         let t = self.compile_here(&items)?;

@@ -127,6 +127,10 @@ pub struct FlightCore {
     /// Identification sweep in progress (thesis 5.2) and what it added this tick.
     pub(crate) ident: Option<crate::ident::Chirp>,
     pub(crate) ident_status: Option<IdentStatus>,
+    /// Geofence zones, settings and breach state (checked every step, `fence_action`).
+    pub(crate) fence: crate::geofence::Geofence,
+    /// Rally points (local NED) RTL may return to instead of home.
+    pub(crate) rally_ned_m: Vec<[f64; 3]>,
 }
 
 impl FlightCore {
@@ -185,6 +189,8 @@ impl FlightCore {
             events: Vec::new(),
             ident: None,
             ident_status: None,
+            fence: crate::geofence::Geofence::default(),
+            rally_ned_m: Vec::new(),
         })
     }
 
@@ -207,6 +213,8 @@ impl FlightCore {
         };
         // 2. Supervision: EKF failsafe (may switch the activity).
         self.supervise_nav();
+        // 2a. Geofence on the EKF position (a new breach may switch to RTL/LAND).
+        self.supervise_fence();
         // 3–5. Reference → guidance → attitude/heave control, per activity.
         let u = match self.activity {
             Activity::Ground => self.fly_ground(),
@@ -276,6 +284,7 @@ impl FlightCore {
             home: self.cfg.home,
             speed_setpoint_m_s: self.speed_m_s,
             ident: self.ident_status,
+            fence: self.fence.status(),
         }
     }
 

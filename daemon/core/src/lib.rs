@@ -29,7 +29,9 @@ pub mod api;
 pub mod attitude;
 mod commands;
 pub mod controllers;
+mod fence_action;
 mod flight_core;
+pub mod geofence;
 pub mod geometry;
 pub mod guidance;
 pub mod heave;
@@ -41,6 +43,7 @@ pub mod reference;
 pub use api::*;
 pub use controllers::WIRING;
 pub use flight_core::FlightCore;
+pub use geofence::{FenceAction, FenceCircle, FenceConfig, FenceGeometry, FencePolygon, FenceStatus};
 pub use ident::{Chirp, ChirpConfig, ChirpError, IdentChannel};
 
 pub use akro_control::ControllerSet;

@@ -49,6 +49,8 @@ pub fn failsafe(v: &ParamValues) -> FailsafeConfig {
 pub enum CoreGroup {
     Limits,
     Failsafe,
+    /// FENCE_* except FENCE_ALT_MIN (the daemon's own floor check).
+    Fence,
 }
 
 pub fn group_of(name: &str) -> Option<CoreGroup> {
@@ -56,6 +58,8 @@ pub fn group_of(name: &str) -> Option<CoreGroup> {
         Some(CoreGroup::Limits)
     } else if name.starts_with("FS_EKF_") {
         Some(CoreGroup::Failsafe)
+    } else if name.starts_with("FENCE_") && name != "FENCE_ALT_MIN" {
+        Some(CoreGroup::Fence)
     } else {
         None
     }
@@ -67,6 +71,7 @@ pub fn apply<V: Vehicle>(values: &ParamValues, index: usize, v: &mut V) -> Resul
     let cmd = match PARAMS.get(index).and_then(|p| group_of(p.name)) {
         Some(CoreGroup::Limits) => CoreCommand::SetLimits(limits(values)),
         Some(CoreGroup::Failsafe) => CoreCommand::SetFailsafe(failsafe(values)),
+        Some(CoreGroup::Fence) => CoreCommand::SetFenceConfig(super::fence::config(values)),
         None => return Ok(()),
     };
     v.command(cmd).map_err(|e| e.reason)
@@ -100,6 +105,7 @@ mod tests {
                 v.put(i, x);
                 let ok = match group_of(p.name) {
                     Some(CoreGroup::Limits) => limits(&v).validate(),
+                    Some(CoreGroup::Fence) => super::super::fence::config(&v).validate().map_err(|e| akro_core::CommandError::new(akro_core::Refusal::Failed, e)),
                     _ => failsafe(&v).validate(),
                 };
                 assert!(ok.is_ok(), "{} = {x}: {:?}", p.name, ok);

@@ -5,6 +5,11 @@
 //! Upload is atomic: items are collected into a new list and only replace the stored mission once
 //! the whole list arrived and the injected `accept` hook (compile + load into the core) agreed.
 //! A refused or aborted upload leaves the previous mission untouched.
+//!
+//! The geofence (MAV_MISSION_TYPE_FENCE) and the rally points (_RALLY) are two more lists with
+//! the same transfer, stored independently and atomically: a complete list replaces the stored
+//! one only when `services::fence` validates it (its id then changes, and the autopilot hands
+//! the zones to the core); a refusal keeps the old list and never touches the mission.
 
 use crate::decode::{self, ItemWire, MISSION_TYPE_ALL, MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MISSION_TYPE_RALLY};
 use crate::wire::RawFrame;
@@ -22,6 +27,8 @@ pub mod result {
     pub const UNSUPPORTED: u8 = 3;
     pub const NO_SPACE: u8 = 4;
     pub const INVALID: u8 = 5;
+    pub const INVALID_PARAM1: u8 = 6;
+    pub const INVALID_PARAM7: u8 = 12;
     pub const INVALID_SEQUENCE: u8 = 13;
     pub const DENIED: u8 = 14;
     pub const OPERATION_CANCELLED: u8 = 15;
@@ -64,6 +71,8 @@ pub struct Reply {
 #[derive(Debug, Clone)]
 struct Upload {
     peer: Peer,
+    /// MAV_MISSION_TYPE of this transfer.
+    mission_type: u8,
     count: u16,
     items: Vec<ItemWire>,
     /// The GCS speaks MISSION_ITEM (float): request with MISSION_REQUEST.
@@ -75,6 +84,7 @@ struct Upload {
 #[derive(Debug, Clone)]
 struct Finished {
     peer: Peer,
+    mission_type: u8,
     count: u16,
     code: u8,
     at_us: u64,
@@ -89,6 +99,11 @@ pub struct MissionServer {
     finished: Option<Finished>,
     /// Incremented at every accepted change (MISSION_CURRENT.mission_id, opaque_id).
     pub mission_id: u32,
+    fence: Vec<ItemWire>,
+    rally: Vec<ItemWire>,
+    /// Incremented at every accepted fence / rally change (opaque_id of those types).
+    pub fence_id: u32,
+    pub rally_id: u32,
 }
 
 fn ack(to: Peer, code: u8, mission_type: u8, opaque_id: u32) -> Reply {
@@ -110,7 +125,54 @@ fn mtype(t: u8) -> MavMissionType {
 
 impl MissionServer {
     pub fn new(cfg: MissionConfig) -> Self {
-        Self { cfg, items: Vec::new(), upload: None, finished: None, mission_id: 0 }
+        Self { cfg, items: Vec::new(), upload: None, finished: None, mission_id: 0, fence: Vec::new(), rally: Vec::new(), fence_id: 0, rally_id: 0 }
+    }
+
+    /// The stored geofence items (MAV_MISSION_TYPE_FENCE).
+    pub fn fence(&self) -> &[ItemWire] {
+        &self.fence
+    }
+
+    /// The stored rally points (MAV_MISSION_TYPE_RALLY).
+    pub fn rally(&self) -> &[ItemWire] {
+        &self.rally
+    }
+
+    /// Install a fence or rally list without the protocol (restored from the state directory),
+    /// validated like an upload.
+    pub fn set_plan(&mut self, mission_type: u8, mut items: Vec<ItemWire>) -> Result<(), MissionRefusal> {
+        validate_plan(mission_type, &items)?;
+        for it in &mut items {
+            it.mission_type = mission_type;
+        }
+        self.store_plan(mission_type, items);
+        Ok(())
+    }
+
+    fn store_plan(&mut self, mission_type: u8, items: Vec<ItemWire>) {
+        if mission_type == MISSION_TYPE_FENCE {
+            self.fence = items;
+            self.fence_id = self.fence_id.wrapping_add(1);
+        } else {
+            self.rally = items;
+            self.rally_id = self.rally_id.wrapping_add(1);
+        }
+    }
+
+    fn list(&self, mission_type: u8) -> &[ItemWire] {
+        match mission_type {
+            MISSION_TYPE_FENCE => &self.fence,
+            MISSION_TYPE_RALLY => &self.rally,
+            _ => &self.items,
+        }
+    }
+
+    fn list_id(&self, mission_type: u8) -> u32 {
+        match mission_type {
+            MISSION_TYPE_FENCE => self.fence_id,
+            MISSION_TYPE_RALLY => self.rally_id,
+            _ => self.mission_id,
+        }
     }
 
     /// The stored mission.
@@ -149,8 +211,7 @@ impl MissionServer {
             decode::ID_MISSION_REQUEST_LIST => {
                 let (mt, _, _) = decode::mission_list(f);
                 let count = match mt {
-                    MISSION_TYPE_MISSION => self.items.len() as u16,
-                    MISSION_TYPE_FENCE | MISSION_TYPE_RALLY => 0,
+                    MISSION_TYPE_MISSION | MISSION_TYPE_FENCE | MISSION_TYPE_RALLY => self.list(mt).len() as u16,
                     _ => {
                         out.push(ack(from, result::UNSUPPORTED, mt, 0));
                         return out;
@@ -163,15 +224,15 @@ impl MissionServer {
                         target_system: from.0,
                         target_component: from.1,
                         mission_type: mtype(mt),
-                        opaque_id: if mt == MISSION_TYPE_MISSION { self.mission_id } else { 0 },
+                        opaque_id: self.list_id(mt),
                     }),
                 });
             }
             decode::ID_MISSION_REQUEST | decode::ID_MISSION_REQUEST_INT => {
                 let (seq, mt, _, _) = decode::mission_request(f);
-                if mt != MISSION_TYPE_MISSION {
+                if !matches!(mt, MISSION_TYPE_MISSION | MISSION_TYPE_FENCE | MISSION_TYPE_RALLY) {
                     out.push(ack(from, result::INVALID_SEQUENCE, mt, 0));
-                } else if let Some(it) = self.items.get(seq as usize) {
+                } else if let Some(it) = self.list(mt).get(seq as usize) {
                     out.push(Reply { to: Some(from), msg: item_message(it, from, f.msgid == decode::ID_MISSION_REQUEST) });
                 } else {
                     out.push(ack(from, result::INVALID_SEQUENCE, mt, 0));
@@ -184,6 +245,11 @@ impl MissionServer {
                         Ok(()) => {
                             self.items.clear();
                             self.mission_id = self.mission_id.wrapping_add(1);
+                            if mt == MISSION_TYPE_ALL {
+                                // ALL: the fence and the rally points too (ArduPilot).
+                                self.store_plan(MISSION_TYPE_FENCE, Vec::new());
+                                self.store_plan(MISSION_TYPE_RALLY, Vec::new());
+                            }
                             out.push(ack(from, result::ACCEPTED, mt, self.mission_id));
                         }
                         Err(r) => {
@@ -191,8 +257,10 @@ impl MissionServer {
                             out.extend(statustext(&r.text));
                         }
                     },
-                    // Nothing stored for these: clearing them is trivially done.
-                    MISSION_TYPE_FENCE | MISSION_TYPE_RALLY => out.push(ack(from, result::ACCEPTED, mt, 0)),
+                    MISSION_TYPE_FENCE | MISSION_TYPE_RALLY => {
+                        self.store_plan(mt, Vec::new());
+                        out.push(ack(from, result::ACCEPTED, mt, self.list_id(mt)));
+                    }
                     _ => out.push(ack(from, result::UNSUPPORTED, mt, 0)),
                 }
             }
@@ -222,11 +290,22 @@ impl MissionServer {
         match mt {
             MISSION_TYPE_MISSION => {}
             MISSION_TYPE_FENCE | MISSION_TYPE_RALLY => {
-                let code = if count == 0 { result::ACCEPTED } else { result::UNSUPPORTED };
-                out.push(ack(from, code, mt, 0));
-                if count != 0 {
-                    out.extend(statustext("geofence and rally points are not supported"));
+                if count > self.cfg.max_items {
+                    self.upload = None;
+                    out.push(ack(from, result::NO_SPACE, mt, 0));
+                    out.extend(statustext(&format!("{} of {count} items refused: at most {}", type_name(mt), self.cfg.max_items)));
+                    return;
                 }
+                self.finished = None;
+                if count == 0 {
+                    // An empty upload clears the list (spec).
+                    self.upload = None;
+                    self.store_plan(mt, Vec::new());
+                    out.push(ack(from, result::ACCEPTED, mt, self.list_id(mt)));
+                    return;
+                }
+                self.upload = Some(Upload { peer: from, mission_type: mt, count, items: Vec::with_capacity(count as usize), float_items: false, last_tx_us: now_us, retries: 0 });
+                out.push(self.request_next(now_us));
                 return;
             }
             _ => {
@@ -257,7 +336,7 @@ impl MissionServer {
             }
             return;
         }
-        self.upload = Some(Upload { peer: from, count, items: Vec::with_capacity(count as usize), float_items: false, last_tx_us: now_us, retries: 0 });
+        self.upload = Some(Upload { peer: from, mission_type: mt, count, items: Vec::with_capacity(count as usize), float_items: false, last_tx_us: now_us, retries: 0 });
         out.push(self.request_next(now_us));
     }
 
@@ -266,10 +345,11 @@ impl MissionServer {
         u.last_tx_us = now_us;
         let seq = u.items.len() as u16;
         let (ts, tc) = u.peer;
+        let mission_type = mtype(u.mission_type);
         let msg = if u.float_items {
-            MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA { seq, target_system: ts, target_component: tc, mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION })
+            MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA { seq, target_system: ts, target_component: tc, mission_type })
         } else {
-            MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA { seq, target_system: ts, target_component: tc, mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION })
+            MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA { seq, target_system: ts, target_component: tc, mission_type })
         };
         Reply { to: Some(u.peer), msg }
     }
@@ -281,8 +361,8 @@ impl MissionServer {
         let Some(u) = self.upload.as_mut().filter(|u| u.peer == from) else {
             // Our final ACK was lost: the GCS repeats the last item. Answer the same again.
             if let Some(fin) = &self.finished {
-                if fin.peer == from && it.seq + 1 == fin.count && now_us.saturating_sub(fin.at_us) < self.cfg.ack_linger_us {
-                    out.push(ack(from, fin.code, MISSION_TYPE_MISSION, self.mission_id));
+                if fin.peer == from && it.seq + 1 == fin.count && fin.mission_type == it.mission_type && now_us.saturating_sub(fin.at_us) < self.cfg.ack_linger_us {
+                    out.push(ack(from, fin.code, fin.mission_type, self.list_id(fin.mission_type)));
                     return;
                 }
             }
@@ -292,8 +372,9 @@ impl MissionServer {
             }
             return;
         };
-        if it.mission_type != MISSION_TYPE_MISSION {
+        if it.mission_type != u.mission_type {
             out.push(ack(from, result::INVALID, it.mission_type, 0));
+            out.extend(statustext(&format!("item {} is of mission type {}, the upload is {}", it.seq, it.mission_type, type_name(u.mission_type))));
             return;
         }
         u.float_items = is_float;
@@ -309,21 +390,32 @@ impl MissionServer {
             out.push(self.request_next(now_us));
             return;
         }
-        // Complete: compile and load, then replace (atomic).
+        // Complete: compile and load (fence/rally: validate), then replace (atomic).
         let u = self.upload.take().expect("upload");
-        let (code, text) = match accept(&u.items) {
-            Ok(()) => {
-                self.items = u.items;
-                self.mission_id = self.mission_id.wrapping_add(1);
-                (result::ACCEPTED, None)
+        let mt = u.mission_type;
+        let (code, text) = if mt == MISSION_TYPE_MISSION {
+            match accept(&u.items) {
+                Ok(()) => {
+                    self.items = u.items;
+                    self.mission_id = self.mission_id.wrapping_add(1);
+                    (result::ACCEPTED, None)
+                }
+                Err(r) => (r.code, Some(r.text)),
             }
-            Err(r) => (r.code, Some(r.text)),
+        } else {
+            match validate_plan(mt, &u.items) {
+                Ok(()) => {
+                    self.store_plan(mt, u.items);
+                    (result::ACCEPTED, None)
+                }
+                Err(r) => (r.code, Some(format!("{} refused, previous kept: {}", type_name(mt), r.text))),
+            }
         };
-        self.finished = Some(Finished { peer: from, count: u.count, code, at_us: now_us });
+        self.finished = Some(Finished { peer: from, mission_type: mt, count: u.count, code, at_us: now_us });
         if let Some(t) = text {
             out.extend(statustext(&t));
         }
-        out.push(ack(from, code, MISSION_TYPE_MISSION, if code == result::ACCEPTED { self.mission_id } else { 0 }));
+        out.push(ack(from, code, mt, if code == result::ACCEPTED { self.list_id(mt) } else { 0 }));
     }
 
     /// Timeouts: re-request the awaited item, abort after `max_retries` (old mission stays).
@@ -337,14 +429,34 @@ impl MissionServer {
             let peer = u.peer;
             let got = u.items.len();
             let count = u.count;
+            let mt = u.mission_type;
             self.upload = None;
-            out.push(ack(peer, result::OPERATION_CANCELLED, MISSION_TYPE_MISSION, 0));
-            out.extend(statustext(&format!("mission upload timed out at item {got} of {count}; previous mission kept")));
+            out.push(ack(peer, result::OPERATION_CANCELLED, mt, 0));
+            let what = type_name(mt);
+            out.extend(statustext(&format!("{what} upload timed out at item {got} of {count}; previous {what} kept")));
             return out;
         }
         u.retries += 1;
         out.push(self.request_next(now_us));
         out
+    }
+}
+
+/// A fence or rally list as `services::fence` validates it.
+fn validate_plan(mission_type: u8, items: &[ItemWire]) -> Result<(), MissionRefusal> {
+    if mission_type == MISSION_TYPE_FENCE {
+        crate::services::fence::validate_fence(items)
+    } else {
+        crate::services::fence::validate_rally(items)
+    }
+}
+
+/// What a mission type is called in STATUSTEXTs.
+fn type_name(mission_type: u8) -> &'static str {
+    match mission_type {
+        MISSION_TYPE_FENCE => "fence",
+        MISSION_TYPE_RALLY => "rally",
+        _ => "mission",
     }
 }
 
@@ -368,7 +480,7 @@ pub fn item_message(it: &ItemWire, to: Peer, float: bool) -> MavMessage {
             frame,
             current: it.current,
             autocontinue: it.autocontinue,
-            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            mission_type: mtype(it.mission_type),
         })
     } else {
         MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
@@ -386,7 +498,7 @@ pub fn item_message(it: &ItemWire, to: Peer, float: bool) -> MavMessage {
             frame,
             current: it.current,
             autocontinue: it.autocontinue,
-            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            mission_type: mtype(it.mission_type),
         })
     }
 }

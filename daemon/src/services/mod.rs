@@ -1,5 +1,6 @@
 //! MAVLink services: I/O-free state machines; `now` is always an argument.
 pub mod core_config;
+pub mod fence;
 pub mod ident;
 pub mod mission;
 pub mod modes;

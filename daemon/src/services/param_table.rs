@@ -86,6 +86,18 @@ declare_params! {
         "Descent speed of the EKF failsafe.";
     FENCE_ALT_MIN => fence_alt_min_m: Real = 0.0, [0.0, 200.0], "m", false,
         "Geofence altitude floor above home while flying a mission (0 = off); a breach while airborne in AUTO/GUIDED switches to RTL.";
+    FENCE_ENABLE => fence_enable: Int = 0.0, [0.0, 1.0], "", false,
+        "Geofence (ArduPilot FENCE_ENABLE): 1 checks the enabled FENCE_TYPE zones every step on the EKF position, refuses arming outside them and takes FENCE_ACTION at a new breach. MAV_CMD_DO_FENCE_ENABLE sets it too. FENCE_ALT_MIN works independently of it.";
+    FENCE_ACTION => fence_action: Int = 1.0, [0.0, 2.0], "", false,
+        "What a new geofence breach does while flying in AUTO/GUIDED/LOITER/POSHOLD: 0 report only (STATUSTEXT, FENCE_STATUS), 1 RTL (to the nearest rally point or home; LAND if RTL is refused), 2 LAND. ArduPilot's 3-7 (SmartRTL, brake, guided) are refused. Pilot modes (STABILIZE/ACRO/BYPASS) are never overridden.";
+    FENCE_TYPE => fence_type: Int = 7.0, [0.0, 15.0], "", false,
+        "Geofence zones checked (bitmask, ArduPilot): 1 maximum altitude FENCE_ALT_MAX, 2 circle of FENCE_RADIUS about home, 4 the uploaded polygons and circles, 8 minimum altitude (accepted; the floor is FENCE_ALT_MIN's own check).";
+    FENCE_ALT_MAX => fence_alt_max_m: Real = 100.0, [10.0, 1000.0], "m", false,
+        "Geofence maximum altitude above home (FENCE_TYPE bit 1).";
+    FENCE_RADIUS => fence_radius_m: Real = 300.0, [30.0, 10000.0], "m", false,
+        "Geofence circle about home: largest horizontal distance from home (FENCE_TYPE bit 2).";
+    FENCE_MARGIN => fence_margin_m: Real = 2.0, [0.0, 10.0], "m", false,
+        "Geofence margin: closer than this to a boundary already counts as a breach, so that the action starts before the boundary is crossed.";
     LIM_TILT_DEG => lim_tilt_deg: Real = 28.6, [5.0, 60.0], "deg", false,
         "STABILIZE: roll/pitch angle at full stick.";
     LIM_RATE_DPS => lim_rate_dps: Real = 86.0, [10.0, LIM_RATE_MAX_DPS], "deg/s", false,

@@ -25,6 +25,7 @@ pub mod id {
     pub const EXTENDED_SYS_STATE: u32 = 245;
     pub const HOME_POSITION: u32 = 242;
     pub const CURRENT_MODE: u32 = 436;
+    pub const FENCE_STATUS: u32 = 162;
 }
 
 /// Stream groups (MAV_DATA_STREAM numbering for REQUEST_DATA_STREAM).
@@ -46,7 +47,7 @@ pub fn group_of(msg: u32) -> Option<Group> {
     use id::*;
     Some(match msg {
         HEARTBEAT | SYSTEM_TIME | HOME_POSITION | CURRENT_MODE => Group::Fixed,
-        SYS_STATUS | GPS_RAW_INT | MISSION_CURRENT | NAV_CONTROLLER_OUTPUT | EXTENDED_SYS_STATE => Group::ExtStatus,
+        SYS_STATUS | GPS_RAW_INT | MISSION_CURRENT | NAV_CONTROLLER_OUTPUT | EXTENDED_SYS_STATE | FENCE_STATUS => Group::ExtStatus,
         GLOBAL_POSITION_INT | LOCAL_POSITION_NED | POSITION_TARGET_LOCAL_NED => Group::Position,
         ATTITUDE | ATTITUDE_QUATERNION | ATTITUDE_TARGET => Group::Attitude,
         VFR_HUD => Group::Extra2,
@@ -78,6 +79,7 @@ pub const ALL: &[u32] = &[
     id::HIGHRES_IMU,
     id::HOME_POSITION,
     id::CURRENT_MODE,
+    id::FENCE_STATUS,
 ];
 
 /// MAV_DATA_STREAM id → group (REQUEST_DATA_STREAM). 0 = ALL.

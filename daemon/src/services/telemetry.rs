@@ -82,9 +82,21 @@ pub fn sys_status(st: &CoreStatus, drop_rate_comm: u16, errors_comm: u16) -> Mav
     if st.prearm.all_ok() {
         health |= S::MAV_SYS_STATUS_PREARM_CHECK;
     }
+    // Geofence (ArduPilot): present when there is something to check, enabled with
+    // FENCE_ENABLE, healthy while not breached.
+    let (mut present, mut enabled) = (present, present);
+    if st.fence.present != 0 {
+        present |= S::MAV_SYS_STATUS_GEOFENCE;
+        if st.fence.enabled {
+            enabled |= S::MAV_SYS_STATUS_GEOFENCE;
+        }
+        if st.fence.breaches == 0 {
+            health |= S::MAV_SYS_STATUS_GEOFENCE;
+        }
+    }
     MavMessage::SYS_STATUS(SYS_STATUS_DATA {
         onboard_control_sensors_present: present,
-        onboard_control_sensors_enabled: present,
+        onboard_control_sensors_enabled: enabled,
         onboard_control_sensors_health: health,
         load: 0,
         voltage_battery: u16::MAX,

@@ -1,0 +1,69 @@
+//! What the flight core does with the geofence (`geofence` has the geometry): the per-step
+//! check and the action on a new breach, the fence/rally commands, and the RTL target.
+
+use crate::api::*;
+use crate::flight_core::FlightCore;
+use crate::geofence::{FenceAction, FenceConfig, FenceGeometry};
+
+impl FlightCore {
+    /// Step 2a: check the EKF position; a new breach while armed is reported once and acted on
+    /// once (FENCE_ACTION), in the navigated modes only. The pilot modes (STABILIZE, ACRO,
+    /// BYPASS) are not overridden (ArduPilot switches those too; here the pilot has the sticks
+    /// and the aerobatic modes must not be cut by a mode change), nor an RTL/LAND under way.
+    pub(crate) fn supervise_fence(&mut self) {
+        let p = self.nav.pos_ned_m;
+        if !self.nav.valid.pos_horiz {
+            return;
+        }
+        let Some(b) = self.fence.update(self.time_us, [p.x, p.y, p.z], self.armed) else { return };
+        let in_air = self.landed != LandedState::OnGround;
+        let pilot = matches!(self.mode, FlightMode::Stabilize | FlightMode::Acro | FlightMode::Bypass);
+        let action = self.fence.config.action;
+        let (taken, verb) = if !in_air || pilot || action == FenceAction::Report {
+            (None, "reported")
+        } else {
+            match action {
+                FenceAction::RtlOrLand if !matches!(self.mode, FlightMode::Rtl | FlightMode::Land) => (Some(FlightMode::Rtl), "RTL"),
+                FenceAction::Land if self.mode != FlightMode::Land => (Some(FlightMode::Land), "LAND"),
+                _ => (None, "already returning/landing"),
+            }
+        };
+        self.text(severity::CRITICAL, format!("fence breach: {}, {verb}", b.text));
+        if let Some(m) = taken {
+            if let Err(e) = self.set_mode(m) {
+                // RTL refused (e.g. no trajectory to compile): land here instead (FENCE_ACTION 1).
+                self.text(severity::ERROR, format!("fence: {} refused ({}), landing", m.name(), e.reason));
+                if let Err(e) = self.set_mode(FlightMode::Land) {
+                    self.text(severity::ERROR, format!("fence: LAND refused too: {}", e.reason));
+                }
+            }
+        }
+    }
+
+    pub(crate) fn set_fence(&mut self, g: FenceGeometry) -> Result<(), CommandError> {
+        g.validate().map_err(|e| CommandError::new(Refusal::Failed, format!("fence {e}")))?;
+        self.fence.geometry = g;
+        Ok(())
+    }
+
+    pub(crate) fn set_fence_config(&mut self, c: FenceConfig) -> Result<(), CommandError> {
+        c.validate().map_err(|e| CommandError::new(Refusal::Failed, format!("fence config {e}")))?;
+        self.fence.config = c;
+        Ok(())
+    }
+
+    pub(crate) fn set_rally_points(&mut self, r: Vec<[f64; 3]>) -> Result<(), CommandError> {
+        if let Some(i) = r.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+            return Err(CommandError::new(Refusal::Failed, format!("rally point {i} not finite")));
+        }
+        self.rally_ned_m = r;
+        Ok(())
+    }
+
+    /// Where RTL lands (north, east): the nearest of home and the rally points (ArduPilot).
+    pub(crate) fn rtl_target_ne(&self) -> [f64; 2] {
+        let p = self.nav.pos_ned_m;
+        let d = |t: [f64; 2]| (p.x - t[0]).hypot(p.y - t[1]);
+        self.rally_ned_m.iter().map(|r| [r[0], r[1]]).fold([0.0, 0.0], |best, r| if d(r) < d(best) { r } else { best })
+    }
+}
