@@ -131,7 +131,8 @@ mod tests {
     #[test]
     fn every_core_parameter_has_a_group_and_no_restart() {
         for p in PARAMS {
-            let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED";
+            let fence = p.name.starts_with("FENCE_") && p.name != "FENCE_ALT_MIN";
+            let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED" || fence;
             assert_eq!(group_of(p.name).is_some(), core, "{}", p.name);
             if core {
                 assert!(!p.reboot, "{} applies at once", p.name);

@@ -701,8 +701,6 @@ mod tests {
         let r = h.send(GCS, count(65535, MavMissionType::MAV_MISSION_TYPE_MISSION));
         assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_NO_SPACE]);
         assert_eq!(h.s.items().len(), 2);
-        let r = h.send(GCS, count(3, MavMissionType::MAV_MISSION_TYPE_FENCE));
-        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_UNSUPPORTED]);
         let r = h.send(GCS, count(0, MavMissionType::MAV_MISSION_TYPE_RALLY));
         assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
         let r = h.send(GCS, MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA { target_system: 1, target_component: 1, mission_type: MavMissionType::MAV_MISSION_TYPE_FENCE }));
@@ -712,6 +710,109 @@ mod tests {
         let r = h.send(GCS, MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA { target_system: 1, target_component: 1, mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION }));
         assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
         assert!(h.s.items().is_empty());
+    }
+
+    fn fence_item(seq: u16, command: MavCmd, p1: f32, lat: i32, lon: i32, mt: MavMissionType) -> MavMessage {
+        MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+            seq,
+            command,
+            frame: MavFrame::MAV_FRAME_GLOBAL,
+            param1: p1,
+            x: lat,
+            y: lon,
+            target_system: 1,
+            target_component: 1,
+            mission_type: mt,
+            ..Default::default()
+        })
+    }
+    fn square(mt: MavMissionType) -> Vec<MavMessage> {
+        let v = MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION;
+        [(473970000, 85450000), (473980000, 85450000), (473980000, 85460000), (473970000, 85460000)]
+            .iter()
+            .enumerate()
+            .map(|(i, &(a, b))| fence_item(i as u16, v, 4.0, a, b, mt))
+            .collect()
+    }
+    fn upload_plan(h: &mut Harness, mt: MavMissionType, items: Vec<MavMessage>) -> Vec<Reply> {
+        let mut r = h.send(GCS, count(items.len() as u16, mt));
+        for (seq, it) in items.into_iter().enumerate() {
+            assert_eq!(requested(&r), vec![seq as u16]);
+            let MavMessage::MISSION_REQUEST_INT(q) = &r[0].msg else { panic!("{r:?}") };
+            assert_eq!(q.mission_type, mt);
+            r = h.send(GCS, it);
+        }
+        r
+    }
+
+    #[test]
+    fn fence_and_rally_upload_download_refuse_clear_independently() {
+        let fence_t = MavMissionType::MAV_MISSION_TYPE_FENCE;
+        let rally_t = MavMissionType::MAV_MISSION_TYPE_RALLY;
+        let mut h = Harness::new();
+        h.upload(3);
+        let mut f = square(fence_t);
+        f.push(fence_item(4, MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, 10.0, 473975000, 85455000, fence_t));
+        let r = upload_plan(&mut h, fence_t, f);
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+        let MavMessage::MISSION_ACK(a) = &r[0].msg else { panic!() };
+        assert_eq!((a.mission_type, a.opaque_id), (fence_t, h.s.fence_id));
+        assert_eq!((h.s.fence().len(), h.s.items().len()), (5, 3));
+        assert_eq!(h.accepted, vec![3], "the mission hook is not called for a fence");
+        let rally = vec![fence_item(0, MavCmd::MAV_CMD_NAV_RALLY_POINT, 0.0, 473990000, 85470000, rally_t)];
+        assert_eq!(acks(&upload_plan(&mut h, rally_t, rally)), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+        // Download of the fence: count, then items with their type.
+        let r = h.send(GCS, MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA { target_system: 1, target_component: 1, mission_type: fence_t }));
+        let MavMessage::MISSION_COUNT(c) = &r[0].msg else { panic!() };
+        assert_eq!((c.count, c.mission_type), (5, fence_t));
+        let r = h.send(GCS, MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA { seq: 4, target_system: 1, target_component: 1, mission_type: fence_t }));
+        let MavMessage::MISSION_ITEM_INT(d) = &r[0].msg else { panic!() };
+        assert_eq!((d.command, d.param1, d.mission_type), (MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, 10.0, fence_t));
+        // A bad fence (3-vertex count on 4 items, item 3 mismatched) is refused naming the item;
+        // the old fence, the rally points and the mission stay.
+        let mut bad = square(fence_t);
+        if let MavMessage::MISSION_ITEM_INT(d) = &mut bad[3] {
+            d.param1 = 3.0;
+        }
+        let id = h.s.fence_id;
+        let r = upload_plan(&mut h, fence_t, bad);
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_INVALID]);
+        assert!(texts(&r).concat().contains("fence item 3"), "{:?}", texts(&r));
+        assert_eq!((h.s.fence().len(), h.s.fence_id, h.s.rally().len(), h.s.items().len()), (5, id, 1, 3));
+        // An item of the wrong type inside a fence upload: INVALID, the upload goes on.
+        h.send(GCS, count(1, rally_t));
+        let r = h.send(GCS, fence_item(0, MavCmd::MAV_CMD_NAV_RALLY_POINT, 0.0, 473990000, 85470000, fence_t));
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_INVALID]);
+        let r = h.send(GCS, fence_item(0, MavCmd::MAV_CMD_NAV_RALLY_POINT, 0.0, 473991000, 85470000, rally_t));
+        assert_eq!(acks(&r), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+        assert_eq!(h.s.rally()[0].x, 473991000);
+        // Clear per type, then ALL.
+        let clear = |mt| MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA { target_system: 1, target_component: 1, mission_type: mt });
+        assert_eq!(acks(&h.send(GCS, clear(rally_t))), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+        assert_eq!((h.s.fence().len(), h.s.rally().len(), h.s.items().len()), (5, 0, 3));
+        assert_eq!(acks(&h.send(GCS, clear(MavMissionType::MAV_MISSION_TYPE_ALL))), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+        assert_eq!((h.s.fence().len(), h.s.rally().len(), h.s.items().len()), (0, 0, 0));
+    }
+
+    #[test]
+    fn fence_upload_timeout_keeps_old_fence() {
+        let fence_t = MavMissionType::MAV_MISSION_TYPE_FENCE;
+        let mut h = Harness::new();
+        upload_plan(&mut h, fence_t, square(fence_t));
+        h.send(GCS, count(4, fence_t));
+        let mut last = vec![];
+        for _ in 0..20 {
+            h.now += 400_000;
+            last = h.s.poll(h.now);
+            if !acks(&last).is_empty() {
+                break;
+            }
+        }
+        assert_eq!(acks(&last), vec![MavMissionResult::MAV_MISSION_OPERATION_CANCELLED]);
+        let MavMessage::MISSION_ACK(a) = &last[0].msg else { panic!() };
+        assert_eq!(a.mission_type, fence_t);
+        assert!(texts(&last).concat().contains("previous fence kept"), "{:?}", texts(&last));
+        assert_eq!(h.s.fence().len(), 4);
     }
 
     #[test]
