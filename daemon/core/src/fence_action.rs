@@ -28,7 +28,8 @@ impl FlightCore {
                 _ => (None, "already returning/landing"),
             }
         };
-        self.text(severity::CRITICAL, format!("fence breach: {}, {verb}", b.text));
+        // The action first: a long reason is chunked, the first STATUSTEXT says what happens.
+        self.text(severity::CRITICAL, format!("fence breach, {verb}: {}", b.text));
         if let Some(m) = taken {
             if let Err(e) = self.set_mode(m) {
                 // RTL refused (e.g. no trajectory to compile): land here instead (FENCE_ACTION 1).

@@ -207,6 +207,16 @@ pub fn self_intersection(v: &[[f64; 2]]) -> Option<(usize, usize)> {
     None
 }
 
+/// Where the helicopter is against a zone's edge (`depth` positive inside the zone).
+fn edge_text(inclusion: bool, depth: f64) -> String {
+    let past = if inclusion { -depth } else { depth };
+    if past >= 0.0 {
+        format!("{past:.1} m past its edge")
+    } else {
+        format!("{:.1} m from its edge", -past)
+    }
+}
+
 /// The fence and its breach state.
 #[derive(Debug, Clone, Default)]
 pub struct Geofence {
@@ -267,8 +277,7 @@ impl Geofence {
                 let (bad, what) = if p.inclusion { (depth < m, "inclusion") } else { (-depth < m, "exclusion") };
                 if bad {
                     kinds |= breach::POLYGON;
-                    let past = if p.inclusion { -depth } else { depth };
-                    text.get_or_insert(format!("{what} polygon {i}: {past:.1} m past its edge"));
+                    text.get_or_insert(format!("{what} polygon {i}, {}", edge_text(p.inclusion, depth)));
                 }
             }
             for (i, c) in self.geometry.circles.iter().enumerate() {
@@ -276,8 +285,7 @@ impl Geofence {
                 let (bad, what) = if c.inclusion { (depth < m, "inclusion") } else { (-depth < m, "exclusion") };
                 if bad {
                     kinds |= breach::POLYGON;
-                    let past = if c.inclusion { -depth } else { depth };
-                    text.get_or_insert(format!("{what} circle {i}: {past:.1} m past its edge"));
+                    text.get_or_insert(format!("{what} circle {i}, {}", edge_text(c.inclusion, depth)));
                 }
             }
         }

@@ -382,7 +382,10 @@ pub fn autopilot_version(sysid: u8) -> MavMessage {
         | C::MAV_PROTOCOL_CAPABILITY_MAVLINK2
         | C::MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
         | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-        | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT;
+        | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+        // Geofence and rally lists over the mission protocol (services::fence).
+        | C::MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+        | C::MAV_PROTOCOL_CAPABILITY_MISSION_RALLY;
     let v: Vec<u32> = env!("CARGO_PKG_VERSION").split('.').map(|x| x.parse().unwrap_or(0)).collect();
     // flight_sw_version: major.minor.patch.type(255 = release), as ArduPilot/PX4 encode it.
     let sw = (v.first().copied().unwrap_or(0) << 24) | (v.get(1).copied().unwrap_or(0) << 16) | (v.get(2).copied().unwrap_or(0) << 8) | 255;
