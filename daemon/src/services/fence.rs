@@ -27,6 +27,9 @@ pub const CMD_RALLY_POINT: u16 = 5100;
 /// check cheap).
 pub const MAX_VERTICES: usize = 100;
 
+/// Largest rally point altitude (relative or MSL) that is taken as meant [m].
+pub const MAX_RALLY_ALT_M: f32 = 10_000.0;
+
 fn refuse(code: u8, text: String) -> MissionRefusal {
     MissionRefusal { code, text }
 }
@@ -110,8 +113,9 @@ pub fn validate_rally(items: &[ItemWire]) -> Result<(), MissionRefusal> {
             return Err(refuse(result::UNSUPPORTED, format!("rally item {i}: command {} is not NAV_RALLY_POINT (5100)", it.command)));
         }
         check_position("rally", i, it)?;
-        if !it.z.is_finite() {
-            return Err(refuse(result::INVALID_PARAM7, format!("rally item {i}: altitude {} is not finite", it.z)));
+        // (pymavlink's loader of the legacy "RALLY" file sends the altitude ×1000: refused.)
+        if !(it.z.is_finite() && it.z.abs() <= MAX_RALLY_ALT_M) {
+            return Err(refuse(result::INVALID_PARAM7, format!("rally item {i}: altitude {} m is not within ±{MAX_RALLY_ALT_M} m", it.z)));
         }
     }
     Ok(())
@@ -263,6 +267,8 @@ mod tests {
         assert_eq!(p, vec![[1.0, 2.0, -30.0]]);
         let e = validate_rally(&[r, item(CMD_FENCE_RETURN_POINT, 0.0, 47.0, 8.0)]).unwrap_err();
         assert!(e.text.starts_with("rally item 1"), "{}", e.text);
+        let high = ItemWire { z: 15_000.0, ..r };
+        assert_eq!(validate_rally(&[high]).unwrap_err().code, result::INVALID_PARAM7);
     }
 
     #[test]
