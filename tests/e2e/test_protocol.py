@@ -86,9 +86,11 @@ def test_bad_input_keeps_daemon_and_state(daemon):
     m.mav.mission_count_send(1, 1, 3, 9)
     ack = wait_for(m, "MISSION_ACK", timeout=3)
     assert ack.type == mav.MAV_MISSION_UNSUPPORTED
-    # Fence with items: unsupported; rally list: 0.
+    # Fence with items: an upload of that type (its items are validated at the end: test_fence.py);
+    # the mission count below from the same GCS restarts it as a mission upload.
     m.mav.mission_count_send(1, 1, 2, mav.MAV_MISSION_TYPE_FENCE)
-    assert wait_for(m, "MISSION_ACK", timeout=3).type == mav.MAV_MISSION_UNSUPPORTED
+    r = wait_for(m, "MISSION_REQUEST_INT", timeout=3)
+    assert r.seq == 0 and r.mission_type == mav.MAV_MISSION_TYPE_FENCE
     # Item out of order: the daemon re-requests seq 0.
     m.mav.mission_count_send(1, 1, 3, 0)
     r = wait_for(m, "MISSION_REQUEST_INT", timeout=3)
