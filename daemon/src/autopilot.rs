@@ -97,6 +97,7 @@ fn text(sev: MavSeverity, t: &str) -> Vec<Out> {
 const RESULT_ACCEPTED: u8 = 0;
 const RESULT_DENIED: u8 = 2;
 const RESULT_UNSUPPORTED: u8 = 3;
+const RESULT_FAILED: u8 = 4;
 
 impl Autopilot {
     pub fn new(sysid: u8, params: ParamStore, sim: bool) -> Self {
@@ -396,7 +397,10 @@ impl Autopilot {
             // DO_FENCE_ENABLE: p1 0 disable, 1 enable (sets FENCE_ENABLE, persisted); ArduPilot's
             // 2 "disable the floor only" is refused.
             207 => {
-                if p[0] == 0.0 || p[0] == 1.0 {
+                if p[0] == 1.0 && v.status().fence.present == 0 {
+                    // ArduPilot: enabling with nothing to check fails.
+                    Err((RESULT_FAILED, "fence enable: no fence present (FENCE_TYPE selects nothing uploaded)".into()))
+                } else if p[0] == 0.0 || p[0] == 1.0 {
                     match self.params.set("FENCE_ENABLE", p[0]) {
                         Ok(_) => {
                             self.params_dirty = true;

@@ -254,3 +254,40 @@ fn events_become_mission_messages_and_params_apply() {
     let out = ap.handle(now(1.5), &frame(MavMessage::TIMESYNC(TIMESYNC_DATA { tc1: 0, ts1: 77, target_system: 1, target_component: 1 })), &mut v);
     assert!(out.iter().any(|o| matches!(&o.msg, MavMessage::TIMESYNC(t) if t.ts1 == 77 && t.tc1 == 1_500_000_000)));
 }
+
+#[test]
+fn fence_settings_reach_the_core_and_do_fence_enable() {
+    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut v = Fake::new();
+    // First tick: the FENCE_* settings, the (empty) fence and rally points go to the core once.
+    ap.tick(now(0.0), &mut v);
+    let fence_cmds = |v: &Fake| v.commands.iter().filter(|c| matches!(c, CoreCommand::SetFenceConfig(_) | CoreCommand::SetFence(_) | CoreCommand::SetRallyPoints(_))).count();
+    assert_eq!(fence_cmds(&v), 3);
+    ap.tick(now(0.02), &mut v);
+    assert_eq!(fence_cmds(&v), 3, "not again without a change");
+    // Nothing present (FENCE_TYPE 0 in the core's status): enabling fails, as in ArduPilot.
+    let out = ap.handle(now(0.1), &cmd(MavCmd::MAV_CMD_DO_FENCE_ENABLE, [1.0, 0., 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_FAILED);
+    v.st.fence.present = akro_core::geofence::fence_type::ALT_MAX;
+    let out = ap.handle(now(0.2), &cmd(MavCmd::MAV_CMD_DO_FENCE_ENABLE, [2.0, 0., 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_DENIED, "2 (floor only) is not implemented");
+    let out = ap.handle(now(0.3), &cmd(MavCmd::MAV_CMD_DO_FENCE_ENABLE, [1.0, 0., 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_ACCEPTED);
+    assert_eq!(ap.params.values.fence_enable, 1.0);
+    assert!(ap.params_dirty, "persisted like a PARAM_SET");
+    assert!(matches!(v.commands.last(), Some(CoreCommand::SetFenceConfig(c)) if c.enabled));
+    // FENCE_STATUS is built only while enabled (the core's status says so).
+    v.st.fence.enabled = true;
+    v.st.fence.breaches = akro_core::geofence::breach::ALT_MAX;
+    let out = ap.handle(now(0.4), &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, [162.0, 0., 0., 0., 0., 0., 0.]), &mut v);
+    assert!(out.iter().any(|o| matches!(&o.msg, MavMessage::FENCE_STATUS(f) if f.breach_status == 1)), "{out:?}");
+    let out = ap.handle(now(0.5), &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, [1.0, 0., 0., 0., 0., 0., 0.]), &mut v);
+    let s = out.iter().find_map(|o| match &o.msg {
+        MavMessage::SYS_STATUS(s) => Some(s.clone()),
+        _ => None,
+    });
+    let s = s.expect("SYS_STATUS");
+    let g = MavSysStatusSensor::MAV_SYS_STATUS_GEOFENCE;
+    assert!(s.onboard_control_sensors_present.contains(g) && s.onboard_control_sensors_enabled.contains(g));
+    assert!(!s.onboard_control_sensors_health.contains(g), "breached: not healthy");
+}
