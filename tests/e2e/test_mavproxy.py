@@ -26,8 +26,8 @@ def start(tmp_path, port):
     return start_akrod([AKROD_BIN, "--sim", "--gcs", f"udpout:127.0.0.1:{port}", "--speedup", "10", "--state-dir", str(tmp_path / "state")])
 
 
-def mavproxy(tmp_path, port):
-    c = pexpect.spawn(MAVPROXY, [f"--master=udpin:127.0.0.1:{port}", "--nowait", "--default-modules=wp,param,mode,arm,cmdlong,misc",
+def mavproxy(tmp_path, port, modules="wp,param,mode,arm,cmdlong,misc"):
+    c = pexpect.spawn(MAVPROXY, [f"--master=udpin:127.0.0.1:{port}", "--nowait", f"--default-modules={modules}",
                                  f"--state-basedir={tmp_path / 'mp'}"], encoding="utf-8", timeout=20, cwd=str(tmp_path))
     c.expect("online system 1")
     return c

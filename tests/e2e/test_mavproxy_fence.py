@@ -2,16 +2,11 @@
 mission_type FENCE / RALLY) in a scripted session: fence load of a legacy FENCE_POINT file,
 rally load of a QGC WPL file, list, enable (DO_FENCE_ENABLE), a refused rally list, clear; what
 the daemon stored is read back over pymavlink after a restart."""
-import sys
-from pathlib import Path
-
-import pexpect
 import pytest
 
-from conftest import AKROD_BIN, Daemon, free_port, start_akrod
+from conftest import Daemon, free_port
 from test_fence import download_type, ll
-
-MAVPROXY = str(Path(sys.executable).parent / "mavproxy.py")
+from test_mavproxy import mavproxy, start
 
 # Legacy fence file: return point, the vertices, the closing vertex (MAVProxy drops it).
 SQUARE = [(-40, -40), (40, -40), (40, 40), (-40, 40)]
@@ -21,11 +16,8 @@ RALLY_WPL = "QGC WPL 110\n" + "".join(f"{i}\t0\t3\t5100\t0\t0\t0\t0\t{a / 1e7:.7
 RALLY_LEGACY = "RALLY 47.3979670 8.5459270 15 0 0 0\n"
 
 
-def mavproxy(tmp_path, port):
-    c = pexpect.spawn(MAVPROXY, [f"--master=udpin:127.0.0.1:{port}", "--nowait", "--default-modules=fence,rally,cmdlong,misc",
-                                 f"--state-basedir={tmp_path / 'mp'}"], encoding="utf-8", timeout=20, cwd=str(tmp_path))
-    c.expect("online system 1")
-    return c
+def session(tmp_path, port):
+    return mavproxy(tmp_path, port, modules="fence,rally,cmdlong,misc")
 
 
 @pytest.mark.timeout(90)
@@ -35,9 +27,9 @@ def test_mavproxy_fence_and_rally(tmp_path):
     (tmp_path / "rally_legacy.txt").write_text(RALLY_LEGACY)
     port = free_port()
     state = tmp_path / "state"
-    d = start_akrod([AKROD_BIN, "--sim", "--gcs", f"udpout:127.0.0.1:{port}", "--speedup", "10", "--state-dir", str(state)])
+    d = start(tmp_path, port)
     try:
-        c = mavproxy(tmp_path, port)
+        c = session(tmp_path, port)
         c.sendline("fence load fence.txt")
         c.expect("Sent all 5 fence items")
         c.expect("MISSION_ACK: TYPE_FENCE: ACCEPTED", timeout=10)
@@ -75,9 +67,9 @@ def test_mavproxy_fence_and_rally(tmp_path):
     finally:
         dm.stop()
     # MAVProxy's `fence clear` empties the fence, the rally points stay.
-    d = start_akrod([AKROD_BIN, "--sim", "--gcs", f"udpout:127.0.0.1:{port}", "--speedup", "10", "--state-dir", str(state)])
+    d = start(tmp_path, port)
     try:
-        c = mavproxy(tmp_path, port)
+        c = session(tmp_path, port)
         c.sendline("fence clear")
         c.expect("MISSION_ACK: TYPE_FENCE: ACCEPTED", timeout=10)
         c.sendline("rally list")
