@@ -118,3 +118,19 @@ fn arming_outside_the_fence_is_refused_and_report_only_keeps_the_mode() {
     assert_eq!(sim.status().fence.breach_count, 1);
     assert_eq!(sim.status().fence.breaches, breach::POLYGON);
 }
+
+#[test]
+fn a_breach_in_a_pilot_mode_is_reported_not_acted_on() {
+    let mut sim = Sim::new(17).unwrap();
+    sim.wait_nav_ready(60.0).unwrap();
+    sim.takeoff(10.0, 40.0).unwrap();
+    sim.command(CoreCommand::SetMode(FlightMode::Stabilize)).unwrap();
+    sim.command(CoreCommand::Sticks(akro_core::Sticks { roll: 0.0, pitch: 0.0, throttle: 0.5, yaw: 0.0 })).unwrap();
+    // A 5 m ceiling while at 10 m: breached at once.
+    sim.command(CoreCommand::SetFenceConfig(FenceConfig { enabled: true, types: fence_type::ALT_MAX, alt_max_m: 5.0, ..Default::default() })).unwrap();
+    sim.run_seconds(1.0);
+    assert_eq!(sim.status().mode, FlightMode::Stabilize, "the pilot keeps the helicopter");
+    assert_eq!(sim.status().fence.breach_count, 1);
+    let told = sim.events().iter().any(|(_, e)| matches!(e, akro_core::CoreEvent::StatusText { text, .. } if text.starts_with("fence breach, reported: altitude")));
+    assert!(told, "{:?}", sim.events().iter().rev().take(5).collect::<Vec<_>>());
+}
