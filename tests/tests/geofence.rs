@@ -65,6 +65,33 @@ fn climb_above_the_maximum_altitude_returns() {
 }
 
 #[test]
+fn rtl_after_a_ceiling_breach_returns_below_the_ceiling() {
+    // 40 m east at 30 m with the fence off, then a 20 m ceiling is enabled: breached at 30 m,
+    // RTL descends to 18 m (ceiling − margin) first and flies home there, not at 30 m.
+    let mut sim = fenced(18, FenceGeometry::default(), fence_type::ALT_MAX, FenceAction::RtlOrLand, 100.0);
+    goto(&mut sim, [0.0, 40.0, -30.0]);
+    assert!(sim.run_until(60.0, |s| (s.truth().pos_ned_m[1] - 40.0).abs() < 1.5 && (s.truth().pos_ned_m[2] + 30.0).abs() < 1.0));
+    let ceiling = FenceConfig { enabled: true, types: fence_type::ALT_MAX, alt_max_m: 20.0, margin_m: 2.0, ..Default::default() };
+    sim.command(CoreCommand::SetFenceConfig(ceiling)).unwrap();
+    assert!(sim.run_until(5.0, |s| s.status().mode == FlightMode::Rtl), "no RTL at {:?}", sim.truth().pos_ned_m);
+    assert_eq!(sim.status().fence.last_breach, breach::ALT_MAX);
+    let at_breach = sim.truth().pos_ned_m;
+    // The return leg is flown below the ceiling (by the margin): the height on arrival over home.
+    let mut over_home = None;
+    assert!(sim.run_until(120.0, |s| {
+        let p = s.truth().pos_ned_m;
+        if over_home.is_none() && p[0].hypot(p[1]) < 2.0 {
+            over_home = Some(-p[2]);
+        }
+        !s.status().armed
+    }));
+    let over_home = over_home.expect("RTL came home");
+    println!("ceiling RTL: breach at {at_breach:.1?}, over home at {over_home:.2} m, ceiling 20 m");
+    assert!((over_home - 18.0).abs() < 1.5, "came home at {over_home:.2} m, not under the ceiling");
+    assert!(at_breach[1] > 35.0, "breached away from home: {at_breach:?}");
+}
+
+#[test]
 fn an_exclusion_circle_on_the_way_is_not_entered() {
     let g = FenceGeometry { polygons: vec![], circles: vec![FenceCircle { inclusion: false, center_ne_m: [0.0, 40.0], radius_m: 10.0 }] };
     let mut sim = fenced(13, g, fence_type::POLYGON, FenceAction::RtlOrLand, 100.0);

@@ -454,11 +454,13 @@ impl FlightCore {
     }
 
     /// RTL: to home (the NED origin) or the nearest rally point at the current altitude, then
-    /// land. (The compiler's NAV_RETURN_TO_LAUNCH returns to the pose it compiles from, which is
-    /// here.)
+    /// land; above an enabled geofence ceiling it first descends below it (the compiler climbs
+    /// at the start of a leg but descends at its end). (The compiler's NAV_RETURN_TO_LAUNCH
+    /// returns to the pose it compiles from, which is here.)
     fn start_rtl(&mut self) -> Result<(), CommandError> {
         let p = self.nav.pos_ned_m;
         let [hx, hy] = self.rtl_target_ne();
+        let rtl_z = self.rtl_z_ned_m(p.z);
         let mut items = vec![MissionItem {
             seq: 0,
             command: cmd::DO_CHANGE_SPEED,
@@ -467,13 +469,23 @@ impl FlightCore {
             pos_ned_m: [f64::NAN; 3],
             autocontinue: true,
         }];
-        if (p.x - hx).hypot(p.y - hy) > 2.0 {
+        if rtl_z > p.z + 0.5 {
             items.push(MissionItem {
-                seq: 1,
+                seq: items.len() as u16,
                 command: cmd::NAV_WAYPOINT,
                 frame: frame::LOCAL_NED,
                 params: [0.0, 0.0, 0.0, f32::NAN],
-                pos_ned_m: [hx, hy, p.z],
+                pos_ned_m: [p.x, p.y, rtl_z],
+                autocontinue: true,
+            });
+        }
+        if (p.x - hx).hypot(p.y - hy) > 2.0 {
+            items.push(MissionItem {
+                seq: items.len() as u16,
+                command: cmd::NAV_WAYPOINT,
+                frame: frame::LOCAL_NED,
+                params: [0.0, 0.0, 0.0, f32::NAN],
+                pos_ned_m: [hx, hy, rtl_z],
                 autocontinue: true,
             });
         }

@@ -61,6 +61,17 @@ impl FlightCore {
         Ok(())
     }
 
+    /// The altitude of the RTL leg (NED z): the current one, but below an enabled maximum-altitude
+    /// fence (by its margin), so that the return after a ceiling breach does not fly above it.
+    pub(crate) fn rtl_z_ned_m(&self, z_now: f64) -> f64 {
+        let c = &self.fence.config;
+        if c.enabled && c.types & crate::geofence::fence_type::ALT_MAX != 0 {
+            z_now.max(-(c.alt_max_m - c.margin_m))
+        } else {
+            z_now
+        }
+    }
+
     /// Where RTL lands (north, east): the nearest of home and the rally points (ArduPilot).
     pub(crate) fn rtl_target_ne(&self) -> [f64; 2] {
         let p = self.nav.pos_ned_m;
