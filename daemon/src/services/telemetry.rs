@@ -82,9 +82,21 @@ pub fn sys_status(st: &CoreStatus, drop_rate_comm: u16, errors_comm: u16) -> Mav
     if st.prearm.all_ok() {
         health |= S::MAV_SYS_STATUS_PREARM_CHECK;
     }
+    // Geofence (ArduPilot): present when there is something to check, enabled with
+    // FENCE_ENABLE, healthy while not breached.
+    let (mut present, mut enabled) = (present, present);
+    if st.fence.present != 0 {
+        present |= S::MAV_SYS_STATUS_GEOFENCE;
+        if st.fence.enabled {
+            enabled |= S::MAV_SYS_STATUS_GEOFENCE;
+        }
+        if st.fence.breaches == 0 {
+            health |= S::MAV_SYS_STATUS_GEOFENCE;
+        }
+    }
     MavMessage::SYS_STATUS(SYS_STATUS_DATA {
         onboard_control_sensors_present: present,
-        onboard_control_sensors_enabled: present,
+        onboard_control_sensors_enabled: enabled,
         onboard_control_sensors_health: health,
         load: 0,
         voltage_battery: u16::MAX,
@@ -370,7 +382,10 @@ pub fn autopilot_version(sysid: u8) -> MavMessage {
         | C::MAV_PROTOCOL_CAPABILITY_MAVLINK2
         | C::MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
         | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-        | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT;
+        | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+        // Geofence and rally lists over the mission protocol (services::fence).
+        | C::MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+        | C::MAV_PROTOCOL_CAPABILITY_MISSION_RALLY;
     let v: Vec<u32> = env!("CARGO_PKG_VERSION").split('.').map(|x| x.parse().unwrap_or(0)).collect();
     // flight_sw_version: major.minor.patch.type(255 = release), as ArduPilot/PX4 encode it.
     let sw = (v.first().copied().unwrap_or(0) << 24) | (v.get(1).copied().unwrap_or(0) << 16) | (v.get(2).copied().unwrap_or(0) << 8) | 255;
