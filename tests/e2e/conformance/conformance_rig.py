@@ -1,0 +1,284 @@
+"""The conformance rig: one `akrod --sim` with a link for the client under test and a second link
+for a truth recorder of our own (SIM_STATE, HEARTBEAT, STATUSTEXT, SYS_STATUS, MISSION_CURRENT,
+HOME_POSITION), and the helpers the scenarios check the flight with (sim time, distances, max
+altitude, landed-and-disarmed)."""
+import math
+import os
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+from pymavlink import mavutil
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[2]
+DATA = HERE / "data"
+AKROD_BIN = os.environ.get("AKROD_BIN", str(REPO / "target" / "release" / "akrod"))
+HOME = (47.397742, 8.545594, 488.0)
+PY4 = sys.executable
+PY3 = str(REPO / ".venv-mavsdk3" / "bin" / "python")
+MAVPROXY = str(Path(sys.executable).parent / "mavproxy.py")
+MAV = mavutil.mavlink
+# MAVSDK's timeouts are wall time: at --speedup 10 its mission/param retries (≈ 0.5–1 s wall,
+# 5–10 s simulated) still fit; the telemetry (≈ 600 datagrams/s) is drained fine by both bindings.
+SPEEDUP = float(os.environ.get("CONFORMANCE_SPEEDUP", "10"))
+
+EARTH_R_M = 6378137.0
+
+
+def free_port(kind=socket.SOCK_DGRAM):
+    s = socket.socket(socket.AF_INET, kind)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def ne_m(lat0, lon0, lat, lon):
+    """North/east offset in metres of (lat, lon) from (lat0, lon0) (flat earth, fine for < 10 km)."""
+    n = math.radians(lat - lat0) * EARTH_R_M
+    e = math.radians(lon - lon0) * EARTH_R_M * math.cos(math.radians(lat0))
+    return n, e
+
+
+def offset(lat0, lon0, n_m, e_m):
+    """(lat, lon) n_m north and e_m east of (lat0, lon0)."""
+    return (lat0 + math.degrees(n_m / EARTH_R_M), lon0 + math.degrees(e_m / (EARTH_R_M * math.cos(math.radians(lat0)))))
+
+
+def horiz_m(a, b):
+    n, e = ne_m(a[0], a[1], b[0], b[1])
+    return math.hypot(n, e)
+
+
+class Truth:
+    """Records the daemon's telemetry on its own link; every record carries the simulated time
+    (the last `time_boot_ms` seen)."""
+
+    def __init__(self, port, speedup):
+        self.speedup = speedup
+        self.m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=251, source_component=190)
+        self.m.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 * 1024 * 1024)
+        self.t_s = 0.0
+        self.samples = []   # (t_s, lat, lon, alt_msl, vn, ve, vd)
+        self.modes = []     # (t_s, custom_mode, armed)
+        self.texts = []     # (t_s, severity, text)
+        self.sys_status = []  # (t_s, present, enabled, health)
+        self.mission_current = []  # (t_s, seq)
+        self.reached = []   # (t_s, seq)
+        self.home = None
+        self.lock = threading.Lock()
+        self.stop_ev = threading.Event()
+        self._last_hb = 0.0
+        self.thread = threading.Thread(target=self._run, daemon=True)
+
+    def start(self):
+        self.thread.start()
+        assert self.wait(lambda: len(self.samples) > 5 and self.modes, timeout_s=30, wall=True), "truth link: no SIM_STATE/HEARTBEAT"
+        return self
+
+    def _run(self):
+        while not self.stop_ev.is_set():
+            now = time.time()
+            if now - self._last_hb > 0.5:
+                try:
+                    # Our heartbeat tells the daemon where we are. MAV_TYPE_ONBOARD_CONTROLLER, not GCS:
+                    # the recorder must not keep the daemon's GCS-link-loss failsafe quiet.
+                    self.m.mav.heartbeat_send(MAV.MAV_TYPE_ONBOARD_CONTROLLER, MAV.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                except OSError:
+                    return
+                self._last_hb = now
+            try:
+                msg = self.m.recv_match(blocking=True, timeout=0.2)
+            except (OSError, ValueError):
+                continue
+            if msg is None or msg.get_srcSystem() != 1:
+                continue
+            t = msg.get_type()
+            tb = getattr(msg, "time_boot_ms", None)
+            if tb is not None and t in ("ATTITUDE", "GLOBAL_POSITION_INT", "SYSTEM_TIME", "LOCAL_POSITION_NED"):
+                self.t_s = tb / 1000.0
+            with self.lock:
+                if t == "SIM_STATE":
+                    lat = msg.lat_int / 1e7 if getattr(msg, "lat_int", 0) else msg.lat
+                    lon = msg.lon_int / 1e7 if getattr(msg, "lon_int", 0) else msg.lon
+                    self.samples.append((self.t_s, lat, lon, msg.alt, msg.vn, msg.ve, msg.vd))
+                elif t == "HEARTBEAT" and msg.get_srcComponent() == 1:
+                    armed = bool(msg.base_mode & MAV.MAV_MODE_FLAG_SAFETY_ARMED)
+                    if not self.modes or self.modes[-1][1:] != (msg.custom_mode, armed):
+                        self.modes.append((self.t_s, msg.custom_mode, armed))
+                elif t == "STATUSTEXT":
+                    self.texts.append((self.t_s, msg.severity, msg.text))
+                elif t == "SYS_STATUS":
+                    self.sys_status.append((self.t_s, msg.onboard_control_sensors_present, msg.onboard_control_sensors_enabled,
+                                            msg.onboard_control_sensors_health))
+                elif t == "MISSION_CURRENT":
+                    if not self.mission_current or self.mission_current[-1][1] != msg.seq:
+                        self.mission_current.append((self.t_s, msg.seq))
+                elif t == "MISSION_ITEM_REACHED":
+                    self.reached.append((self.t_s, msg.seq))
+                elif t == "HOME_POSITION":
+                    self.home = (msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
+
+    def close(self):
+        self.stop_ev.set()
+        self.thread.join(timeout=2)
+        self.m.close()
+
+    # ------------------------------------------------------------ queries
+
+    def wait(self, pred, timeout_s, wall=False):
+        """Wait until pred() holds; timeout_s is simulated seconds (wall=False) or wall seconds."""
+        wall_s = timeout_s if wall else timeout_s / self.speedup + 5.0
+        end = time.time() + wall_s
+        while time.time() < end:
+            with self.lock:
+                ok = pred()
+            if ok:
+                return True
+            time.sleep(0.05)
+        return False
+
+    def wait_sim(self, dt_s):
+        t0 = self.t_s
+        self.wait(lambda: self.t_s >= t0 + dt_s, dt_s)
+
+    @property
+    def origin(self):
+        """The first truth sample (on the ground at the start point)."""
+        return self.samples[0]
+
+    def rel_alt(self, s):
+        return s[3] - self.samples[0][3]
+
+    def since(self, t0=0.0, t1=float("inf")):
+        with self.lock:
+            return [s for s in self.samples if t0 <= s[0] <= t1]
+
+    def max_rel_alt(self, t0=0.0, t1=float("inf")):
+        return max((self.rel_alt(s) for s in self.since(t0, t1)), default=float("nan"))
+
+    def closest(self, lat, lon, t0=0.0, t1=float("inf"), alt_rel=None):
+        """Closest horizontal approach (m) to (lat, lon) (3-D when alt_rel is given)."""
+        best = float("inf")
+        for s in self.since(t0, t1):
+            d = horiz_m((lat, lon), s[1:3])
+            if alt_rel is not None:
+                d = math.hypot(d, self.rel_alt(s) - alt_rel)
+            best = min(best, d)
+        return best
+
+    def armed(self):
+        return bool(self.modes) and self.modes[-1][2]
+
+    def ever_armed(self):
+        return any(m[2] for m in self.modes)
+
+    def speed_h(self, s):
+        return math.hypot(s[4], s[5])
+
+    def landed_disarmed(self, timeout_s=120.0):
+        """Waits (sim time) for disarmed after having been armed and for the truth to be at rest
+        on the ground; returns the final sample."""
+        ok = self.wait(lambda: self.ever_armed() and not self.armed(), timeout_s)
+        if not ok:
+            return None
+        self.wait_sim(1.0)
+        s = self.samples[-1]
+        return s if abs(self.rel_alt(s)) < 1.0 and math.hypot(self.speed_h(s), s[6]) < 0.5 else None
+
+    def text_matching(self, *words, t0=0.0):
+        with self.lock:
+            for t, sev, txt in self.texts:
+                if t >= t0 and all(w.lower() in txt.lower() for w in words):
+                    return txt
+        return None
+
+    def summary(self, n=12):
+        """The last STATUSTEXTs and modes, for failure messages."""
+        with self.lock:
+            texts = [f"{t:.1f}s {txt}" for t, _, txt in self.texts[-n:]]
+            modes = [f"{t:.1f}s mode {m} {'armed' if a else 'disarmed'}" for t, m, a in self.modes[-6:]]
+            last = self.samples[-1] if self.samples else None
+        pos = f"last truth t={last[0]:.1f}s alt_rel={self.rel_alt(last):.1f} m" if last else ""
+        return f"{pos}; modes: {modes}; texts: {texts}"
+
+
+class Rig:
+    """akrod --sim with a client link and a truth link.
+
+    client_link: 'udpout' (the daemon sends to a client listening udpin, as MAVSDK and MAVProxy
+    do) or 'udpin' (the client is a pymavlink udpout socket)."""
+
+    def __init__(self, tmp_path, client_link="udpout", speedup=SPEEDUP, extra=()):
+        self.tmp = Path(tmp_path)
+        self.speedup = speedup
+        self.port = free_port()
+        self.truth_port = free_port()
+        self.state_dir = self.tmp / "state"
+        self.args = [AKROD_BIN, "--sim", "--gcs", f"{client_link}:127.0.0.1:{self.port}", "--gcs", f"udpin:127.0.0.1:{self.truth_port}",
+                     "--speedup", str(speedup), "--state-dir", str(self.state_dir)] + list(extra)
+        self.proc = None
+        self.truth = None
+        self.log = []
+
+    def start(self):
+        self.proc = subprocess.Popen(self.args, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+        line = self.proc.stderr.readline()
+        assert "sim ready" in line, f"akrod did not start: {line!r} rc={self.proc.poll()}"
+        threading.Thread(target=lambda: [self.log.append(l) for l in self.proc.stderr], daemon=True).start()
+        self.truth = Truth(self.truth_port, self.speedup).start()
+        return self
+
+    def stop(self):
+        if self.truth:
+            self.truth.close()
+        if self.proc and self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+    def connect(self, source_system=255):
+        """A pymavlink GCS on the client link (client_link='udpin')."""
+        m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{self.port}", source_system=source_system, source_component=190)
+        m.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 * 1024 * 1024)
+        m.mav.heartbeat_send(MAV.MAV_TYPE_GCS, MAV.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
+        assert hb is not None, "no heartbeat"
+        m.target_system, m.target_component = 1, 1
+        return m
+
+
+def run_client(python, args, timeout_s):
+    """Run a client script (its own process group, so a 3.x mavsdk_server child dies with it);
+    returns (rc, output)."""
+    p = subprocess.Popen([python] + args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        out, _ = p.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, 9)
+        out, _ = p.communicate()
+        return None, out + f"\n[client still running after {timeout_s} s wall: killed]"
+    finally:
+        try:
+            os.killpg(p.pid, 9)
+        except ProcessLookupError:
+            pass
+    return p.returncode, out
+
+
+def read_wpl(path):
+    """A QGC WPL 110 file → list of (seq, current, frame, command, p1..p4, x, y, z, autocontinue)."""
+    rows = []
+    for line in Path(path).read_text().splitlines()[1:]:
+        if not line.strip():
+            continue
+        f = line.split("\t") if "\t" in line else line.split()
+        rows.append((int(f[0]), int(f[1]), int(f[2]), int(f[3]), *map(float, f[4:11]), int(float(f[11]))))
+    return rows
