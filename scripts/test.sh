@@ -16,6 +16,9 @@ if [ ${#need[@]} -gt 0 ]; then
 fi
 
 bash scripts/venv.sh
+# MAVSDK-Python 3.x (gRPC, with mavsdk_server) for the conformance suite: its own venv, since it
+# has the same package name as the 4.x binding in .venv (tests/e2e/conformance/).
+bash scripts/venv-mavsdk3.sh
 export PATH="$PWD/.venv/bin:$PATH"
 
 echo "== cargo test (release) =="

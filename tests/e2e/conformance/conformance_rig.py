@@ -65,7 +65,7 @@ class Truth:
         self.t_s = 0.0
         self.samples = []   # (t_s, lat, lon, alt_msl, vn, ve, vd)
         self.modes = []     # (t_s, custom_mode, armed)
-        self.texts = []     # (t_s, severity, text)
+        self.texts = []     # (t_s, severity, text, chunk id)
         self.sys_status = []  # (t_s, present, enabled, health)
         self.mission_current = []  # (t_s, seq)
         self.reached = []   # (t_s, seq)
@@ -111,7 +111,13 @@ class Truth:
                     if not self.modes or self.modes[-1][1:] != (msg.custom_mode, armed):
                         self.modes.append((self.t_s, msg.custom_mode, armed))
                 elif t == "STATUSTEXT":
-                    self.texts.append((self.t_s, msg.severity, msg.text))
+                    # MAVLink 2 chunks a long text (same id, chunk_seq 0, 1, ...): join them.
+                    sid = getattr(msg, "id", 0)
+                    if sid and getattr(msg, "chunk_seq", 0) > 0 and self.texts and self.texts[-1][3] == sid:
+                        tt, sev, txt, _ = self.texts[-1]
+                        self.texts[-1] = (tt, sev, txt + msg.text, sid)
+                    else:
+                        self.texts.append((self.t_s, msg.severity, msg.text, sid))
                 elif t == "SYS_STATUS":
                     self.sys_status.append((self.t_s, msg.onboard_control_sensors_present, msg.onboard_control_sensors_enabled,
                                             msg.onboard_control_sensors_health))
@@ -192,7 +198,7 @@ class Truth:
 
     def text_matching(self, *words, t0=0.0):
         with self.lock:
-            for t, sev, txt in self.texts:
+            for t, sev, txt, _ in self.texts:
                 if t >= t0 and all(w.lower() in txt.lower() for w in words):
                     return txt
         return None
@@ -200,7 +206,7 @@ class Truth:
     def summary(self, n=12):
         """The last STATUSTEXTs and modes, for failure messages."""
         with self.lock:
-            texts = [f"{t:.1f}s {txt}" for t, _, txt in self.texts[-n:]]
+            texts = [f"{t:.1f}s {txt}" for t, _, txt, _ in self.texts[-n:]]
             modes = [f"{t:.1f}s mode {m} {'armed' if a else 'disarmed'}" for t, m, a in self.modes[-6:]]
             last = self.samples[-1] if self.samples else None
         pos = f"last truth t={last[0]:.1f}s alt_rel={self.rel_alt(last):.1f} m" if last else ""
@@ -282,3 +288,98 @@ def read_wpl(path):
         f = line.split("\t") if "\t" in line else line.split()
         rows.append((int(f[0]), int(f[1]), int(f[2]), int(f[3]), *map(float, f[4:11]), int(float(f[11]))))
     return rows
+
+
+def upload(m, items, mission_type=0, timeout=30.0):
+    """MAVLink mission upload of (cmd, frame, [p1..p4], x, y, z) items (the vehicle requests each);
+    returns the MISSION_ACK type, or None when none came."""
+    m.mav.mission_count_send(1, 1, len(items), mission_type)
+    end = time.time() + timeout
+    while time.time() < end:
+        msg = m.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True, timeout=1.0)
+        if msg is None or getattr(msg, "mission_type", 0) != mission_type:
+            continue
+        if msg.get_type() == "MISSION_ACK":
+            return msg.type
+        cmd, frame, p, x, y, z = items[msg.seq]
+        m.mav.mission_item_int_send(1, 1, msg.seq, frame, cmd, 0, 1, p[0], p[1], p[2], p[3], x, y, z, mission_type)
+    return None
+
+
+def download(m, mission_type=0, timeout=30.0, retry=1.0):
+    """Mission download (with retries) → list of (cmd, frame, [p1..p4], x, y, z)."""
+    end = time.time() + timeout
+    c = None
+    while c is None and time.time() < end:
+        m.mav.mission_request_list_send(1, 1, mission_type)
+        c = m.recv_match(type="MISSION_COUNT", blocking=True, timeout=retry)
+        if c is not None and getattr(c, "mission_type", 0) != mission_type:
+            c = None
+    assert c is not None, f"no MISSION_COUNT for mission type {mission_type}"
+    out = []
+    for seq in range(c.count):
+        it = None
+        while it is None and time.time() < end:
+            m.mav.mission_request_int_send(1, 1, seq, mission_type)
+            it = m.recv_match(type="MISSION_ITEM_INT", blocking=True, timeout=retry)
+            if it is not None and (it.seq != seq or getattr(it, "mission_type", 0) != mission_type):
+                it = None
+        assert it is not None, f"item {seq} of mission type {mission_type} never came"
+        out.append((it.command, it.frame, [it.param1, it.param2, it.param3, it.param4], it.x, it.y, it.z))
+    m.mav.mission_ack_send(1, 1, 0, mission_type)
+    return out
+
+
+def same_items(a, b):
+    """Same commands, frames, coordinates and params (NaN equals NaN)."""
+    if len(a) != len(b):
+        return False
+    for x, y in zip(a, b):
+        if x[0] != y[0] or x[1] != y[1] or x[3] != y[3] or x[4] != y[4] or abs(x[5] - y[5]) > 1e-3:
+            return False
+        for p, q in zip(x[2], y[2]):
+            if not ((math.isnan(p) and math.isnan(q)) or abs(p - q) <= 1e-4):
+                return False
+    return True
+
+
+def keepalive(m, period=0.5):
+    """A GCS heartbeat in the background (the daemon's GCS link-loss failsafe watches it)."""
+    stop = threading.Event()
+
+    def run():
+        while not stop.is_set():
+            try:
+                m.mav.heartbeat_send(MAV.MAV_TYPE_GCS, MAV.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            except OSError:
+                return
+            stop.wait(period)
+
+    threading.Thread(target=run, daemon=True).start()
+    return stop
+
+
+def command(m, cmd, *params, timeout=5.0):
+    """COMMAND_LONG → its COMMAND_ACK (or None)."""
+    p = list(params) + [0.0] * (7 - len(params))
+    m.mav.command_long_send(1, 1, cmd, 0, *p)
+    end = time.time() + timeout
+    while time.time() < end:
+        a = m.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.5)
+        if a is not None and a.command == cmd:
+            return a
+    return None
+
+
+def arm_when_ready(m, truth, tries=60):
+    """Arm, again while the pre-arm checks refuse (what a GCS user does); True when armed."""
+    for _ in range(tries):
+        a = command(m, MAV.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        if a is not None and a.result == MAV.MAV_RESULT_ACCEPTED:
+            return True
+        time.sleep(0.5)
+    return False
+
+
+def ll_int(p):
+    return int(round(p[0] * 1e7)), int(round(p[1] * 1e7))
