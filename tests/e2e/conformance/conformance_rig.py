@@ -13,6 +13,9 @@ from pathlib import Path
 
 from pymavlink import mavutil
 
+# The e2e tests' own helpers (tests/e2e/conftest.py, imported as `conftest` there too).
+from conftest import command, keepalive, same_items  # noqa: F401,E402
+
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[2]
 DATA = HERE / "data"
@@ -328,47 +331,6 @@ def download(m, mission_type=0, timeout=30.0, retry=1.0):
         out.append((it.command, it.frame, [it.param1, it.param2, it.param3, it.param4], it.x, it.y, it.z))
     m.mav.mission_ack_send(1, 1, 0, mission_type)
     return out
-
-
-def same_items(a, b):
-    """Same commands, frames, coordinates and params (NaN equals NaN)."""
-    if len(a) != len(b):
-        return False
-    for x, y in zip(a, b):
-        if x[0] != y[0] or x[1] != y[1] or x[3] != y[3] or x[4] != y[4] or abs(x[5] - y[5]) > 1e-3:
-            return False
-        for p, q in zip(x[2], y[2]):
-            if not ((math.isnan(p) and math.isnan(q)) or abs(p - q) <= 1e-4):
-                return False
-    return True
-
-
-def keepalive(m, period=0.5):
-    """A GCS heartbeat in the background (the daemon's GCS link-loss failsafe watches it)."""
-    stop = threading.Event()
-
-    def run():
-        while not stop.is_set():
-            try:
-                m.mav.heartbeat_send(MAV.MAV_TYPE_GCS, MAV.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-            except OSError:
-                return
-            stop.wait(period)
-
-    threading.Thread(target=run, daemon=True).start()
-    return stop
-
-
-def command(m, cmd, *params, timeout=5.0):
-    """COMMAND_LONG → its COMMAND_ACK (or None)."""
-    p = list(params) + [0.0] * (7 - len(params))
-    m.mav.command_long_send(1, 1, cmd, 0, *p)
-    end = time.time() + timeout
-    while time.time() < end:
-        a = m.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.5)
-        if a is not None and a.command == cmd:
-            return a
-    return None
 
 
 def arm_when_ready(m, truth, tries=60):

@@ -125,6 +125,17 @@ def mission_item(lat, lon, alt, speed=5.0, fly_through=True, loiter_s=float("nan
              float("nan"), acceptance_m, float("nan"), float("nan"), M.VehicleAction.NONE)
 
 
+async def takeoff_to(d, alt_m):
+    """The prologue of goto.py, do_orbit.py, manual_control.py: wait until ready, set the takeoff
+    altitude, arm, take off, wait for the height; returns the home position."""
+    await d.wait_ready()
+    await d.action.set_takeoff_altitude(alt_m)
+    await d.action.arm()
+    await d.action.takeoff()
+    await d.first(d.telemetry, "position", lambda p: p.relative_altitude_m > alt_m - 2.0, 60)
+    return await d.first(d.telemetry, "home", timeout=10)
+
+
 # ---------------------------------------------------------------- scenarios
 
 async def takeoff_and_land(d, a):
@@ -188,12 +199,7 @@ async def geofence(d, a):
     await d.geofence.upload_geofence(G.GeofenceData([poly], []))
     step("geofence uploaded")
     await d.param.set_param_int("FENCE_ENABLE", 1)
-    await d.wait_ready()
-    await d.action.set_takeoff_altitude(15.0)
-    await d.action.arm()
-    await d.action.takeoff()
-    await d.first(d.telemetry, "position", lambda p: p.relative_altitude_m > 12.0, 60)
-    home = await d.first(d.telemetry, "home", timeout=10)
+    home = await takeoff_to(d, 15.0)
     step("goto outside the fence")
     await d.action.goto_location(a.out_lat, a.out_lon, home.absolute_altitude_m + 15.0, 0.0)
     await d.wait_landed_disarmed(300)
@@ -201,12 +207,7 @@ async def geofence(d, a):
 
 async def goto(d, a):
     """goto.py: takeoff, goto_location to a point at home altitude + 20 m, hold there, land."""
-    await d.wait_ready()
-    await d.action.set_takeoff_altitude(10.0)
-    await d.action.arm()
-    await d.action.takeoff()
-    await d.first(d.telemetry, "position", lambda p: p.relative_altitude_m > 8.0, 60)
-    home = await d.first(d.telemetry, "home", timeout=10)
+    home = await takeoff_to(d, 10.0)
     step("goto", a.tgt_lat, a.tgt_lon)
     await d.action.goto_location(a.tgt_lat, a.tgt_lon, home.absolute_altitude_m + 20.0, 0.0)
     await asyncio.sleep(60 / a.speedup)
@@ -217,12 +218,7 @@ async def goto(d, a):
 
 async def orbit(d, a):
     """do_orbit.py: takeoff, orbit a centre at a radius and speed, then return to launch."""
-    await d.wait_ready()
-    await d.action.set_takeoff_altitude(15.0)
-    await d.action.arm()
-    await d.action.takeoff()
-    await d.first(d.telemetry, "position", lambda p: p.relative_altitude_m > 12.0, 60)
-    home = await d.first(d.telemetry, "home", timeout=10)
+    home = await takeoff_to(d, 15.0)
     step("orbit")
     await d.action.do_orbit(a.radius, a.orbit_speed, _action_t.OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER,
                             a.tgt_lat, a.tgt_lon, home.absolute_altitude_m + 15.0)
@@ -256,11 +252,7 @@ async def manual_control(d, a):
     """manual_control.py: sticks centred before arming, arm, takeoff, position control, stick
     input forward for a while, centred, land."""
     await d.manual_control.set_manual_control_input(0.0, 0.0, 0.5, 0.0)
-    await d.wait_ready()
-    await d.action.arm()
-    await d.action.set_takeoff_altitude(10.0)
-    await d.action.takeoff()
-    await d.first(d.telemetry, "position", lambda p: p.relative_altitude_m > 8.0, 60)
+    await takeoff_to(d, 10.0)
     await d.manual_control.set_manual_control_input(0.0, 0.0, 0.5, 0.0)
     step("start position control")
     await d.manual_control.start_position_control()

@@ -3,6 +3,8 @@ own autotest mission files (relocated to our home, data/SOURCES.md): `wp load` (
 lat/lon 0, DO_JUMP with repeats, splines, NAV_DELAY, DO_CHANGE_SPEED, RTL in frame 0), the `fence`
 and `rally` modules, and `mode AUTO` in the air after `takeoff` (issue 13 classes 3–7). Truth from
 SIM_STATE on a second link."""
+import contextlib
+
 import pexpect
 import pytest
 
@@ -58,13 +60,26 @@ def seq_window(t, seq, nth=0):
     return out[nth] if len(out) > nth else None
 
 
-def fly_wpl(rig, c, fname):
-    rows = read_wpl(DATA / fname)
-    res = load(c, "wp", DATA / fname, "MISSION")
-    assert res == "ACCEPTED", f"{fname}: wp load refused: {res}" + explain(rig, c)
-    assert arm_when_ready(c, rig, "AUTO"), "arming refused throughout" + explain(rig, c)
-    c.sendline("long MISSION_START 0 0")
-    return rows
+@contextlib.contextmanager
+def flown_wpl(tmp_path, fname, timeout_s):
+    """Rig + MAVProxy: `wp load` the file, `mode AUTO`, `arm throttle`, MISSION_START; waits until
+    landed and disarmed and checks every NAV item with coordinates was passed; yields
+    (rig, rows, final truth sample) for the scenario's own checks, then `exit`."""
+    rig = Rig(tmp_path).start()
+    try:
+        c = mavproxy(rig)
+        rows = read_wpl(DATA / fname)
+        res = load(c, "wp", DATA / fname, "MISSION")
+        assert res == "ACCEPTED", f"{fname}: wp load refused: {res}" + explain(rig, c)
+        assert arm_when_ready(c, rig, "AUTO"), "arming refused throughout" + explain(rig, c)
+        c.sendline("long MISSION_START 0 0")
+        end = rig.truth.landed_disarmed(timeout_s=timeout_s)
+        assert end is not None, "mission did not end landed and disarmed" + explain(rig, c)
+        check_nav_items(rig, rows)
+        yield rig, rows, end
+        c.sendline("exit")
+    finally:
+        rig.stop()
 
 
 def check_nav_items(rig, rows):
@@ -82,82 +97,49 @@ def test_wp_load_spline_mission_with_do_jump(tmp_path):
     """ArduCopter SplineWaypoint mission: home line, takeoff 10 m, splines (one at alt 0 = hold the
     current altitude, one at lat/lon 0 = the current position), DO_JUMP to 3 repeated 2 times,
     land at a point near home."""
-    rig = Rig(tmp_path).start()
-    try:
-        c = mavproxy(rig)
-        rows = fly_wpl(rig, c, "ardupilot_copter_spline_mission.txt")
+    with flown_wpl(tmp_path, "ardupilot_copter_spline_mission.txt", 900) as (rig, rows, end):
         t = rig.truth
-        end = t.landed_disarmed(timeout_s=900)
-        assert end is not None, "mission did not end landed and disarmed" + explain(rig, c)
-        check_nav_items(rig, rows)
         assert mission_visits(t, 3) == 3, f"DO_JUMP 3 × 2 repeats: item 3 started {mission_visits(t, 3)} times, want 3" + explain(rig)
         # item 5 has alt 0: ArduPilot holds the current altitude (item 4's 20 m).
         s5 = min(t.since(), key=lambda s: horiz_m(rows[5][8:10], s[1:3]))
         assert abs(t.rel_alt(s5) - 20.0) <= 3.0, f"item 5 (alt 0) flown at {t.rel_alt(s5):.1f} m, want the current 20 m" + explain(rig)
         land = rows[13][8:10]
         assert horiz_m(land, end[1:3]) <= LAND_TOL_M, f"landed {horiz_m(land, end[1:3]):.1f} m from the LAND point" + explain(rig)
-        c.sendline("exit")
-    finally:
-        rig.stop()
 
 
 @pytest.mark.timeout(150)
 def test_wp_load_nav_delay_then_rtl(tmp_path):
     """ArduCopter NavDelay mission: takeoff with coordinates, a waypoint, NAV_DELAY 60 s (frame 0),
     RTL (frame 0): holds at the waypoint ≥ 57 s, returns and lands at home."""
-    rig = Rig(tmp_path).start()
-    try:
-        c = mavproxy(rig)
-        rows = fly_wpl(rig, c, "ardupilot_copter_nav_delay.txt")
+    with flown_wpl(tmp_path, "ardupilot_copter_nav_delay.txt", 400) as (rig, rows, end):
         t = rig.truth
-        end = t.landed_disarmed(timeout_s=400)
-        assert end is not None, "mission did not end landed and disarmed" + explain(rig, c)
-        check_nav_items(rig, rows)
         w = seq_window(t, 3)
         assert w is not None and w[1] - w[0] >= 57.0, f"NAV_DELAY 60 s lasted {None if w is None else round(w[1] - w[0], 1)} s" + explain(rig)
         held = [s for s in t.since(w[0] + 5, w[1]) if horiz_m(rows[2][8:10], s[1:3]) > 2.0]
         assert not held, "drifted > 2 m from the waypoint during NAV_DELAY" + explain(rig)
         assert horiz_m(t.origin[1:3], end[1:3]) <= LAND_TOL_M, "RTL did not land at home" + explain(rig)
-        c.sendline("exit")
-    finally:
-        rig.stop()
 
 
 @pytest.mark.timeout(200)
 def test_wp_load_do_change_speed_long_legs(tmp_path):
     """ArduCopter DO_CHANGE_SPEED mission: 4 m/s, then 15, 10 and 16 m/s on legs of 250–470 m;
     each speed is reached (± 10 %) on its leg (class 7); RTL home."""
-    rig = Rig(tmp_path).start()
-    try:
-        c = mavproxy(rig)
-        rows = fly_wpl(rig, c, "ardupilot_copter_do_change_speed.txt")
+    with flown_wpl(tmp_path, "ardupilot_copter_do_change_speed.txt", 900) as (rig, rows, end):
         t = rig.truth
-        end = t.landed_disarmed(timeout_s=900)
-        assert end is not None, "mission did not end landed and disarmed" + explain(rig, c)
-        check_nav_items(rig, rows)
         for seq, want in ((5, 15.0), (7, 10.0), (9, 16.0)):
             w = seq_window(t, seq)
             assert w is not None, f"item {seq} never current" + explain(rig)
             top = max(t.speed_h(s) for s in t.since(*w))
             assert 0.9 * want <= top <= 1.1 * want, f"leg to item {seq}: top speed {top:.1f} m/s, DO_CHANGE_SPEED {want} m/s" + explain(rig)
         assert horiz_m(t.origin[1:3], end[1:3]) <= LAND_TOL_M, "RTL did not land at home" + explain(rig)
-        c.sendline("exit")
-    finally:
-        rig.stop()
 
 
 @pytest.mark.timeout(200)
 def test_wp_load_copter_mission_alt0_latlon0_loiter_jump(tmp_path):
     """ArduCopter GCSFailsafeOptions mission: alt 0 (hold altitude), CONDITION_YAW, LOITER_TIME at
     lat/lon 0 (current position), hold time 1 s, DO_JUMP to 8 once, lat/lon/alt 0 waypoint, RTL."""
-    rig = Rig(tmp_path).start()
-    try:
-        c = mavproxy(rig)
-        rows = fly_wpl(rig, c, "ardupilot_copter_mission_gcs_failsafe.txt")
+    with flown_wpl(tmp_path, "ardupilot_copter_mission_gcs_failsafe.txt", 900) as (rig, rows, end):
         t = rig.truth
-        end = t.landed_disarmed(timeout_s=900)
-        assert end is not None, "mission did not end landed and disarmed" + explain(rig, c)
-        check_nav_items(rig, rows)
         s2 = min(t.since(), key=lambda s: horiz_m(rows[2][8:10], s[1:3]))
         assert abs(t.rel_alt(s2) - 20.0) <= 3.0, f"item 2 (alt 0) flown at {t.rel_alt(s2):.1f} m, want the takeoff's 20 m" + explain(rig)
         w = seq_window(t, 4)
@@ -165,9 +147,6 @@ def test_wp_load_copter_mission_alt0_latlon0_loiter_jump(tmp_path):
         assert all(horiz_m(rows[2][8:10], s[1:3]) <= 3.0 for s in t.since(*w)), "LOITER_TIME at lat/lon 0 left the current position" + explain(rig)
         assert mission_visits(t, 8) == 2, f"DO_JUMP 8 × 1: item 8 started {mission_visits(t, 8)} times, want 2" + explain(rig)
         assert horiz_m(t.origin[1:3], end[1:3]) <= LAND_TOL_M, "RTL did not land at home" + explain(rig)
-        c.sendline("exit")
-    finally:
-        rig.stop()
 
 
 def takeoff_guided(rig, c, alt):

@@ -34,6 +34,25 @@ def explain(rig, out):
     return f"\nclient output:\n{out[-2500:]}\ntruth: {rig.truth.summary()}\nakrod: {''.join(rig.log[-10:])}"
 
 
+def check_ok(rig, rc, out):
+    assert rc == 0, "client failed" + explain(rig, out)
+
+
+def check_passed(rig, out, pts, what="waypoint"):
+    """Each (lat, lon, alt_rel) is passed within WP_TOL_M (3-D)."""
+    for i, (lat, lon, alt) in enumerate(pts):
+        d = rig.truth.closest(lat, lon, alt_rel=alt)
+        assert d <= WP_TOL_M, f"{what} {i}: closest approach {d:.1f} m" + explain(rig, out)
+
+
+def check_landed_at(rig, out, point, what):
+    """Landed and disarmed within LAND_TOL_M of point (lat, lon)."""
+    end = rig.truth.landed_disarmed()
+    assert end is not None, f"not landed and disarmed ({what})" + explain(rig, out)
+    d = horiz_m(point, end[1:3])
+    assert d <= LAND_TOL_M, f"{what}: landed {d:.1f} m from {point}" + explain(rig, out)
+
+
 @pytest.mark.timeout(160)
 def test_takeoff_and_land_defaults(tmp_path, gen):
     """takeoff_and_land.py: the health flags say ready ⇒ arming is allowed (class 1); the default
@@ -42,14 +61,11 @@ def test_takeoff_and_land_defaults(tmp_path, gen):
     rig, rc, out = fly(tmp_path, gen, "takeoff_and_land")
     try:
         t = rig.truth
-        assert rc == 0, "client failed" + explain(rig, out)
+        check_ok(rig, rc, out)
         top = t.max_rel_alt()
         assert top >= 3.0 - 0.3, f"takeoff climbed to {top:.1f} m only (floor 3 m)" + explain(rig, out)
         assert t.text_matching("takeoff") is not None, "no STATUSTEXT about the takeoff altitude" + explain(rig, out)
-        end = t.landed_disarmed()
-        assert end is not None, "not landed and disarmed" + explain(rig, out)
-        d = horiz_m(t.origin[1:3], end[1:3])
-        assert d <= LAND_TOL_M, f"landed {d:.1f} m from the start point" + explain(rig, out)
+        check_landed_at(rig, out, t.origin[1:3], "takeoff and land")
     finally:
         rig.stop()
 
@@ -63,14 +79,9 @@ def test_mission_with_rtl_after_mission(tmp_path, gen):
     rig, rc, out = fly(tmp_path, gen, "mission_rtl", "--points", json.dumps(MISSION_PTS))
     try:
         t = rig.truth
-        assert rc == 0, "client failed" + explain(rig, out)
-        for i, (lat, lon, alt) in enumerate(MISSION_PTS):
-            d = t.closest(lat, lon, alt_rel=alt)
-            assert d <= WP_TOL_M, f"waypoint {i}: closest approach {d:.1f} m" + explain(rig, out)
-        end = t.landed_disarmed()
-        assert end is not None, "not landed and disarmed after RTL" + explain(rig, out)
-        d = horiz_m(t.origin[1:3], end[1:3])
-        assert d <= LAND_TOL_M, f"RTL landed {d:.1f} m from home" + explain(rig, out)
+        check_ok(rig, rc, out)
+        check_passed(rig, out, MISSION_PTS)
+        check_landed_at(rig, out, t.origin[1:3], "RTL after mission")
     finally:
         rig.stop()
 
@@ -92,17 +103,11 @@ def test_mission_import_qgc_plan(tmp_path, gen, plan):
     rig, rc, out = fly(tmp_path, gen, "mission_import", "--plan", path)
     try:
         t = rig.truth
-        assert rc == 0, "client failed" + explain(rig, out)
-        for i, (lat, lon, alt) in enumerate(wps):
-            d = t.closest(lat, lon, alt_rel=alt)
-            assert d <= WP_TOL_M, f"plan waypoint {i}: closest approach {d:.1f} m" + explain(rig, out)
-        end = t.landed_disarmed()
-        assert end is not None, "not landed and disarmed after RTL" + explain(rig, out)
+        check_ok(rig, rc, out)
+        check_passed(rig, out, wps, "plan waypoint")
         rally = [(r[0], r[1]) for r in p["rallyPoints"]["points"]]
-        last = wps[-1]
-        target = min([t.origin[1:3]] + rally, key=lambda q: horiz_m(q, last[:2]))
-        d = horiz_m(target, end[1:3])
-        assert d <= LAND_TOL_M, f"RTL landed {d:.1f} m from the nearest return point {target}" + explain(rig, out)
+        target = min([t.origin[1:3]] + rally, key=lambda q: horiz_m(q, wps[-1][:2]))
+        check_landed_at(rig, out, target, "RTL to the nearest of home and the rally points")
     finally:
         rig.stop()
 
@@ -116,7 +121,7 @@ def test_geofence_breach_returns(tmp_path, gen):
     rig, rc, out = fly(tmp_path, gen, "geofence", "--fence-half-deg", half, "--out-lat", out_lat, "--out-lon", out_lon)
     try:
         t = rig.truth
-        assert rc == 0, "client failed" + explain(rig, out)
+        check_ok(rig, rc, out)
         fence_n, _ = ne_m(HOME[0], HOME[1], HOME[0] + half, HOME[1])
         far = max(ne_m(HOME[0], HOME[1], s[1], s[2])[0] for s in t.since())
         assert far <= fence_n + 15.0, f"flew {far - fence_n:.1f} m past the fence" + explain(rig, out)
@@ -126,8 +131,7 @@ def test_geofence_breach_returns(tmp_path, gen):
         fence_bit = MAV.MAV_SYS_STATUS_GEOFENCE
         assert any(p & fence_bit and e & fence_bit for _, p, e, _ in t.sys_status), "SYS_STATUS: geofence not present/enabled" + explain(rig, out)
         assert any(p & fence_bit and not h & fence_bit for _, p, _, h in t.sys_status), "SYS_STATUS: breach not shown in health" + explain(rig, out)
-        end = t.landed_disarmed()
-        assert end is not None and horiz_m(t.origin[1:3], end[1:3]) <= LAND_TOL_M, "did not land at home" + explain(rig, out)
+        check_landed_at(rig, out, t.origin[1:3], "RTL after the breach")
     finally:
         rig.stop()
 
@@ -139,7 +143,7 @@ def test_goto(tmp_path, gen):
     rig, rc, out = fly(tmp_path, gen, "goto", "--tgt-lat", lat, "--tgt-lon", lon)
     try:
         t = rig.truth
-        assert rc == 0, "client failed" + explain(rig, out)
+        check_ok(rig, rc, out)
         held = sum(1 for s in t.since() if math.hypot(horiz_m((lat, lon), s[1:3]), t.rel_alt(s) - 20.0) <= 2.0) / 10.0
         assert held >= 3.0, f"within 2 m of the goto target for {held:.1f} s (closest {t.closest(lat, lon, alt_rel=20.0):.1f} m)" + explain(rig, out)
         assert t.landed_disarmed() is not None, "not landed and disarmed" + explain(rig, out)
@@ -155,7 +159,7 @@ def test_orbit(tmp_path, gen):
     rig, rc, out = fly(tmp_path, gen, "orbit", "--tgt-lat", lat, "--tgt-lon", lon, "--radius", 15, "--orbit-speed", 3, "--orbit-s", 70)
     try:
         t = rig.truth
-        assert rc == 0, "client failed" + explain(rig, out)
+        check_ok(rig, rc, out)
         swept, prev = 0.0, None
         for s in t.since():
             n, e = ne_m(lat, lon, s[1], s[2])
@@ -167,8 +171,7 @@ def test_orbit(tmp_path, gen):
             else:
                 prev = None
         assert swept >= 2 * math.pi, f"orbit at 15 ± 3 m swept {math.degrees(swept):.0f}° only" + explain(rig, out)
-        end = t.landed_disarmed()
-        assert end is not None and horiz_m(t.origin[1:3], end[1:3]) <= LAND_TOL_M, "did not RTL home" + explain(rig, out)
+        check_landed_at(rig, out, t.origin[1:3], "RTL after the orbit")
     finally:
         rig.stop()
 
@@ -183,7 +186,7 @@ def test_offboard_position_ned(tmp_path, gen):
     rig, rc, out = fly(tmp_path, gen, "offboard", "--points", json.dumps(OFFBOARD_PTS), "--hold-s", 15)
     try:
         t = rig.truth
-        assert rc == 0, "client failed" + explain(rig, out)
+        check_ok(rig, rc, out)
         for n0, e0, d0 in OFFBOARD_PTS:
             held = 0
             for s in t.since():
@@ -203,7 +206,7 @@ def test_manual_control_position(tmp_path, gen):
     rig, rc, out = fly(tmp_path, gen, "manual_control", "--stick-s", 8)
     try:
         t = rig.truth
-        assert rc == 0, "client failed" + explain(rig, out)
+        check_ok(rig, rc, out)
         air = [s for s in t.since() if t.rel_alt(s) > 7.0]
         assert air, "never above 7 m" + explain(rig, out)
         hover = air[0]

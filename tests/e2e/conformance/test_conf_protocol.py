@@ -3,12 +3,9 @@ refusals keep the previous mission/fence/rally; fence and rally persist and clea
 in MAV_FRAME_MISSION without coordinates (class 3); ArduPilot mission items (class 4); AUTO from
 the air, MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT mid-mission, AUTO after LOITER resumes
 (class 6); waypoints as the MAVLink spec says (class 7)."""
-import math
-import time
-
 import pytest
 
-from .conformance_rig import (HOME, MAV, Rig, arm_when_ready, command, download, horiz_m, keepalive, ll_int, ne_m, offset,
+from .conformance_rig import (HOME, MAV, Rig, arm_when_ready, command, download, horiz_m, keepalive, ll_int, offset,
                               same_items, upload)
 
 REL = MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
