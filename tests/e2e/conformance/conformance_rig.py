@@ -14,7 +14,7 @@ from pathlib import Path
 from pymavlink import mavutil
 
 # The e2e tests' own helpers (tests/e2e/conftest.py, imported as `conftest` there too).
-from conftest import command, keepalive, same_items  # noqa: F401,E402
+from conftest import command, keepalive, same_items, start_akrod  # noqa: F401,E402
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[2]
@@ -235,10 +235,8 @@ class Rig:
         self.log = []
 
     def start(self):
-        self.proc = subprocess.Popen(self.args, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
-        line = self.proc.stderr.readline()
-        assert "sim ready" in line, f"akrod did not start: {line!r} rc={self.proc.poll()}"
-        threading.Thread(target=lambda: [self.log.append(l) for l in self.proc.stderr], daemon=True).start()
+        self.proc = start_akrod(self.args)
+        self.log = self.proc.log
         self.truth = Truth(self.truth_port, self.speedup).start()
         return self
 
