@@ -25,9 +25,13 @@ PY4 = sys.executable
 PY3 = str(REPO / ".venv-mavsdk3" / "bin" / "python")
 MAVPROXY = str(Path(sys.executable).parent / "mavproxy.py")
 MAV = mavutil.mavlink
-# MAVSDK's timeouts are wall time: at --speedup 10 its mission/param retries (≈ 0.5–1 s wall,
-# 5–10 s simulated) still fit; the telemetry (≈ 600 datagrams/s) is drained fine by both bindings.
-SPEEDUP = float(os.environ.get("CONFORMANCE_SPEEDUP", "10"))
+# The clients' timeouts are wall time. Measured here (2 shared cores): both MAVSDK generations
+# upload missions, arm, take off and goto at --speedup 10, 20 and 30 (goto scenario 11.3 / 6.0 /
+# 4.9 s wall), with ≈ 1160 datagrams/s at 20 on each link. 20 is the default; scenarios whose client
+# streams setpoints or sticks at a wall-clock rate (offboard, manual control) run at 10, so that
+# the stream is ≥ 1 Hz in simulated time. The daemon's GCS-loss failsafe runs on wall time.
+SPEEDUP = float(os.environ.get("CONFORMANCE_SPEEDUP", "20"))
+STREAM_SPEEDUP = min(SPEEDUP, 10.0)
 
 EARTH_R_M = 6378137.0
 
@@ -140,16 +144,21 @@ class Truth:
     # ------------------------------------------------------------ queries
 
     def wait(self, pred, timeout_s, wall=False):
-        """Wait until pred() holds; timeout_s is simulated seconds (wall=False) or wall seconds."""
-        wall_s = timeout_s if wall else timeout_s / self.speedup + 5.0
-        end = time.time() + wall_s
-        while time.time() < end:
+        """Wait until pred() holds; timeout_s is simulated seconds (wall=False) or wall seconds.
+        Simulated time is read from the telemetry, so a loaded machine that runs the simulation
+        slower than --speedup does not cut a wait short; the wall guard (4× the nominal wall
+        time + 10 s) only ends a wait on a daemon that stopped sending."""
+        now = time.time()
+        wall_end = now + (timeout_s if wall else 4.0 * timeout_s / self.speedup + 10.0)
+        sim_end = self.t_s + timeout_s
+        while time.time() < wall_end and (wall or self.t_s < sim_end):
             with self.lock:
                 ok = pred()
             if ok:
                 return True
             time.sleep(0.05)
-        return False
+        with self.lock:
+            return bool(pred())
 
     def wait_sim(self, dt_s):
         t0 = self.t_s

@@ -92,8 +92,9 @@ class Drone:
         return getattr(plugin, name)() if GEN == 3 else getattr(plugin, "subscribe_" + name)()
 
     async def first(self, plugin, name, pred=lambda x: True, timeout=60.0):
-        """The first value of a stream that satisfies pred; timeout in simulated seconds."""
-        wall_s = timeout / SPEEDUP + 10.0
+        """The first value of a stream that satisfies pred; timeout in simulated seconds (the
+        client has no simulated clock: 3× the nominal wall time + 10 s, for a loaded machine)."""
+        wall_s = 3.0 * timeout / SPEEDUP + 10.0
 
         async def go():
             async for x in self.stream(plugin, name):
@@ -175,6 +176,11 @@ async def mission_import(d, a):
     step(f"{len(data.mission_items)} mission items, {len(data.rally_items)} rally points, {len(data.geofence_items)} fence items imported")
     await d.mission_raw.upload_mission(data.mission_items)
     step("mission uploaded")
+    if data.geofence_items:
+        await d.mission_raw.upload_geofence(data.geofence_items)
+        step("geofence uploaded")
+        back = await d.mission_raw.download_geofence()
+        assert len(back) == len(data.geofence_items), f"fence items downloaded back: {len(back)} of {len(data.geofence_items)}"
     if data.rally_items:
         await d.mission_raw.upload_rally_points(data.rally_items)
         step("rally points uploaded")

@@ -7,7 +7,7 @@ import socket
 
 import pytest
 
-from .conformance_rig import DATA, HOME, MAV, PY3, PY4, Rig, free_port, horiz_m, ne_m, offset, run_client
+from .conformance_rig import DATA, HOME, MAV, PY3, PY4, SPEEDUP, STREAM_SPEEDUP, Rig, free_port, horiz_m, ne_m, offset, run_client
 
 GENS = {"mavsdk3-grpc": PY3, "mavsdk4-native": PY4}
 CLIENT = str(DATA.parent / "mavsdk_client.py")
@@ -22,9 +22,9 @@ def gen(request):
     return request.param
 
 
-def fly(tmp_path, gen, scenario, *args, timeout_s=100, extra=()):
+def fly(tmp_path, gen, scenario, *args, timeout_s=100, speedup=SPEEDUP):
     """Start the rig, run one client scenario to its end (timeout_s wall); returns (rig, rc, output)."""
-    rig = Rig(tmp_path, client_link="udpout", extra=extra).start()
+    rig = Rig(tmp_path, client_link="udpout", speedup=speedup).start()
     rc, out = run_client(GENS[gen], [CLIENT, scenario, "--port", str(rig.port), "--grpc-port", str(free_port(socket.SOCK_STREAM)),
                                      "--speedup", str(rig.speedup), *map(str, args)], timeout_s)
     return rig, rc, out
@@ -183,7 +183,7 @@ OFFBOARD_PTS = [(10.0, 0.0, -10.0), (10.0, 10.0, -10.0), (0.0, 10.0, -12.0), (0.
 def test_offboard_position_ned(tmp_path, gen):
     """offboard_position_ned.py: after the default takeoff, NED setpoints (from home): each one
     held within 1.5 m for ≥ 2 s; then land."""
-    rig, rc, out = fly(tmp_path, gen, "offboard", "--points", json.dumps(OFFBOARD_PTS), "--hold-s", 15)
+    rig, rc, out = fly(tmp_path, gen, "offboard", "--points", json.dumps(OFFBOARD_PTS), "--hold-s", 15, speedup=STREAM_SPEEDUP)
     try:
         t = rig.truth
         check_ok(rig, rc, out)
@@ -203,7 +203,7 @@ def test_offboard_position_ned(tmp_path, gen):
 def test_manual_control_position(tmp_path, gen):
     """manual_control.py: position control with the stick half forward for 8 s moves ≥ 5 m,
     holds height (± 3 m), and stops once centred; then lands."""
-    rig, rc, out = fly(tmp_path, gen, "manual_control", "--stick-s", 8)
+    rig, rc, out = fly(tmp_path, gen, "manual_control", "--stick-s", 8, speedup=STREAM_SPEEDUP)
     try:
         t = rig.truth
         check_ok(rig, rc, out)
