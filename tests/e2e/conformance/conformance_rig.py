@@ -352,3 +352,26 @@ def arm_when_ready(m, truth, tries=60):
 
 def ll_int(p):
     return int(round(p[0] * 1e7)), int(round(p[1] * 1e7))
+
+
+def set_param(m, name, value, timeout=5.0):
+    """What a GCS does: read the parameter (for its type), PARAM_SET with that type, wait for the
+    PARAM_VALUE echo. Returns None on success, else the reason."""
+    def value_of(timeout_s):
+        end = time.time() + timeout_s
+        while time.time() < end:
+            pv = m.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.5)
+            if pv is not None and pv.param_id == name:
+                return pv
+        return None
+    m.mav.param_request_read_send(1, 1, name.encode(), -1)
+    pv = value_of(timeout)
+    if pv is None:
+        return f"parameter {name} not found (no PARAM_VALUE)"
+    m.mav.param_set_send(1, 1, name.encode(), float(value), pv.param_type)
+    end = time.time() + timeout
+    while time.time() < end:
+        pv = value_of(end - time.time())
+        if pv is not None and abs(pv.param_value - value) < 1e-6:
+            return None
+    return f"parameter {name}: set to {value} not echoed"

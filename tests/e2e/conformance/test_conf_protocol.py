@@ -6,7 +6,7 @@ the air, MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT mid-mission, AUTO after LO
 import pytest
 
 from .conformance_rig import (HOME, MAV, Rig, arm_when_ready, command, download, horiz_m, keepalive, ll_int, offset,
-                              same_items, upload)
+                              same_items, set_param, upload)
 
 REL = MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 MISSION = MAV.MAV_FRAME_MISSION
@@ -123,6 +123,80 @@ def test_fence_and_rally_persist_and_clear(tmp_path):
         assert same_items(download(m, 2), GOOD_RALLY), "clearing the fence touched the rally points"
     finally:
         rig.stop()
+
+
+# ---------------------------------------------------------------- class 1: ready means armable
+
+@pytest.mark.timeout(60)
+def test_prearm_healthy_means_arm_accepted(gcs):
+    """Once SYS_STATUS reports the pre-arm check healthy (with GPS and AHRS), a single arm is
+    ACCEPTED: ready is never said before arming is allowed."""
+    rig, m = gcs
+    t = rig.truth
+    need = MAV.MAV_SYS_STATUS_PREARM_CHECK | MAV.MAV_SYS_STATUS_SENSOR_GPS | MAV.MAV_SYS_STATUS_AHRS
+    assert t.wait(lambda: t.sys_status and t.sys_status[-1][3] & need == need, 60), "SYS_STATUS never healthy" + explain(rig)
+    a = command(m, MAV.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert a is not None and a.result == MAV.MAV_RESULT_ACCEPTED, f"arm right after 'ready': {a and a.result}" + explain(rig)
+
+
+# ---------------------------------------------------------------- class 5: fence actions
+
+def guided_takeoff(rig, m, alt):
+    assert set_mode(m, GUIDED) == MAV.MAV_RESULT_ACCEPTED, "GUIDED refused" + explain(rig)
+    assert arm_when_ready(m, rig.truth), "arming refused throughout" + explain(rig)
+    a = command(m, MAV.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, 0, 0, alt)
+    assert a is not None and a.result == MAV.MAV_RESULT_ACCEPTED, f"takeoff: {a and a.result}" + explain(rig)
+    t = rig.truth
+    assert t.wait(lambda: t.rel_alt(t.samples[-1]) >= alt - 1.0, 60), "takeoff altitude not reached" + explain(rig)
+
+
+def goto(m, p, alt):
+    """GUIDED target as MAVProxy's `guided` sends it (MISSION_ITEM_INT with current = 2)."""
+    x, y = ll_int(p)
+    m.mav.mission_item_int_send(1, 1, 0, REL, MAV.MAV_CMD_NAV_WAYPOINT, 2, 0, 0, 0, 0, 0, x, y, alt)
+
+
+@pytest.mark.timeout(120)
+def test_fence_circle_breach_with_fence_action_land(gcs):
+    """An inclusion circle r 40 m around home, FENCE_ENABLE 1, FENCE_ACTION 2 (always land): a
+    GUIDED flight 100 m east breaches it ⇒ LAND at once, landed < 55 m from home, SYS_STATUS shows
+    the breach."""
+    rig, m = gcs
+    ack = upload(m, [item(MAV.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, MAV.MAV_FRAME_GLOBAL, (40, 0, 0, 0), *ll_int(HOME))], mission_type=1)
+    assert ack == MAV.MAV_MISSION_ACCEPTED, f"fence refused: {ack}" + explain(rig)
+    for name, v in (("FENCE_ENABLE", 1), ("FENCE_ACTION", 2)):
+        err = set_param(m, name, v)
+        assert err is None, err + explain(rig)
+    guided_takeoff(rig, m, 15.0)
+    goto(m, P(0, 100), 15.0)
+    t = rig.truth
+    end = t.landed_disarmed(300)
+    assert end is not None, "not landed and disarmed after the breach" + explain(rig)
+    assert any(mode == 9 for _, mode, _ in t.modes), "FENCE_ACTION 2: no LAND mode after the breach" + explain(rig)
+    d = horiz_m(t.origin[1:3], end[1:3])
+    assert 30.0 <= d <= 55.0, f"landed {d:.1f} m from home (fence radius 40 m)" + explain(rig)
+    bit = MAV.MAV_SYS_STATUS_GEOFENCE
+    assert any(p & bit and not h & bit for _, p, _, h in t.sys_status), "SYS_STATUS: breach not shown in health" + explain(rig)
+    assert t.text_matching("fence") is not None, "no STATUSTEXT about the fence" + explain(rig)
+
+
+@pytest.mark.timeout(120)
+def test_fence_alt_max_breach_returns(gcs):
+    """FENCE_ALT_MAX 30 m with FENCE_ENABLE 1: a GUIDED climb to 60 m is stopped by RTL before 35 m."""
+    rig, m = gcs
+    for name, v in (("FENCE_ALT_MAX", 30), ("FENCE_ENABLE", 1)):
+        err = set_param(m, name, v)
+        assert err is None, err + explain(rig)
+    guided_takeoff(rig, m, 15.0)
+    goto(m, P(10, 0), 60.0)
+    t = rig.truth
+    end = t.landed_disarmed(300)
+    assert end is not None, "not landed and disarmed after the breach" + explain(rig)
+    top = t.max_rel_alt()
+    assert top <= 35.0, f"climbed to {top:.1f} m through FENCE_ALT_MAX 30 m" + explain(rig)
+    assert top >= 28.0, f"never came near the ceiling ({top:.1f} m)" + explain(rig)
+    assert any(mode == RTL for _, mode, _ in t.modes), "no RTL after the ceiling breach" + explain(rig)
+    assert horiz_m(t.origin[1:3], end[1:3]) <= LAND_TOL_M, "RTL did not land at home" + explain(rig)
 
 
 # ---------------------------------------------------------------- class 3 and 4: mission items
@@ -247,12 +321,8 @@ def test_auto_from_guided_hover_skips_satisfied_takeoff(gcs):
     from where it hovers, the satisfied takeoff is skipped, the legs are flown, RTL lands home."""
     rig, m = gcs
     assert upload(m, LEG_MISSION) == MAV.MAV_MISSION_ACCEPTED, "mission refused" + explain(rig)
-    assert set_mode(m, GUIDED) == MAV.MAV_RESULT_ACCEPTED, "GUIDED refused" + explain(rig)
-    assert arm_when_ready(m, rig.truth), "arming refused throughout" + explain(rig)
-    a = command(m, MAV.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, 0, 0, 15.0)
-    assert a is not None and a.result == MAV.MAV_RESULT_ACCEPTED, f"takeoff: {a and a.result}" + explain(rig)
+    guided_takeoff(rig, m, 15.0)
     t = rig.truth
-    assert t.wait(lambda: t.rel_alt(t.samples[-1]) >= 14.0, 60), "takeoff altitude not reached" + explain(rig)
     t.wait_sim(3.0)
     t0 = t.t_s
     assert set_mode(m, AUTO) == MAV.MAV_RESULT_ACCEPTED, "AUTO in the air refused" + explain(rig)
