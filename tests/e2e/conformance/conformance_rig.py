@@ -221,8 +221,9 @@ class Truth:
             texts = [f"{t:.1f}s {txt}" for t, _, txt, _ in self.texts[-n:]]
             modes = [f"{t:.1f}s mode {m} {'armed' if a else 'disarmed'}" for t, m, a in self.modes[-6:]]
             last = self.samples[-1] if self.samples else None
+            current = [f"{t:.1f}s #{seq}" for t, seq in self.mission_current[-6:]]
         pos = f"last truth t={last[0]:.1f}s alt_rel={self.rel_alt(last):.1f} m" if last else ""
-        return f"{pos}; modes: {modes}; texts: {texts}"
+        return f"{pos}; modes: {modes}; mission current: {current}; texts: {texts}"
 
 
 class Rig:

@@ -213,7 +213,8 @@ def test_fence_module_load_list_and_breach(tmp_path):
         c.sendline("fence list")
         c.expect(r"Loaded (\d+) fence items", timeout=20)
         n = int(c.match.group(1))
-        assert n >= 6, f"fence list: {n} items back" + explain(rig, c)
+        # MAVProxy turns the old format into a FENCE_RETURN_POINT and 4 polygon vertices.
+        assert n == 5, f"fence list: {n} items back, want the 5 sent" + explain(rig, c)
         c.sendline("fence enable")
         c.expect(r"DO_FENCE_ENABLE: ([A-Z_]+)", timeout=10)
         assert c.match.group(1) == "ACCEPTED", f"fence enable: {c.match.group(1)}" + explain(rig, c)

@@ -63,7 +63,11 @@ def start_mission(rig, m, items):
 
 # ---------------------------------------------------------------- refusals keep the previous plan
 
-GOOD_MISSION = [takeoff(20.0), wp(P(40, 0), 20.0), wp(P(40, 40), 20.0), item(MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH)]
+# The class 6/7 and refusal scenarios end with RTL in frame GLOBAL_RELATIVE_ALT (as ArduPilot's own
+# mission files do), so that they do not depend on class 3 (RTL in MAV_FRAME_MISSION), which has
+# scenarios of its own (the MAVSDK plans, test_loiter_and_land_without_coordinates_in_frame_mission).
+RTL_REL = item(MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH, REL)
+GOOD_MISSION = [takeoff(20.0), wp(P(40, 0), 20.0), wp(P(40, 40), 20.0), RTL_REL]
 GOOD_FENCE = [item(MAV.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, MAV.MAV_FRAME_GLOBAL, (4, 0, 0, 0), *ll_int(P(n, e)))
               for n, e in ((-100, -100), (100, -100), (100, 100), (-100, 100))] + \
              [item(MAV.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, MAV.MAV_FRAME_GLOBAL, (15, 0, 0, 0), *ll_int(P(50, -50)))]
@@ -229,7 +233,7 @@ def test_ardupilot_items_condition_roi_set_home_land_start(gcs):
              item(MAV.MAV_CMD_DO_SET_HOME, MAV.MAV_FRAME_GLOBAL, (0, 0, 0, 0), *ll_int(new_home), HOME[2]),
              wp(b, 15.0),
              item(MAV.MAV_CMD_DO_LAND_START, MISSION),
-             item(MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH, MISSION)]
+             RTL_REL]
     start_mission(rig, m, items)
     t = rig.truth
     end = t.landed_disarmed(300)
@@ -268,7 +272,7 @@ def test_loiter_unlim_then_do_orbit_command(gcs):
 # ---------------------------------------------------------------- class 6: AUTO, current item
 
 LEGS = [P(40, 0), P(80, 0), P(80, 80), P(0, 80)]
-LEG_MISSION = [takeoff(15.0)] + [wp(p, 15.0) for p in LEGS] + [item(MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH)]
+LEG_MISSION = [takeoff(15.0)] + [wp(p, 15.0) for p in LEGS] + [RTL_REL]
 
 
 @pytest.mark.timeout(150)
@@ -344,7 +348,7 @@ def test_waypoints_pass_through_pass_by_and_acceptance_radius(gcs):
     rig, m = gcs
     a, b, c, d = P(60, 0), P(60, 60), P(0, 60), P(0, 0)
     start_mission(rig, m, [takeoff(20.0), wp(a, 20.0), wp(b, 30.0), wp(c, 30.0, p3=10.0), wp(d, 25.0, p2=10.0),
-                           item(MAV.MAV_CMD_NAV_LAND, MISSION)])
+                           wp(d, 0.0, cmd=MAV.MAV_CMD_NAV_LAND)])
     t = rig.truth
     end = t.landed_disarmed(400)
     assert end is not None, "not landed and disarmed" + explain(rig)
