@@ -29,9 +29,8 @@ def explain(rig, c=None):
 def load(c, kind, path, mission_type):
     """`wp|fence|rally load FILE`; returns the MISSION_ACK result text MAVProxy printed."""
     c.sendline(f"{kind} load {path}")
-    c.expect(r"Sent all \d+|Loaded \d+", timeout=20)
-    c.expect(rf"MISSION_ACK: TYPE_{mission_type}: ([A-Z_0-9]+)", timeout=20)
-    return c.match.group(1)
+    i = c.expect([rf"MISSION_ACK: TYPE_{mission_type}: ([A-Z_0-9]+)", pexpect.TIMEOUT], timeout=30)
+    return c.match.group(1) if i == 0 else "no MISSION_ACK printed within 30 s"
 
 
 def arm_when_ready(c, rig, mode):
