@@ -4,7 +4,7 @@ generation's interpreter:
     .venv/bin/python         mavsdk_client.py SCENARIO --port P ...   # native binding, mavsdk 4.x
     .venv-mavsdk3/bin/python mavsdk_client.py SCENARIO --port P ...   # gRPC binding, mavsdk 3.x + mavsdk_server
 
-Each scenario does what the public MAVSDK-Python example of the same name does (takeoff_and_land.py,
+Each scenario does what the public MAVSDK-Python example of the same name does (telemetry.py, takeoff_and_land.py,
 mission.py, mission_import.py, geofence.py, goto.py, do_orbit.py, offboard_position_ned.py,
 manual_control.py), written here from the behaviour of those examples, with the examples' own
 defaults (e.g. the default takeoff altitude), so that the daemon sees exactly what that client
@@ -276,7 +276,29 @@ async def manual_control(d, a):
     await d.wait_landed_disarmed()
 
 
-SCENARIOS = {f.__name__: f for f in (takeoff_and_land, mission_rtl, mission_import, geofence, goto, orbit, offboard, manual_control)}
+def _name(x):
+    """An enum value's name in both generations (3.x: Enum with __str__, 4.x: IntEnum)."""
+    n = getattr(x, "name", None)
+    return n if isinstance(n, str) else str(x)
+
+
+async def telemetry(d, a):
+    """telemetry.py: position, home, GPS info, flight mode, armed and in-air as the client reads
+    them; printed as JSON for the test to compare with the truth."""
+    await d.wait_ready()
+    pos = await d.first(d.telemetry, "position", timeout=20)
+    home = await d.first(d.telemetry, "home", timeout=20)
+    gps = await d.first(d.telemetry, "gps_info", timeout=20)
+    mode = await d.first(d.telemetry, "flight_mode", timeout=20)
+    armed = await d.first(d.telemetry, "armed", timeout=20)
+    in_air = await d.first(d.telemetry, "in_air", timeout=20)
+    print("telemetry: " + json.dumps({"lat": pos.latitude_deg, "lon": pos.longitude_deg, "alt_amsl": pos.absolute_altitude_m,
+                                      "alt_rel": pos.relative_altitude_m, "home_lat": home.latitude_deg, "home_lon": home.longitude_deg,
+                                      "home_alt": home.absolute_altitude_m, "fix": _name(gps.fix_type), "sats": gps.num_satellites,
+                                      "mode": _name(mode), "armed": armed, "in_air": in_air}), flush=True)
+
+
+SCENARIOS = {f.__name__: f for f in (telemetry, takeoff_and_land, mission_rtl, mission_import, geofence, goto, orbit, offboard, manual_control)}
 
 
 def main():

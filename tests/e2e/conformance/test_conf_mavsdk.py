@@ -54,6 +54,29 @@ def check_landed_at(rig, out, point, what):
 
 
 @pytest.mark.timeout(160)
+def test_telemetry_matches_truth(tmp_path, gen):
+    """telemetry.py on the ground: position and home within 3 m (altitude 3 m) of the truth, a 3-D
+    fix, disarmed, not in air."""
+    rig, rc, out = fly(tmp_path, gen, "telemetry")
+    try:
+        t = rig.truth
+        check_ok(rig, rc, out)
+        line = next((l for l in out.splitlines() if l.startswith("telemetry: ")), None)
+        assert line is not None, "no telemetry printed" + explain(rig, out)
+        v = json.loads(line[len("telemetry: "):])
+        s = t.samples[-1]
+        for what, lat, lon, alt in (("position", v["lat"], v["lon"], v["alt_amsl"]), ("home", v["home_lat"], v["home_lon"], v["home_alt"])):
+            d = horiz_m((lat, lon), s[1:3])
+            assert d <= 3.0, f"{what} {d:.1f} m from the truth" + explain(rig, out)
+            assert abs(alt - s[3]) <= 3.0, f"{what} altitude {alt:.1f} m, truth {s[3]:.1f} m" + explain(rig, out)
+        assert abs(v["alt_rel"]) <= 2.0, f"relative altitude on the ground {v['alt_rel']:.1f} m" + explain(rig, out)
+        assert v["fix"] in ("FIX_3D", "FIX_DGPS", "RTK_FLOAT", "RTK_FIXED"), f"GPS fix {v['fix']}" + explain(rig, out)
+        assert v["armed"] is False and v["in_air"] is False, f"armed {v['armed']}, in air {v['in_air']} on the ground" + explain(rig, out)
+    finally:
+        rig.stop()
+
+
+@pytest.mark.timeout(160)
 def test_takeoff_and_land_defaults(tmp_path, gen):
     """takeoff_and_land.py: the health flags say ready ⇒ arming is allowed (class 1); the default
     takeoff altitude (2.5 m) climbs to the minimum with a STATUSTEXT (class 2); lands disarmed
