@@ -243,16 +243,29 @@ class Rig:
         self.proc = None
         self.truth = None
         self.log = []
+        self.children = []
 
     def start(self):
         self.proc = start_akrod(self.args)
         self.log = self.proc.log
-        self.truth = Truth(self.truth_port, self.speedup).start()
+        try:
+            self.truth = Truth(self.truth_port, self.speedup).start()
+        except BaseException:
+            self.stop()
+            raise
         return self
 
     def stop(self):
+        """Ends the clients registered in self.children (e.g. MAVProxy), the recorder, the daemon."""
+        for c in self.children:
+            try:
+                c.close(force=True)
+            except Exception:  # already gone
+                pass
+        self.children = []
         if self.truth:
             self.truth.close()
+            self.truth = None
         if self.proc and self.proc.poll() is None:
             self.proc.terminate()
             try:

@@ -17,6 +17,7 @@ LAND_TOL_M = 3.0
 def mavproxy(rig):
     c = pexpect.spawn(MAVPROXY, [f"--master=udpin:127.0.0.1:{rig.port}", "--nowait", "--default-modules=wp,param,mode,arm,cmdlong,misc,fence,rally",
                                  f"--state-basedir={rig.tmp / 'mp'}"], encoding="utf-8", timeout=20, cwd=str(rig.tmp))
+    rig.children.append(c)  # rig.stop() ends it
     c.expect("online system 1")
     return c
 

@@ -27,8 +27,12 @@ def fly(tmp_path, gen, scenario, *args, timeout_s=100, speedup=SPEEDUP):
     """Start the rig, run one client scenario to its end (timeout_s wall); returns (rig, rc, output)."""
     assert os.path.exists(GENS[gen]), f"{GENS[gen]} missing: run scripts/venv-mavsdk3.sh (scripts/test.sh does)"
     rig = Rig(tmp_path, client_link="udpout", speedup=speedup).start()
-    rc, out = run_client(GENS[gen], [CLIENT, scenario, "--port", str(rig.port), "--grpc-port", str(free_port(socket.SOCK_STREAM)),
-                                     "--speedup", str(rig.speedup), *map(str, args)], timeout_s)
+    try:
+        rc, out = run_client(GENS[gen], [CLIENT, scenario, "--port", str(rig.port), "--grpc-port", str(free_port(socket.SOCK_STREAM)),
+                                         "--speedup", str(rig.speedup), *map(str, args)], timeout_s)
+    except BaseException:  # e.g. the pytest timeout: the daemon must not outlive the test
+        rig.stop()
+        raise
     return rig, rc, out
 
 

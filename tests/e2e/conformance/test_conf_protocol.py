@@ -5,7 +5,7 @@ the air, MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT mid-mission, AUTO after LO
 (class 6); waypoints as the MAVLink spec says (class 7)."""
 import pytest
 
-from .conformance_rig import (HOME, MAV, Rig, arm_when_ready, command, download, horiz_m, keepalive, ll_int, offset,
+from .conformance_rig import (HOME, MAV, Rig, arm_when_ready, command, download, horiz_m, ll_int, offset,
                               same_items, set_param, upload)
 
 REL = MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
@@ -31,16 +31,6 @@ def takeoff(alt):
 
 def item(cmd, frame=MISSION, p=(0, 0, 0, 0), x=0, y=0, z=0.0):
     return (cmd, frame, list(p), x, y, z)
-
-
-@pytest.fixture
-def gcs(tmp_path):
-    rig = Rig(tmp_path, client_link="udpin").start()
-    m = rig.connect()
-    stop = keepalive(m)
-    yield rig, m
-    stop.set()
-    rig.stop()
 
 
 def explain(rig):
