@@ -13,6 +13,8 @@ pub struct Sample {
     pub est_pos_ned_m: [f64; 3],
     pub est_vel_ned_m_s: [f64; 3],
     pub est_q_eb: [f64; 4],
+    /// The EKF's one-sigma position uncertainty (NED) [m].
+    pub est_pos_std_m: [f64; 3],
     /// Reference (None in pilot modes / on the ground).
     pub ref_pos_ned_m: Option<[f64; 3]>,
     pub ref_vel_ned_m_s: [f64; 3],
@@ -38,6 +40,7 @@ impl Sample {
             est_pos_ned_m: st.nav.pos_ned_m,
             est_vel_ned_m_s: st.nav.vel_ned_m_s,
             est_q_eb: st.nav.q_eb,
+            est_pos_std_m: st.nav.pos_std_m,
             ref_pos_ned_m: r.map(|r| r.pos_ned_m),
             ref_vel_ned_m_s: r.map_or([0.0; 3], |r| r.vel_ned_m_s),
             ref_q_eb: r.map_or([1.0, 0.0, 0.0, 0.0], |r| r.q_eb),
@@ -164,6 +167,18 @@ pub struct HoverFigures {
     pub mean_offset_m: [f64; 3],
     /// RMS of the angle between true attitude and q_ref [rad].
     pub att_rms_rad: f64,
+    /// Control error: RMS of the navigation solution about the reference (estimate − setpoint),
+    /// horizontal and vertical [m]: what the loops see and act on.
+    pub ctrl_rms_h_m: f64,
+    pub ctrl_rms_v_m: f64,
+    /// Navigation error: RMS of estimate − truth (not about its mean), horizontal and vertical [m].
+    pub nav_rms_h_m: f64,
+    pub nav_rms_v_m: f64,
+    /// Time means of the normalised estimation error squared of the position against the EKF's
+    /// own σ (per axis, correlations left out): horizontal (2 axes, expected 2) and vertical
+    /// (expected 1) for a consistent filter.
+    pub nees_h: f64,
+    pub nees_v: f64,
 }
 
 /// Figures of a path-following phase.
@@ -248,7 +263,19 @@ impl<'a> TraceView<'a> {
             .s
             .iter()
             .map(|s| (s.est_pos_ned_m[0] - s.truth.pos_ned_m[0] - me[0]).hypot(s.est_pos_ned_m[1] - s.truth.pos_ned_m[1] - me[1])));
+        let ctrl = |s: &Sample| {
+            let r = s.ref_pos_ned_m.unwrap_or(setpoint_ned_m);
+            [0, 1, 2].map(|k| s.est_pos_ned_m[k] - r[k])
+        };
+        let nav_e = |s: &Sample| [0, 1, 2].map(|k| s.est_pos_ned_m[k] - s.truth.pos_ned_m[k]);
+        let nees = |s: &Sample, k: usize| (nav_e(s)[k] / s.est_pos_std_m[k]).powi(2);
         HoverFigures {
+            ctrl_rms_h_m: rms(self.s.iter().map(|s| ctrl(s)[0].hypot(ctrl(s)[1]))),
+            ctrl_rms_v_m: rms(self.s.iter().map(|s| ctrl(s)[2])),
+            nav_rms_h_m: rms(self.s.iter().map(|s| nav_e(s)[0].hypot(nav_e(s)[1]))),
+            nav_rms_v_m: rms(self.s.iter().map(|s| nav_e(s)[2])),
+            nees_h: self.s.iter().map(|s| nees(s, 0) + nees(s, 1)).sum::<f64>() / n,
+            nees_v: self.s.iter().map(|s| nees(s, 2)).sum::<f64>() / n,
             rms_h_m: rms_h,
             rms_v_m: rms_v,
             rms_n_m: rms(self.s.iter().map(|s| s.truth.pos_ned_m[0] - m[0])),
