@@ -6,9 +6,11 @@
 //! declared key is present exactly once, that no unknown section or key appears, that the unit
 //! string matches the declaration and that the value lies in its range. Errors name the key.
 
+mod gps;
 mod heli;
 mod loader;
 
+pub use gps::{GpsPreset, GpsType};
 pub use heli::*;
 pub use loader::{KeySpec, LoadError, SectionSpec};
 

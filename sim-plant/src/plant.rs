@@ -235,6 +235,11 @@ impl Plant {
         self.sensors.set_noise(n)
     }
 
+    /// Switch the GPS receiver class (SIM_GPS_TYPE, `sim-plant --gps-type`) from the next fix on.
+    pub fn set_gps_type(&mut self, t: akro_params::GpsType) {
+        self.sensors.set_gps_type(t);
+    }
+
     /// The sensor models (true biases for estimator tests).
     pub fn sensors(&self) -> &SensorSuite {
         &self.sensors

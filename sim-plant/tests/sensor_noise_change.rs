@@ -65,7 +65,7 @@ fn same_changes_at_the_same_times_give_the_same_frames() {
         let mut out = Vec::new();
         for k in 0..2_000u64 {
             if k == change_at {
-                s.set_noise(&SensorNoise { gps_h_noise_m: 5.0, gps_h_bias_m: 2.0, baro_noise_m: 1.0, accel_noise_m_s2: 0.2, gyro_noise_rad_s: 0.01 }).unwrap();
+                s.set_noise(&SensorNoise { gps_h_noise_m: 5.0, gps_h_bias_m: 2.0, baro_noise_m: 1.0, accel_noise_m_s2: 0.2, gyro_noise_rad_s: 0.01, gps_type: Default::default() }).unwrap();
             }
             out.push(s.sample(&truth_at(k * DT_US, &home), [0.0; 3], [0.0, 0.0, -9.80665]));
         }

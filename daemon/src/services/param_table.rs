@@ -126,6 +126,8 @@ declare_params! {
         "Simulation (--sim): accelerometer white noise sigma per sample. Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
     SIM_BARO_NOISE => sim_baro_noise_m: Real = 0.3, [0.0, 10.0], "m", false,
         "Simulation (--sim): barometric altitude white noise sigma. Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
+    SIM_GPS_TYPE => sim_gps_type: Int = 0.0, [0.0, 2.0], "", false,
+        "Simulation (--sim): GPS receiver class of the embedded plant: 0 sbas (3D fix, the SIM_GPS_NOISE / SIM_GPS_BIAS levels), 1 rtk_float (fix type 5), 2 rtk_fixed (fix type 6), each with its preset white noise, bias, latency and rate (docs/akrod.md). Applies from the next fix; the EKF takes its GPS noise from the fix type each fix reports, as with a real receiver. With --board the external plant keeps its own receiver (sim-plant --gps-type).";
     ID_AXIS => id_axis: Int = 1.0, [1.0, 4.0], "", false,
         "Identification sweep (AKRO_IDENT, MAV_CMD_USER_1 31010): channel 1 d_lat, 2 d_lon, 3 d_col, 4 d_yaw (thesis 5.2).";
     ID_AMP => id_amp: Real = 0.05, [0.001, 0.3], "", false,

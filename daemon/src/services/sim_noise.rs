@@ -10,7 +10,7 @@ use sim_plant::sensors::SensorNoise;
 
 /// True for the parameters that set the simulated sensor noise.
 pub fn is_sim_noise(name: &str) -> bool {
-    matches!(name, "SIM_GPS_NOISE" | "SIM_GPS_BIAS" | "SIM_GYRO_NOISE" | "SIM_ACC_NOISE" | "SIM_BARO_NOISE")
+    matches!(name, "SIM_GPS_NOISE" | "SIM_GPS_BIAS" | "SIM_GYRO_NOISE" | "SIM_ACC_NOISE" | "SIM_BARO_NOISE" | "SIM_GPS_TYPE")
 }
 
 /// The noise levels the parameters describe, as the decimals they were set to (0.8, not the
@@ -22,6 +22,8 @@ pub fn noise(v: &ParamValues) -> SensorNoise {
         gyro_noise_rad_s: decimal_f64(v.sim_gyro_noise),
         accel_noise_m_s2: decimal_f64(v.sim_acc_noise),
         baro_noise_m: decimal_f64(v.sim_baro_noise_m),
+        // The table allows only the classes' indices; anything else would be the default class.
+        gps_type: akro_params::GpsType::from_index(v.sim_gps_type as u8).unwrap_or_default(),
     }
 }
 
@@ -53,7 +55,7 @@ mod tests {
     #[test]
     fn every_sim_parameter_applies_at_once_and_the_table_allows_only_valid_levels() {
         let sims: Vec<_> = PARAMS.iter().enumerate().filter(|(_, p)| p.name.starts_with("SIM_")).collect();
-        assert_eq!(sims.len(), 5);
+        assert_eq!(sims.len(), 6);
         for (i, p) in sims {
             assert!(is_sim_noise(p.name), "{}", p.name);
             assert!(!p.reboot, "{} applies at once", p.name);

@@ -239,6 +239,27 @@ pub fn mission_current(st: &CoreStatus, total: u16, mission_id: u32, complete: b
     })
 }
 
+/// GPS_RAW_INT h_acc / v_acc / vel_acc [mm, mm, mm/s]: the 1σ the EKF fuses the fix with,
+/// from its fix type (the class's preset, `akro_params::GpsType`: white noise and slow bias
+/// together) scaled by the reported dilution of precision against the nominal (eph 120, epv
+/// 180), as the EKF does. The fix frame (HIL_GPS) carries no accuracy of its own, so this is
+/// the same on the embedded and the HIL path. 0 = unknown (no 3D fix).
+fn gps_acc_mm(g: &akro_frames::GpsFix) -> (u32, u32, u32) {
+    static SENSORS: std::sync::OnceLock<akro_params::SensorParams> = std::sync::OnceLock::new();
+    if g.fix_type < 3 {
+        return (0, 0, 0);
+    }
+    let s = SENSORS.get_or_init(|| akro_params::HeliParams::akroheli().sensors);
+    let p = akro_params::GpsType::from_fix_type(g.fix_type).preset(s);
+    let dop = |v: u16, r: f64| if v == 0 || v == u16::MAX { 1.0 } else { (v as f64 / r).max(1.0) };
+    let mm = |x: f64| (x * 1000.0).round().clamp(1.0, u32::MAX as f64) as u32;
+    (
+        mm(p.h_noise_m.hypot(p.h_bias_m) * dop(g.eph_cm, 120.0)),
+        mm(p.v_noise_m * dop(g.epv_cm, 180.0)),
+        mm(p.vel_noise_m_s),
+    )
+}
+
 pub fn gps_raw_int(s: Option<&SensorFrame>, last_fix: Option<&akro_frames::GpsFix>) -> MavMessage {
     let t = s.map(|f| f.time_us).unwrap_or(0);
     match last_fix {
@@ -253,6 +274,9 @@ pub fn gps_raw_int(s: Option<&SensorFrame>, last_fix: Option<&akro_frames::GpsFi
             cog: g.cog_cdeg,
             fix_type: GpsFixType::from_u8(g.fix_type).unwrap_or(GpsFixType::GPS_FIX_TYPE_NO_FIX),
             satellites_visible: g.satellites_visible,
+            h_acc: gps_acc_mm(g).0,
+            v_acc: gps_acc_mm(g).1,
+            vel_acc: gps_acc_mm(g).2,
             ..Default::default()
         }),
         None => MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA { time_usec: t, fix_type: GpsFixType::GPS_FIX_TYPE_NO_GPS, eph: u16::MAX, epv: u16::MAX, ..Default::default() }),

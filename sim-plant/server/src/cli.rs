@@ -40,6 +40,11 @@ pub struct Cli {
     /// match the daemon's CTL_RATE_HZ. The plant integrates at the next multiple ≥ 500 Hz.
     #[arg(long, value_name = "HZ")]
     pub imu_rate: Option<f64>,
+    /// GPS receiver class: sbas (3D fix, the airframe file's levels), rtk_float (fix type 5) or
+    /// rtk_fixed (fix type 6), each with its preset noise, bias, latency and rate (HIL_GPS
+    /// fix_type says which).
+    #[arg(long, value_name = "TYPE", default_value = "sbas")]
+    pub gps_type: String,
     /// Free-running: step at real time × speedup holding the last command (default: lockstep).
     #[arg(long)]
     pub free_run: bool,

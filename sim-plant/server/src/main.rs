@@ -40,7 +40,10 @@ fn setup(cli: &Cli) -> Result<run::Runner, String> {
         None => [0.0; 3],
     };
     cfg.wind = WindConfig { steady_ned_m_s: steady, turbulence: cli.turbulence.map(|w20_m_s| Turbulence { w20_m_s }) };
-    let plant = Plant::new(&params, cfg).map_err(|e| e.to_string())?;
+    let mut plant = Plant::new(&params, cfg).map_err(|e| e.to_string())?;
+    let gps_type = akro_params::GpsType::from_name(&cli.gps_type)
+        .ok_or_else(|| format!("--gps-type {}: not one of sbas, rtk_float, rtk_fixed", cli.gps_type))?;
+    plant.set_gps_type(gps_type);
     let dt_s = 1.0 / params.sensors.imu_rate_hz;
     let mode = if cli.free_run { PlantMode::FreeRun } else { PlantMode::Lockstep };
     let server = HilPlantServer::new(PlantServerConfig {

@@ -5,7 +5,7 @@
 use std::collections::VecDeque;
 
 use akro_frames::{GpsFix, TruthState};
-use akro_params::SensorParams;
+use akro_params::{GpsPreset, GpsType, SensorParams};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -27,6 +27,12 @@ pub(crate) struct Gps {
     pub(super) h_noise_m: f64,
     v_noise_m: f64,
     vel_noise_m_s: f64,
+    /// GPS_FIX_TYPE reported with each fix (the class's).
+    fix_type: u8,
+    /// The receiver class in use and the error model of each class (index = SIM_GPS_TYPE);
+    /// the default class's white noise and bias follow SIM_GPS_NOISE / SIM_GPS_BIAS.
+    pub(super) gps_type: GpsType,
+    pub(super) presets: [GpsPreset; 3],
     aero_rate_rad_s: f64,
     aero_step_m: (f64, f64),
     aero_recovery_s: f64,
@@ -53,6 +59,9 @@ impl Gps {
             h_noise_m: p.gps_h_noise_m,
             v_noise_m: p.gps_v_noise_m,
             vel_noise_m_s: p.gps_vel_noise_m_s,
+            fix_type: 3,
+            gps_type: GpsType::Sbas,
+            presets: GpsType::ALL.map(|t| GpsPreset { rate_hz: if t == GpsType::Sbas { rate_hz } else { t.preset(p).rate_hz }, ..t.preset(p) }),
             aero_rate_rad_s: p.gps_aero_rate_rad_s,
             aero_step_m: (lo, hi),
             aero_recovery_s: p.gps_aero_recovery_s,
@@ -63,6 +72,29 @@ impl Gps {
             next_valid_us: None,
             pending: VecDeque::new(),
             rng,
+        }
+    }
+
+    /// Switch to the error model of receiver class `t` from the next fix on (a receiver that
+    /// gains or loses its RTK solution). Only scales change: every draw keeps its place in the
+    /// random stream. The bias keeps its normalised value (x/σ), so its realisation continues in
+    /// the new σ; fixes computed but not yet delivered keep their old latency.
+    pub fn set_type(&mut self, t: GpsType) {
+        self.gps_type = t;
+        self.apply(self.presets[t.index() as usize]);
+    }
+
+    pub(super) fn apply(&mut self, c: GpsPreset) {
+        self.period_us = (1e6 / c.rate_hz).round().max(1.0) as u64;
+        self.latency_us = (c.latency_s * 1e6).round() as u64;
+        self.h_noise_m = c.h_noise_m;
+        self.v_noise_m = c.v_noise_m;
+        self.vel_noise_m_s = c.vel_noise_m_s;
+        self.fix_type = c.fix_type;
+        for b in [&mut self.bias_n, &mut self.bias_e] {
+            b.x = if b.sigma > 0.0 { b.x * c.h_bias_m / b.sigma } else { 0.0 };
+            b.sigma = c.h_bias_m;
+            b.tau_s = c.bias_tau_s;
         }
     }
 
@@ -121,7 +153,7 @@ impl Gps {
         let cm_i16 = |x: f64| (x * 100.0).round().clamp(i16::MIN as f64, i16::MAX as f64) as i16;
         GpsFix {
             time_us: truth.time_us,
-            fix_type: 3,
+            fix_type: self.fix_type,
             lat_e7: (lat * 1e7).round() as i32,
             lon_e7: (lon * 1e7).round() as i32,
             alt_mm: (alt * 1000.0).round().clamp(i32::MIN as f64, i32::MAX as f64) as i32,

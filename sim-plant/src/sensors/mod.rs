@@ -9,7 +9,7 @@ mod mag;
 pub(crate) mod noise;
 
 use akro_frames::{SensorFrame, TruthState};
-use akro_params::HeliParams;
+use akro_params::{GpsType, HeliParams};
 
 use crate::config::{Home, PlantError};
 use crate::math::norm;
@@ -42,6 +42,9 @@ pub struct SensorNoise {
     pub accel_noise_m_s2: f64,
     /// Barometric altitude white noise σ [m].
     pub baro_noise_m: f64,
+    /// GPS receiver class (SIM_GPS_TYPE): its preset replaces the GPS levels above while it is
+    /// not the default class.
+    pub gps_type: GpsType,
 }
 
 impl SensorNoise {
@@ -103,14 +106,17 @@ impl SensorSuite {
         }
     }
 
-    /// The noise levels in use.
+    /// The noise levels in use (the GPS levels: those of the default receiver class, which the
+    /// RTK classes replace while selected).
     pub fn noise(&self) -> SensorNoise {
+        let base = self.gps.presets[0];
         SensorNoise {
-            gps_h_noise_m: self.gps.h_noise_m,
-            gps_h_bias_m: self.gps.bias_n.sigma,
+            gps_h_noise_m: base.h_noise_m,
+            gps_h_bias_m: base.h_bias_m,
             gyro_noise_rad_s: self.imu.gyro_noise,
             accel_noise_m_s2: self.imu.accel_noise,
             baro_noise_m: self.baro.noise_m,
+            gps_type: self.gps.gps_type,
         }
     }
 
@@ -119,15 +125,25 @@ impl SensorSuite {
     /// distribution of the new process); from σ = 0 it grows with its correlation time.
     pub fn set_noise(&mut self, n: &SensorNoise) -> Result<(), PlantError> {
         n.validate().map_err(PlantError::BadConfig)?;
-        self.gps.h_noise_m = n.gps_h_noise_m;
-        for b in [&mut self.gps.bias_n, &mut self.gps.bias_e] {
-            b.x = if b.sigma > 0.0 { b.x * n.gps_h_bias_m / b.sigma } else { 0.0 };
-            b.sigma = n.gps_h_bias_m;
-        }
+        let base = &mut self.gps.presets[0];
+        base.h_noise_m = n.gps_h_noise_m;
+        base.h_bias_m = n.gps_h_bias_m;
+        self.gps.set_type(n.gps_type);
         self.imu.gyro_noise = n.gyro_noise_rad_s;
         self.imu.accel_noise = n.accel_noise_m_s2;
         self.baro.noise_m = n.baro_noise_m;
         Ok(())
+    }
+
+    /// The GPS receiver class in use.
+    pub fn gps_type(&self) -> GpsType {
+        self.gps.gps_type
+    }
+
+    /// Switch the GPS receiver class (SIM_GPS_TYPE) from the next fix on: fix type, white noise,
+    /// bias, latency and rate of its preset (`akro_params::GpsType::preset`).
+    pub fn set_gps_type(&mut self, t: GpsType) {
+        self.gps.set_type(t);
     }
 
     /// True current gyro bias [rad/s] (for estimator tests).

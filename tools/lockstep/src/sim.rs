@@ -35,6 +35,8 @@ pub struct SimOptions {
     pub controllers_toml: String,
     /// Record every n-th tick in the trace (1 = every tick, 0 = no trace).
     pub trace_every: usize,
+    /// GPS receiver class of the plant from the start (SIM_GPS_TYPE).
+    pub gps_type: akro_params::GpsType,
 }
 
 impl SimOptions {
@@ -48,6 +50,7 @@ impl SimOptions {
             core: CoreConfig::default(),
             controllers_toml: ControllerSet::SHIPPED_50HZ.to_string(),
             trace_every: 1,
+            gps_type: akro_params::GpsType::Sbas,
         }
     }
 }
@@ -87,6 +90,7 @@ impl Sim {
             ..SimConfig::default()
         };
         let mut plant = Plant::new(&o.plant_params, cfg).map_err(SimError::Plant)?;
+        plant.set_gps_type(o.gps_type);
         let controllers = ControllerSet::from_toml_str(&o.controllers_toml).map_err(|e| SimError::Controllers(e.to_string()))?;
         let core = FlightCore::new(o.core, &o.core_params, controllers)?;
         let dt_s = o.core.dt_s;

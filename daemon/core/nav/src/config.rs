@@ -1,6 +1,6 @@
 //! EKF configuration: sensor noise (from `params.sensors`), gates, timeouts, latency, IMU rate.
 
-use akro_params::HeliParams;
+use akro_params::{GpsType, HeliParams};
 use std::fmt;
 
 /// Every tuning value of the EKF. Noise values are σ per sample as in `params.sensors`.
@@ -45,6 +45,11 @@ pub struct EkfConfig {
     pub gps_bias_tau_s: f64,
     pub gps_v_noise_m: f64,
     pub gps_vel_noise_m_s: f64,
+    /// The error models of the RTK classes, chosen by the fix type each fix reports (5 float,
+    /// 6 fixed; any other 3D fix uses the `gps_*` levels above), so that a board with a real
+    /// RTK receiver is fused with the receiver's class, not the airframe file's default.
+    pub gps_rtk_float: GpsNoise,
+    pub gps_rtk_fixed: GpsNoise,
     /// Dilution of precision ×100 (HIL_GPS eph/epv) of a healthy solution: a fix reporting a
     /// larger one has its position noise scaled by eph/eph_ref (never below the nominal).
     pub gps_eph_ref_cm: f64,
@@ -120,7 +125,45 @@ impl fmt::Display for ConfigError {
 
 impl std::error::Error for ConfigError {}
 
+/// The GPS error model the filter assumes for one receiver class.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GpsNoise {
+    pub h_noise_m: f64,
+    pub v_noise_m: f64,
+    /// Horizontal Gauss-Markov bias σ [m] and correlation time [s].
+    pub h_bias_m: f64,
+    pub bias_tau_s: f64,
+    pub vel_noise_m_s: f64,
+}
+
+impl GpsNoise {
+    pub fn of(p: &akro_params::GpsPreset) -> Self {
+        Self {
+            h_noise_m: p.h_noise_m,
+            v_noise_m: p.v_noise_m,
+            h_bias_m: p.h_bias_m,
+            bias_tau_s: p.bias_tau_s,
+            vel_noise_m_s: p.vel_noise_m_s,
+        }
+    }
+}
+
 impl EkfConfig {
+    /// The error model for the receiver class `t` (the default class: the `gps_*` levels).
+    pub fn gps_noise(&self, t: GpsType) -> GpsNoise {
+        match t {
+            GpsType::Sbas => GpsNoise {
+                h_noise_m: self.gps_h_noise_m,
+                v_noise_m: self.gps_v_noise_m,
+                h_bias_m: self.gps_h_bias_m,
+                bias_tau_s: self.gps_bias_tau_s,
+                vel_noise_m_s: self.gps_vel_noise_m_s,
+            },
+            GpsType::RtkFloat => self.gps_rtk_float,
+            GpsType::RtkFixed => self.gps_rtk_fixed,
+        }
+    }
+
     /// Sensor noise and ranges from `params.sensors`; gates and timeouts chosen here.
     pub fn from_params(p: &HeliParams) -> Self {
         let s = &p.sensors;
@@ -150,6 +193,8 @@ impl EkfConfig {
             gps_bias_tau_s: s.gps_bias_tau_s,
             gps_v_noise_m: s.gps_v_noise_m,
             gps_vel_noise_m_s: s.gps_vel_noise_m_s,
+            gps_rtk_float: GpsNoise::of(&GpsType::RtkFloat.preset(s)),
+            gps_rtk_fixed: GpsNoise::of(&GpsType::RtkFixed.preset(s)),
             // Typical HDOP 1.2 / VDOP 1.8 of an open-sky single-frequency receiver.
             gps_eph_ref_cm: 120.0,
             gps_epv_ref_cm: 180.0,
@@ -244,6 +289,14 @@ impl EkfConfig {
         for (field, value) in non_neg {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(ConfigError { field, value });
+            }
+        }
+        for (field, g) in [("gps_rtk_float", &self.gps_rtk_float), ("gps_rtk_fixed", &self.gps_rtk_fixed)] {
+            let ok = [g.h_noise_m, g.v_noise_m, g.bias_tau_s, g.vel_noise_m_s].iter().all(|v| v.is_finite() && *v > 0.0)
+                && g.h_bias_m.is_finite()
+                && g.h_bias_m >= 0.0;
+            if !ok {
+                return Err(ConfigError { field, value: g.h_noise_m });
             }
         }
         if self.gps_latency_s > self.gps_max_delay_s {

@@ -10,6 +10,7 @@ use crate::geo::GeoHome;
 use crate::input::check_imu;
 use crate::predict::{propagate_covariance, propagate_nominal, StepNoise};
 use crate::solution::{NavSolution, NavValid};
+use akro_params::GpsType;
 use crate::state::{Cov, ErrVec, Nominal, ATT, BA, BAROB, BG, GPSB, POS, VEL};
 use crate::status::{estimator_flags as ef, ekf_flags as kf, EkfMode, EkfStatus, Outcome, RejectReason, TickReport};
 use akro_frames::SensorFrame;
@@ -62,6 +63,8 @@ pub struct Ekf {
     clip_ticks: [u32; 3],
     /// Position correction still allowed in this tick [m] (no steps in the estimate).
     pub(crate) step_budget_m: f64,
+    /// Receiver class of the last fix fused (from its fix type): chooses the GPS noise.
+    pub(crate) gps_class: GpsType,
     pub(crate) status: EkfStatus,
 }
 
@@ -118,6 +121,7 @@ impl Ekf {
             last_mag_us: None,
             step_budget_m: 0.0,
             clip_ticks: [0; 3],
+            gps_class: GpsType::Sbas,
             status: EkfStatus::default(),
         };
         ekf.restart();
@@ -160,6 +164,7 @@ impl Ekf {
         self.omega_used_b = Vector3::zeros();
         self.f_used_b = Vector3::zeros();
         self.clip_ticks = [0; 3];
+        self.gps_class = GpsType::Sbas;
         self.f_ned = Vector3::new(0.0, 0.0, -G_M_S2);
         let c = &self.cfg;
         let mut d = ErrVec::zeros();
@@ -323,14 +328,15 @@ impl Ekf {
         let inc = propagate_nominal(&mut self.x, &omega, &f_b, dt);
         let c = &self.cfg;
         let att_var = (c.gyro_noise_rad_s * dt).powi(2) + c.att_model_noise_rad_sqrt_s.powi(2) * dt;
-        let phi = (-dt / c.gps_bias_tau_s).exp();
+        let g = c.gps_noise(self.gps_class);
+        let phi = (-dt / g.bias_tau_s).exp();
         let q = StepNoise {
             vel: (c.accel_noise_m_s2 * dt).powi(2) + c.vel_model_noise_m_s_sqrt_s.powi(2) * dt,
             att_body: Vector3::repeat(att_var) + extra,
             gyro_bias: c.gyro_bias_rw_rad_s_sqrt_s.powi(2) * dt,
             accel_bias: c.accel_bias_rw_m_s2_sqrt_s.powi(2) * dt,
             gps_phi: phi,
-            gps_q: c.gps_h_bias_m.powi(2) * (1.0 - phi * phi),
+            gps_q: g.h_bias_m.powi(2) * (1.0 - phi * phi),
             baro_q: c.baro_drift_m_sqrt_s.powi(2) * dt,
         };
         propagate_covariance(&mut self.p, &inc, dt, &q);

@@ -13,6 +13,7 @@ use crate::fusion::Scalar;
 use crate::state::{skew, ErrVec, ATT, BA, BAROB, GPSB, N, POS, VEL};
 use crate::status::{EkfMode, Outcome, RejectReason, TickReport};
 use akro_frames::GpsFix;
+use akro_params::GpsType;
 use nalgebra::Vector3;
 
 impl Ekf {
@@ -24,6 +25,11 @@ impl Ekf {
         if fix.fix_type < 3 {
             self.status.counters.gps_no_fix += 1;
             return reject(rep, RejectReason::NoFix);
+        }
+        // The receiver's class (its fix type) sets the noise the fix is fused with.
+        let class = GpsType::from_fix_type(fix.fix_type);
+        if class != self.gps_class {
+            self.switch_gps_class(class);
         }
         let c = &self.cfg;
         let lat = fix.lat_e7 as f64 * 1e-7;
@@ -88,7 +94,7 @@ impl Ekf {
         let r_eb = self.x.q_eb.to_rotation_matrix().into_inner();
         let sf = skew(&self.f_ned);
         let v_d = self.x.vel_ned_m_s - dv;
-        let r = self.cfg.gps_vel_noise_m_s.powi(2);
+        let r = self.cfg.gps_noise(self.gps_class).vel_noise_m_s.powi(2);
         let meas: [Scalar; 3] = std::array::from_fn(|i| {
             let mut h = ErrVec::zeros();
             h[VEL + i] = 1.0;
@@ -127,8 +133,9 @@ impl Ekf {
 
     fn fuse_gps_pos(&mut self, z_p: &Vector3<f64>, dp: &Vector3<f64>, delay_s: f64, timeout_s: f64, dop_scale: (f64, f64)) -> Outcome {
         let c = self.cfg.clone();
+        let g = c.gps_noise(self.gps_class);
         let p_d = self.x.pos_ned_m - dp;
-        let rh = (c.gps_h_noise_m * dop_scale.0).powi(2);
+        let rh = (g.h_noise_m * dop_scale.0).powi(2);
         let horiz = [self.pos_scalar(0, z_p, &p_d, delay_s, rh), self.pos_scalar(1, z_p, &p_d, delay_s, rh)];
         let offset_h = (horiz[0].innov.powi(2) + horiz[1].innov.powi(2)).sqrt();
 
@@ -161,7 +168,7 @@ impl Ekf {
 
         // Vertical: the barometer carries the height; GPS keeps the baro offset observable.
         let p_d = self.x.pos_ned_m - dp;
-        let vert = [self.pos_scalar(2, z_p, &p_d, delay_s, (c.gps_v_noise_m * dop_scale.1).powi(2))];
+        let vert = [self.pos_scalar(2, z_p, &p_d, delay_s, (g.v_noise_m * dop_scale.1).powi(2))];
         let mut since = self.gps_vpos_fail_since_us;
         let step = Some((c.gps_max_pos_step_m, &[POS, POS + 1, POS + 2][..]));
         let res = self.fuse_group(vert, c.gps_pos_gate_sigma, &mut since, timeout_s, step);
@@ -179,7 +186,7 @@ impl Ekf {
     /// First fix: position and velocity from the GPS (propagated over the latency), GPS bias
     /// zero with its prior; cross-covariances cleared.
     fn init_pos_vel(&mut self, pos: &Vector3<f64>, vel: &Vector3<f64>, delay_s: f64) {
-        let c = &self.cfg;
+        let g = self.cfg.gps_noise(self.gps_class);
         self.x.pos_ned_m = *pos;
         self.x.vel_ned_m_s = *vel;
         self.x.gps_bias_ne_m.fill(0.0);
@@ -189,7 +196,7 @@ impl Ekf {
                 self.p[(j, k)] = 0.0;
             }
         }
-        let (sh, sb, sv, svel) = (c.gps_h_noise_m.powi(2), c.gps_h_bias_m.powi(2), c.gps_v_noise_m.powi(2), c.gps_vel_noise_m_s.powi(2));
+        let (sh, sb, sv, svel) = (g.h_noise_m.powi(2), g.h_bias_m.powi(2), g.v_noise_m.powi(2), g.vel_noise_m_s.powi(2));
         // z = p + b + n ⇒ δp = −(b + n): var σn² + σb², cov(δp, δb) = −σb².
         for i in 0..2 {
             self.p[(POS + i, POS + i)] = sh + sb + svel * delay_s * delay_s;
@@ -214,8 +221,8 @@ impl Ekf {
 
     /// Horizontal position reset to the GPS (north, east of `pos`), bias to its prior.
     fn reset_pos_horiz(&mut self, pos: &Vector3<f64>) {
-        let c = &self.cfg;
-        let (sh, sb) = (c.gps_h_noise_m.powi(2), c.gps_h_bias_m.powi(2));
+        let g = self.cfg.gps_noise(self.gps_class);
+        let (sh, sb) = (g.h_noise_m.powi(2), g.h_bias_m.powi(2));
         for i in 0..2 {
             self.x.pos_ned_m[i] = pos[i];
             self.x.gps_bias_ne_m[i] = 0.0;
@@ -230,5 +237,25 @@ impl Ekf {
             self.p[(POS + i, GPSB + i)] = -sb;
             self.p[(GPSB + i, POS + i)] = -sb;
         }
+    }
+
+    /// The receiver changed class (RTK fixed ↔ float ↔ 3D fix): its slow error is a different
+    /// process from now on. The bias state restarts at zero with the new class's σ and no
+    /// correlation with the rest, the position keeps its estimate and variance: the offset of
+    /// the new solution is then taken up by the bias state, not the position (a drop from RTK
+    /// moves the estimate by a fraction σ_p²/(σ_p² + σ_b² + σ_n²) of it), while a gain in
+    /// class pulls the position to the better fix within the per-fix step limit.
+    fn switch_gps_class(&mut self, class: GpsType) {
+        self.gps_class = class;
+        let sb = self.cfg.gps_noise(class).h_bias_m.powi(2).max(1e-6);
+        self.x.gps_bias_ne_m.fill(0.0);
+        for i in 0..2 {
+            for j in 0..N {
+                self.p[(GPSB + i, j)] = 0.0;
+                self.p[(j, GPSB + i)] = 0.0;
+            }
+            self.p[(GPSB + i, GPSB + i)] = sb;
+        }
+        self.status.counters.gps_class_changes += 1;
     }
 }

@@ -82,6 +82,8 @@ pub struct EkfCounters {
     pub gps_pos_gated: u64,
     pub gps_vel_gated: u64,
     pub gps_soft: u64,
+    /// Changes of the receiver class (fix type 3 ↔ 5 ↔ 6) taken up.
+    pub gps_class_changes: u64,
     pub pos_resets: u64,
     pub baro_fused: u64,
     pub baro_bad: u64,
