@@ -2,7 +2,7 @@
 //! mission, each waiting in simulated time with a timeout.
 
 use crate::sim::{Sim, SimError};
-use crate::trace::HoverFigures;
+use crate::trace::{HoverFigures, PathFigures};
 use akro_core::traj::{cmd, frame, MissionItem};
 use akro_core::{CoreCommand, CoreEvent, LandedState};
 
@@ -50,6 +50,23 @@ impl Sim {
         // After a takeoff the core holds a hover trajectory: every sample carries its reference.
         let setpoint = w.s[0].ref_pos_ned_m.expect("a hover reference after the takeoff");
         Ok(w.hover_figures(setpoint))
+    }
+
+    /// From the ground: take off to `alt_m`, fly a straight leg of `len_m` north at `speed_m_s`
+    /// (nose `yaw_deg`, NaN = along the track) as a mission; the path figures of its
+    /// constant-speed part (reference speed within 1 %, from 3 s after reaching it) and that
+    /// part's duration [s].
+    pub fn straight_leg(&mut self, alt_m: f64, len_m: f64, speed_m_s: f32, yaw_deg: f32, max_s: f64) -> Result<(PathFigures, f64), SimError> {
+        let m = vec![items::takeoff(0, alt_m), items::speed(1, speed_m_s), items::waypoint(2, [len_m, 0.0, -alt_m], 0.0, yaw_deg)];
+        self.fly_mission(m, max_s)?;
+        let v = self.trace().all();
+        let sp = speed_m_s as f64;
+        let cruise: Vec<f64> = v.s.iter().filter(|s| (s.ref_vel_ned_m_s[0].hypot(s.ref_vel_ned_m_s[1]) - sp).abs() < 0.01 * sp).map(|s| s.t_s).collect();
+        let (Some(first), Some(last)) = (cruise.first(), cruise.last()) else {
+            return Err(SimError::Timeout(max_s, "straight leg: never at the cruise speed".into()));
+        };
+        let (c0, c1) = (first + 3.0, *last);
+        Ok((self.trace().between(c0, c1).path_figures(), c1 - c0))
     }
 
     /// From the ground: wait for navigation, load `items`, arm in AUTO, fly until the mission
