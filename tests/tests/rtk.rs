@@ -4,7 +4,7 @@
 //! THEN truth (from the plant) stays within centimetres; WHEN the receiver drops to RTK float
 //! and then to a 3D fix mid-hover THEN the estimate does not step.
 
-use akro_lockstep::{items, Sim, SimOptions};
+use akro_lockstep::{Sim, SimOptions};
 use akro_params::GpsType;
 
 fn rtk_sim(seed: u64) -> Sim {
@@ -39,23 +39,16 @@ const RTK_HOVER_ATT_RMS_RAD: f64 = 0.015;
 #[test]
 fn rtk_fixed_straight_flight_10_m_s() {
     for seed in [7u64, 8, 9] {
-        let mut sim = rtk_sim(seed);
-        let m = vec![items::takeoff(0, 10.0), items::speed(1, 10.0), items::waypoint(2, [400.0, 0.0, -10.0], 0.0, 0.0)];
-        sim.fly_mission(m, 200.0).unwrap();
-        let v = sim.trace().all();
-        let cruise: Vec<f64> =
-            v.s.iter().filter(|s| (s.ref_vel_ned_m_s[0].hypot(s.ref_vel_ned_m_s[1]) - 10.0).abs() < 0.1).map(|s| s.t_s).collect();
-        let (c0, c1) = (cruise[0] + 3.0, *cruise.last().unwrap());
-        let f = sim.trace().between(c0, c1).path_figures();
+        let (f, cruise_s) = rtk_sim(seed).straight_leg(10.0, 400.0, 10.0, 0.0, 200.0).unwrap();
         println!(
             "seed {seed} RTK fixed, 10 m/s: cruise {:.1} s, cross-track RMS {:.3} m (mean {:.3}), altitude RMS {:.3} m, attitude RMS {:.4} rad",
-            c1 - c0,
+            cruise_s,
             f.xtrack_rms_m,
             f.xtrack_mean_m,
             f.alt_rms_m,
             f.att_rms_rad
         );
-        assert!(c1 - c0 > 10.0);
+        assert!(cruise_s > 10.0);
         assert!(f.xtrack_rms_m <= 0.1, "seed {seed}: {f:?}");
     }
 }
