@@ -299,6 +299,63 @@ def fig_guidance(flight):
     return _finish(fig, axes, flight, "Guidance (NAV_CONTROLLER_OUTPUT) and navigation errors")
 
 
+HOVER_SPEED_M_S = 0.3   # horizontal estimated speed below which the helicopter counts as hovering
+
+
+def hover_window(flight):
+    """(t, NED [m], source name) of the longest stretch of hover (estimated horizontal speed
+    < HOVER_SPEED_M_S, airborne), truth (SIM_STATE) when logged, else the estimate; None if there
+    is no stretch of 10 samples."""
+    e = flight.get("LOCAL_POSITION_NED")
+    te, pe = e["t"], flight.estimate_ned_m()
+    hov = (np.hypot(e["vx"], e["vy"]) < HOVER_SPEED_M_S) & (-pe[:, 2] > AIRBORNE_M)
+    best, start = (0, 0), None
+    for i, h in enumerate(list(hov) + [False]):
+        if h and start is None:
+            start = i
+        elif not h and start is not None:
+            best = max(best, (i - start, start), key=lambda b: b[0])
+            start = None
+    n, i0 = best
+    if n < 10:
+        return None
+    t0, t1 = te[i0], te[i0 + n - 1]
+    if flight.has_truth:
+        ts, p = flight.get("SIM_STATE")["t"], flight.truth_ned_m()
+        sel = (ts >= t0) & (ts <= t1)
+        if sel.sum() >= 10:
+            return ts[sel], p[sel], "truth (SIM_STATE)"
+    return te[i0:i0 + n], pe[i0:i0 + n], "estimate"
+
+
+def fig_hover_scatter(flight):
+    """Horizontal position about its mean over the longest hover, with the 1σ and 2σ circles
+    (σ per axis of the scatter, √((σ_N² + σ_E²)/2); a 2-D Gaussian puts 39 % / 86 % inside)."""
+    fig, ax = plt.subplots(figsize=(7, 7))
+    w = hover_window(flight)
+    if w is None:
+        ax.plot([], [], label="no hover stretch in this log")
+    else:
+        t, p, name = w
+        d = p[:, :2] - p[:, :2].mean(axis=0)
+        sigma = np.sqrt((d[:, 0].var() + d[:, 1].var()) / 2)
+        r = np.hypot(d[:, 0], d[:, 1])
+        c = C_TRUE if name.startswith("truth") else C_EST
+        ax.plot(d[:, 1], d[:, 0], ".", ms=5, color=c, label=f"{name}, {t[-1] - t[0]:.0f} s from t = {t[0]:.0f} s, RMS {np.sqrt((r ** 2).mean()):.3f} m")
+        a = np.linspace(0, 2 * np.pi, 181)
+        for k, ls in ((1, "-"), (2, "--")):
+            inside = (r <= k * sigma).mean() * 100
+            ax.plot(k * sigma * np.sin(a), k * sigma * np.cos(a), "k", ls=ls, lw=0.9, label=f"{k}σ = {k * sigma:.3f} m ({inside:.0f} % inside)")
+    ax.set_xlabel("East about the mean [m]")
+    ax.set_ylabel("North about the mean [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title("Hover scatter, horizontal")
+    ax.grid(True, lw=0.3)
+    ax.legend(loc="upper right", fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
 # (file stem, title, builder, expected number of axes given has_truth)
 FIGURES = [
     ("path_3d", "Flight path, 3-D (cf. Figs. 8.23, 8.27, 8.32, 8.36)", fig_path_3d, lambda truth: 1),
@@ -309,6 +366,7 @@ FIGURES = [
     ("axis_heave", "Heave axis", fig_axis_heave, lambda truth: 3),
     ("velocity", "Velocity along the path (cf. Figs. 8.3, 8.11)", fig_velocity, lambda truth: 2),
     ("guidance", "Guidance and navigation errors", fig_guidance, lambda truth: 4 if truth else 3),
+    ("hover_scatter", "Hover scatter with the 1σ / 2σ circles", fig_hover_scatter, lambda truth: 1),
 ]
 
 

@@ -15,7 +15,7 @@ STEMS = [f[0] for f in FIGURES]
 
 
 def test_figure_list():
-    assert STEMS == ["path_3d", "path_top", "axis_roll", "axis_pitch", "axis_yaw", "axis_heave", "velocity", "guidance"]
+    assert STEMS == ["path_3d", "path_top", "axis_roll", "axis_pitch", "axis_yaw", "axis_heave", "velocity", "guidance", "hover_scatter"]
 
 
 @pytest.mark.parametrize("stem", STEMS)
@@ -47,7 +47,7 @@ def test_axes_labels_and_data(flight, stem, title, build, n_axes):
         assert fig.axes[-1].get_xlabel(), stem       # time axes share x: the label sits on the last
         for ax in fig.axes:
             assert ax.get_ylabel(), stem
-            if not stem.startswith("path"):
+            if not stem.startswith("path") and stem != "hover_scatter":
                 assert re.search(r"\[[^\]]+\]", ax.get_ylabel()), f"{stem}: no unit in {ax.get_ylabel()!r}"
             assert ax.get_legend() is not None and ax.get_legend().get_texts(), stem
             assert sum(len(l.get_xdata()) for l in ax.get_lines()) > 50, stem
@@ -105,3 +105,24 @@ def test_dcm_and_glyph_pose():
     # Inverted (roll 180°): the rotor is below the fuselage.
     inv = dict(glyph_lines_enu(np.array([0.0, 0.0, -10.0]), np.pi, 0.0, 0.0, 2.0))
     assert inv["rotor"][:, 2].max() < 10.0
+
+
+def test_hover_scatter_circles_match_the_scatter(flight):
+    """The 1σ circle's radius is the per-axis σ of the plotted scatter; the hover found is the
+    final hover of the show log (truth), ≥ 10 s."""
+    from tools.flightplot.figures import fig_hover_scatter, hover_window
+
+    t, p, name = hover_window(flight)
+    assert name.startswith("truth") and t[-1] - t[0] >= 10.0
+    fig = fig_hover_scatter(flight)
+    try:
+        lines = fig.axes[0].get_lines()
+        pts, c1 = lines[0], lines[1]
+        x, y = np.asarray(pts.get_xdata()), np.asarray(pts.get_ydata())
+        sigma = np.sqrt((x.var() + y.var()) / 2)
+        r1 = np.hypot(c1.get_xdata(), c1.get_ydata())
+        np.testing.assert_allclose(r1, sigma, rtol=1e-9)
+        np.testing.assert_allclose(np.hypot(lines[2].get_xdata(), lines[2].get_ydata()), 2 * sigma, rtol=1e-9)
+        assert abs(x.mean()) < 1e-9 and abs(y.mean()) < 1e-9
+    finally:
+        plt.close(fig)
