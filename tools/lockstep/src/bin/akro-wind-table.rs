@@ -10,6 +10,8 @@
 //! at 10 m/s, nose along the track: cross-track RMS about its mean and altitude RMS on the
 //! constant-speed part. Each figure is the mean over the seeds, with the worst seed in brackets;
 //! a run that fails (no takeoff, mission not finished) is counted and shown as "fail".
+//! For a steady wind the hover is flown twice: nose north (the heading held after the takeoff)
+//! and nose into the wind (what a weathervane would do), the latter in the last column.
 
 use akro_lockstep::{Sim, SimOptions};
 use akro_params::GpsType;
@@ -57,14 +59,14 @@ fn main() -> ExitCode {
         }
         i += 2;
     }
-    println!("| GPS | wind [m/s] from | turbulence | hover RMS h [m] | hover RMS v [m] | hover mean offset h [m] | hover att. RMS [rad] | straight 10 m/s cross-track RMS [m] | straight alt. RMS [m] |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| GPS | wind [m/s] from | turbulence | hover RMS h [m] | hover RMS v [m] | hover mean offset h [m] | hover att. RMS [rad] | straight 10 m/s cross-track RMS [m] | straight alt. RMS [m] | hover RMS h, nose into the wind [m] |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for gps in [GpsType::Sbas, GpsType::RtkFixed] {
         for speed in [0.0, 5.0, 10.0] {
             let dirs: &[f64] = if speed == 0.0 { &[0.0] } else { &[0.0, 90.0, 180.0, 270.0] };
             for &from in dirs {
                 for (tname, w20) in TURBULENCE {
-                    let (mut h, mut v, mut off, mut att, mut xt, mut alt) = (vec![], vec![], vec![], vec![], vec![], vec![]);
+                    let (mut h, mut v, mut off, mut att, mut xt, mut alt, mut hw) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
                     for seed in 1..=seeds {
                         let hov = Sim::with(options(seed, gps, speed, from, w20)).ok().and_then(|mut s| s.hover_hold(10.0, 10.0, hold_s).ok());
                         h.push(hov.map(|f| f.rms_h_m));
@@ -73,18 +75,25 @@ fn main() -> ExitCode {
                         att.push(hov.map(|f| f.att_rms_rad));
                         let leg = Sim::with(options(seed, gps, speed, from, w20)).ok().and_then(|mut s| s.straight_leg(10.0, 400.0, 10.0, f32::NAN, 240.0).ok());
                         xt.push(leg.map(|(f, _)| f.xtrack_rms_m));
+                        if speed > 0.0 {
+                            let into = Sim::with(options(seed, gps, speed, from, w20))
+                                .ok()
+                                .and_then(|mut s| s.hover_hold_heading(10.0, Some(from.to_radians()), 15.0, hold_s).ok());
+                            hw.push(into.map(|f| f.rms_h_m));
+                        }
                         alt.push(leg.map(|(f, _)| f.alt_rms_m));
                     }
                     let wind = if speed == 0.0 { "0".to_string() } else { format!("{speed:.0} from {from:03.0}°") };
                     println!(
-                        "| {} | {wind} | {tname} | {} | {} | {} | {} | {} | {} |",
+                        "| {} | {wind} | {tname} | {} | {} | {} | {} | {} | {} | {} |",
                         gps.name(),
                         cell(&h, 3),
                         cell(&v, 3),
                         cell(&off, 3),
                         cell(&att, 4),
                         cell(&xt, 3),
-                        cell(&alt, 3)
+                        cell(&alt, 3),
+                        if hw.is_empty() { "–".to_string() } else { cell(&hw, 3) }
                     );
                 }
             }
