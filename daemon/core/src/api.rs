@@ -83,6 +83,10 @@ pub struct LimitsConfig {
     /// cruise limit (25.6 m/s, akro-traj) is refused at once (NOTES: envelope ≤ 35 m/s
     /// forward, reachable only in a dive).
     pub max_speed_m_s: f64,
+    /// Weathervane (ArduPilot WVANE_ENABLE/WVANE_GAIN, PX4 WV_GAIN) in a position hold: yaw
+    /// rate [rad/s] per rad of roll the position loop adds beyond the nominal attitude, which
+    /// turns the nose into the wind; 0 = off, the heading is held. At most `MAX_WEATHERVANE_GAIN`.
+    pub weathervane_gain: f64,
 }
 
 impl Default for LimitsConfig {
@@ -95,6 +99,7 @@ impl Default for LimitsConfig {
             vertical_speed_m_s: 1.0,
             cruise_speed_m_s: 5.0,
             max_speed_m_s: 35.0,
+            weathervane_gain: 0.0,
         }
     }
 }
@@ -136,6 +141,8 @@ impl LimitsConfig {
     /// Upper bound of `stick_max_rate_rad_s` [rad/s] (the gyros clip at 2.12 rad/s): the one
     /// declaration, also of the daemon's LIM_RATE_DPS range.
     pub const MAX_STICK_RATE_RAD_S: f64 = 2.0;
+    /// Upper bound of `weathervane_gain` [1/s].
+    pub const MAX_WEATHERVANE_GAIN: f64 = 2.0;
 
     /// Every field with its upper bound (all must lie in (0, max]): the one declaration that
     /// `validate` and `FlightCore::new` check.
@@ -152,9 +159,17 @@ impl LimitsConfig {
     }
 
     /// Range check of every field (the same bounds `FlightCore::new` applies); the error names
-    /// the first bad field.
+    /// the first bad field. The weathervane gain may be 0 (off).
     pub fn validate(&self) -> Result<(), CommandError> {
-        check_fields(&self.bounded_fields())
+        check_fields(&self.bounded_fields())?;
+        let g = self.weathervane_gain;
+        if !(g.is_finite() && (0.0..=Self::MAX_WEATHERVANE_GAIN).contains(&g)) {
+            return Err(CommandError::new(
+                Refusal::Failed,
+                format!("limits.weathervane_gain = {g} outside [0, {}]", Self::MAX_WEATHERVANE_GAIN),
+            ));
+        }
+        Ok(())
     }
 }
 

@@ -492,6 +492,7 @@ impl FlightCore {
             purpose: Purpose::Hold,
         };
         self.anchor_offset_m = nalgebra::Vector3::zeros();
+        self.vane = Default::default();
         self.fading_out = false;
     }
 
@@ -553,6 +554,7 @@ impl FlightCore {
             purpose,
         };
         self.anchor_offset_m = nalgebra::Vector3::zeros();
+        self.vane = Default::default();
         self.fading_out = false;
     }
 

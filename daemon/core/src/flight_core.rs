@@ -103,6 +103,8 @@ pub struct FlightCore {
     pub(crate) in_maneuver: Option<u16>,
     /// Accumulated shift of the path by re-anchoring (7.3), bled off in guided flight.
     pub(crate) anchor_offset_m: Vector3<f64>,
+    /// Heading the weathervane added to the current hold (reset with every new trajectory).
+    pub(crate) vane: crate::weathervane::WeatherVane,
     /// Guidance fading back in after a maneuver (weighted re-anchoring active).
     pub(crate) fading_out: bool,
     /// Thrust-trim ratio for the open-loop collective (COL_TRIM_*).
@@ -169,6 +171,7 @@ impl FlightCore {
             last_reached: None,
             in_maneuver: None,
             anchor_offset_m: Vector3::zeros(),
+            vane: Default::default(),
             fading_out: false,
             col_trim_ratio: 1.0,
             sticks: [0.0; 4],
@@ -359,6 +362,11 @@ impl FlightCore {
             self.reference = Some(r);
             return r.u_nom;
         }
+        // Weathervane in a hold: the roll the loops added last tick turns the nose (off: gain 0).
+        let holding = crate::weathervane::WeatherVane::holding(&r) && self.landed == LandedState::InAir;
+        let fb_roll = self.reference.map_or(0.0, |p| (p.q_nom_eb.inverse() * self.q_ref).euler_angles().0);
+        self.vane.update(self.cfg.limits.weathervane_gain, holding, fb_roll, self.cfg.dt_s);
+        let r = self.vane.apply(&r);
         self.fly_reference(&r, None)
     }
 
@@ -814,6 +822,10 @@ fn validate_config(cfg: &CoreConfig) -> Result<(), CoreError> {
     let failsafe = cfg.failsafe.bounded_fields();
     if let Some((key, reason)) = crate::api::first_out_of_range(&limits).or_else(|| crate::api::first_out_of_range(&failsafe)) {
         return bad(key, reason);
+    }
+    let g = cfg.limits.weathervane_gain;
+    if !(g.is_finite() && (0.0..=LimitsConfig::MAX_WEATHERVANE_GAIN).contains(&g)) {
+        return bad("limits.weathervane_gain", format!("{g} is outside [0, {}]", LimitsConfig::MAX_WEATHERVANE_GAIN));
     }
     Ok(())
 }

@@ -37,6 +37,7 @@ pub mod ident;
 pub mod manual;
 mod nav_view;
 pub mod reference;
+pub mod weathervane;
 
 pub use api::*;
 pub use controllers::WIRING;

@@ -1,4 +1,4 @@
-//! The flight-core configuration carried by parameters: LIM_* and WPNAV_SPEED → `LimitsConfig`,
+//! The flight-core configuration carried by parameters: LIM_*, WPNAV_SPEED and WVANE_GAIN → `LimitsConfig`,
 //! FS_GCS_ACTION and FS_EKF_* → `FailsafeConfig`. Used when the core is built and, on PARAM_SET,
 //! to apply a change at once (`CoreCommand::SetLimits` / `SetFailsafe`) or refuse it.
 
@@ -32,6 +32,7 @@ pub fn limits(v: &ParamValues) -> LimitsConfig {
         vertical_speed_m_s: v.lim_vz_m_s as f64,
         cruise_speed_m_s: v.wpnav_speed_m_s as f64,
         max_speed_m_s: v.lim_speed_max_m_s as f64,
+        weathervane_gain: decimal_f64(v.wvane_gain),
     }
 }
 
@@ -52,7 +53,7 @@ pub enum CoreGroup {
 }
 
 pub fn group_of(name: &str) -> Option<CoreGroup> {
-    if name.starts_with("LIM_") || name == "WPNAV_SPEED" {
+    if name.starts_with("LIM_") || name == "WPNAV_SPEED" || name == "WVANE_GAIN" {
         Some(CoreGroup::Limits)
     } else if name.starts_with("FS_EKF_") {
         Some(CoreGroup::Failsafe)
@@ -85,7 +86,7 @@ mod tests {
         assert!((l.stick_max_tilt_rad - d.stick_max_tilt_rad).abs() < 1e-3);
         assert!((l.stick_max_rate_rad_s - d.stick_max_rate_rad_s).abs() < 2e-3);
         assert_eq!((l.stick_max_climb_m_s, l.max_alt_m, l.vertical_speed_m_s), (2.0, 120.0, 1.0));
-        assert_eq!((l.cruise_speed_m_s, l.max_speed_m_s), (5.0, 35.0));
+        assert_eq!((l.cruise_speed_m_s, l.max_speed_m_s, l.weathervane_gain), (5.0, 35.0, 0.0));
         assert_eq!(failsafe(&v), FailsafeConfig::default());
         assert!(l.validate().is_ok());
     }
@@ -125,7 +126,7 @@ mod tests {
     #[test]
     fn every_core_parameter_has_a_group_and_no_restart() {
         for p in PARAMS {
-            let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED";
+            let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED" || p.name == "WVANE_GAIN";
             assert_eq!(group_of(p.name).is_some(), core, "{}", p.name);
             if core {
                 assert!(!p.reboot, "{} applies at once", p.name);

@@ -100,6 +100,8 @@ declare_params! {
         "Cruise speed of GUIDED repositioning and RTL (DO_CHANGE_SPEED changes it in flight; setting this parameter resets it).";
     LIM_SPEED_MAX => lim_speed_max_m_s: Real = 35.0, [1.0, 35.0], "m/s", false,
         "Highest speed DO_CHANGE_SPEED accepts in GUIDED/RTL: an upper bound on top of the trajectory compiler's airframe limit. Whatever this says, a GUIDED/RTL leg faster than the level-flight cruise limit (25.6 m/s, akro-traj) is refused when it is compiled (35 m/s is reachable only in a dive).";
+    WVANE_GAIN => wvane_gain: Real = 0.0, [0.0, 2.0], "1/s", false,
+        "Weathervane in a position hold (GUIDED/LOITER hold, AUTO holds): yaw rate [rad/s] per rad of roll the position loop adds beyond 1 deg, which turns the nose into the wind (ArduPilot WVANE_ENABLE/WVANE_GAIN, PX4 WV_GAIN); at most 0.5 rad/s; turned back once the hold ends. 0 = off: the heading is held.";
     SR_POSITION => sr_position_hz: Real = 4.0, [0.0, 50.0], "Hz", false,
         "Rate of GLOBAL_POSITION_INT, LOCAL_POSITION_NED and POSITION_TARGET_LOCAL_NED (reference path, while a trajectory is flown).";
     SR_ATTITUDE => sr_attitude_hz: Real = 10.0, [0.0, 50.0], "Hz", false,

@@ -41,25 +41,8 @@ impl Sim {
     /// `settle_s`, then hold position for `hold_s`; the hover figures of the hold about its
     /// reference point.
     pub fn hover_hold(&mut self, alt_m: f64, settle_s: f64, hold_s: f64) -> Result<HoverFigures, SimError> {
-        self.hover_hold_heading(alt_m, None, settle_s, hold_s)
-    }
-
-    /// As [`Sim::hover_hold`], turning to heading `yaw_rad` (a Reposition 1 m from the takeoff
-    /// point) before the settling when given.
-    pub fn hover_hold_heading(&mut self, alt_m: f64, yaw_rad: Option<f64>, settle_s: f64, hold_s: f64) -> Result<HoverFigures, SimError> {
         self.wait_nav_ready(60.0)?;
         self.takeoff(alt_m, 40.0)?;
-        if let Some(yaw_rad) = yaw_rad {
-            // 1 m from the takeoff point, away from the helicopter (north when it is on the point):
-            // a Reposition within ≈ 0.5 m of the helicopter is refused as a zero-length leg (a
-            // heading-only change has no command of its own yet).
-            let st = self.status();
-            let p = st.reference.map_or(st.nav.pos_ned_m, |r| r.pos_ned_m);
-            let (dn, de) = (p[0] - st.nav.pos_ned_m[0], p[1] - st.nav.pos_ned_m[1]);
-            let d = dn.hypot(de);
-            let (un, ue) = if d > 0.05 { (dn / d, de / d) } else { (1.0, 0.0) };
-            self.command(CoreCommand::Reposition { pos_ned_m: [p[0] + un, p[1] + ue, p[2]], yaw_rad })?;
-        }
         self.run_seconds(settle_s);
         let t0 = self.time_s();
         self.run_seconds(hold_s);

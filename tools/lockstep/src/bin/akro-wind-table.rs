@@ -3,15 +3,17 @@
 //! over several seeds; truth from the plant. Prints one Markdown table (docs/akrod.md
 //! "Position hold figures").
 //!
-//! Usage: akro-wind-table [--seeds N] [--hold-seconds T]
+//! Usage: akro-wind-table [--seeds N] [--settle-seconds S] [--hold-seconds T]
 //!
-//! Hover: 10 m, settle 10 s, hold T s (default 120): truth RMS about the mean horizontal and
+//! Hover: 10 m, settle S s (default 40: the position loops' transient after a takeoff into a
+//! crosswind lasts tens of seconds), hold T s (default 120): truth RMS about the mean horizontal and
 //! vertical, mean horizontal offset from the setpoint, attitude error RMS. Straight: 400 m north
 //! at 10 m/s, nose along the track: cross-track RMS about its mean and altitude RMS on the
 //! constant-speed part. Each figure is the mean over the seeds, with the worst seed in brackets;
 //! a run that fails (no takeoff, mission not finished) is counted and shown as "fail".
 //! For a steady wind the hover is flown twice: nose north (the heading held after the takeoff)
-//! and nose into the wind (what a weathervane would do), the latter in the last column.
+//! and with the weathervane on (WVANE_GAIN 1: the nose turns into the wind), the latter in the
+//! last column.
 
 use akro_lockstep::{Sim, SimOptions};
 use akro_params::GpsType;
@@ -45,21 +47,22 @@ fn cell(v: &[Option<f64>], digits: usize) -> String {
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let (mut seeds, mut hold_s) = (3u64, 120.0f64);
+    let (mut seeds, mut settle_s, mut hold_s) = (3u64, 40.0f64, 120.0f64);
     let mut i = 0;
     while i < args.len() {
         let v = args.get(i + 1).and_then(|v| v.parse::<f64>().ok());
         match (args[i].as_str(), v) {
             ("--seeds", Some(n)) if n >= 1.0 => seeds = n as u64,
             ("--hold-seconds", Some(t)) if t > 0.0 => hold_s = t,
+            ("--settle-seconds", Some(t)) if t >= 0.0 => settle_s = t,
             _ => {
-                eprintln!("usage: akro-wind-table [--seeds N] [--hold-seconds T]");
+                eprintln!("usage: akro-wind-table [--seeds N] [--settle-seconds S] [--hold-seconds T]");
                 return ExitCode::from(2);
             }
         }
         i += 2;
     }
-    println!("| GPS | wind [m/s] from | turbulence | hover RMS h [m] | hover RMS v [m] | hover mean offset h [m] | hover att. RMS [rad] | straight 10 m/s cross-track RMS [m] | straight alt. RMS [m] | hover RMS h, nose into the wind [m] |");
+    println!("| GPS | wind [m/s] from | turbulence | hover RMS h [m] | hover RMS v [m] | hover mean offset h [m] | hover att. RMS [rad] | straight 10 m/s cross-track RMS [m] | straight alt. RMS [m] | hover RMS h, weathervane on [m] |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for gps in [GpsType::Sbas, GpsType::RtkFixed] {
         for speed in [0.0, 5.0, 10.0] {
@@ -68,7 +71,7 @@ fn main() -> ExitCode {
                 for (tname, w20) in TURBULENCE {
                     let (mut h, mut v, mut off, mut att, mut xt, mut alt, mut hw) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
                     for seed in 1..=seeds {
-                        let hov = Sim::with(options(seed, gps, speed, from, w20)).ok().and_then(|mut s| s.hover_hold(10.0, 10.0, hold_s).ok());
+                        let hov = Sim::with(options(seed, gps, speed, from, w20)).ok().and_then(|mut s| s.hover_hold(10.0, settle_s, hold_s).ok());
                         h.push(hov.map(|f| f.rms_h_m));
                         v.push(hov.map(|f| f.rms_v_m));
                         off.push(hov.map(|f| f.mean_offset_m[0].hypot(f.mean_offset_m[1])));
@@ -76,10 +79,10 @@ fn main() -> ExitCode {
                         let leg = Sim::with(options(seed, gps, speed, from, w20)).ok().and_then(|mut s| s.straight_leg(10.0, 400.0, 10.0, f32::NAN, 240.0).ok());
                         xt.push(leg.map(|(f, _)| f.xtrack_rms_m));
                         if speed > 0.0 {
-                            let into = Sim::with(options(seed, gps, speed, from, w20))
-                                .ok()
-                                .and_then(|mut s| s.hover_hold_heading(10.0, Some(from.to_radians()), 15.0, hold_s).ok());
-                            hw.push(into.map(|f| f.rms_h_m));
+                            let mut o = options(seed, gps, speed, from, w20);
+                            o.core.limits.weathervane_gain = 1.0;
+                            let vane = Sim::with(o).ok().and_then(|mut s| s.hover_hold(10.0, settle_s, hold_s).ok());
+                            hw.push(vane.map(|f| f.rms_h_m));
                         }
                         alt.push(leg.map(|(f, _)| f.alt_rms_m));
                     }
