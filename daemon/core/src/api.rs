@@ -652,6 +652,8 @@ pub struct CoreStatus {
     pub speed_setpoint_m_s: f64,
     /// The identification sweep, None when off.
     pub ident: Option<IdentStatus>,
+    /// Wind estimated from the attitude the loops need (`wind_estimate`; WIND_COV).
+    pub wind: crate::wind_estimate::WindEstimate,
 }
 
 impl Default for CoreStatus {
@@ -675,6 +677,7 @@ impl Default for CoreStatus {
             home: HomeConfig::default(),
             speed_setpoint_m_s: LimitsConfig::default().cruise_speed_m_s,
             ident: None,
+            wind: Default::default(),
         }
     }
 }

@@ -105,6 +105,8 @@ pub struct FlightCore {
     pub(crate) anchor_offset_m: Vector3<f64>,
     /// Heading the weathervane added to the current hold (reset with every new trajectory).
     pub(crate) vane: crate::weathervane::WeatherVane,
+    /// Wind from the attitude the loops need (WIND_COV).
+    wind: crate::wind_estimate::WindEstimate,
     /// Guidance fading back in after a maneuver (weighted re-anchoring active).
     pub(crate) fading_out: bool,
     /// Thrust-trim ratio for the open-loop collective (COL_TRIM_*).
@@ -172,6 +174,7 @@ impl FlightCore {
             in_maneuver: None,
             anchor_offset_m: Vector3::zeros(),
             vane: Default::default(),
+            wind: Default::default(),
             fading_out: false,
             col_trim_ratio: 1.0,
             sticks: [0.0; 4],
@@ -279,6 +282,7 @@ impl FlightCore {
             home: self.cfg.home,
             speed_setpoint_m_s: self.speed_m_s,
             ident: self.ident_status,
+            wind: self.wind,
         }
     }
 
@@ -367,7 +371,12 @@ impl FlightCore {
         let fb_roll = self.reference.map_or(0.0, |p| (p.q_nom_eb.inverse() * self.q_ref).euler_angles().0);
         self.vane.update(self.cfg.limits.weathervane_gain, holding, fb_roll, self.cfg.dt_s);
         let r = self.vane.apply(&r);
-        self.fly_reference(&r, None)
+        let u = self.fly_reference(&r, None);
+        // Wind estimate in steady guided flight (the attitude the loops need against the law's).
+        if r.phase == Phase::Flight && !r.aerobatic && !r.inverted && r.f_akro == 0.0 && self.landed == LandedState::InAir {
+            self.wind.update(&self.params.tilt, &r.q_nom_eb, &self.q_ref, r.vel_ned_m_s, self.cfg.dt_s);
+        }
+        u
     }
 
     /// Guidance + attitude + heave on one reference sample. `w_ref_override` replaces the heave

@@ -38,6 +38,7 @@ pub mod manual;
 mod nav_view;
 pub mod reference;
 pub mod weathervane;
+pub mod wind_estimate;
 
 pub use api::*;
 pub use controllers::WIRING;
