@@ -470,6 +470,7 @@ impl Autopilot {
             id::POSITION_TARGET_LOCAL_NED => reference::position_target_local_ned(&st)?,
             id::ATTITUDE_TARGET => reference::attitude_target(&st)?,
             id::GLOBAL_POSITION_INT => tm::global_position_int(&st),
+            id::WIND_COV => tm::wind_cov(&st),
             id::SERVO_OUTPUT_RAW => tm::servo_output_raw(&st),
             id::MISSION_CURRENT => {
                 let n = self.mission.items().len() as u16;

@@ -20,6 +20,7 @@ pub mod id {
     pub const ATTITUDE_TARGET: u32 = 83;
     pub const POSITION_TARGET_LOCAL_NED: u32 = 85;
     pub const VFR_HUD: u32 = 74;
+    pub const WIND_COV: u32 = 231;
     pub const SIM_STATE: u32 = 108;
     pub const HIGHRES_IMU: u32 = 105;
     pub const EXTENDED_SYS_STATE: u32 = 245;
@@ -49,7 +50,7 @@ pub fn group_of(msg: u32) -> Option<Group> {
         SYS_STATUS | GPS_RAW_INT | MISSION_CURRENT | NAV_CONTROLLER_OUTPUT | EXTENDED_SYS_STATE => Group::ExtStatus,
         GLOBAL_POSITION_INT | LOCAL_POSITION_NED | POSITION_TARGET_LOCAL_NED => Group::Position,
         ATTITUDE | ATTITUDE_QUATERNION | ATTITUDE_TARGET => Group::Attitude,
-        VFR_HUD => Group::Extra2,
+        VFR_HUD | WIND_COV => Group::Extra2,
         SERVO_OUTPUT_RAW => Group::RcChan,
         SIM_STATE => Group::Sim,
         HIGHRES_IMU => Group::OnRequest,
@@ -73,6 +74,7 @@ pub const ALL: &[u32] = &[
     id::ATTITUDE_TARGET,
     id::POSITION_TARGET_LOCAL_NED,
     id::VFR_HUD,
+    id::WIND_COV,
     id::SERVO_OUTPUT_RAW,
     id::SIM_STATE,
     id::HIGHRES_IMU,

@@ -169,6 +169,29 @@ pub fn local_position_ned(st: &CoreStatus) -> MavMessage {
     })
 }
 
+/// WIND_COV: the core's wind estimate from the attitude its loops need (`akro_core::wind_estimate`),
+/// NaN until it has one; var_horiz and horiz_accuracy carry its per-axis 1σ [m/s] (the scatter
+/// of the raw estimate about the filtered one); no vertical wind is estimated.
+pub fn wind_cov(st: &CoreStatus) -> MavMessage {
+    let w = &st.wind;
+    let (x, y, sd) = if w.valid {
+        (w.wind_ne_m_s[0] as f32, w.wind_ne_m_s[1] as f32, w.var_horiz_m2_s2.sqrt() as f32)
+    } else {
+        (f32::NAN, f32::NAN, f32::NAN)
+    };
+    MavMessage::WIND_COV(WIND_COV_DATA {
+        time_usec: st.time_us,
+        wind_x: x,
+        wind_y: y,
+        wind_z: f32::NAN,
+        var_horiz: sd,
+        var_vert: f32::NAN,
+        wind_alt: st.nav.alt_msl_m as f32,
+        horiz_accuracy: if sd.is_finite() { sd } else { 0.0 },
+        vert_accuracy: 0.0,
+    })
+}
+
 pub fn vfr_hud(st: &CoreStatus) -> MavMessage {
     let v = st.nav.vel_ned_m_s;
     let gs = (v[0] * v[0] + v[1] * v[1]).sqrt() as f32;
