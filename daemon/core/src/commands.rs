@@ -516,6 +516,7 @@ impl FlightCore {
             purpose: Purpose::Hold,
         };
         self.anchor_offset_m = nalgebra::Vector3::zeros();
+        self.vane = Default::default();
         self.fading_out = false;
     }
 
@@ -577,6 +578,7 @@ impl FlightCore {
             purpose,
         };
         self.anchor_offset_m = nalgebra::Vector3::zeros();
+        self.vane = Default::default();
         self.fading_out = false;
     }
 

@@ -103,6 +103,10 @@ pub struct FlightCore {
     pub(crate) in_maneuver: Option<u16>,
     /// Accumulated shift of the path by re-anchoring (7.3), bled off in guided flight.
     pub(crate) anchor_offset_m: Vector3<f64>,
+    /// Heading the weathervane added to the current hold (reset with every new trajectory).
+    pub(crate) vane: crate::weathervane::WeatherVane,
+    /// Wind from the attitude the loops need (WIND_COV).
+    wind: crate::wind_estimate::WindEstimate,
     /// Guidance fading back in after a maneuver (weighted re-anchoring active).
     pub(crate) fading_out: bool,
     /// Thrust-trim ratio for the open-loop collective (COL_TRIM_*).
@@ -173,6 +177,8 @@ impl FlightCore {
             last_reached: None,
             in_maneuver: None,
             anchor_offset_m: Vector3::zeros(),
+            vane: Default::default(),
+            wind: Default::default(),
             fading_out: false,
             col_trim_ratio: 1.0,
             sticks: [0.0; 4],
@@ -285,6 +291,7 @@ impl FlightCore {
             speed_setpoint_m_s: self.speed_m_s,
             ident: self.ident_status,
             fence: self.fence.status(),
+            wind: self.wind,
         }
     }
 
@@ -368,7 +375,17 @@ impl FlightCore {
             self.reference = Some(r);
             return r.u_nom;
         }
-        self.fly_reference(&r, None)
+        // Weathervane in a hold: the roll the loops added last tick turns the nose (off: gain 0).
+        let holding = crate::weathervane::WeatherVane::holding(&r) && self.landed == LandedState::InAir;
+        let fb_roll = self.reference.map_or(0.0, |p| (p.q_nom_eb.inverse() * self.q_ref).euler_angles().0);
+        self.vane.update(self.cfg.limits.weathervane_gain, holding, fb_roll, self.cfg.dt_s);
+        let r = self.vane.apply(&r);
+        let u = self.fly_reference(&r, None);
+        // Wind estimate in steady guided flight (the attitude the loops need against the law's).
+        if r.phase == Phase::Flight && !r.aerobatic && !r.inverted && r.f_akro == 0.0 && self.landed == LandedState::InAir {
+            self.wind.update(&self.params.tilt, &r.q_nom_eb, &self.q_ref, r.vel_ned_m_s, self.cfg.dt_s);
+        }
+        u
     }
 
     /// Guidance + attitude + heave on one reference sample. `w_ref_override` replaces the heave
@@ -823,6 +840,10 @@ fn validate_config(cfg: &CoreConfig) -> Result<(), CoreError> {
     let failsafe = cfg.failsafe.bounded_fields();
     if let Some((key, reason)) = crate::api::first_out_of_range(&limits).or_else(|| crate::api::first_out_of_range(&failsafe)) {
         return bad(key, reason);
+    }
+    let g = cfg.limits.weathervane_gain;
+    if !(g.is_finite() && (0.0..=LimitsConfig::MAX_WEATHERVANE_GAIN).contains(&g)) {
+        return bad("limits.weathervane_gain", format!("{g} is outside [0, {}]", LimitsConfig::MAX_WEATHERVANE_GAIN));
     }
     Ok(())
 }

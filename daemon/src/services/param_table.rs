@@ -112,6 +112,8 @@ declare_params! {
         "Cruise speed of GUIDED repositioning and RTL (DO_CHANGE_SPEED changes it in flight; setting this parameter resets it).";
     LIM_SPEED_MAX => lim_speed_max_m_s: Real = 35.0, [1.0, 35.0], "m/s", false,
         "Highest speed DO_CHANGE_SPEED accepts in GUIDED/RTL: an upper bound on top of the trajectory compiler's airframe limit. Whatever this says, a GUIDED/RTL leg faster than the level-flight cruise limit (25.6 m/s, akro-traj) is refused when it is compiled (35 m/s is reachable only in a dive).";
+    WVANE_GAIN => wvane_gain: Real = 0.0, [0.0, 2.0], "1/s", false,
+        "Weathervane in a position hold (GUIDED/LOITER hold, AUTO holds): yaw rate [rad/s] per rad of roll the position loop adds beyond 1 deg, which turns the nose into the wind (ArduPilot WVANE_ENABLE/WVANE_GAIN, PX4 WV_GAIN); at most 0.5 rad/s; turned back once the hold ends. 0 = off: the heading is held.";
     SR_POSITION => sr_position_hz: Real = 4.0, [0.0, 50.0], "Hz", false,
         "Rate of GLOBAL_POSITION_INT, LOCAL_POSITION_NED and POSITION_TARGET_LOCAL_NED (reference path, while a trajectory is flown).";
     SR_ATTITUDE => sr_attitude_hz: Real = 10.0, [0.0, 50.0], "Hz", false,
@@ -138,6 +140,8 @@ declare_params! {
         "Simulation (--sim): accelerometer white noise sigma per sample. Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
     SIM_BARO_NOISE => sim_baro_noise_m: Real = 0.3, [0.0, 10.0], "m", false,
         "Simulation (--sim): barometric altitude white noise sigma. Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
+    SIM_GPS_TYPE => sim_gps_type: Int = 0.0, [0.0, 2.0], "", false,
+        "Simulation (--sim): GPS receiver class of the embedded plant: 0 sbas (3D fix, the SIM_GPS_NOISE / SIM_GPS_BIAS levels), 1 rtk_float (fix type 5), 2 rtk_fixed (fix type 6), each with its preset white noise, bias, latency and rate (docs/akrod.md). Applies from the next fix; the EKF takes its GPS noise from the fix type each fix reports, as with a real receiver. With --board the external plant keeps its own receiver (sim-plant --gps-type).";
     ID_AXIS => id_axis: Int = 1.0, [1.0, 4.0], "", false,
         "Identification sweep (AKRO_IDENT, MAV_CMD_USER_1 31010): channel 1 d_lat, 2 d_lon, 3 d_col, 4 d_yaw (thesis 5.2).";
     ID_AMP => id_amp: Real = 0.05, [0.001, 0.3], "", false,
