@@ -47,7 +47,40 @@ fn waypoint_below_the_floor() {
     let e = refuse(vec![takeoff(0, 10.0), wp(1, 30.0, 0.0, 1.0)], ground_start());
     check(&e, Some(1), Rule::BelowFloor, DENIED);
     assert!(e.detail.contains("floor 3.0 m"), "{e}");
-    check(&refuse(vec![takeoff(0, 2.0)], ground_start()), Some(0), Rule::BelowFloor, DENIED);
+    // A takeoff below the floor is not refused: it climbs to the floor (see missions.rs).
+    let t = compile(&[takeoff(0, 2.0)], &ground_start(), &params(), &Envelope::default()).expect("raised to the floor");
+    let top = t.nodes.iter().map(|n| -n.pos_ned_m[2]).fold(f64::MIN, f64::max);
+    assert!((top - 3.0).abs() < 0.05, "{top}");
+}
+
+#[test]
+fn frames_matter_only_where_the_position_is_used() {
+    // RTL, and LAND/LOITER without coordinates, in MAV_FRAME_MISSION (what MAVSDK and QGC send).
+    for (c, p) in [(cmd::NAV_RETURN_TO_LAUNCH, [0.0; 4]), (cmd::NAV_LAND, [0.0; 4]), (cmd::NAV_LOITER_TIME, [2.0, 0.0, 0.0, f32::NAN])] {
+        let mut it = item(2, c, p);
+        it.frame = frame::MISSION;
+        it.pos_ned_m = [0.0; 3];
+        let m = vec![takeoff(0, 10.0), wp(1, 30.0, 0.0, 10.0), it];
+        let t = compile(&m, &ground_start(), &params(), &Envelope::default()).unwrap_or_else(|e| panic!("MAV_CMD {c}: {e}"));
+        let end = t.nodes[t.item_end_node.last().unwrap().1].pos_ned_m;
+        let want_x = if c == cmd::NAV_RETURN_TO_LAUNCH { 0.0 } else { 30.0 };
+        assert!((end[0] - want_x).abs() < 1.0, "MAV_CMD {c} ends at {end:?}");
+    }
+    // ... any frame for a command that ignores the position (here: frame 4, LOCAL_ENU).
+    let mut rtl = item(2, cmd::NAV_RETURN_TO_LAUNCH, [0.0; 4]);
+    rtl.frame = 4;
+    compile(&[takeoff(0, 10.0), wp(1, 30.0, 0.0, 10.0), rtl], &ground_start(), &params(), &Envelope::default()).expect("RTL ignores its frame");
+    // A waypoint needs a position frame; LAND with coordinates in a position-less frame is refused.
+    let mut w = wp(1, 30.0, 0.0, 10.0);
+    w.frame = frame::MISSION;
+    let e = refuse(vec![takeoff(0, 10.0), w], ground_start());
+    check(&e, Some(1), Rule::UnsupportedFrame, UNSUPPORTED_FRAME);
+    let mut land = item(1, cmd::NAV_LAND, [0.0; 4]);
+    land.frame = frame::MISSION;
+    land.pos_ned_m = [5.0, 0.0, 0.0];
+    let e = refuse(vec![takeoff(0, 10.0), land], ground_start());
+    check(&e, Some(1), Rule::UnsupportedFrame, UNSUPPORTED_FRAME);
+    assert!(e.detail.contains("must be 0"), "{e}");
 }
 
 #[test]

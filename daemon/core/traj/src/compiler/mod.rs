@@ -74,6 +74,25 @@ struct Compiler<'a> {
     pirouette: Option<Pirouette>,
 }
 
+/// How a command uses the item's position (x/y/z), which decides the frames it accepts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PositionUse {
+    /// Needs a position frame (NAV_WAYPOINT, NAV_TAKEOFF's altitude).
+    Required,
+    /// "Here" without coordinates (NAV_LAND, NAV_LOITER_*): any frame when they are 0.
+    Optional,
+    /// Never read (NAV_RETURN_TO_LAUNCH, DO_/CONDITION_ items, aerobatics): any frame.
+    Ignored,
+}
+
+fn position_use(command: u16) -> PositionUse {
+    match command {
+        cmd::NAV_WAYPOINT | cmd::NAV_TAKEOFF => PositionUse::Required,
+        cmd::NAV_LAND | cmd::NAV_LOITER_TIME | cmd::NAV_LOITER_TURNS => PositionUse::Optional,
+        _ => PositionUse::Ignored,
+    }
+}
+
 fn err(seq: u16, rule: Rule, detail: impl Into<String>) -> CompileError {
     CompileError::new(Some(seq), rule, detail)
 }
@@ -233,10 +252,27 @@ impl<'a> Compiler<'a> {
         if !known {
             return Err(err(it.seq, Rule::UnknownCommand, format!("MAV_CMD {} is not supported", it.command)));
         }
-        let frame_ok = if nav { frame::is_position_frame(it.frame) } else { frame::is_position_frame(it.frame) || it.frame == frame::MISSION };
-        if !frame_ok {
-            return Err(err(it.seq, Rule::UnsupportedFrame, format!("frame {} not usable for MAV_CMD {}", it.frame, it.command)));
-        }
+        // The frame matters only where the command uses the position (MAVSDK and QGC send
+        // RETURN_TO_LAUNCH and position-less LAND/LOITER in MAV_FRAME_MISSION).
+        let owned;
+        let it = if frame::is_position_frame(it.frame) {
+            it
+        } else {
+            match position_use(it.command) {
+                PositionUse::Ignored => {}
+                PositionUse::Required => {
+                    return Err(err(it.seq, Rule::UnsupportedFrame, format!("frame {} carries no position, MAV_CMD {} needs one", it.frame, it.command)));
+                }
+                PositionUse::Optional => {
+                    // Without a position frame only "no coordinates" (0 or NaN) is meaningful.
+                    if it.pos_ned_m.iter().any(|v| !v.is_nan() && *v != 0.0) {
+                        return Err(err(it.seq, Rule::UnsupportedFrame, format!("frame {} carries no position: the coordinates of MAV_CMD {} must be 0", it.frame, it.command)));
+                    }
+                }
+            }
+            owned = MissionItem { pos_ned_m: [f64::NAN; 3], ..*it };
+            &owned
+        };
         if let Some(p) = self.pirouette.filter(|_| it.command != cmd::NAV_WAYPOINT && it.command != cmd::DO_CHANGE_SPEED) {
             return Err(err(p.seq, Rule::Compatibility, "a pirouette must be followed by a straight leg (NAV_WAYPOINT)"));
         }
@@ -336,6 +372,20 @@ impl<'a> Compiler<'a> {
         let from = self.pending.map_or(self.b.pos(), |p| p.target);
         let dh = ((target.x - from.x).powi(2) + (target.y - from.y).powi(2)).sqrt();
         if dh < SAME_POINT_M && (target.z - from.z).abs() < SAME_ALT_M {
+            if self.pending.is_none() && self.flight == Flight::Hover && self.pirouette.is_none() {
+                // Hovering at the waypoint already (a mission started or resumed in the air over
+                // its next waypoint): reached here, after its heading and hold time.
+                self.b.item = Some(it.seq);
+                if hdg.is_finite() {
+                    let dpsi = wrap_pi(hdg.to_radians() - self.b.heading());
+                    let chi_end = self.b.chi + dpsi;
+                    hover::hover_rotate(&mut self.b, dpsi, chi_end);
+                }
+                hover::hover(&mut self.b, hold);
+                self.mark(it.seq);
+                self.b.item = None;
+                return Ok(());
+            }
             return Err(err(it.seq, Rule::ZeroLengthLeg, format!("same point as the previous one ({dh:.2} m)")));
         }
         let leg = Leg { seq: it.seq, target, heading: hdg.is_finite().then(|| hdg.to_radians()), hold_s: hold, speed: self.cruise, pirouette: self.pirouette.take() };
@@ -676,6 +726,15 @@ impl<'a> Compiler<'a> {
         self.regular_only(it.seq, "takeoff")?;
         self.stop();
         let cur = self.b.pos();
+        // Below the helicopter's minimum height the takeoff climbs to the minimum (client
+        // defaults such as MAVSDK's 2.5 m are below it); the caller says so to the operator.
+        let z = z.min(self.ground_z - self.env.floor_agl_m);
+        if self.flight != Flight::Ground && z >= cur.z - SAME_ALT_M {
+            // In the air at or above the takeoff altitude: the takeoff is already done (ArduPilot
+            // Copter completes it at once; it never descends for a takeoff).
+            self.mark(it.seq);
+            return Ok(());
+        }
         let target = V3::new(cur.x, cur.y, z);
         self.check_point(it.seq, target)?;
         self.b.item = Some(it.seq);
