@@ -30,7 +30,7 @@ pub struct Clock {
 pub type Out = Reply;
 
 /// Default takeoff altitude when a takeoff command carries none (NaN p7, PX4 mode Takeoff) [m].
-pub const DEFAULT_TAKEOFF_ALT_M: f64 = 10.0;
+pub const DEFAULT_TAKEOFF_ALT_M: f64 = akro_traj::DEFAULT_TAKEOFF_ALT_M;
 /// A COMMAND_LONG NAV_TAKEOFF altitude within this margin of the home elevation or above it is
 /// read as above MSL (PX4/MAVSDK), below it as above home (ArduCopter/MAVProxy) [m].
 pub const AMSL_GUESS_MARGIN_M: f64 = 50.0;
@@ -90,6 +90,9 @@ fn text(sev: MavSeverity, t: &str) -> Vec<Out> {
 const RESULT_ACCEPTED: u8 = 0;
 const RESULT_DENIED: u8 = 2;
 const RESULT_UNSUPPORTED: u8 = 3;
+const RESULT_FAILED: u8 = 4;
+/// Why HOME_POSITION is refused before home is set (ArduPilot answers FAILED too).
+const HOME_NOT_SET: &str = "home position not set yet: EKF still settling";
 
 impl Autopilot {
     pub fn new(sysid: u8, params: ParamStore, sim: bool) -> Self {
@@ -390,7 +393,9 @@ impl Autopilot {
             // REQUEST_MESSAGE
             512 => {
                 let msgs = self.one_shot(now, p[0] as u32, p[1], v);
-                if msgs.is_empty() {
+                if msgs.is_empty() && p[0] as u32 == id::HOME_POSITION {
+                    Err((RESULT_FAILED, HOME_NOT_SET.into()))
+                } else if msgs.is_empty() {
                     Err((RESULT_UNSUPPORTED, format!("message {} cannot be requested", p[0])))
                 } else {
                     out.push(ack(c.command, RESULT_ACCEPTED, from));
@@ -405,11 +410,15 @@ impl Autopilot {
                 return out;
             }
             // GET_HOME_POSITION
-            410 => {
-                out.push(ack(c.command, RESULT_ACCEPTED, from));
-                out.push(Reply { to: Some(from), msg: tm::home_position(&v.status()) });
-                return out;
-            }
+            410 => match tm::home_position(&v.status()) {
+                Some(home) => {
+                    out.push(ack(c.command, RESULT_ACCEPTED, from));
+                    out.push(Reply { to: Some(from), msg: home });
+                    return out;
+                }
+                // ArduPilot answers FAILED while home is not set.
+                None => Err((RESULT_FAILED, HOME_NOT_SET.into())),
+            },
             _ => Err((RESULT_UNSUPPORTED, String::new())),
         };
         if MavCmd::from_u16(c.command).is_none() {
@@ -485,7 +494,7 @@ impl Autopilot {
             id::SIM_STATE => tm::sim_state(&v.truth()?),
             id::HIGHRES_IMU => tm::highres_imu(&v.last_sensors()?),
             id::EXTENDED_SYS_STATE => tm::extended_sys_state(&st),
-            id::HOME_POSITION => tm::home_position(&st),
+            id::HOME_POSITION => tm::home_position(&st)?,
             id::CURRENT_MODE => tm::current_mode(&st, self.intended_mode),
             _ => return None,
         })

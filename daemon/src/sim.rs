@@ -6,11 +6,11 @@
 use crate::decode::{frame_is_global, frame_is_local, ItemWire};
 use crate::services::mission::{result, MissionRefusal};
 use crate::vehicle::{TickSample, Vehicle};
-use akro_core::{CommandError, CoreCommand, CoreConfig, CoreEvent, CoreStatus, FlightCore, LandedState};
+use akro_core::{CommandError, CoreCommand, CoreConfig, CoreEvent, CoreStatus, FlightCore, MissionLoadError};
 use akro_frames::{ActuatorCmd, SensorFrame, TruthState};
 use akro_nav::geo::GeoHome;
 use akro_params::HeliParams;
-use akro_traj::{Envelope, MissionItem, StartState};
+use akro_traj::MissionItem;
 use sim_plant::{Plant, SimConfig};
 
 pub struct SimVehicle {
@@ -24,14 +24,9 @@ pub struct SimVehicle {
     controllers: akro_core::ControllerSet,
     params: HeliParams,
     home: GeoHome,
-    env: Envelope,
     cmd: ActuatorCmd,
     last: Option<SensorFrame>,
     dt_s: f64,
-    /// Core item index → MAVLink seq of the stored mission (None: an item the daemon inserted).
-    /// They differ when the mission starts with a QGC WPL home line (not flown) or without a
-    /// takeoff (an implicit takeoff is inserted, as PX4 does).
-    seq_map: Vec<Option<u16>>,
     /// Per-tick records for the identification log (see `Vehicle::take_tick_log`).
     tick_log: std::collections::VecDeque<TickSample>,
     tick_log_all: bool,
@@ -93,11 +88,9 @@ impl SimVehicle {
             controllers,
             params: params.clone(),
             home,
-            env: Envelope::default(),
             cmd: ActuatorCmd::default(),
             last: None,
             dt_s: cfg.dt_s,
-            seq_map: Vec::new(),
             tick_log: std::collections::VecDeque::new(),
             tick_log_all: false,
             auto_start_us: None,
@@ -188,50 +181,9 @@ impl SimVehicle {
         }
     }
 
-    /// The home line of a QGC WPL file as MAVProxy/QGC send it (seq 0 = a NAV_WAYPOINT at home,
-    /// at ground level, GLOBAL frame): ArduPilot treats it as home, not as a destination; so do we
-    /// (it stays in the stored mission so that a download returns what was uploaded).
-    pub fn is_home_line(&self, it: &ItemWire) -> bool {
-        if it.seq != 0 || it.command != 16 || !frame_is_global(it.frame) {
-            return false;
-        }
-        let ground = match it.frame {
-            0 | 5 => (it.z as f64 - self.home.alt_msl_m()).abs() < 5.0,
-            _ => (it.z as f64).abs() < 0.5,
-        };
-        let here = (it.x == 0 && it.y == 0)
-            || self.home.try_to_ned(it.x as f64 / 1e7, it.y as f64 / 1e7, self.home.alt_msl_m()).is_ok_and(|n| n[0].hypot(n[1]) < 5.0);
-        ground && here
-    }
-
-    fn to_mav(&self, core_seq: u16) -> Option<u16> {
-        if self.seq_map.is_empty() {
-            return Some(core_seq);
-        }
-        self.seq_map.get(core_seq as usize).copied().flatten()
-    }
-
-    /// MAVLink seq → core index: the item itself, or the implicit takeoff before the first one;
-    /// a home line (not flown) maps onto the first flown item.
-    fn to_core(&self, mav_seq: u16) -> u16 {
-        if self.seq_map.is_empty() {
-            return mav_seq;
-        }
-        let i = self
-            .seq_map
-            .iter()
-            .position(|m| *m == Some(mav_seq))
-            .or_else(|| self.seq_map.iter().position(|m| m.is_some_and(|s| s > mav_seq)))
-            .unwrap_or(0);
-        // Starting at the first real item includes the implicit takeoff before it.
-        if i == 1 && self.seq_map[0].is_none() {
-            0
-        } else {
-            i as u16
-        }
-    }
-
-    /// MAVLink item → compiler item (positions converted to local NED about home).
+    /// MAVLink item → compiler item (positions converted to local NED about home). Frames
+    /// without a position pass x/y/z as they are: whether the command needs one is the
+    /// compiler's rule (`akro_traj`, `Rule::UnsupportedFrame`).
     pub fn to_traj_item(&self, it: &ItemWire) -> Result<MissionItem, MissionRefusal> {
         let bad = |code: u8, why: &str| MissionRefusal { code, text: format!("item {}: {why}", it.seq) };
         let mut pos = [f64::NAN; 3];
@@ -253,8 +205,8 @@ impl SimVehicle {
             }
         } else if frame_is_local(it.frame) {
             pos = [it.x as f64 / 1e4, it.y as f64 / 1e4, it.z as f64];
-        } else if it.frame != 2 {
-            return Err(bad(result::UNSUPPORTED_FRAME, &format!("frame {} is not supported", it.frame)));
+        } else {
+            pos = [it.x as f64, it.y as f64, it.z as f64];
         }
         Ok(MissionItem { seq: it.seq, command: it.command, frame: it.frame, params: it.params, pos_ned_m: pos, autocontinue: it.autocontinue != 0 })
     }
@@ -262,17 +214,9 @@ impl SimVehicle {
 
 impl Vehicle for SimVehicle {
     fn status(&self) -> CoreStatus {
-        let mut st = self.core.status();
-        // The implicit takeoff shows as the first real item.
-        st.mission_current = st.mission_current.map(|c| self.to_mav(c).or_else(|| self.seq_map.iter().flatten().next().copied()).unwrap_or(c));
-        st
+        self.core.status()
     }
     fn command(&mut self, cmd: CoreCommand) -> Result<(), CommandError> {
-        let cmd = match cmd {
-            CoreCommand::MissionStart { first_item } => CoreCommand::MissionStart { first_item: self.to_core(first_item) },
-            CoreCommand::SetMissionCurrent(n) => CoreCommand::SetMissionCurrent(self.to_core(n)),
-            c => c,
-        };
         // Run-time configuration is remembered for `restart_core` (a new plant session keeps it).
         let (limits, failsafe) = match &cmd {
             CoreCommand::SetLimits(l) => (Some(*l), None),
@@ -289,56 +233,21 @@ impl Vehicle for SimVehicle {
         Ok(())
     }
     fn take_events(&mut self) -> Vec<CoreEvent> {
-        let events = self.core.take_events();
-        events
-            .into_iter()
-            .filter_map(|e| match e {
-                CoreEvent::ItemReached(s) => self.to_mav(s).map(CoreEvent::ItemReached),
-                CoreEvent::MissionCurrent(s) => self.to_mav(s).map(CoreEvent::MissionCurrent),
-                CoreEvent::ManeuverStarted { item_seq } => self.to_mav(item_seq).map(|item_seq| CoreEvent::ManeuverStarted { item_seq }),
-                CoreEvent::ManeuverFinished { item_seq } => self.to_mav(item_seq).map(|item_seq| CoreEvent::ManeuverFinished { item_seq }),
-                e => Some(e),
-            })
-            .collect()
+        self.core.take_events()
     }
+    /// The stored mission goes to the core as items (seqs as uploaded, a home line included):
+    /// the core compiles it now (refusals at upload) and again from wherever it is when AUTO
+    /// starts (`akro_traj::compile_mission`, the path the closed-loop tests fly).
     fn load_mission(&mut self, items: &[ItemWire]) -> Result<(), MissionRefusal> {
         let denied = |e: CommandError| MissionRefusal { code: result::DENIED, text: format!("mission refused: {}", e.reason) };
         if items.is_empty() {
-            self.core.command(CoreCommand::ClearMission).map_err(denied)?;
-            self.seq_map.clear();
-            return Ok(());
+            return self.core.command(CoreCommand::ClearMission).map_err(denied);
         }
-        let fly = if self.is_home_line(&items[0]) { &items[1..] } else { items };
-        if fly.is_empty() {
-            return Err(MissionRefusal { code: result::INVALID, text: "mission has only the home line".into() });
-        }
-        let mut traj_items = fly.iter().map(|i| self.to_traj_item(i)).collect::<Result<Vec<_>, _>>()?;
-        let mut seq_map: Vec<Option<u16>> = fly.iter().map(|i| Some(i.seq)).collect();
-        let st = self.core.status();
-        let on_ground = st.landed == LandedState::OnGround;
-        // A mission without a takeoff, uploaded on the ground (MAVSDK, QGC plans): climb
-        // vertically to the first navigation item's altitude first.
-        let first_nav = traj_items.iter().find(|t| t.command < 100 || t.command >= 31000);
-        if on_ground && first_nav.is_some_and(|t| t.command != akro_traj::cmd::NAV_TAKEOFF) {
-            let alt = first_nav.map(|t| -t.pos_ned_m[2]).filter(|a| a.is_finite() && *a > 1.0).unwrap_or(crate::autopilot::DEFAULT_TAKEOFF_ALT_M);
-            let mut takeoff = MissionItem::new(0, akro_traj::cmd::NAV_TAKEOFF);
-            takeoff.pos_ned_m = [f64::NAN, f64::NAN, -alt];
-            traj_items.insert(0, takeoff);
-            seq_map.insert(0, None);
-        }
-        for (i, t) in traj_items.iter_mut().enumerate() {
-            t.seq = i as u16;
-        }
-        let start = StartState { pos_ned_m: st.nav.pos_ned_m, yaw_rad: st.nav.euler_rad[2], on_ground };
-        let traj = akro_traj::compile(&traj_items, &start, &self.params, &self.env).map_err(|e| {
-            // Name the item with its MAVLink seq.
-            let mut e = e;
-            e.item = e.item.and_then(|i| seq_map.get(i as usize).copied().flatten());
-            MissionRefusal { code: e.mav_mission_result(), text: e.to_string() }
-        })?;
-        self.core.command(CoreCommand::LoadMission(Box::new(traj))).map_err(denied)?;
-        self.seq_map = seq_map;
-        Ok(())
+        let traj_items = items.iter().map(|i| self.to_traj_item(i)).collect::<Result<Vec<_>, _>>()?;
+        self.core.load_mission_items(traj_items).map_err(|e| match e {
+            MissionLoadError::Busy(e) => denied(e),
+            MissionLoadError::Compile(e) => MissionRefusal { code: e.mav_mission_result(), text: e.to_string() },
+        })
     }
     fn to_ned(&self, lat_deg: f64, lon_deg: f64, alt_msl_m: f64) -> Option<[f64; 3]> {
         self.home.try_to_ned(lat_deg, lon_deg, alt_msl_m).ok()

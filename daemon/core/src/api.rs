@@ -307,20 +307,19 @@ pub enum CoreCommand {
     Land,
     /// Return to launch (= SetMode(Rtl)).
     Rtl,
-    /// Replace the mission (compiled by `akro_traj::compile` from the current start state).
-    /// Refused while the mission is being flown.
-    LoadMission(Box<crate::CompiledTrajectory>),
-    /// Replace the mission by its items (NED already): the core compiles them now (refusing with
-    /// the compiler's reason) and recompiles from the then-current pose when the mission starts,
-    /// so a mission uploaded on the ground can be started from hover.
+    /// Replace the mission by its items (NED already, seq == index, a QGC WPL home line
+    /// included): the core compiles them now (`akro_traj::compile_mission`, refusing with the
+    /// compiler's reason; refused while the mission is being flown) and recompiles from the
+    /// then-current pose when AUTO starts, so a mission uploaded on the ground can be started
+    /// from hover. The daemon and the closed-loop tests both load missions this way.
     LoadMissionItems(Vec<akro_traj::MissionItem>),
     ClearMission,
     /// Start the mission (switches to AUTO) at `first_item` (MAV_CMD_MISSION_START p1).
     MissionStart {
         first_item: u16,
     },
-    /// MISSION_SET_CURRENT: where AUTO starts next time (in flight: refused, the compiled
-    /// trajectory is one continuous path).
+    /// MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT: flying the mission, continue at that item
+    /// now (recompiled from the current pose); otherwise where AUTO starts next time.
     SetMissionCurrent(u16),
     /// DO_CHANGE_SPEED in GUIDED/RTL (missions carry their speeds in the compiled trajectory).
     /// Above `limits.max_speed_m_s` → `Refusal::Failed`; above what the trajectory compiler
@@ -633,6 +632,9 @@ pub struct CoreStatus {
     pub failsafe: FailsafeFlags,
     pub nav_controller: NavControllerOutput,
     pub home: HomeConfig,
+    /// Home is "set" (HOME_POSITION may be reported): the navigation pre-arm checks have passed
+    /// once (the EKF has settled), so an arm would not be refused for navigation.
+    pub home_set: bool,
     /// Guided/RTL cruise speed [m/s].
     pub speed_setpoint_m_s: f64,
     /// The identification sweep, None when off.
@@ -658,6 +660,7 @@ impl Default for CoreStatus {
             failsafe: FailsafeFlags::default(),
             nav_controller: NavControllerOutput::default(),
             home: HomeConfig::default(),
+            home_set: false,
             speed_setpoint_m_s: LimitsConfig::default().cruise_speed_m_s,
             ident: None,
         }

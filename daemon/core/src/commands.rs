@@ -5,7 +5,7 @@ use crate::api::*;
 use crate::flight_core::{Activity, FlightCore, Purpose};
 use crate::geometry::heading_rad;
 use crate::manual::{sanitize, StickReference};
-use akro_traj::{cmd, compile, frame, CompiledTrajectory, Envelope, MissionItem, StartState, TrajectoryGenerator};
+use akro_traj::{cmd, compile, compile_mission, first_flown_seq, frame, CompiledTrajectory, Envelope, MissionItem, StartState, TrajectoryGenerator};
 
 fn deny(reason: impl Into<String>) -> CommandError {
     CommandError::new(Refusal::Denied, reason)
@@ -24,6 +24,15 @@ const PREARM_GPS_FIXES: u64 = 10;
 /// Largest distance between the pose a mission was compiled from and the helicopter for the
 /// mission to be started without recompiling [m].
 const START_POSE_TOLERANCE_M: f64 = 3.0;
+
+/// Why a mission was not loaded.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MissionLoadError {
+    /// Not now (the mission is being flown).
+    Busy(CommandError),
+    /// The compiler refused it: item, rule, MAV_MISSION_RESULT.
+    Compile(akro_traj::CompileError),
+}
 
 impl FlightCore {
     pub fn command(&mut self, c: CoreCommand) -> Result<(), CommandError> {
@@ -47,24 +56,10 @@ impl FlightCore {
             CoreCommand::Takeoff { alt_m } => self.takeoff(alt_m),
             CoreCommand::Land => self.set_mode(FlightMode::Land),
             CoreCommand::Rtl => self.set_mode(FlightMode::Rtl),
-            CoreCommand::LoadMission(m) => {
-                self.ensure_not_flying_mission()?;
-                if m.nodes.is_empty() {
-                    return Err(failed("mission has no nodes"));
-                }
-                self.mission = Some(m);
-                self.mission_items = None;
-                self.mission_current = self.mission.as_ref().and_then(|m| m.item_end_node.first().map(|(s, _)| *s));
-                Ok(())
-            }
-            CoreCommand::LoadMissionItems(items) => {
-                self.ensure_not_flying_mission()?;
-                let t = self.compile_here(&items)?;
-                self.mission_current = items.first().map(|i| i.seq);
-                self.mission = Some(Box::new(t));
-                self.mission_items = Some(items);
-                Ok(())
-            }
+            CoreCommand::LoadMissionItems(items) => self.load_mission_items(items).map_err(|e| match e {
+                MissionLoadError::Busy(e) => e,
+                MissionLoadError::Compile(e) => failed(e.to_string()),
+            }),
             CoreCommand::ClearMission => {
                 self.ensure_not_flying_mission()?;
                 self.mission = None;
@@ -79,21 +74,14 @@ impl FlightCore {
                 if self.mission.is_none() {
                     return Err(deny("no mission loaded"));
                 }
+                if self.flying_mission() {
+                    // Flying it already: MISSION_START n restarts at item n (0: the beginning).
+                    return self.set_mission_current(first_item);
+                }
                 self.select_first_item(first_item)?;
                 self.set_mode(FlightMode::Auto)
             }
-            CoreCommand::SetMissionCurrent(seq) => {
-                if self.mission.is_none() {
-                    return Err(deny("no mission loaded"));
-                }
-                if self.flying_mission() {
-                    return Err(CommandError::new(
-                        Refusal::Unsupported,
-                        "the compiled trajectory is one continuous path: switch out of AUTO to change the current item",
-                    ));
-                }
-                self.select_first_item(seq)
-            }
+            CoreCommand::SetMissionCurrent(seq) => self.set_mission_current(seq),
             CoreCommand::ChangeSpeed { speed_m_s } => {
                 let max = self.cfg.limits.max_speed_m_s;
                 if !(speed_m_s.is_finite() && speed_m_s > 0.0 && speed_m_s <= max) {
@@ -197,6 +185,17 @@ impl FlightCore {
         Ok(())
     }
 
+    fn gps_settled(&self) -> bool {
+        self.ekf.status().counters.gps_fused >= PREARM_GPS_FIXES
+    }
+
+    /// The navigation pre-arm checks pass (frames, attitude, position, settled EKF): what the
+    /// GPS health bit and home being set stand for.
+    pub(crate) fn nav_settled(&self) -> bool {
+        let v = self.nav.valid;
+        !self.failsafe.plant_link && self.started && v.attitude && v.heading && v.pos_horiz && v.pos_vert && v.velocity && self.gps_settled()
+    }
+
     /// All pre-arm checks with their reasons.
     pub(crate) fn prearm_report(&self) -> PreArmReport {
         let v = self.nav.valid;
@@ -223,7 +222,7 @@ impl FlightCore {
                 ),
                 check(
                     "gps_settle",
-                    self.ekf.status().counters.gps_fused >= PREARM_GPS_FIXES,
+                    self.gps_settled(),
                     "EKF still settling: fewer than 10 GPS fixes fused",
                 ),
                 check("landed", self.landed == LandedState::OnGround, "not on the ground"),
@@ -355,8 +354,8 @@ impl FlightCore {
         }
         self.nav_ok()?;
         let max = self.cfg.limits.max_alt_m;
-        if !(alt_m.is_finite() && alt_m >= 1.0 && alt_m <= max) {
-            return Err(failed(format!("takeoff altitude {alt_m} m outside [1, {max}]")));
+        if !(alt_m.is_finite() && alt_m > 0.0 && alt_m <= max) {
+            return Err(failed(format!("takeoff altitude {alt_m} m outside (0, {max}]")));
         }
         if self.airborne()
             && !matches!(
@@ -379,6 +378,12 @@ impl FlightCore {
             autocontinue: true,
         };
         let t = self.compile_here(&[item])?;
+        // The compiler raises a takeoff below the floor to the floor (ArduPilot would climb to
+        // what was asked): say so, the command is accepted.
+        let floor = Envelope::default().floor_agl_m;
+        if alt_m < floor {
+            self.text(severity::WARNING, format!("Takeoff: {alt_m:.1} m is below the minimum {floor:.1} m: climbing to {floor:.1} m"));
+        }
         self.start_traj(t, Purpose::Takeoff);
         self.set_mode_event(FlightMode::Guided);
         Ok(())
@@ -495,44 +500,106 @@ impl FlightCore {
         self.fading_out = false;
     }
 
+    /// AUTO: fly the stored mission from here, at its current item (ArduPilot semantics: after a
+    /// LOITER/GUIDED interruption at the item it was flying, after a finished mission from the
+    /// beginning). The trajectory compiled at upload is reused when it starts where we are.
     fn start_mission(&mut self) -> Result<(), CommandError> {
         self.nav_ok()?;
+        let Some(items) = self.mission_items.as_ref() else {
+            return Err(deny("no mission loaded"));
+        };
+        let first = first_flown_seq(items, &Envelope::default());
+        let mut seq = self.mission_current.unwrap_or(first);
+        if self.mission_finished_sent {
+            seq = first;
+        } else if self.last_reached == Some(seq) && (seq as usize + 1) < items.len() {
+            // Interrupted after reaching it: the next one.
+            seq += 1;
+        }
         let p = self.nav.pos_ned_m;
         let on_ground = !self.airborne();
         let fits = |t: &CompiledTrajectory| {
             let s = t.start_pos_ned_m;
             let d = ((s[0] - p.x).powi(2) + (s[1] - p.y).powi(2) + (s[2] - p.z).powi(2)).sqrt();
-            d <= START_POSE_TOLERANCE_M
-                && t.nodes
-                    .first()
-                    .map_or(false, |n| (n.m.kind == akro_traj::MoveKind::Ground) == on_ground)
+            d <= START_POSE_TOLERANCE_M && t.nodes.first().map_or(false, |n| (n.m.kind == akro_traj::MoveKind::Ground) == on_ground)
         };
-        let t = match (&self.mission, &self.mission_items) {
-            (Some(t), _) if fits(t) => (**t).clone(),
-            (_, Some(items)) => {
-                let first = self.mission_current.unwrap_or(0);
-                let rest: Vec<MissionItem> = items.iter().filter(|i| i.seq >= first).cloned().collect();
-                self.compile_here(&rest)?
-            }
-            (Some(t), None) => {
-                let s = t.start_pos_ned_m;
-                return Err(deny(format!(
-                    "mission was compiled from ({:.1}, {:.1}, {:.1}) {}; the helicopter is at ({:.1}, {:.1}, {:.1}) {}: recompile from here",
-                    s[0],
-                    s[1],
-                    s[2],
-                    if t.nodes.first().map_or(false, |n| n.m.kind == akro_traj::MoveKind::Ground) { "on the ground" } else { "in hover" },
-                    p.x,
-                    p.y,
-                    p.z,
-                    if on_ground { "on the ground" } else { "in the air" }
-                )));
-            }
-            (None, None) => return Err(deny("no mission loaded")),
+        let t = match &self.mission {
+            Some(t) if seq == first && fits(t) => (**t).clone(),
+            _ => self.compile_mission_here(seq)?,
         };
+        self.fly_mission(t, seq);
+        Ok(())
+    }
+
+    /// Starts the mission trajectory `t` whose first item is `seq`.
+    fn fly_mission(&mut self, t: CompiledTrajectory, seq: u16) {
         self.mission_finished_sent = false;
         self.last_reached = None;
+        if self.mission_current != Some(seq) {
+            self.mission_current = Some(seq);
+            self.events.push(CoreEvent::MissionCurrent(seq));
+        }
         self.start_traj(t, Purpose::Mission);
+    }
+
+    /// The stored mission compiled from the current pose, flying from item `seq` on.
+    fn compile_mission_here(&self, seq: u16) -> Result<CompiledTrajectory, CommandError> {
+        let items = self.mission_items.as_deref().unwrap_or(&[]);
+        compile_mission(items, seq, &self.start_state(), &self.params, &Envelope::default()).map_err(|e| failed(e.to_string()))
+    }
+
+    /// A new mission (NED items, seq == index; what [`CoreCommand::LoadMissionItems`] does, with
+    /// the compiler's refusal kept for MISSION_ACK): compiled now from the current pose, so that
+    /// a refusal comes at upload and the previous mission stays; flown by `start_mission`.
+    pub fn load_mission_items(&mut self, items: Vec<MissionItem>) -> Result<(), MissionLoadError> {
+        self.ensure_not_flying_mission().map_err(MissionLoadError::Busy)?;
+        let env = Envelope::default();
+        let start = self.start_state();
+        let t = compile_mission(&items, 0, &start, &self.params, &env).map_err(MissionLoadError::Compile)?;
+        for (seq, agl) in akro_traj::raised_takeoffs(&items, &start, &env) {
+            self.text(
+                severity::WARNING,
+                format!("Mission item {seq}: takeoff to {agl:.1} m is below the minimum {:.1} m: it climbs to {:.1} m", env.floor_agl_m, env.floor_agl_m),
+            );
+        }
+        self.mission_current = Some(first_flown_seq(&items, &env));
+        self.mission = Some(Box::new(t));
+        self.mission_items = Some(items);
+        self.mission_finished_sent = false;
+        self.last_reached = None;
+        Ok(())
+    }
+
+    /// MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT: flying the mission, continue at item `seq`
+    /// now (recompiled from here, the switch starts from the current pose); otherwise the item
+    /// AUTO starts at next.
+    fn set_mission_current(&mut self, seq: u16) -> Result<(), CommandError> {
+        let Some(items) = self.mission_items.as_ref() else {
+            return Err(deny("no mission loaded"));
+        };
+        let n = items.len();
+        let first = first_flown_seq(items, &Envelope::default());
+        // Item 0 of a mission with a home line means its first flown item (ArduPilot: 0 is home).
+        let seq = if seq == 0 { first } else { seq };
+        if seq as usize >= n {
+            return Err(failed(format!("item {seq} does not exist: the mission has items 0..{}", n - 1)));
+        }
+        if !self.flying_mission() {
+            self.mission_current = Some(seq);
+            self.mission_finished_sent = false;
+            self.last_reached = None;
+            self.events.push(CoreEvent::MissionCurrent(seq));
+            return Ok(());
+        }
+        if self.in_maneuver.is_some() || self.reference.is_some_and(|r| r.inverted) {
+            return Err(temp(format!("item {seq}: not during an aerobatic maneuver or in inverted flight: try again after it")));
+        }
+        // From the current speed (decelerating along the track), not from a standstill here.
+        let items = self.mission_items.as_deref().unwrap_or(&[]);
+        let v = self.nav.vel_ned_m_s;
+        let t = akro_traj::compile_mission_in_flight(items, seq, &self.start_state(), [v.x, v.y, v.z], &self.params, &Envelope::default())
+            .map_err(|e| failed(format!("item {seq}: {e}")))?;
+        self.fly_mission(t, seq);
         Ok(())
     }
 
@@ -556,35 +623,24 @@ impl FlightCore {
         self.fading_out = false;
     }
 
-    /// Compile `items` from the current pose.
-    pub(crate) fn compile_here(&self, items: &[MissionItem]) -> Result<CompiledTrajectory, CommandError> {
+    /// The current pose as the compiler's start.
+    fn start_state(&self) -> StartState {
         let p = self.nav.pos_ned_m;
-        let start = StartState {
+        StartState {
             pos_ned_m: [p.x, p.y, p.z],
             yaw_rad: heading_rad(&self.nav.q_eb),
             on_ground: !self.airborne(),
-        };
-        compile(items, &start, &self.params, &Envelope::default()).map_err(|e| failed(e.to_string()))
+        }
     }
 
+    /// Compile `items` from the current pose.
+    pub(crate) fn compile_here(&self, items: &[MissionItem]) -> Result<CompiledTrajectory, CommandError> {
+        compile(items, &self.start_state(), &self.params, &Envelope::default()).map_err(|e| failed(e.to_string()))
+    }
+
+    /// Where MISSION_START begins: `seq` (0: the first flown item).
     fn select_first_item(&mut self, seq: u16) -> Result<(), CommandError> {
-        let first = self.mission.as_ref().and_then(|m| m.item_end_node.first().map(|(s, _)| *s));
-        let known = match &self.mission_items {
-            Some(items) => items.iter().any(|i| i.seq == seq),
-            None => false,
-        };
-        if seq == 0 || Some(seq) == first {
-            self.mission_current = first.or(Some(seq));
-            return Ok(());
-        }
-        if known {
-            self.mission_current = Some(seq);
-            return Ok(());
-        }
-        Err(CommandError::new(
-            Refusal::Unsupported,
-            format!("cannot start at item {seq}: the mission was loaded compiled; load it as items to start mid-mission"),
-        ))
+        self.set_mission_current(seq)
     }
 
     fn flying_mission(&self) -> bool {

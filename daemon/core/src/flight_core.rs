@@ -101,6 +101,8 @@ pub struct FlightCore {
     pub(crate) landing_mission: bool,
     pub(crate) last_reached: Option<u16>,
     pub(crate) in_maneuver: Option<u16>,
+    /// The navigation pre-arm checks have passed once (see `CoreStatus::home_set`).
+    pub(crate) home_set: bool,
     /// Accumulated shift of the path by re-anchoring (7.3), bled off in guided flight.
     pub(crate) anchor_offset_m: Vector3<f64>,
     /// Guidance fading back in after a maneuver (weighted re-anchoring active).
@@ -168,6 +170,7 @@ impl FlightCore {
             landing_mission: false,
             last_reached: None,
             in_maneuver: None,
+            home_set: false,
             anchor_offset_m: Vector3::zeros(),
             fading_out: false,
             col_trim_ratio: 1.0,
@@ -207,6 +210,9 @@ impl FlightCore {
         };
         // 2. Supervision: EKF failsafe (may switch the activity).
         self.supervise_nav();
+        if !self.home_set && self.nav_settled() {
+            self.home_set = true;
+        }
         // 3–5. Reference → guidance → attitude/heave control, per activity.
         let u = match self.activity {
             Activity::Ground => self.fly_ground(),
@@ -274,6 +280,7 @@ impl FlightCore {
             failsafe: self.failsafe,
             nav_controller: self.nav_out,
             home: self.cfg.home,
+            home_set: self.home_set,
             speed_setpoint_m_s: self.speed_m_s,
             ident: self.ident_status,
         }

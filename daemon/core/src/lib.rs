@@ -40,6 +40,7 @@ pub mod reference;
 
 pub use api::*;
 pub use controllers::WIRING;
+pub use commands::MissionLoadError;
 pub use flight_core::FlightCore;
 pub use ident::{Chirp, ChirpConfig, ChirpError, IdentChannel};
 

@@ -70,7 +70,12 @@ pub fn sys_status(st: &CoreStatus, drop_rate_comm: u16, errors_comm: u16) -> Mav
     if nav.pos_v_valid {
         health |= S::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | S::MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL;
     }
-    if nav.pos_h_valid {
+    // Clients arm once GPS is healthy (MAVSDK's is_global_position_ok is this bit): healthy
+    // only when the navigation pre-arm checks pass, i.e. the EKF has settled, not at its first fix.
+    let nav_checks_ok = ["plant_link", "sensors", "attitude", "position", "gps_settle"]
+        .iter()
+        .all(|name| st.prearm.checks.iter().any(|c| c.name == *name && c.ok));
+    if nav.pos_h_valid && nav_checks_ok {
         health |= S::MAV_SYS_STATUS_SENSOR_GPS | S::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL;
     }
     if nav.att_valid {
@@ -325,16 +330,21 @@ pub fn sim_state(t: &TruthState) -> MavMessage {
     })
 }
 
-pub fn home_position(st: &CoreStatus) -> MavMessage {
+/// HOME_POSITION once home is set (the EKF has settled, see `CoreStatus::home_set`): before
+/// that none is sent, as ArduPilot does (MAVSDK's is_home_position_ok is "one was received").
+pub fn home_position(st: &CoreStatus) -> Option<MavMessage> {
+    if !st.home_set {
+        return None;
+    }
     let h = st.home;
-    MavMessage::HOME_POSITION(HOME_POSITION_DATA {
+    Some(MavMessage::HOME_POSITION(HOME_POSITION_DATA {
         latitude: (h.lat_deg * 1e7).round() as i32,
         longitude: (h.lon_deg * 1e7).round() as i32,
         altitude: (h.alt_msl_m * 1000.0).round() as i32,
         q: [1.0, 0.0, 0.0, 0.0],
         time_usec: st.time_us,
         ..Default::default()
-    })
+    }))
 }
 
 pub fn system_time(st: &CoreStatus, unix_us: u64) -> MavMessage {

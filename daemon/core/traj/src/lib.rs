@@ -61,5 +61,5 @@ pub use mission::{cmd, frame, MissionItem, StartState};
 pub use node::{CompiledTrajectory, ManeuverId, MoveKind, Node, Tolerances, DT_NODE_S, DT_SAMPLE_S};
 pub use profiles::{quintic_velocity, RateProfile};
 pub use spline::SmoothingSpline;
-pub use start::{compile_mission, first_flown_seq, is_home_line, raised_takeoffs, DEFAULT_TAKEOFF_ALT_M};
+pub use start::{compile_mission, compile_mission_in_flight, first_flown_seq, is_home_line, raised_takeoffs, DEFAULT_TAKEOFF_ALT_M};
 pub use tilt::tilt_angle_rad;

@@ -12,7 +12,11 @@
 //!   MISSION_ITEM_REACHED is reported for it.
 //! - In the air, a NAV_TAKEOFF at or below the current altitude is already done (the compiler).
 
+use crate::builder::{Builder, Regular, SAMPLES_PER_NODE};
 use crate::compiler::{compile, compile_from};
+use crate::node::{MoveKind, DT_NODE_S};
+use crate::quat::V3;
+use crate::segments::{accel, wrap_pi};
 use crate::envelope::Envelope;
 use crate::error::{CompileError, Rule};
 use crate::mission::{cmd, frame, MissionItem, StartState};
@@ -116,6 +120,38 @@ pub fn compile_mission(items: &[MissionItem], first_seq: u16, start: &StartState
     Ok(append(climb, rest, first))
 }
 
+/// As [`compile_mission`] for a helicopter in flight moving at `vel_ned_m_s` (a jump with
+/// MISSION_SET_CURRENT while the mission is flown): the trajectory starts where the helicopter
+/// is at its speed, decelerates along its track to hover (the speed-change law of every other
+/// deceleration, at the envelope's limit), and flies the mission from where it stops, so the
+/// reference does not jump to a standstill. Below 1 m/s, or on the ground, as `compile_mission`.
+pub fn compile_mission_in_flight(items: &[MissionItem], first_seq: u16, start: &StartState, vel_ned_m_s: [f64; 3], params: &HeliParams, env: &Envelope) -> Result<CompiledTrajectory, CompileError> {
+    let u0 = vel_ned_m_s[0].hypot(vel_ned_m_s[1]);
+    if start.on_ground || !u0.is_finite() || u0 < 1.0 || items.is_empty() {
+        return compile_mission(items, first_seq, start, params, env);
+    }
+    let first = if first_seq == 0 { first_flown_seq(items, env) } else { first_seq };
+    let p = V3::from(start.pos_ned_m);
+    let chi = vel_ned_m_s[1].atan2(vel_ned_m_s[0]);
+    let mut b = Builder::new(params, env, p, start.yaw_rad, MoveKind::Decelerate);
+    // The first sample: steady level flight along the track at the current speed (ψ = χ − β).
+    let steady = Regular { vel: V3::new(vel_ned_m_s[0], vel_ned_m_s[1], 0.0), acc: V3::zeros(), chi, theta_xr: 0.0, phi_xr: 0.0, beta: wrap_pi(chi - start.yaw_rad), u_x: u0 };
+    b.push_regular_at(p, &steady);
+    b.samples.remove(0);
+    b.samples[0].t = 0.0;
+    b.item = Some(first);
+    accel::change_speed(&mut b, 0.0, 0.0, MoveKind::Decelerate);
+    b.hold_samples(SAMPLES_PER_NODE);
+    let stop = b.pos();
+    let yaw = b.heading();
+    let nodes = b.finish();
+    let head = CompiledTrajectory { nodes, dt_node_s: DT_NODE_S, item_end_node: Vec::new(), start_pos_ned_m: start.pos_ned_m, start_yaw_rad: start.yaw_rad, ends_on_ground: false };
+    let env_air = Envelope { ground_down_m: Some(ground_down_m(start, env)), ..env.clone() };
+    let hover = StartState { pos_ned_m: [stop.x, stop.y, stop.z], yaw_rad: yaw, on_ground: false };
+    let rest = compile_mission(items, first, &hover, params, &env_air)?;
+    Ok(append(head, rest, first))
+}
+
 /// `head` then `tail` (which starts in the hover `head` ends in): one trajectory, the head's
 /// nodes labelled as item `head_seq`, node times and maneuver ids continued.
 fn append(mut head: CompiledTrajectory, tail: CompiledTrajectory, head_seq: u16) -> CompiledTrajectory {
@@ -180,6 +216,31 @@ mod tests {
         let t2 = compile_mission(&items, 2, &ground, &p, &env).unwrap();
         assert_eq!(t2.item_end_node.iter().map(|x| x.0).collect::<Vec<_>>(), vec![2]);
         assert_eq!(compile_mission(&items, 3, &ground, &p, &env).unwrap_err().rule, Rule::BadSequence);
+    }
+
+    #[test]
+    fn a_jump_in_flight_decelerates_from_the_current_speed() {
+        let p = HeliParams::akroheli();
+        let env = Envelope::default();
+        let items = [wp(0, [0.0, 0.0, 0.0]), wp(1, [100.0, 0.0, -10.0]), wp(2, [0.0, 60.0, -10.0])];
+        let here = StartState { pos_ned_m: [30.0, 0.0, -10.0], yaw_rad: 0.0, on_ground: false };
+        let t = compile_mission_in_flight(&items, 2, &here, [10.0, 0.0, 0.0], &p, &env).unwrap();
+        let n0 = &t.nodes[0];
+        assert!((n0.vel_ned_m_s[0] - 10.0).abs() < 0.1 && (n0.pos_ned_m[0] - 30.0).abs() < 1e-6, "starts at the current speed: {:?}", n0.vel_ned_m_s);
+        assert_eq!(t.item_end_node.iter().map(|x| x.0).collect::<Vec<_>>(), vec![2]);
+        assert!(t.nodes.iter().all(|n| n.item_seq.map_or(true, |s| s == 2)));
+        // No jump in the reference: consecutive nodes 0.2 s apart move ≤ 10 m/s × 0.2 s.
+        assert!(t.nodes.windows(2).all(|w| {
+            let d = (0..3).map(|k| (w[1].pos_ned_m[k] - w[0].pos_ned_m[k]).powi(2)).sum::<f64>().sqrt();
+            d <= 10.0 * 0.2 + 0.05
+        }));
+        // Stops ahead (the braking distance), then item 2.
+        let stop_x = t.nodes.iter().find(|n| n.vel_ned_m_s[0].abs() < 0.01).unwrap().pos_ned_m[0];
+        assert!(stop_x > 35.0 && stop_x < 70.0, "{stop_x}");
+        let end = t.nodes[t.item_end_node[0].1].pos_ned_m;
+        assert!(end[0].abs() < 1.0 && (end[1] - 60.0).abs() < 1.0, "{end:?}");
+        // Slow: as compile_mission.
+        assert_eq!(compile_mission_in_flight(&items, 2, &here, [0.2, 0.0, 0.0], &p, &env).unwrap(), compile_mission(&items, 2, &here, &p, &env).unwrap());
     }
 
     #[test]
