@@ -152,7 +152,7 @@ fn new_altitude_limit_refuses_a_takeoff_without_restart() {
     r.core.command(CoreCommand::SetLimits(LimitsConfig { max_alt_m: 20.0, ..LimitsConfig::default() })).unwrap();
     let e = r.core.command(CoreCommand::Takeoff { alt_m: 30.0 }).unwrap_err();
     assert_eq!(e.kind, Refusal::Failed);
-    assert!(e.reason.contains("[1, 20]"), "{}", e.reason);
+    assert!(e.reason.contains("(0, 20]"), "{}", e.reason);
     // Raising it again accepts the same takeoff.
     r.core.command(CoreCommand::SetLimits(LimitsConfig { max_alt_m: 40.0, ..LimitsConfig::default() })).unwrap();
     r.core.command(CoreCommand::Takeoff { alt_m: 30.0 }).unwrap();
