@@ -66,7 +66,7 @@ fn lim_alt_max_refuses_a_takeoff_above_it_without_restart() {
     // 30 m above home: above the new 20 m ceiling (the default 120 m would accept it).
     let out = d.send(&cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0., 0., 0., 0., 0., 0., 30.0]));
     assert_eq!(ack(&out), Some(MavResult::MAV_RESULT_FAILED));
-    assert!(texts(&out).contains("outside [1, 20]"), "{}", texts(&out));
+    assert!(texts(&out).contains("outside (0, 20]"), "{}", texts(&out));
     let out = d.send(&cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0., 0., 0., 0., 0., 0., 15.0]));
     assert_eq!(ack(&out), Some(MavResult::MAV_RESULT_ACCEPTED), "{}", texts(&out));
 }
