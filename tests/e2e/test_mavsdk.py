@@ -1,5 +1,6 @@
-"""MAVSDK-Python (v4, the native binding): connect, health all OK, upload a mission, arm, start,
-the mission finishes; action.takeoff / land work."""
+"""MAVSDK-Python (v4, the native binding): connect, arm as soon as global and home position are
+OK, upload a mission, arm, start, the mission finishes; action.takeoff (its default 2.5 m) / land
+work."""
 import asyncio
 import subprocess
 
@@ -74,12 +75,18 @@ def test_mavsdk_mission_and_actions(tmp_path):
             tel, action, mission = TelemetryAsync(system), ActionAsync(system), MissionAsync(system)
             latest = Latest(armed=tel.subscribe_armed(), in_air=tel.subscribe_in_air(), pos=tel.subscribe_position(), health=tel.subscribe_health(),
                             progress=mission.subscribe_mission_progress())
-            h = await latest.wait("health", lambda h: h.is_global_position_ok and h.is_home_position_ok and h.is_armable, 30)
+            # What the MAVSDK examples wait for before arming (not is_armable): the arm must
+            # succeed at that instant (the GPS bit and HOME_POSITION wait for the settled EKF).
+            h = await latest.wait("health", lambda h: h.is_global_position_ok and h.is_home_position_ok, 30)
+            await action.arm()
             assert h.is_gyrometer_calibration_ok and h.is_accelerometer_calibration_ok and h.is_magnetometer_calibration_ok
             assert h.is_local_position_ok
+            await action.disarm()
+            await latest.wait("armed", lambda a: not a, 10)
             plan = MissionPlan([item(HOME[0] + 0.0009, HOME[1], 20.0), item(HOME[0] + 0.0009, HOME[1] + 0.0013, 20.0)])
             await mission.upload_mission(plan)
-            # The mission from the ground (the daemon inserts the takeoff, as PX4 does), then land.
+            # The mission from the ground (the implicit takeoff of akro_traj::compile_mission, as
+            # PX4 does), then land.
             await action.arm()
             await mission.start_mission()
             await latest.wait("progress", lambda p: p.total > 0 and p.current == p.total, 30)
@@ -90,10 +97,11 @@ def test_mavsdk_mission_and_actions(tmp_path):
             await latest.wait("health", lambda h: h.is_armable, 20)
             await action.arm()
             # MAVSDK sends NAV_TAKEOFF with p7 above MSL (PX4 semantics); its default 2.5 m is
-            # below the compiler's 3 m floor and would be refused with a STATUSTEXT.
-            await action.set_takeoff_altitude(10.0)
+            # below the 3 m floor: accepted, climbs to 3 m (with a STATUSTEXT).
             await action.takeoff()
-            await latest.wait("pos", lambda p: p.relative_altitude_m > 5.0, 25)
+            p = await latest.wait("pos", lambda p: p.relative_altitude_m > 2.6, 25)
+            await asyncio.sleep(1.0)
+            assert latest.v["pos"].relative_altitude_m < 3.8, latest.v["pos"]
             await action.land()
             await latest.wait("in_air", lambda a: not a, 30)
             await latest.wait("armed", lambda a: not a, 30)

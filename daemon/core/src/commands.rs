@@ -75,8 +75,9 @@ impl FlightCore {
                     return Err(deny("no mission loaded"));
                 }
                 if self.flying_mission() {
-                    // Flying it already: MISSION_START n restarts at item n (0: the beginning).
-                    return self.set_mission_current(first_item);
+                    // Flying it already: MISSION_START 0 changes nothing (ArduPilot: accepted,
+                    // the running mission goes on); MISSION_START n > 0 continues at item n.
+                    return if first_item == 0 { Ok(()) } else { self.set_mission_current(first_item) };
                 }
                 self.select_first_item(first_item)?;
                 self.set_mode(FlightMode::Auto)
