@@ -391,3 +391,45 @@ pub fn autopilot_version(sysid: u8) -> MavMessage {
         ..Default::default()
     })
 }
+
+#[cfg(test)]
+mod ready_tests {
+    use super::*;
+    use akro_core::{PreArmCheck, PreArmReport};
+
+    fn status(gps_settled: bool) -> CoreStatus {
+        let mut st = CoreStatus::default();
+        st.nav.pos_h_valid = true;
+        st.nav.pos_v_valid = true;
+        st.nav.att_valid = true;
+        let c = |name: &'static str, ok: bool| PreArmCheck { name, ok, reason: if ok { String::new() } else { "x".into() } };
+        st.prearm = PreArmReport {
+            checks: vec![c("plant_link", true), c("sensors", true), c("attitude", true), c("position", true), c("gps_settle", gps_settled), c("landed", true)],
+        };
+        st.home_set = gps_settled;
+        st
+    }
+
+    fn health(st: &CoreStatus) -> MavSysStatusSensor {
+        match sys_status(st, 0, 0) {
+            MavMessage::SYS_STATUS(s) => s.onboard_control_sensors_health,
+            _ => unreachable!(),
+        }
+    }
+
+    #[test]
+    fn gps_health_and_home_wait_for_the_settled_ekf() {
+        use MavSysStatusSensor as S;
+        // A valid position but the EKF still settling: the arm would be refused, so no GPS
+        // health, no PREARM_CHECK and no HOME_POSITION.
+        let settling = status(false);
+        let h = health(&settling);
+        assert!(!h.contains(S::MAV_SYS_STATUS_SENSOR_GPS) && !h.contains(S::MAV_SYS_STATUS_PREARM_CHECK), "{h:?}");
+        assert!(h.contains(S::MAV_SYS_STATUS_AHRS), "attitude is healthy already");
+        assert!(home_position(&settling).is_none());
+        let settled = status(true);
+        let h = health(&settled);
+        assert!(h.contains(S::MAV_SYS_STATUS_SENSOR_GPS | S::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | S::MAV_SYS_STATUS_PREARM_CHECK), "{h:?}");
+        assert!(matches!(home_position(&settled), Some(MavMessage::HOME_POSITION(_))));
+    }
+}
