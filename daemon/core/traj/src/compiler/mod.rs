@@ -375,15 +375,7 @@ impl<'a> Compiler<'a> {
             if self.pending.is_none() && self.flight == Flight::Hover && self.pirouette.is_none() {
                 // Hovering at the waypoint already (a mission started or resumed in the air over
                 // its next waypoint): reached here, after its heading and hold time.
-                self.b.item = Some(it.seq);
-                if hdg.is_finite() {
-                    let dpsi = wrap_pi(hdg.to_radians() - self.b.heading());
-                    let chi_end = self.b.chi + dpsi;
-                    hover::hover_rotate(&mut self.b, dpsi, chi_end);
-                }
-                hover::hover(&mut self.b, hold);
-                self.mark(it.seq);
-                self.b.item = None;
+                self.hover_here(it.seq, hdg, hold);
                 return Ok(());
             }
             return Err(err(it.seq, Rule::ZeroLengthLeg, format!("same point as the previous one ({dh:.2} m)")));
@@ -770,16 +762,21 @@ impl<'a> Compiler<'a> {
             self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
             self.reached.pop();
         }
-        self.b.item = Some(it.seq);
-        if hdg.is_finite() {
-            let dpsi = wrap_pi(hdg.to_radians() - self.b.heading());
+        self.hover_here(it.seq, hdg, t);
+        Ok(())
+    }
+
+    /// Item `seq` in hover here: turn to `hdg_deg` (if finite), hover `t_s`, reached.
+    fn hover_here(&mut self, seq: u16, hdg_deg: f64, t_s: f64) {
+        self.b.item = Some(seq);
+        if hdg_deg.is_finite() {
+            let dpsi = wrap_pi(hdg_deg.to_radians() - self.b.heading());
             let chi_end = self.b.chi + dpsi;
             hover::hover_rotate(&mut self.b, dpsi, chi_end);
         }
-        hover::hover(&mut self.b, t);
-        self.mark(it.seq);
+        hover::hover(&mut self.b, t_s);
+        self.mark(seq);
         self.b.item = None;
-        Ok(())
     }
 
     fn loiter_turns(&mut self, it: &MissionItem) -> Result<(), CompileError> {
