@@ -19,6 +19,12 @@ const UNSUPPORTED: u8 = 3;
 const UNSUPPORTED_FRAME: u8 = 2;
 const INVALID_SEQUENCE: u8 = 13;
 const DENIED: u8 = 14;
+fn land_at(seq: u16, n: f64, e: f64) -> MissionItem {
+    let mut it = item(seq, cmd::NAV_LAND, [0.0; 4]);
+    it.pos_ned_m = [n, e, 0.0];
+    it
+}
+
 const fn invalid_param(i: u8) -> u8 {
     4 + i
 }
@@ -51,6 +57,16 @@ fn waypoint_below_the_floor() {
     let t = compile(&[takeoff(0, 2.0)], &ground_start(), &params(), &Envelope::default()).expect("raised to the floor");
     let top = t.nodes.iter().map(|n| -n.pos_ned_m[2]).fold(f64::MIN, f64::max);
     assert!((top - 3.0).abs() < 0.05, "{top}");
+}
+
+#[test]
+fn landing_here_below_the_floor_is_not_refused() {
+    // Hovering at 2.9 m (a takeoff to the 3 m floor settles a little low): land here works,
+    // a move to another landing point at that height is refused.
+    let here = land_at(0, 0.0, 0.0);
+    compile(&[here], &hover_start(2.9), &params(), &Envelope::default()).expect("land here");
+    let e = refuse(vec![land_at(0, 20.0, 0.0)], hover_start(2.9));
+    check(&e, Some(0), Rule::BelowFloor, DENIED);
 }
 
 #[test]

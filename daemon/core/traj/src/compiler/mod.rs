@@ -861,8 +861,10 @@ impl<'a> Compiler<'a> {
         if let Some((x, y)) = xy {
             let cur = self.b.pos();
             let target = V3::new(x, y, cur.z);
-            self.check_point(it.seq, target)?;
+            // Landing where it is needs no check (it may hover below the floor, e.g. after a
+            // takeoff to the floor); a move to the landing point does.
             if ((x - cur.x).powi(2) + (y - cur.y).powi(2)).sqrt() >= SAME_POINT_M {
+                self.check_point(it.seq, target)?;
                 self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
                 self.reached.pop();
             }
@@ -976,7 +978,11 @@ impl<'a> Compiler<'a> {
                 continue;
             }
             let flying = !matches!(n.m.kind, MoveKind::Ground | MoveKind::Takeoff | MoveKind::Land);
-            if flying && ground_z - p.z < env.floor_agl_m - 0.05 {
+            // Started in hover below the floor (a takeoff to the floor settles a little low):
+            // not lower than the start (the items' own checks keep their points above the floor).
+            let start_agl_m = ground_z - start.z;
+            let floor_agl_m = if start_agl_m > 0.5 { env.floor_agl_m.min(start_agl_m) } else { env.floor_agl_m };
+            if flying && ground_z - p.z < floor_agl_m - 0.05 {
                 return Err(CompileError::new(name(n), Rule::BelowFloor, format!("{:.1} m above ground < floor {:.1} m", ground_z - p.z, env.floor_agl_m)));
             }
             let q = crate::quat::from_arr(n.q_xe);
