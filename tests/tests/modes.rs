@@ -239,12 +239,12 @@ fn wpl_mission_with_landing_finishes_on_the_ground() {
                 3\t0\t3\t16\t0\t0\t0\t0\t47.398642\t8.545594\t20\t1\n4\t0\t3\t18\t1\t1\t17.7\t0\t47.398642\t8.545830\t20\t1\n\
                 5\t0\t3\t16\t0\t0\t0\t0\t47.397742\t8.545594\t20\t1\n6\t0\t3\t21\t0\t0\t0\t0\t47.397742\t8.545594\t0\t1\n";
     let items = akro_lockstep::wpl::parse(text, &home).unwrap();
-    assert_eq!(items.len(), 6);
+    assert_eq!(items.len(), 7, "the home line is item 0, as the daemon stores it");
     let mut sim = Sim::new(3).unwrap();
     let t = sim.fly_mission(items, 300.0).unwrap();
     let reached: Vec<u16> = sim.events().iter().filter_map(|(_, e)| if let CoreEvent::ItemReached(s) = e { Some(*s) } else { None }).collect();
     println!("WPL mission finished at {t:.1} s, items reached {reached:?}, landed at {:.2?}", sim.truth().pos_ned_m);
-    assert_eq!(reached, vec![0, 1, 2, 3, 4, 5]);
+    assert_eq!(reached, vec![1, 2, 3, 4, 5, 6], "the home line is not flown");
     assert!(!sim.status().armed && sim.truth().on_ground);
     let p = sim.truth().pos_ned_m;
     assert!(p[0].hypot(p[1]) < 2.5, "{p:?}");

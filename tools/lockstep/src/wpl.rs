@@ -5,8 +5,9 @@ use akro_core::nav::geo::GeoHome;
 use akro_core::traj::{frame, MissionItem};
 
 /// Parse a WPL text. Positions in GLOBAL frames are converted about `home` (relative-altitude
-/// frames add the home altitude). A first line that is the home position (seq 0, current 1,
-/// GLOBAL frame), as QGC and MAVProxy write it, is skipped: it is not a mission item here.
+/// frames add the home altitude). A first line that is the home position (seq 0 at home, as QGC
+/// and MAVProxy write it) stays item 0, as the daemon stores it: the mission path
+/// (`akro_traj::compile_mission`) does not fly it, so the seqs are the file's.
 pub fn parse(text: &str, home: &GeoHome) -> Result<Vec<MissionItem>, String> {
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
     let head = lines.next().ok_or("empty file")?;
@@ -20,10 +21,7 @@ pub fn parse(text: &str, home: &GeoHome) -> Result<Vec<MissionItem>, String> {
             return Err(format!("line {}: {} fields, want 12", n + 2, f.len()));
         }
         let num = |i: usize| f[i].parse::<f64>().map_err(|e| format!("line {} field {}: {e}", n + 2, i + 1));
-        let (seq, current, fr, command) = (num(0)? as u16, num(1)? as u8, num(2)? as u8, num(3)? as u16);
-        if n == 0 && seq == 0 && current == 1 && fr == frame::GLOBAL {
-            continue;
-        }
+        let (fr, command) = (num(2)? as u8, num(3)? as u16);
         let p = [num(4)? as f32, num(5)? as f32, num(6)? as f32, num(7)? as f32];
         let (x, y, z) = (num(8)?, num(9)?, num(10)?);
         let pos = match fr {
@@ -56,15 +54,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn parses_qgc_file_and_skips_home() {
+    fn parses_qgc_file_keeping_the_home_line() {
         let home = GeoHome::new(47.397742, 8.545594, 488.0).unwrap();
         let text = "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n\
                     1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t10\t1\n\
                     2\t0\t3\t16\t0\t0\t0\t0\t47.398642\t8.545594\t10\t1\n\
                     3\t0\t2\t178\t0\t8\t-1\t0\t0\t0\t0\t1\n";
         let m = parse(text, &home).unwrap();
-        assert_eq!(m.len(), 3);
-        assert_eq!((m[0].seq, m[0].command, m[0].pos_ned_m[2]), (0, 22, -10.0));
+        assert_eq!(m.len(), 4);
+        assert!(akro_core::traj::is_home_line(&m[0], &akro_core::traj::Envelope::default()), "{:?}", m[0]);
+        let m = &m[1..];
+        assert_eq!((m[0].seq, m[0].command, m[0].pos_ned_m[2]), (1, 22, -10.0));
         assert!((m[1].pos_ned_m[0] - 100.1).abs() < 0.5, "{:?}", m[1].pos_ned_m);
         assert!((m[1].pos_ned_m[2] + 10.0).abs() < 0.01);
         assert!(m[2].pos_ned_m[0].is_nan() && m[2].params[1] == 8.0);
