@@ -524,7 +524,11 @@ impl Autopilot {
                     self.last_reached = Some(seq);
                     out.push(Reply { to: None, msg: MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA { seq }) })
                 }
-                CoreEvent::MissionCurrent(_) => out.extend(self.build(now, id::MISSION_CURRENT, v).map(|msg| Reply { to: None, msg })),
+                CoreEvent::MissionCurrent(_) => {
+                    // A current item again (AUTO restarted, a jump): the mission is not complete.
+                    self.mission_complete = false;
+                    out.extend(self.build(now, id::MISSION_CURRENT, v).map(|msg| Reply { to: None, msg }))
+                }
                 CoreEvent::ModeChanged(m) => {
                     out.extend(text(MavSeverity::MAV_SEVERITY_INFO, &format!("mode {}", m.name())));
                 }

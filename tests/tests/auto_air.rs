@@ -109,3 +109,20 @@ fn auto_after_loiter_resumes_at_the_interrupted_item() {
     assert!(f.path_rms_m < 2.0, "{f:?}");
     assert!(at(&sim, [0.0, 0.0, -10.0]) < 2.0);
 }
+
+#[test]
+fn auto_after_a_finished_mission_starts_it_again() {
+    let mut sim = hovering_with_mission(24);
+    sim.command(CoreCommand::SetMode(FlightMode::Auto)).unwrap();
+    sim.wait_finished(120.0).unwrap();
+    sim.command(CoreCommand::SetMode(FlightMode::Loiter)).unwrap();
+    sim.run_seconds(2.0);
+    let t0 = sim.time_s();
+    // ArduPilot: AUTO after the end of the mission starts it from the beginning.
+    sim.command(CoreCommand::SetMode(FlightMode::Auto)).unwrap();
+    assert_eq!(sim.status().mission_current, Some(0));
+    let t_end = sim.wait_finished(120.0).unwrap();
+    let r = reached(&sim, t0);
+    println!("second run: items {r:?} in {:.1} s", t_end - t0);
+    assert_eq!(r, vec![0, 1, 2, 3, 4, 5]);
+}

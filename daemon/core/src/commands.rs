@@ -536,10 +536,9 @@ impl FlightCore {
     fn fly_mission(&mut self, t: CompiledTrajectory, seq: u16) {
         self.mission_finished_sent = false;
         self.last_reached = None;
-        if self.mission_current != Some(seq) {
-            self.mission_current = Some(seq);
-            self.events.push(CoreEvent::MissionCurrent(seq));
-        }
+        // Always said: the mission runs again (after a finish, MISSION_CURRENT leaves COMPLETE).
+        self.mission_current = Some(seq);
+        self.events.push(CoreEvent::MissionCurrent(seq));
         self.start_traj(t, Purpose::Mission);
     }
 
