@@ -28,9 +28,13 @@ pub const DEFAULT_TAKEOFF_ALT_M: f64 = 10.0;
 /// A home line lies within this horizontal distance of home [m].
 const HOME_LINE_M: f64 = 5.0;
 
-/// Navigation items (the ones that move the helicopter) vs DO_/CONDITION_ items.
+/// MAV_CMD_NAV_DELAY: a navigation command that does not move the helicopter.
+const NAV_DELAY: u16 = 93;
+
+/// Navigation items that move the helicopter (vs DO_/CONDITION_ items and NAV_DELAY, which can
+/// wait on the ground before the takeoff).
 fn is_nav(command: u16) -> bool {
-    command < 100 || command >= 31000
+    (command < 100 && command != NAV_DELAY) || command >= 31000
 }
 
 /// Ground level (NED down) the compiler uses for this start.
