@@ -44,6 +44,7 @@ pub mod wind_estimate;
 
 pub use api::*;
 pub use controllers::WIRING;
+pub use commands::MissionLoadError;
 pub use flight_core::FlightCore;
 pub use geofence::{FenceAction, FenceCircle, FenceConfig, FenceGeometry, FencePolygon, FenceStatus};
 pub use ident::{Chirp, ChirpConfig, ChirpError, IdentChannel};

@@ -70,7 +70,12 @@ pub fn sys_status(st: &CoreStatus, drop_rate_comm: u16, errors_comm: u16) -> Mav
     if nav.pos_v_valid {
         health |= S::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | S::MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL;
     }
-    if nav.pos_h_valid {
+    // Clients arm once GPS is healthy (MAVSDK's is_global_position_ok is this bit): healthy
+    // only when the navigation pre-arm checks pass, i.e. the EKF has settled, not at its first fix.
+    let nav_checks_ok = ["plant_link", "sensors", "attitude", "position", "gps_settle"]
+        .iter()
+        .all(|name| st.prearm.checks.iter().any(|c| c.name == *name && c.ok));
+    if nav.pos_h_valid && nav_checks_ok {
         health |= S::MAV_SYS_STATUS_SENSOR_GPS | S::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL;
     }
     if nav.att_valid {
@@ -384,16 +389,21 @@ pub fn sim_state(t: &TruthState) -> MavMessage {
     })
 }
 
-pub fn home_position(st: &CoreStatus) -> MavMessage {
+/// HOME_POSITION once home is set (the EKF has settled, see `CoreStatus::home_set`): before
+/// that none is sent, as ArduPilot does (MAVSDK's is_home_position_ok is "one was received").
+pub fn home_position(st: &CoreStatus) -> Option<MavMessage> {
+    if !st.home_set {
+        return None;
+    }
     let h = st.home;
-    MavMessage::HOME_POSITION(HOME_POSITION_DATA {
+    Some(MavMessage::HOME_POSITION(HOME_POSITION_DATA {
         latitude: (h.lat_deg * 1e7).round() as i32,
         longitude: (h.lon_deg * 1e7).round() as i32,
         altitude: (h.alt_msl_m * 1000.0).round() as i32,
         q: [1.0, 0.0, 0.0, 0.0],
         time_usec: st.time_us,
         ..Default::default()
-    })
+    }))
 }
 
 pub fn system_time(st: &CoreStatus, unix_us: u64) -> MavMessage {
@@ -442,4 +452,46 @@ pub fn autopilot_version(sysid: u8) -> MavMessage {
         flight_sw_version: sw,
         ..Default::default()
     })
+}
+
+#[cfg(test)]
+mod ready_tests {
+    use super::*;
+    use akro_core::{PreArmCheck, PreArmReport};
+
+    fn status(gps_settled: bool) -> CoreStatus {
+        let mut st = CoreStatus::default();
+        st.nav.pos_h_valid = true;
+        st.nav.pos_v_valid = true;
+        st.nav.att_valid = true;
+        let c = |name: &'static str, ok: bool| PreArmCheck { name, ok, reason: if ok { String::new() } else { "x".into() } };
+        st.prearm = PreArmReport {
+            checks: vec![c("plant_link", true), c("sensors", true), c("attitude", true), c("position", true), c("gps_settle", gps_settled), c("landed", true)],
+        };
+        st.home_set = gps_settled;
+        st
+    }
+
+    fn health(st: &CoreStatus) -> MavSysStatusSensor {
+        match sys_status(st, 0, 0) {
+            MavMessage::SYS_STATUS(s) => s.onboard_control_sensors_health,
+            _ => unreachable!(),
+        }
+    }
+
+    #[test]
+    fn gps_health_and_home_wait_for_the_settled_ekf() {
+        use MavSysStatusSensor as S;
+        // A valid position but the EKF still settling: the arm would be refused, so no GPS
+        // health, no PREARM_CHECK and no HOME_POSITION.
+        let settling = status(false);
+        let h = health(&settling);
+        assert!(!h.contains(S::MAV_SYS_STATUS_SENSOR_GPS) && !h.contains(S::MAV_SYS_STATUS_PREARM_CHECK), "{h:?}");
+        assert!(h.contains(S::MAV_SYS_STATUS_AHRS), "attitude is healthy already");
+        assert!(home_position(&settling).is_none());
+        let settled = status(true);
+        let h = health(&settled);
+        assert!(h.contains(S::MAV_SYS_STATUS_SENSOR_GPS | S::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | S::MAV_SYS_STATUS_PREARM_CHECK), "{h:?}");
+        assert!(matches!(home_position(&settled), Some(MavMessage::HOME_POSITION(_))));
+    }
 }
