@@ -232,6 +232,8 @@ impl SimVehicle {
     }
 
     /// MAVLink item → compiler item (positions converted to local NED about home).
+    /// A DO_JUMP's target (param1, a MAVLink seq) is mapped to the compiler's index by
+    /// `load_mission`.
     pub fn to_traj_item(&self, it: &ItemWire) -> Result<MissionItem, MissionRefusal> {
         let bad = |code: u8, why: &str| MissionRefusal { code, text: format!("item {}: {why}", it.seq) };
         let mut pos = [f64::NAN; 3];
@@ -251,6 +253,11 @@ impl SimVehicle {
             } else {
                 pos[2] = self.home.alt_msl_m() - alt;
             }
+            // Altitude 0 on a NAV item means "the current altitude" (ArduPilot's
+            // `loc_from_cmd`), in every global frame, MSL included: the compiler reads NaN so.
+            if it.z == 0.0 && ALT0_IS_CURRENT.contains(&it.command) {
+                pos[2] = f64::NAN;
+            }
         } else if frame_is_local(it.frame) {
             pos = [it.x as f64 / 1e4, it.y as f64 / 1e4, it.z as f64];
         } else if it.frame != 2 {
@@ -258,6 +265,36 @@ impl SimVehicle {
         }
         Ok(MissionItem { seq: it.seq, command: it.command, frame: it.frame, params: it.params, pos_ned_m: pos, autocontinue: it.autocontinue != 0 })
     }
+}
+
+/// NAV commands whose altitude 0 means "the current altitude" (ArduPilot Copter): WAYPOINT,
+/// LOITER_UNLIM, LOITER_TURNS, LOITER_TIME, LAND, SPLINE_WAYPOINT.
+const ALT0_IS_CURRENT: [u16; 6] = [16, 17, 18, 19, 21, 82];
+
+/// MAV_MISSION_INVALID_PARAM1.
+const MAV_MISSION_INVALID_PARAM1: u8 = 6;
+
+/// DO_JUMP targets are MAVLink seqs; the compiler wants its own indices (the home line is not
+/// flown, an implicit takeoff may come first). A target that is no flown item (the home line,
+/// beyond the mission) is refused naming the DO_JUMP. ArduPilot refuses a jump to item 0 (home)
+/// the same way.
+fn remap_jump_targets(items: &mut [MissionItem], seq_map: &[Option<u16>], first_mav_seq: u16) -> Result<(), MissionRefusal> {
+    for i in 0..items.len() {
+        if items[i].command != akro_traj::cmd::DO_JUMP {
+            continue;
+        }
+        let mav_seq = seq_map[i].unwrap_or(first_mav_seq);
+        let target = items[i].params[0];
+        let core = (target.is_finite() && target.fract() == 0.0 && target >= 0.0)
+            .then(|| seq_map.iter().position(|m| *m == Some(target as u16)))
+            .flatten()
+            .ok_or_else(|| MissionRefusal {
+                code: MAV_MISSION_INVALID_PARAM1,
+                text: format!("item {mav_seq}: DO_JUMP target {target} is not a flown item of the mission"),
+            })?;
+        items[i].params[0] = core as f32;
+    }
+    Ok(())
 }
 
 impl Vehicle for SimVehicle {
@@ -329,6 +366,7 @@ impl Vehicle for SimVehicle {
         for (i, t) in traj_items.iter_mut().enumerate() {
             t.seq = i as u16;
         }
+        remap_jump_targets(&mut traj_items, &seq_map, fly[0].seq)?;
         let start = StartState { pos_ned_m: st.nav.pos_ned_m, yaw_rad: st.nav.euler_rad[2], on_ground };
         let traj = akro_traj::compile(&traj_items, &start, &self.params, &self.env).map_err(|e| {
             // Name the item with its MAVLink seq.

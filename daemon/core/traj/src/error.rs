@@ -84,7 +84,7 @@ impl CompileError {
         const ERROR: u8 = 1;
         const UNSUPPORTED_FRAME: u8 = 2;
         const UNSUPPORTED: u8 = 3;
-        const INVALID_PARAM1: u8 = 5;
+        const INVALID_PARAM1: u8 = 6;
         const INVALID_SEQUENCE: u8 = 13;
         const DENIED: u8 = 14;
         match self.rule {
@@ -129,7 +129,7 @@ mod tests {
         assert_eq!(code(Rule::UnknownCommand), 3);
         assert_eq!(code(Rule::UnsupportedFrame), 2);
         for i in 1..=7u8 {
-            assert_eq!(code(Rule::InvalidParam(i)), 4 + i);
+            assert_eq!(code(Rule::InvalidParam(i)), 5 + i);
         }
         assert_eq!(code(Rule::InvalidParam(9)), 1);
         assert_eq!(code(Rule::BadSequence), 13);

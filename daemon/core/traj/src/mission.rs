@@ -46,13 +46,20 @@ pub struct StartState {
 /// MAV_CMD numbers understood by the compiler (NOTES §3).
 pub mod cmd {
     pub const NAV_WAYPOINT: u16 = 16;
+    pub const NAV_LOITER_UNLIM: u16 = 17;
     pub const NAV_LOITER_TURNS: u16 = 18;
     pub const NAV_LOITER_TIME: u16 = 19;
     pub const NAV_RETURN_TO_LAUNCH: u16 = 20;
     pub const NAV_LAND: u16 = 21;
     pub const NAV_TAKEOFF: u16 = 22;
+    pub const NAV_SPLINE_WAYPOINT: u16 = 82;
+    pub const NAV_DELAY: u16 = 93;
+    pub const CONDITION_DELAY: u16 = 112;
     pub const CONDITION_YAW: u16 = 115;
+    pub const DO_JUMP: u16 = 177;
     pub const DO_CHANGE_SPEED: u16 = 178;
+    pub const DO_SET_HOME: u16 = 179;
+    pub const DO_LAND_START: u16 = 189;
     pub const LOOP: u16 = 31000;
     pub const AILERON_ROLL: u16 = 31001;
     pub const HAMMERHEAD: u16 = 31002;

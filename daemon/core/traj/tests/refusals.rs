@@ -19,8 +19,9 @@ const UNSUPPORTED: u8 = 3;
 const UNSUPPORTED_FRAME: u8 = 2;
 const INVALID_SEQUENCE: u8 = 13;
 const DENIED: u8 = 14;
+/// MAV_MISSION_INVALID_PARAM1 = 6 … INVALID_PARAM7 = 12.
 const fn invalid_param(i: u8) -> u8 {
-    4 + i
+    5 + i
 }
 
 #[test]

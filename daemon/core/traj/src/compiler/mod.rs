@@ -15,6 +15,7 @@ use akro_params::HeliParams;
 use std::f64::consts::{PI, TAU};
 
 mod aero;
+mod jumps;
 
 /// Below this horizontal distance two points are the same place [m].
 const SAME_POINT_M: f64 = 0.5;
@@ -81,42 +82,25 @@ fn err(seq: u16, rule: Rule, detail: impl Into<String>) -> CompileError {
 /// Compiles a mission into nodes every dT = 0.2 s (eq. 6.1), or refuses it with the item,
 /// the rule and the limit.
 pub fn compile(items: &[MissionItem], start: &StartState, params: &HeliParams, env: &Envelope) -> Result<CompiledTrajectory, CompileError> {
-    compile_inner(items, start, params, env, false).map(|r| r.0)
+    compile_inner(items, 0, start, params, env, false).map(|r| r.0)
 }
 
 /// As [`compile`], also returning the 50 Hz synthesis samples with their nominal rates
 /// (tests, tools and post-flight analysis).
 pub fn compile_detailed(items: &[MissionItem], start: &StartState, params: &HeliParams, env: &Envelope) -> Result<(CompiledTrajectory, Vec<(Sample, V3)>), CompileError> {
-    compile_inner(items, start, params, env, true)
+    compile_inner(items, 0, start, params, env, true)
 }
 
 /// Compiles the mission starting at item `first_seq` (mid-mission start, resume after an
-/// interruption): `items` is the whole mission (seq == index, so jump targets keep their meaning)
-/// and the items before `first_seq` are not flown. Seqs in the result are the mission's.
+/// interruption): `items` is the whole mission (seq == index, so DO_JUMP targets keep their
+/// meaning) and the items before `first_seq` are not flown; DO_JUMPs after it are unrolled as
+/// from a fresh start (their counters start at zero, as ArduPilot's on a mission start). Seqs
+/// in the result are the mission's.
 pub fn compile_from(items: &[MissionItem], first_seq: u16, start: &StartState, params: &HeliParams, env: &Envelope) -> Result<CompiledTrajectory, CompileError> {
-    let first = first_seq as usize;
-    if first >= items.len() {
-        return Err(CompileError::new(Some(first_seq), Rule::BadSequence, format!("start item {first_seq} is beyond the last item {}", items.len().saturating_sub(1))));
-    }
-    let offset = first_seq;
-    let rest: Vec<MissionItem> = items[first..]
-        .iter()
-        .map(|it| MissionItem { seq: it.seq.wrapping_sub(offset), ..*it })
-        .collect();
-    let mut t = compile(&rest, start, params, env).map_err(|mut e| {
-        e.item = e.item.map(|s| s + offset);
-        e
-    })?;
-    for (s, _) in &mut t.item_end_node {
-        *s += offset;
-    }
-    for n in &mut t.nodes {
-        n.item_seq = n.item_seq.map(|s| s + offset);
-    }
-    Ok(t)
+    compile_inner(items, first_seq as usize, start, params, env, false).map(|r| r.0)
 }
 
-fn compile_inner(items: &[MissionItem], start: &StartState, params: &HeliParams, env: &Envelope, detailed: bool) -> Result<(CompiledTrajectory, Vec<(Sample, V3)>), CompileError> {
+fn compile_inner(items: &[MissionItem], first: usize, start: &StartState, params: &HeliParams, env: &Envelope, detailed: bool) -> Result<(CompiledTrajectory, Vec<(Sample, V3)>), CompileError> {
     if !start.pos_ned_m.iter().all(|v| v.is_finite()) || !start.yaw_rad.is_finite() {
         return Err(CompileError::new(None, Rule::Synthesis, "start state is not finite"));
     }
@@ -128,6 +112,13 @@ fn compile_inner(items: &[MissionItem], start: &StartState, params: &HeliParams,
         if it.seq as usize != i {
             return Err(err(it.seq, Rule::BadSequence, format!("expected seq {i}")));
         }
+    }
+    if first >= items.len() {
+        return Err(CompileError::new(Some(first as u16), Rule::BadSequence, format!("start item {first} is beyond the last item {}", items.len() - 1)));
+    }
+    let flown = jumps::flight_order(items, first)?;
+    if flown.is_empty() {
+        return Err(CompileError::new(None, Rule::EmptyMission, "no item to fly (only DO_JUMPs)"));
     }
     let start_v = V3::from(start.pos_ned_m);
     let home = env.home_ned_m.filter(|h| h.iter().all(|v| v.is_finite())).map(V3::from);
@@ -156,7 +147,7 @@ fn compile_inner(items: &[MissionItem], start: &StartState, params: &HeliParams,
     if start.on_ground {
         c.b.hold_samples(SAMPLES_PER_NODE);
     }
-    for it in items {
+    for it in &flown {
         c.item(it)?;
     }
     c.finish(detailed)
@@ -197,15 +188,6 @@ impl<'a> Compiler<'a> {
         }
     }
 
-    fn position(it: &MissionItem) -> Result<V3, CompileError> {
-        for (i, v) in it.pos_ned_m.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(err(it.seq, Rule::InvalidParam(5 + i as u8), format!("{} is {v}", ["x", "y", "z"][i])));
-            }
-        }
-        Ok(V3::from(it.pos_ned_m))
-    }
-
     /// Horizontal position if given (both finite), with the z if finite.
     fn optional_xy(it: &MissionItem) -> Result<OptionalPos, CompileError> {
         let [x, y, z] = it.pos_ned_m;
@@ -223,16 +205,35 @@ impl<'a> Compiler<'a> {
     fn item(&mut self, it: &MissionItem) -> Result<(), CompileError> {
         let nav = matches!(
             it.command,
-            cmd::NAV_WAYPOINT | cmd::NAV_LOITER_TURNS | cmd::NAV_LOITER_TIME | cmd::NAV_RETURN_TO_LAUNCH | cmd::NAV_LAND | cmd::NAV_TAKEOFF
+            cmd::NAV_WAYPOINT
+                | cmd::NAV_SPLINE_WAYPOINT
+                | cmd::NAV_LOITER_UNLIM
+                | cmd::NAV_LOITER_TURNS
+                | cmd::NAV_LOITER_TIME
+                | cmd::NAV_RETURN_TO_LAUNCH
+                | cmd::NAV_LAND
+                | cmd::NAV_TAKEOFF
         );
         let known = nav
             || matches!(
                 it.command,
-                cmd::CONDITION_YAW | cmd::DO_CHANGE_SPEED | cmd::LOOP | cmd::AILERON_ROLL | cmd::HAMMERHEAD | cmd::TO_INVERTED | cmd::TO_REGULAR | cmd::PIROUETTE
+                cmd::CONDITION_YAW
+                    | cmd::DO_CHANGE_SPEED
+                    | cmd::NAV_DELAY
+                    | cmd::CONDITION_DELAY
+                    | cmd::DO_SET_HOME
+                    | cmd::DO_LAND_START
+                    | cmd::LOOP
+                    | cmd::AILERON_ROLL
+                    | cmd::HAMMERHEAD
+                    | cmd::TO_INVERTED
+                    | cmd::TO_REGULAR
+                    | cmd::PIROUETTE
             );
         if !known {
             return Err(err(it.seq, Rule::UnknownCommand, format!("MAV_CMD {} is not supported", it.command)));
         }
+        // NAV_DELAY is a NAV command without a position (ArduPilot's files give it frame 0 or 2).
         let frame_ok = if nav { frame::is_position_frame(it.frame) } else { frame::is_position_frame(it.frame) || it.frame == frame::MISSION };
         if !frame_ok {
             return Err(err(it.seq, Rule::UnsupportedFrame, format!("frame {} not usable for MAV_CMD {}", it.frame, it.command)));
@@ -241,8 +242,15 @@ impl<'a> Compiler<'a> {
             return Err(err(p.seq, Rule::Compatibility, "a pirouette must be followed by a straight leg (NAV_WAYPOINT)"));
         }
         match it.command {
-            cmd::NAV_WAYPOINT => self.waypoint(it),
+            cmd::NAV_WAYPOINT | cmd::NAV_SPLINE_WAYPOINT => self.waypoint(it),
             cmd::DO_CHANGE_SPEED => self.change_speed(it),
+            cmd::NAV_LOITER_UNLIM => self.loiter_unlim(it),
+            cmd::NAV_DELAY | cmd::CONDITION_DELAY => self.delay(it),
+            cmd::DO_SET_HOME => self.set_home(it),
+            cmd::DO_LAND_START => {
+                self.mark_do(it.seq);
+                Ok(())
+            }
             cmd::NAV_TAKEOFF => self.takeoff(it),
             cmd::NAV_LOITER_TIME => self.loiter_time(it),
             cmd::NAV_LOITER_TURNS => self.loiter_turns(it),
@@ -305,7 +313,11 @@ impl<'a> Compiler<'a> {
     // ---------------------------------------------------------------- waypoints and legs
 
     fn waypoint(&mut self, it: &MissionItem) -> Result<(), CompileError> {
-        let target = Self::position(it)?;
+        // ArduPilot (`loc_from_cmd`): latitude/longitude 0 is the point where the previous item
+        // leaves the helicopter, altitude 0 its altitude; the caller gives NaN for both.
+        let (xy, z) = Self::optional_xy(it)?;
+        let from = self.pending.map_or(self.b.pos(), |p| p.target);
+        let target = V3::new(xy.map_or(from.x, |p| p.0), xy.map_or(from.y, |p| p.1), z.unwrap_or(from.z));
         let hold = Self::finite_param(it, 0)?;
         if hold < 0.0 {
             return Err(err(it.seq, Rule::InvalidParam(1), format!("hold time {hold} s < 0")));
@@ -335,6 +347,21 @@ impl<'a> Compiler<'a> {
         }
         let from = self.pending.map_or(self.b.pos(), |p| p.target);
         let dh = ((target.x - from.x).powi(2) + (target.y - from.y).powi(2)).sqrt();
+        if dh < SAME_POINT_M && (target.z - from.z).abs() < SAME_ALT_M && xy.is_none() {
+            // "Here" (ArduPilot's spline files end on one): reached where the previous item
+            // ends, after its hold time.
+            if hold > 0.0 {
+                self.flush()?;
+                self.stop();
+                self.b.item = Some(it.seq);
+                hover::hover(&mut self.b, hold);
+                self.mark(it.seq);
+                self.b.item = None;
+            } else {
+                self.mark_do(it.seq);
+            }
+            return Ok(());
+        }
         if dh < SAME_POINT_M && (target.z - from.z).abs() < SAME_ALT_M {
             return Err(err(it.seq, Rule::ZeroLengthLeg, format!("same point as the previous one ({dh:.2} m)")));
         }
@@ -659,11 +686,79 @@ impl<'a> Compiler<'a> {
         } else {
             self.cruise = v;
         }
+        self.mark_do(it.seq);
+        Ok(())
+    }
+
+    /// A DO item counts as reached with the waypoint before it (its leg is flown once the next
+    /// waypoint is known).
+    fn mark_do(&mut self, seq: u16) {
         if self.pending.is_some() {
-            self.deferred.push(it.seq);
+            self.deferred.push(seq);
         } else {
-            self.mark(it.seq);
+            self.mark(seq);
         }
+    }
+
+    /// DO_SET_HOME as a mission item: param1 = 1 the point where the previous item leaves the
+    /// helicopter, else the item's position. It moves the point a later NAV_RETURN_TO_LAUNCH of
+    /// this mission returns to (ArduPilot: home itself moves).
+    fn set_home(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        let p1 = Self::finite_param(it, 0)?;
+        let here = self.pending.map_or(self.b.pos(), |p| p.target);
+        let home = if p1 == 1.0 {
+            here
+        } else {
+            let (xy, _) = Self::optional_xy(it)?;
+            let (x, y) = xy.ok_or_else(|| err(it.seq, Rule::InvalidParam(5), "param1 = 0 needs a position (latitude/longitude)"))?;
+            V3::new(x, y, here.z)
+        };
+        // Only the range matters for a home (its height is the ground's).
+        self.check_point(it.seq, V3::new(home.x, home.y, self.ground_z - self.env.floor_agl_m))?;
+        self.home = home;
+        self.mark_do(it.seq);
+        Ok(())
+    }
+
+    /// NAV_DELAY / CONDITION_DELAY: hover for param1 seconds where the previous item ends.
+    /// ArduPilot's NAV_DELAY hovers the same way; its CONDITION_DELAY only delays the DO items
+    /// after it while the flight goes on (akro hovers: the DO items it knows act at waypoints).
+    fn delay(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        let t = Self::finite_param(it, 0)?;
+        if it.command == cmd::NAV_DELAY && t == -1.0 {
+            return Err(err(it.seq, Rule::InvalidParam(1), "a delay until a time of day (param1 = -1) is not supported: give seconds"));
+        }
+        if !(0.0..=3600.0).contains(&t) {
+            return Err(err(it.seq, Rule::InvalidParam(1), format!("delay {t} s not in [0, 3600]")));
+        }
+        self.flush()?;
+        self.stop();
+        self.b.item = Some(it.seq);
+        hover::hover(&mut self.b, t);
+        self.mark(it.seq);
+        self.b.item = None;
+        Ok(())
+    }
+
+    /// NAV_LOITER_UNLIM: to the point (NaN = where the previous item ends) and hover there; the
+    /// last flown item (the flight order ends at it), never reached, as in ArduPilot (which also
+    /// ignores its radius on a copter). The trajectory ends hovering there.
+    fn loiter_unlim(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        let (xy, z) = Self::optional_xy(it)?;
+        self.flush()?;
+        self.stop();
+        let cur = self.b.pos();
+        let target = V3::new(xy.map_or(cur.x, |p| p.0), xy.map_or(cur.y, |p| p.1), z.unwrap_or(cur.z));
+        self.check_point(it.seq, target)?;
+        if ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M || (target.z - cur.z).abs() > SAME_ALT_M {
+            self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+            self.reached.pop();
+        }
+        self.b.item = Some(it.seq);
+        hover::hover(&mut self.b, 2.0);
+        self.b.item = None;
         Ok(())
     }
 
