@@ -169,7 +169,8 @@ fn hammerhead_exit_climbs_back_at_speed_on_the_way_to_the_next_waypoint() {
     let wp_end = t.nodes[end_of(&t, 1)];
     assert!((wp_end.pos_ned_m[0] + 300.0).abs() < 0.5 && (wp_end.pos_ned_m[1] - 30.0).abs() < 0.5 && (wp_end.pos_ned_m[2] + alt).abs() < 0.3, "{:?}", wp_end.pos_ned_m);
     let t_join = wp_end.t_s - t.nodes[hh_end].t_s;
-    // The same distance and climb, the waypoint behind the exit: stop, hover climb, rotate.
+    // The same distance and climb, the waypoint behind the exit: stop, rotate in hover, the
+    // climb on the leg (class 7: altitude changes along the leg, not in hover).
     let exit = t.nodes[hh_end].pos_ned_m;
     let dist = (exit[0] + 300.0).hypot(exit[1] - 30.0);
     let (t2, _) = fly_from(mission(exit[0] + dist, exit[1]), alt);
@@ -177,10 +178,11 @@ fn hammerhead_exit_climbs_back_at_speed_on_the_way_to_the_next_waypoint() {
     let wp2 = t2.nodes[end_of(&t2, 1)];
     let mut kinds2: Vec<MoveKind> = t2.nodes[hh2 + 1..=end_of(&t2, 1)].iter().map(|n| n.m.kind).collect();
     kinds2.dedup();
-    assert!(kinds2.contains(&MoveKind::Vertical) && kinds2.contains(&MoveKind::HoverRotate), "{kinds2:?}");
+    assert!(!kinds2.contains(&MoveKind::Vertical) && kinds2.contains(&MoveKind::HoverRotate), "{kinds2:?}");
+    assert!((wp2.pos_ned_m[2] + alt).abs() < 0.3, "{:?}", wp2.pos_ned_m);
     let t_stop = wp2.t_s - t2.nodes[hh2].t_s;
     println!("hammerhead exit at {low:.1} m → waypoint {dist:.0} m away at {alt} m: joined in flight {t_join:.1} s, after a stop {t_stop:.1} s");
-    assert!(t_join < t_stop - 15.0, "{t_join} vs {t_stop}");
+    assert!(t_join < t_stop - 5.0, "{t_join} vs {t_stop}");
 }
 
 /// A waypoint too close to climb back before it: the part of the climb that fits is flown at

@@ -45,6 +45,19 @@ struct Leg {
     speed: f64,
     /// Pirouette superimposed on this leg.
     pirouette: Option<Pirouette>,
+    /// NAV_WAYPOINT param3: 0 the path passes through the waypoint (the turn starts at it),
+    /// > 0 a fly-by curve passing it at most this far [m].
+    pass_radius_m: f64,
+    /// NAV_WAYPOINT param2: reached (MISSION_ITEM_REACHED) once within this distance [m];
+    /// 0: where the leg ends (at the point, or at the turn through it).
+    accept_radius_m: f64,
+}
+
+impl Leg {
+    /// A plain leg to `target` (loiter entries, landings): ends at the point.
+    fn to(seq: u16, target: V3, speed: f64) -> Self {
+        Self { seq, target, heading: None, hold_s: 0.0, speed, pirouette: None, pass_radius_m: 0.0, accept_radius_m: 0.0 }
+    }
 }
 
 /// Horizontal position (if both x and y are set) and altitude (if z is set) of an item.
@@ -157,14 +170,6 @@ impl<'a> Compiler<'a> {
     fn mark(&mut self, seq: u16) {
         let i = self.b.samples.len() - 1;
         self.reached.push((seq, i));
-    }
-
-    /// Marks a reached waypoint and the DO items that followed it in the mission.
-    fn mark_leg(&mut self, seq: u16) {
-        self.mark(seq);
-        for s in std::mem::take(&mut self.deferred) {
-            self.mark(s);
-        }
     }
 
     fn check_point(&self, seq: u16, p: V3) -> Result<(), CompileError> {
@@ -365,7 +370,24 @@ impl<'a> Compiler<'a> {
         if dh < SAME_POINT_M && (target.z - from.z).abs() < SAME_ALT_M {
             return Err(err(it.seq, Rule::ZeroLengthLeg, format!("same point as the previous one ({dh:.2} m)")));
         }
-        let leg = Leg { seq: it.seq, target, heading: hdg.is_finite().then(|| hdg.to_radians()), hold_s: hold, speed: self.cruise, pirouette: self.pirouette.take() };
+        let accept = Self::finite_param(it, 1)?;
+        let pass = Self::finite_param(it, 2)?;
+        if !(0.0..=500.0).contains(&accept) {
+            return Err(err(it.seq, Rule::InvalidParam(2), format!("acceptance radius {accept} m not in [0, 500]")));
+        }
+        // ArduPilot: a negative pass radius passes counter-clockwise (planes); a copter has no
+        // side. A spline waypoint is passed through (its param2/3 are unused).
+        let (accept, pass) = if it.command == cmd::NAV_SPLINE_WAYPOINT { (0.0, 0.0) } else { (accept, pass.abs()) };
+        let leg = Leg {
+            seq: it.seq,
+            target,
+            heading: hdg.is_finite().then(|| hdg.to_radians()),
+            hold_s: hold,
+            speed: self.cruise,
+            pirouette: self.pirouette.take(),
+            pass_radius_m: pass,
+            accept_radius_m: accept,
+        };
         // Pirouette legs are checked now so that the refusal names the right item.
         if let Some(p) = leg.pirouette {
             let u = leg.speed.min(self.env.max_side_speed_m_s).min(self.env.max_back_speed_m_s);
@@ -504,27 +526,108 @@ impl<'a> Compiler<'a> {
         0.75 * self.env.max_bank_rad
     }
 
+    /// Horizontal distance [m] a height change by `dz` (NED, + down) takes in forward flight at
+    /// `u` (the envelope's climb or descent rate, eqs. 6.5–6.6 as in 6.3.3); 0 for none.
+    fn height_dist(&self, dz: f64, u: f64) -> f64 {
+        if dz.abs() <= SAME_ALT_M {
+            return 0.0;
+        }
+        let w = if dz < 0.0 { self.env.max_climb_m_s } else { self.env.max_descent_m_s };
+        climb::plan(dz.abs(), u, w, self.env.max_vert_accel_m_s2).1
+    }
+
+    /// Flies `dist` straight at the current speed, changing the height by `dz` (NED) on the
+    /// way (`segments::climb`): climbs at the start, descents at the end (stay high over
+    /// obstacles). The caller has checked that the height change fits.
+    fn cruise(&mut self, dist: f64, dz: f64) {
+        let d_h = self.height_dist(dz, self.b.last().u_x);
+        if d_h == 0.0 {
+            straight::straight(&mut self.b, MoveKind::Straight, dist);
+            return;
+        }
+        let (w, wd) = (if dz < 0.0 { self.env.max_climb_m_s } else { self.env.max_descent_m_s }, self.env.max_vert_accel_m_s2);
+        if dz < 0.0 {
+            climb::climb_along_track(&mut self.b, -dz, w, wd);
+            straight::straight(&mut self.b, MoveKind::Straight, dist - d_h);
+        } else {
+            straight::straight(&mut self.b, MoveKind::Straight, dist - d_h);
+            climb::climb_along_track(&mut self.b, -dz, w, wd);
+        }
+    }
+
+    /// Whether the height change `dz` can be flown along a leg at speed `u` (collective margin
+    /// of a climb; descents need less collective than level flight).
+    fn height_in_flight_ok(&self, dz: f64, u: f64) -> bool {
+        dz.abs() <= SAME_ALT_M || (u >= 2.0 && (dz > 0.0 || self.climb_keeps_margin(u, -dz)))
+    }
+
+    /// Marks a waypoint reached: within its acceptance radius (param2) when it has one, else at
+    /// the last sample; the DO items after it with it.
+    fn mark_waypoint(&mut self, leg: &Leg, leg_start: usize) {
+        let last = self.b.samples.len() - 1;
+        let i = if leg.accept_radius_m > 0.0 {
+            (leg_start..=last).find(|&i| (self.b.samples[i].pos - leg.target).norm() <= leg.accept_radius_m).unwrap_or(last)
+        } else {
+            last
+        };
+        self.reached.push((leg.seq, i));
+        for s in std::mem::take(&mut self.deferred) {
+            self.reached.push((s, i));
+        }
+    }
+
+    /// The corner at the end of a leg as planned: curve after a straight of the leg.
+    fn fly_corner(&mut self, leg: &Leg, next: Option<Leg>, dchi: f64, leg_start: usize) {
+        let bank = self.corner_bank();
+        if leg.pass_radius_m == 0.0 {
+            // Through the point: reached there, the turn belongs to the next leg.
+            self.mark_waypoint(leg, leg_start);
+            self.b.item = next.map(|n| n.seq);
+            curve::curve(&mut self.b, dchi, bank);
+        } else {
+            curve::curve(&mut self.b, dchi, bank);
+            self.mark_waypoint(leg, leg_start);
+        }
+        self.flight = Flight::Moving;
+        self.b.item = None;
+    }
+
     /// Flies `leg` from the current state. With `next` (a following waypoint) the corner may be
-    /// flown as a fly-by curve; otherwise the leg ends in hover at the waypoint.
+    /// flown in flight (through the point or as a fly-by curve, param3); otherwise the leg ends
+    /// in hover at the waypoint. Height changes are flown along the leg when they fit (class 7:
+    /// no stop for an altitude change), else vertically in hover (climbs before the leg,
+    /// descents at its end).
     fn fly_leg(&mut self, leg: Leg, next: Option<Leg>) -> Result<(), CompileError> {
         let a_max = self.env.max_accel_m_s2;
-        let cur = self.b.pos();
-        // Climbs happen before the leg, descents at its end (stay high over obstacles).
-        if self.flight == Flight::Hover && leg.target.z < cur.z - SAME_ALT_M {
-            vertical::vertical(&mut self.b, MoveKind::Vertical, leg.target.z - cur.z, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2, 0.0);
-        }
+        let leg_start = self.b.samples.len();
         let cur = self.b.pos();
         let d = V3::new(leg.target.x - cur.x, leg.target.y - cur.y, 0.0);
         let dist = d.norm();
         let chi_leg = if dist > 1e-6 { d.y.atan2(d.x) } else { self.b.chi };
         let beta = leg.heading.map_or(0.0, |h| wrap_pi(chi_leg - h));
         let pir = leg.pirouette;
+        let dz = leg.target.z - cur.z;
+        // The height change along the leg if it fits at the leg's speed, else in hover.
+        let u_plain = self.leg_speed(&leg, beta);
+        let dz_fly = if self.flight == Flight::Hover {
+            let fits = pir.is_none() && dist >= SAME_POINT_M && self.height_dist(dz, u_plain) + 2.0 * accel::plan(0.0, u_plain, a_max).1 <= dist;
+            if fits && self.height_in_flight_ok(dz, u_plain) {
+                dz
+            } else {
+                0.0
+            }
+        } else {
+            0.0
+        };
+        if self.flight == Flight::Hover && dz_fly == 0.0 && dz < -SAME_ALT_M {
+            vertical::vertical(&mut self.b, MoveKind::Vertical, dz, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2, 0.0);
+        }
         self.b.item = Some(leg.seq);
         if self.flight == Flight::Hover {
             if dist >= SAME_POINT_M {
                 let (u_max, beta_start) = match pir {
                     Some(p) => (leg.speed.min(self.env.max_side_speed_m_s).min(self.env.max_back_speed_m_s), beta + TAU * p.turns),
-                    None => (self.leg_speed(&leg, beta), beta),
+                    None => (u_plain, beta),
                 };
                 let psi_now = self.b.heading();
                 let dpsi = wrap_pi(chi_leg - beta_start - psi_now);
@@ -533,25 +636,21 @@ impl<'a> Compiler<'a> {
                 self.b.chi = chi_leg;
                 self.b.beta = chi_leg - (psi_now + dpsi);
                 let pir_dist = |u: f64| pir.map_or(0.0, |p| u * straight::pirouette_duration(p.turns, p.r_max, self.env.hover_yaw_accel_rad_s2));
-                // Fly-by at the end?
-                let flyby = self.plan_flyby(&leg, next, beta, chi_leg, u_max, dist, 0.0, pir.is_some());
+                let flyby = self.plan_flyby(&leg, next, beta, chi_leg, u_max, dist, 0.0, pir.is_some(), dz_fly);
                 match flyby {
                     Some((u, l1, dchi)) => {
                         let d_a = accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
-                        straight::straight(&mut self.b, MoveKind::Straight, dist - d_a - l1);
-                        let bank = self.corner_bank();
-                        curve::curve(&mut self.b, dchi, bank);
-                        self.mark_leg(leg.seq);
-                        self.flight = Flight::Moving;
-                        self.b.item = None;
+                        self.cruise(dist - d_a - l1, dz_fly);
+                        self.fly_corner(&leg, next, dchi, leg_start);
                         return Ok(());
                     }
                     None => {
-                        // Largest speed whose acceleration, pirouette and deceleration fit.
+                        // Largest speed whose acceleration, pirouette, height change and
+                        // deceleration fit.
                         let mut u = u_max;
                         loop {
                             let (_, d_a) = accel::plan(0.0, u, a_max);
-                            if 2.0 * d_a + pir_dist(u) <= dist || u < 0.3 {
+                            if 2.0 * d_a + pir_dist(u) + self.height_dist(dz_fly, u) <= dist || u < 0.3 {
                                 break;
                             }
                             u *= 0.97;
@@ -560,40 +659,41 @@ impl<'a> Compiler<'a> {
                         let free = (dist - 2.0 * d_a - pir_dist(u)).max(0.0);
                         self.b.item = Some(leg.seq);
                         accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
-                        straight::straight(&mut self.b, MoveKind::Straight, 0.5 * free);
                         if let Some(p) = pir {
+                            straight::straight(&mut self.b, MoveKind::Straight, 0.5 * free);
                             straight::pirouette(&mut self.b, p.turns, p.r_max, self.env.hover_yaw_accel_rad_s2);
                             self.mark(p.seq);
+                            straight::straight(&mut self.b, MoveKind::Straight, 0.5 * free);
+                        } else {
+                            self.cruise(free, dz_fly);
                         }
-                        straight::straight(&mut self.b, MoveKind::Straight, 0.5 * free);
                         accel::change_speed(&mut self.b, 0.0, 0.0, MoveKind::Decelerate);
                     }
                 }
             }
         } else {
-            // Moving along this leg after a fly-by corner: remaining distance along the track.
+            // Moving along this leg after a corner flown in flight: remaining distance along
+            // the track, the height change on the way if it fits.
             let e = V3::new(self.b.chi.cos(), self.b.chi.sin(), 0.0);
             let rem = d.dot(&e);
             let u0 = self.b.last().u_x;
             let u_leg = self.leg_speed(&leg, beta);
             let (_, d_c) = accel::plan(u0, u_leg, a_max);
-            let u = if d_c + accel::plan(u_leg, 0.0, a_max).1 <= rem { u_leg } else { u0 };
+            let u = if d_c + accel::plan(u_leg, 0.0, a_max).1 + self.height_dist(dz, u_leg) <= rem { u_leg } else { u0 };
             let d_c = if u == u0 { 0.0 } else { d_c };
+            let dz_fly = if d_c + accel::plan(u, 0.0, a_max).1 + self.height_dist(dz, u) <= rem && self.height_in_flight_ok(dz, u) { dz } else { 0.0 };
             self.b.item = Some(leg.seq);
-            let flyby = self.plan_flyby(&leg, next, beta, self.b.chi, u, rem - d_c, u, false);
+            let flyby = self.plan_flyby(&leg, next, beta, self.b.chi, u, rem - d_c, u, false, dz_fly);
             accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
             match flyby {
                 Some((_, l1, dchi)) => {
-                    straight::straight(&mut self.b, MoveKind::Straight, rem - d_c - l1);
-                    let bank = self.corner_bank();
-                        curve::curve(&mut self.b, dchi, bank);
-                    self.mark_leg(leg.seq);
-                    self.b.item = None;
+                    self.cruise(rem - d_c - l1, dz_fly);
+                    self.fly_corner(&leg, next, dchi, leg_start);
                     return Ok(());
                 }
                 None => {
                     let (_, d_d) = accel::plan(u, 0.0, a_max);
-                    straight::straight(&mut self.b, MoveKind::Straight, rem - d_c - d_d);
+                    self.cruise(rem - d_c - d_d, dz_fly);
                     accel::change_speed(&mut self.b, 0.0, 0.0, MoveKind::Decelerate);
                 }
             }
@@ -601,23 +701,41 @@ impl<'a> Compiler<'a> {
         self.flight = Flight::Hover;
         self.b.item = Some(leg.seq);
         let now = self.b.pos();
-        if leg.target.z > now.z + SAME_ALT_M {
-            vertical::vertical(&mut self.b, MoveKind::Vertical, leg.target.z - now.z, self.env.max_descent_m_s, self.env.max_vert_accel_m_s2, 0.0);
+        let dz_left = leg.target.z - now.z;
+        if dz_left.abs() > SAME_ALT_M {
+            let w = if dz_left > 0.0 { self.env.max_descent_m_s } else { self.env.max_climb_m_s };
+            vertical::vertical(&mut self.b, MoveKind::Vertical, dz_left, w, self.env.max_vert_accel_m_s2, 0.0);
         }
         if leg.hold_s > 0.0 {
             hover::hover(&mut self.b, leg.hold_s);
         }
-        self.mark_leg(leg.seq);
+        self.mark_waypoint(&leg, leg_start);
         self.b.item = None;
         Ok(())
     }
 
-    /// Fly-by corner at the end of `leg` towards `next`: (speed, lead distance L1, Δχ) if the
-    /// curve fits both legs, with the deceleration room on the next leg.
+    /// Closest horizontal distance [m] of a curve by `dchi` from track `chi` at `u`, started
+    /// `l1` before the corner, to the corner (the fly-by's pass distance).
+    fn curve_pass_distance(&self, chi: f64, u: f64, dchi: f64, l1: f64) -> f64 {
+        let mut s = Builder::new(self.b.params, self.env, V3::zeros(), chi, MoveKind::Straight);
+        let e1 = V3::new(chi.cos(), chi.sin(), 0.0);
+        s.samples[0].vel = e1 * u;
+        s.samples[0].u_x = u;
+        curve::curve(&mut s, dchi, self.corner_bank());
+        let corner = e1 * l1;
+        s.samples.iter().map(|x| V3::new(x.pos.x - corner.x, x.pos.y - corner.y, 0.0).norm()).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Corner in flight at the end of `leg` towards `next`: (speed, lead distance L1, Δχ) if
+    /// the curve fits both legs with the room for the height changes and the deceleration on
+    /// the next leg. Through the point (param3 = 0): L1 = 0, Δχ such that the track after the
+    /// curve points at the next waypoint (the curve overshoots the corner on its outside).
+    /// Fly-by (param3 > 0): the curve tangent to both legs, slower where it would pass the point
+    /// farther than param3.
     #[allow(clippy::too_many_arguments)]
-    fn plan_flyby(&self, leg: &Leg, next: Option<Leg>, beta: f64, chi: f64, u_max: f64, avail: f64, u_entry: f64, pirouette: bool) -> Option<(f64, f64, f64)> {
+    fn plan_flyby(&self, leg: &Leg, next: Option<Leg>, beta: f64, chi: f64, u_max: f64, avail: f64, u_entry: f64, pirouette: bool, dz_leg: f64) -> Option<(f64, f64, f64)> {
         let next = next?;
-        if leg.hold_s > 0.0 || pirouette || beta.abs() > 1e-6 || next.heading.is_some() || (next.target.z - leg.target.z).abs() > SAME_ALT_M {
+        if leg.hold_s > 0.0 || pirouette || beta.abs() > 1e-6 || next.heading.is_some() {
             return None;
         }
         let d2 = V3::new(next.target.x - leg.target.x, next.target.y - leg.target.y, 0.0);
@@ -625,9 +743,10 @@ impl<'a> Compiler<'a> {
         if len2 < SAME_POINT_M {
             return None;
         }
+        let dz_next = next.target.z - leg.target.z;
         let chi2 = d2.y.atan2(d2.x);
-        let dchi = wrap_pi(chi2 - chi);
-        if dchi.abs() > MAX_FLYBY_RAD {
+        let dchi0 = wrap_pi(chi2 - chi);
+        if dchi0.abs() > MAX_FLYBY_RAD {
             return None;
         }
         let e1 = V3::new(chi.cos(), chi.sin(), 0.0);
@@ -638,21 +757,38 @@ impl<'a> Compiler<'a> {
         }
         let a_max = self.env.max_accel_m_s2;
         while u >= 2.0 {
-            let (l1, l2) = if dchi.abs() < 0.01 {
-                (0.0, 0.0)
+            let d_a = if u_entry > 0.0 { 0.0 } else { accel::plan(0.0, u, a_max).1 };
+            let d_d = accel::plan(u, 0.0, a_max).1;
+            let room_next = self.height_dist(dz_next, u) + d_d;
+            let height_ok = self.height_in_flight_ok(dz_next, u);
+            let fits = if dchi0.abs() < 0.01 {
+                Some((0.0, dchi0))
+            } else if leg.pass_radius_m == 0.0 {
+                // Δχ by fixed point: the curve displaces the start of the next track.
+                let mut dchi = dchi0;
+                for _ in 0..12 {
+                    let p1 = leg.target + self.curve_displacement(chi, u, dchi);
+                    dchi = wrap_pi((next.target.y - p1.y).atan2(next.target.x - p1.x) - chi);
+                }
+                let p1 = leg.target + self.curve_displacement(chi, u, dchi);
+                let ex = V3::new((chi + dchi).cos(), (chi + dchi).sin(), 0.0);
+                let dn = V3::new(next.target.x - p1.x, next.target.y - p1.y, 0.0);
+                let (along, lateral) = (dn.dot(&ex), (dn - ex * dn.dot(&ex)).norm());
+                (dchi.abs() <= MAX_FLYBY_RAD && lateral < 0.25 * SAME_POINT_M && along >= room_next).then_some((0.0, dchi))
             } else {
-                let disp = self.curve_displacement(chi, u, dchi);
+                let disp = self.curve_displacement(chi, u, dchi0);
                 // L1 e1 + L2 e2 = disp (the curve starts L1 before the corner and ends L2 after).
                 let det = e1.x * e2.y - e1.y * e2.x;
                 if det.abs() < 1e-9 {
                     return None;
                 }
-                ((disp.x * e2.y - disp.y * e2.x) / det, (e1.x * disp.y - e1.y * disp.x) / det)
+                let (l1, l2) = ((disp.x * e2.y - disp.y * e2.x) / det, (e1.x * disp.y - e1.y * disp.x) / det);
+                (l1 >= 0.0 && l2 >= 0.0 && l2 + room_next <= len2 && self.curve_pass_distance(chi, u, dchi0, l1) <= leg.pass_radius_m).then_some((l1, dchi0))
             };
-            let d_a = if u_entry > 0.0 { 0.0 } else { accel::plan(0.0, u, a_max).1 };
-            let d_d = accel::plan(u, 0.0, a_max).1;
-            if l1 >= 0.0 && l2 >= 0.0 && d_a + l1 <= avail && l2 + d_d <= len2 {
-                return Some((u, l1, dchi));
+            if let Some((l1, dchi)) = fits {
+                if height_ok && d_a + l1 + self.height_dist(dz_leg, u) <= avail {
+                    return Some((u, l1, dchi));
+                }
             }
             if u_entry > 0.0 {
                 return None;
@@ -753,7 +889,7 @@ impl<'a> Compiler<'a> {
         let target = V3::new(xy.map_or(cur.x, |p| p.0), xy.map_or(cur.y, |p| p.1), z.unwrap_or(cur.z));
         self.check_point(it.seq, target)?;
         if ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M || (target.z - cur.z).abs() > SAME_ALT_M {
-            self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+            self.fly_leg(Leg::to(it.seq, target, self.cruise), None)?;
             self.reached.pop();
         }
         self.b.item = Some(it.seq);
@@ -803,7 +939,7 @@ impl<'a> Compiler<'a> {
         self.check_point(it.seq, target)?;
         let moved = ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M || (target.z - cur.z).abs() > SAME_ALT_M;
         if moved {
-            self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+            self.fly_leg(Leg::to(it.seq, target, self.cruise), None)?;
             self.reached.pop();
         }
         self.b.item = Some(it.seq);
@@ -864,7 +1000,7 @@ impl<'a> Compiler<'a> {
         let u_rate = if mode == CircleMode::ConstHeading { f64::INFINITY } else { r * self.env.max_rate_rad_s * 0.5 };
         let u = self.cruise.min(u_env).min(u_bank).min(u_rate);
         if (entry - cur).norm() >= SAME_POINT_M {
-            self.fly_leg(Leg { seq: it.seq, target: entry, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+            self.fly_leg(Leg::to(it.seq, entry, self.cruise), None)?;
             self.reached.pop();
         }
         self.b.item = Some(it.seq);
@@ -902,7 +1038,7 @@ impl<'a> Compiler<'a> {
             let target = V3::new(x, y, cur.z);
             self.check_point(it.seq, target)?;
             if ((x - cur.x).powi(2) + (y - cur.y).powi(2)).sqrt() >= SAME_POINT_M {
-                self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+                self.fly_leg(Leg::to(it.seq, target, self.cruise), None)?;
                 self.reached.pop();
             }
         }
@@ -918,7 +1054,7 @@ impl<'a> Compiler<'a> {
         let cur = self.b.pos();
         let target = V3::new(self.home.x, self.home.y, cur.z);
         if ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M {
-            self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+            self.fly_leg(Leg::to(it.seq, target, self.cruise), None)?;
             self.reached.pop();
         }
         self.descend_to_ground(it.seq);

@@ -21,9 +21,9 @@ pub fn plan(dh_up_m: f64, u_m_s: f64, w_max: f64, wd_max: f64) -> (f64, f64) {
     (t, u_m_s * t)
 }
 
-/// Climbs by `dh_up_m` (> 0, metres up) along the current track at the current horizontal
-/// speed u_X, climb rate peak `w_max` [m/s], vertical acceleration `wd_max` [m/s²]. Returns the
-/// horizontal distance covered [m].
+/// Climbs by `dh_up_m` (metres up; negative: descends) along the current track at the current
+/// horizontal speed u_X, climb (descent) rate peak `w_max` [m/s], vertical acceleration
+/// `wd_max` [m/s²]. Returns the horizontal distance covered [m].
 pub fn climb_along_track(b: &mut Builder, dh_up_m: f64, w_max: f64, wd_max: f64) -> f64 {
     let l = *b.last();
     let u = l.u_x;
