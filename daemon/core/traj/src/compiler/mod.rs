@@ -381,7 +381,8 @@ impl<'a> Compiler<'a> {
         let leg = Leg {
             seq: it.seq,
             target,
-            heading: hdg.is_finite().then(|| hdg.to_radians()),
+            // MAVLink: a spline waypoint has no heading (params 2..4 empty).
+            heading: (hdg.is_finite() && it.command == cmd::NAV_WAYPOINT).then(|| hdg.to_radians()),
             hold_s: hold,
             speed: self.cruise,
             pirouette: self.pirouette.take(),
@@ -638,9 +639,24 @@ impl<'a> Compiler<'a> {
                 let pir_dist = |u: f64| pir.map_or(0.0, |p| u * straight::pirouette_duration(p.turns, p.r_max, self.env.hover_yaw_accel_rad_s2));
                 let flyby = self.plan_flyby(&leg, next, beta, chi_leg, u_max, dist, 0.0, pir.is_some(), dz_fly);
                 match flyby {
-                    Some((u, l1, dchi)) => {
+                    Some((u_c, l1, dchi)) => {
+                        // A corner slower than the leg's speed (a height change on the next
+                        // leg): cruise at the leg's speed and slow down for the corner, when
+                        // that fits.
+                        let u = if u_plain > u_c + 0.1 && pir.is_none() {
+                            let need = accel::plan(0.0, u_plain, a_max).1 + accel::plan(u_plain, u_c, a_max).1 + self.height_dist(dz_fly, u_plain) + l1;
+                            if need <= dist && self.height_in_flight_ok(dz_fly, u_plain) {
+                                u_plain
+                            } else {
+                                u_c
+                            }
+                        } else {
+                            u_c
+                        };
                         let d_a = accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
-                        self.cruise(dist - d_a - l1, dz_fly);
+                        let d_s = if u > u_c { accel::plan(u, u_c, a_max).1 } else { 0.0 };
+                        self.cruise(dist - d_a - d_s - l1, dz_fly);
+                        accel::change_speed(&mut self.b, u_c, 0.0, MoveKind::Decelerate);
                         self.fly_corner(&leg, next, dchi, leg_start);
                         return Ok(());
                     }
@@ -678,16 +694,45 @@ impl<'a> Compiler<'a> {
             let rem = d.dot(&e);
             let u0 = self.b.last().u_x;
             let u_leg = self.leg_speed(&leg, beta);
-            let (_, d_c) = accel::plan(u0, u_leg, a_max);
-            let u = if d_c + accel::plan(u_leg, 0.0, a_max).1 + self.height_dist(dz, u_leg) <= rem { u_leg } else { u0 };
-            let d_c = if u == u0 { 0.0 } else { d_c };
-            let dz_fly = if d_c + accel::plan(u, 0.0, a_max).1 + self.height_dist(dz, u) <= rem && self.height_in_flight_ok(dz, u) { dz } else { 0.0 };
+            let dz_fits = |c: &Self, u: f64, d_c: f64| d_c + accel::plan(u, 0.0, a_max).1 + c.height_dist(dz, u) <= rem && c.height_in_flight_ok(dz, u);
+            // The corner in flight at the leg's speed, the current one, or slower (a height
+            // change on the next leg may need it); else to a stop at the point.
+            let mut candidates = vec![u_leg, u0];
+            let mut v = u0.min(u_leg) * 0.85;
+            while v >= 2.0 {
+                candidates.push(v);
+                v *= 0.85;
+            }
+            // (cruise speed, its speed change, corner speed, its speed change, height, corner)
+            let mut plan = None;
+            if next.is_some() {
+                'search: for &u_c in &candidates {
+                    for u in [u_leg.max(u_c), u_c] {
+                        let d_c = if (u - u0).abs() < 1e-9 { 0.0 } else { accel::plan(u0, u, a_max).1 };
+                        let d_s = if (u - u_c).abs() < 1e-9 { 0.0 } else { accel::plan(u, u_c, a_max).1 };
+                        let dz_fly = if dz.abs() > SAME_ALT_M && self.height_in_flight_ok(dz, u) { dz } else { 0.0 };
+                        // plan_flyby counts the height change at the corner speed; it is flown at u.
+                        let avail = rem - d_c - d_s - self.height_dist(dz_fly, u) + self.height_dist(dz_fly, u_c);
+                        if let Some(f) = self.plan_flyby(&leg, next, beta, self.b.chi, u_c, avail, u_c, false, dz_fly) {
+                            plan = Some((u, d_c, u_c, d_s, dz_fly, Some(f)));
+                            break 'search;
+                        }
+                    }
+                }
+            }
+            let (u, d_c, u_c, d_s, dz_fly, flyby) = plan.unwrap_or_else(|| {
+                let (_, d_c) = accel::plan(u0, u_leg, a_max);
+                let u = if d_c + accel::plan(u_leg, 0.0, a_max).1 + self.height_dist(dz, u_leg) <= rem { u_leg } else { u0 };
+                let d_c = if u == u0 { 0.0 } else { d_c };
+                let dz_fly = if dz_fits(self, u, d_c) { dz } else { 0.0 };
+                (u, d_c, u, 0.0, dz_fly, None)
+            });
             self.b.item = Some(leg.seq);
-            let flyby = self.plan_flyby(&leg, next, beta, self.b.chi, u, rem - d_c, u, false, dz_fly);
             accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
             match flyby {
                 Some((_, l1, dchi)) => {
-                    self.cruise(rem - d_c - l1, dz_fly);
+                    self.cruise(rem - d_c - d_s - l1, dz_fly);
+                    accel::change_speed(&mut self.b, u_c, 0.0, MoveKind::Decelerate);
                     self.fly_corner(&leg, next, dchi, leg_start);
                     return Ok(());
                 }
@@ -735,7 +780,9 @@ impl<'a> Compiler<'a> {
     #[allow(clippy::too_many_arguments)]
     fn plan_flyby(&self, leg: &Leg, next: Option<Leg>, beta: f64, chi: f64, u_max: f64, avail: f64, u_entry: f64, pirouette: bool, dz_leg: f64) -> Option<(f64, f64, f64)> {
         let next = next?;
-        if leg.hold_s > 0.0 || pirouette || beta.abs() > 1e-6 || next.heading.is_some() {
+        // The leg's height change must be flown on the way (else it ends in hover at the point).
+        let dz_unflown = leg.target.z - self.b.pos().z - dz_leg;
+        if leg.hold_s > 0.0 || pirouette || beta.abs() > 1e-6 || next.heading.is_some() || dz_unflown.abs() > SAME_ALT_M {
             return None;
         }
         let d2 = V3::new(next.target.x - leg.target.x, next.target.y - leg.target.y, 0.0);

@@ -27,7 +27,7 @@ pub fn plan(dh_up_m: f64, u_m_s: f64, w_max: f64, wd_max: f64) -> (f64, f64) {
 pub fn climb_along_track(b: &mut Builder, dh_up_m: f64, w_max: f64, wd_max: f64) -> f64 {
     let l = *b.last();
     let u = l.u_x;
-    if dh_up_m <= 1e-9 || u <= 1e-9 {
+    if dh_up_m.abs() <= 1e-9 || u <= 1e-9 {
         return 0.0;
     }
     b.begin(MoveKind::Straight, Tolerances { pos_m: 5.0, vel_m_s: 2.0, min_speed_m_s: 0.5 * u });
