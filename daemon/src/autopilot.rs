@@ -271,6 +271,44 @@ impl Autopilot {
         v.command(CoreCommand::Reposition { pos_ned_m: pos, yaw_rad: yaw }).map_err(|e| format!("reposition: {}", e.reason))
     }
 
+    /// MAV_CMD_DO_ORBIT → [`CoreCommand::Orbit`] (GUIDED). The yaw behaviour maps onto the
+    /// circle heading modes: 0 front to the centre → nose in; 1 initial heading → constant;
+    /// 2 uncontrolled, 3 front tangent, 5 unchanged, NaN → nose forward; 4 (RC) → DENIED.
+    /// Radius NaN → 20 m; turns p4/2π, 0 or NaN → the compiler's maximum (100 circles).
+    fn orbit<V: Vehicle>(&mut self, c: &CommandWire, v: &mut V) -> Result<(), (u8, String)> {
+        let p = c.params;
+        let heading_mode = match p[2] {
+            y if y.is_nan() || y == 2.0 || y == 3.0 || y == 5.0 => 0,
+            y if y == 0.0 => 1,
+            y if y == 1.0 => 3,
+            y => return Err((RESULT_DENIED, format!("orbit: yaw behaviour {y} not supported (0, 1, 2, 3, 5)"))),
+        };
+        let radius = if p[0].is_nan() { 20.0 } else { p[0] as f64 };
+        let turns = if p[3].is_nan() || p[3] == 0.0 { 100.0 } else { p[3] as f64 / std::f64::consts::TAU };
+        let (lat, lon) = if c.is_int { (c.xy_int[0] as f64 / 1e7, c.xy_int[1] as f64 / 1e7) } else { (p[4] as f64, p[5] as f64) };
+        let st = v.status();
+        let here = st.nav.pos_ned_m;
+        let alt = if p[6].is_nan() {
+            None
+        } else if c.is_int && !matches!(c.frame, 0 | 5) {
+            Some(st.home.alt_msl_m + p[6] as f64)
+        } else {
+            Some(p[6] as f64)
+        };
+        // COMMAND_INT marks an unset position with INT32_MAX.
+        let unset = c.is_int && c.xy_int.contains(&i32::MAX);
+        let center = if unset || lat.is_nan() || lon.is_nan() || (lat == 0.0 && lon == 0.0) {
+            [f64::NAN, f64::NAN, alt.map_or(f64::NAN, |a| st.home.alt_msl_m - a)]
+        } else {
+            match v.to_ned(lat, lon, alt.unwrap_or(st.home.alt_msl_m - here[2])) {
+                Some(ned) => [ned[0], ned[1], if alt.is_some() { ned[2] } else { f64::NAN }],
+                None => return Err((RESULT_DENIED, "orbit: centre position invalid".into())),
+            }
+        };
+        v.command(CoreCommand::Orbit { center_ned_m: center, radius_m: radius, speed_m_s: p[1] as f64, turns, heading_mode })
+            .map_err(|e| (e.kind.mav_result(), e.reason))
+    }
+
     fn set_mode<V: Vehicle>(&mut self, req: Result<ModeRequest, String>, v: &mut V) -> Result<(), String> {
         match req? {
             ModeRequest::Mode(m) => {
@@ -377,6 +415,10 @@ impl Autopilot {
                     None => Err((RESULT_DENIED, "reposition: position invalid".into())),
                 }
             }
+            // DO_ORBIT: p1 radius (+ clockwise), p2 speed, p3 MAV_ORBIT_YAW_BEHAVIOUR, p4 radians
+            // to fly (0 / NaN: "forever", see docs/akrod.md), lat/lon/alt of the centre (NaN or
+            // 0,0: here, alt NaN: current).
+            34 => self.orbit(c, v),
             // AKRO_IDENT (MAV_CMD_USER_1): identification sweep start/stop (services::ident).
             ident::MAV_CMD_AKRO_IDENT => ident::command(&p, &self.params.values, v),
             // SET_MESSAGE_INTERVAL

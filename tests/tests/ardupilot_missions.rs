@@ -109,3 +109,42 @@ fn do_jump_reports_the_real_items_on_every_pass() {
     current.retain(|s| *s != 0);
     assert_eq!(current, vec![1, 2, 3, 1, 2, 3, 5]);
 }
+
+/// DO_ORBIT as a command (MAVSDK `action.do_orbit`): one circle of 15 m radius about a point
+/// 30 m north, nose to the centre, at 5 m/s; radius error and heading error to the centre on
+/// the constant-speed part. Bad parameters are refused.
+#[test]
+fn do_orbit_circles_the_point_with_the_nose_in() {
+    use akro_core::{CoreCommand, Refusal};
+    let mut sim = Sim::new(24).unwrap();
+    let orbit = |r: f64, turns: f64| CoreCommand::Orbit { center_ned_m: [30.0, 0.0, f64::NAN], radius_m: r, speed_m_s: 5.0, turns, heading_mode: 1 };
+    sim.wait_nav_ready(60.0).unwrap();
+    // On the ground: denied.
+    assert_eq!(sim.command(orbit(15.0, 1.0)).unwrap_err().kind, Refusal::Denied);
+    sim.takeoff(15.0, 40.0).unwrap();
+    // Radius below the compiler's 2 m: failed with its reason.
+    let e = sim.command(orbit(1.0, 1.0)).unwrap_err();
+    assert_eq!(e.kind, Refusal::Failed);
+    assert!(e.reason.contains("radius"), "{}", e.reason);
+    let t0 = sim.time_s();
+    sim.command(orbit(15.0, 1.0)).unwrap();
+    // Until the circle is done and the reference hovers again.
+    sim.run_until(120.0, |s| s.time_s() > t0 + 10.0 && s.status().reference.is_none_or(|r| r.vel_ned_m_s.iter().all(|v| v.abs() < 1e-3)));
+    let w = sim.trace().since(t0);
+    let circling: Vec<_> = w.s.iter().filter(|s| (s.ref_vel_ned_m_s[0].hypot(s.ref_vel_ned_m_s[1]) - 5.0).abs() < 0.05).collect();
+    assert!(circling.len() > 500, "{} samples at 5 m/s", circling.len());
+    let (mut r_err, mut h_err) = (0.0f64, 0.0f64);
+    for s in &circling {
+        let p = s.truth.pos_ned_m;
+        r_err = r_err.max(((p[0] - 30.0).hypot(p[1]) - 15.0).abs());
+        let q = s.truth.q_eb;
+        let yaw = (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
+        let to_center = (-p[1]).atan2(30.0 - p[0]);
+        let d = (yaw - to_center + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        h_err = h_err.max(d.abs());
+    }
+    println!("closed loop DO_ORBIT r 15 m at 5 m/s nose in: radius error max {r_err:.2} m, heading error to the centre max {:.1}°", h_err.to_degrees());
+    assert!(r_err < 1.5, "{r_err}");
+    assert!(h_err < 10f64.to_radians(), "{h_err}");
+    assert_eq!(sim.status().mode, akro_core::FlightMode::Guided);
+}

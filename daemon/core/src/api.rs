@@ -371,6 +371,19 @@ pub enum CoreCommand {
     StartIdent(crate::ident::ChirpConfig),
     /// Stop the sweep now (`IdentAborted`, "stopped by command"); nothing running: no-op.
     StopIdent,
+    /// MAV_CMD_DO_ORBIT (GUIDED, airborne): circle about `center_ned_m` (NaN x/y: here, NaN z:
+    /// the current altitude) at `radius_m` (+ clockwise seen from above, as MAVLink) for `turns`
+    /// circles at `speed_m_s` (NaN: the cruise speed; the circle's bank and yaw-rate limits cap
+    /// it), compiled from the current pose as a NAV_LOITER_TURNS, then hover. `heading_mode` as
+    /// NAV_LOITER_TURNS p2: 0 nose forward (tangent), 1 nose to the centre, 2 tail to the centre,
+    /// 3 constant heading. Bad values → `Refusal::Failed` with the compiler's reason.
+    Orbit {
+        center_ned_m: [f64; 3],
+        radius_m: f64,
+        speed_m_s: f64,
+        turns: f64,
+        heading_mode: u8,
+    },
 }
 
 /// Why a command was refused (maps onto MAV_RESULT).

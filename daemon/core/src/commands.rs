@@ -127,7 +127,55 @@ impl FlightCore {
                 self.ident_abort("stopped by command");
                 Ok(())
             }
+            CoreCommand::Orbit {
+                center_ned_m,
+                radius_m,
+                speed_m_s,
+                turns,
+                heading_mode,
+            } => self.orbit(center_ned_m, radius_m, speed_m_s, turns, heading_mode),
         }
+    }
+
+    /// DO_ORBIT (see [`CoreCommand::Orbit`]): the compiler's NAV_LOITER_TURNS from here, flown
+    /// in GUIDED like a reposition.
+    fn orbit(&mut self, center: [f64; 3], radius_m: f64, speed_m_s: f64, turns: f64, heading_mode: u8) -> Result<(), CommandError> {
+        if !self.armed || !self.airborne() {
+            return Err(deny("orbit: not flying: take off first"));
+        }
+        self.nav_ok()?;
+        if center.iter().any(|v| v.is_infinite()) || !radius_m.is_finite() || !turns.is_finite() || speed_m_s.is_infinite() {
+            return Err(failed("orbit: centre, radius, speed and turns must be finite"));
+        }
+        if -center[2] > self.cfg.limits.max_alt_m {
+            return Err(failed(format!("orbit altitude {} m above the limit {} m", -center[2], self.cfg.limits.max_alt_m)));
+        }
+        let speed = if speed_m_s.is_nan() { self.speed_m_s } else { speed_m_s };
+        if speed > self.cfg.limits.max_speed_m_s {
+            return Err(failed(format!("orbit speed {speed} m/s above the limit {} m/s", self.cfg.limits.max_speed_m_s)));
+        }
+        let items = [
+            MissionItem {
+                seq: 0,
+                command: cmd::DO_CHANGE_SPEED,
+                frame: frame::MISSION,
+                params: [0.0, speed as f32, -1.0, 0.0],
+                pos_ned_m: [f64::NAN; 3],
+                autocontinue: true,
+            },
+            MissionItem {
+                seq: 1,
+                command: cmd::NAV_LOITER_TURNS,
+                frame: frame::LOCAL_NED,
+                params: [turns as f32, heading_mode as f32, radius_m as f32, f32::NAN],
+                pos_ned_m: center,
+                autocontinue: true,
+            },
+        ];
+        let t = self.compile_here(&items).map_err(|e| failed(format!("orbit: {}", e.reason)))?;
+        self.start_traj(t, Purpose::Goto);
+        self.set_mode_event(FlightMode::Guided);
+        Ok(())
     }
 
     /// Identification sweep (see [`CoreCommand::StartIdent`]): state first, then the config.
