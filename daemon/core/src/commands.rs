@@ -17,6 +17,18 @@ fn failed(reason: impl Into<String>) -> CommandError {
     CommandError::new(Refusal::Failed, reason)
 }
 
+/// DO_CHANGE_SPEED as item 0 of a trajectory the core compiles itself.
+fn speed_item(speed_m_s: f64) -> MissionItem {
+    MissionItem {
+        seq: 0,
+        command: cmd::DO_CHANGE_SPEED,
+        frame: frame::MISSION,
+        params: [0.0, speed_m_s as f32, -1.0, 0.0],
+        pos_ned_m: [f64::NAN; 3],
+        autocontinue: true,
+    }
+}
+
 /// GPS fixes the EKF must have fused before arming (a settled position: the mission is compiled
 /// from the estimate at arming).
 const PREARM_GPS_FIXES: u64 = 10;
@@ -155,14 +167,7 @@ impl FlightCore {
             return Err(failed(format!("orbit speed {speed} m/s above the limit {} m/s", self.cfg.limits.max_speed_m_s)));
         }
         let items = [
-            MissionItem {
-                seq: 0,
-                command: cmd::DO_CHANGE_SPEED,
-                frame: frame::MISSION,
-                params: [0.0, speed as f32, -1.0, 0.0],
-                pos_ned_m: [f64::NAN; 3],
-                autocontinue: true,
-            },
+            speed_item(speed),
             MissionItem {
                 seq: 1,
                 command: cmd::NAV_LOITER_TURNS,
@@ -196,14 +201,7 @@ impl FlightCore {
     /// (envelope, level-flight cruise limit 25.6 m/s) decide now, so the refusal comes with the
     /// command and not with the next compile. A lone DO_CHANGE_SPEED item is what it checks.
     fn check_cruise_speed(&self, speed_m_s: f64) -> Result<(), CommandError> {
-        let item = MissionItem {
-            seq: 0,
-            command: cmd::DO_CHANGE_SPEED,
-            frame: frame::MISSION,
-            params: [0.0, speed_m_s as f32, -1.0, 0.0],
-            pos_ned_m: [f64::NAN; 3],
-            autocontinue: true,
-        };
+        let item = speed_item(speed_m_s);
         let p = self.nav.pos_ned_m;
         let start = StartState {
             pos_ned_m: [p.x, p.y, p.z],
@@ -452,14 +450,7 @@ impl FlightCore {
             f32::NAN
         };
         let items = [
-            MissionItem {
-                seq: 0,
-                command: cmd::DO_CHANGE_SPEED,
-                frame: frame::MISSION,
-                params: [0.0, self.speed_m_s as f32, -1.0, 0.0],
-                pos_ned_m: [f64::NAN; 3],
-                autocontinue: true,
-            },
+            speed_item(self.speed_m_s),
             MissionItem {
                 seq: 1,
                 command: cmd::NAV_WAYPOINT,

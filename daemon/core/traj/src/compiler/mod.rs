@@ -358,10 +358,7 @@ impl<'a> Compiler<'a> {
             if hold > 0.0 {
                 self.flush()?;
                 self.stop();
-                self.b.item = Some(it.seq);
-                hover::hover(&mut self.b, hold);
-                self.mark(it.seq);
-                self.b.item = None;
+                self.hover_item(it.seq, hold);
             } else {
                 self.mark_do(it.seq);
             }
@@ -917,11 +914,16 @@ impl<'a> Compiler<'a> {
         }
         self.flush()?;
         self.stop();
-        self.b.item = Some(it.seq);
-        hover::hover(&mut self.b, t);
-        self.mark(it.seq);
-        self.b.item = None;
+        self.hover_item(it.seq, t);
         Ok(())
+    }
+
+    /// Hovers `t_s` as item `seq`, reached at the end.
+    fn hover_item(&mut self, seq: u16, t_s: f64) {
+        self.b.item = Some(seq);
+        hover::hover(&mut self.b, t_s);
+        self.mark(seq);
+        self.b.item = None;
     }
 
     /// NAV_LOITER_UNLIM: to the point (NaN = where the previous item ends) and hover there; the
@@ -995,9 +997,7 @@ impl<'a> Compiler<'a> {
             let chi_end = self.b.chi + dpsi;
             hover::hover_rotate(&mut self.b, dpsi, chi_end);
         }
-        hover::hover(&mut self.b, t);
-        self.mark(it.seq);
-        self.b.item = None;
+        self.hover_item(it.seq, t);
         Ok(())
     }
 
