@@ -50,7 +50,8 @@ def test_mavproxy_wp_load_accepts_the_autotest_files(tmp_path):
             i = c.expect(["MISSION_ACK: TYPE_MISSION: ACCEPTED", "MISSION_ACK: TYPE_MISSION: [A-Z_0-9]+"], timeout=10)
             assert i == 0, (name, c.after, c.before[-500:])
             c.sendline("exit")
-            c.close()
+            # MAVProxy may take its time to exit on a loaded machine.
+            c.close(force=True)
         finally:
             d.terminate()
             d.wait(timeout=10)

@@ -60,6 +60,9 @@ pub mod cmd {
     pub const DO_CHANGE_SPEED: u16 = 178;
     pub const DO_SET_HOME: u16 = 179;
     pub const DO_LAND_START: u16 = 189;
+    pub const DO_SET_ROI_LOCATION: u16 = 195;
+    pub const DO_SET_ROI_NONE: u16 = 197;
+    pub const DO_SET_ROI: u16 = 201;
     pub const LOOP: u16 = 31000;
     pub const AILERON_ROLL: u16 = 31001;
     pub const HAMMERHEAD: u16 = 31002;

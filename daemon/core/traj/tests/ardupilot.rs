@@ -256,3 +256,46 @@ fn spline_waypoints_are_a_smooth_path_through_the_points() {
     assert!(peak <= 0.75 * env.max_bank_rad + 1e-3, "{peak}");
     assert!(step <= env.bank_rate_rad_s * 0.02 * 1.05 + 1e-6, "{step}");
 }
+
+fn yaw_of(q: &[f64; 4]) -> f64 {
+    (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
+}
+
+fn wrap(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+/// DO_SET_ROI_LOCATION: the nose on the point along the following legs (flown sideways and
+/// backwards), within the envelope; DO_SET_ROI_NONE: back to the nose along the track.
+#[test]
+fn roi_points_the_nose_at_the_point_along_the_legs() {
+    let env = Envelope::default();
+    let roi = MissionItem::new(1, cmd::DO_SET_ROI_LOCATION).at([40.0, 40.0, NAN]);
+    let items = vec![
+        takeoff(0, 15.0),
+        roi,
+        wp(2, 80.0, 0.0, 15.0),
+        wp(3, 80.0, 80.0, 15.0),
+        wp(4, 0.0, 80.0, 15.0),
+        item(5, cmd::DO_SET_ROI_NONE, [0.0; 4]),
+        wp(6, 0.0, 0.0, 15.0),
+    ];
+    let t = compile(&items, &ground_start(), &params(), &env).expect("compiles");
+    // From 3 s after the ROI took effect (the turn onto it) to waypoint 4.
+    let t0 = t.nodes[end_of(&t, 1)].t_s + 3.0;
+    let span: Vec<&Node> = t.nodes[..=end_of(&t, 4)].iter().filter(|n| n.t_s >= t0).collect();
+    let err = span.iter().map(|n| wrap(yaw_of(&n.q_eb) - (40.0 - n.pos_ned_m[1]).atan2(40.0 - n.pos_ned_m[0])).abs()).fold(0.0, f64::max);
+    let side = span.iter().map(|n| n.alpha_bx[1].sin().abs() * n.vel_ned_m_s[0].hypot(n.vel_ned_m_s[1])).fold(0.0, f64::max);
+    println!("ROI: heading error to the point max {:.2}° over {} nodes, sideways speed up to {side:.1} m/s", err.to_degrees(), span.len());
+    // The largest errors are at the corners, where the hover yaw acceleration limit bites.
+    assert!(span.len() > 100 && err < 3f64.to_radians(), "{err}");
+    assert!(side > 5.0 && side <= env.max_side_speed_m_s + 1e-3, "{side}");
+    // After DO_SET_ROI_NONE the nose comes back along the track.
+    let last = t.nodes[end_of(&t, 6) - 30..end_of(&t, 6) - 20].iter().map(|n| wrap(yaw_of(&n.q_eb) - n.vel_ned_m_s[1].atan2(n.vel_ned_m_s[0])).abs()).fold(0.0, f64::max);
+    assert!(last < 1f64.to_radians(), "{last}");
+    // Rates within the gyro limit (the final check would have refused).
+    assert!(t.nodes.iter().all(|n| n.omega_b_rad_s.iter().all(|w| w.abs() <= env.max_rate_rad_s)));
+    // An ROI mode other than location / none is refused naming the item.
+    let e = compile(&[takeoff(0, 10.0), item(1, cmd::DO_SET_ROI, [2.0, 0.0, 0.0, 0.0])], &ground_start(), &params(), &env).unwrap_err();
+    assert_eq!((e.item, e.rule), (Some(1), Rule::InvalidParam(1)), "{e}");
+}

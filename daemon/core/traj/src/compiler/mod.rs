@@ -16,6 +16,7 @@ use std::f64::consts::{PI, TAU};
 
 mod aero;
 mod jumps;
+mod roi;
 
 /// Below this horizontal distance two points are the same place [m].
 const SAME_POINT_M: f64 = 0.5;
@@ -86,6 +87,8 @@ struct Compiler<'a> {
     deferred: Vec<u16>,
     pending: Option<Leg>,
     pirouette: Option<Pirouette>,
+    /// ROI items in flight order: (seq, point; None = DO_SET_ROI_NONE).
+    rois: Vec<(u16, Option<V3>)>,
 }
 
 fn err(seq: u16, rule: Rule, detail: impl Into<String>) -> CompileError {
@@ -156,6 +159,7 @@ fn compile_inner(items: &[MissionItem], first: usize, start: &StartState, params
         deferred: Vec::new(),
         pending: None,
         pirouette: None,
+        rois: Vec::new(),
     };
     if start.on_ground {
         c.b.hold_samples(SAMPLES_PER_NODE);
@@ -228,6 +232,9 @@ impl<'a> Compiler<'a> {
                     | cmd::CONDITION_DELAY
                     | cmd::DO_SET_HOME
                     | cmd::DO_LAND_START
+                    | cmd::DO_SET_ROI_LOCATION
+                    | cmd::DO_SET_ROI_NONE
+                    | cmd::DO_SET_ROI
                     | cmd::LOOP
                     | cmd::AILERON_ROLL
                     | cmd::HAMMERHEAD
@@ -256,6 +263,7 @@ impl<'a> Compiler<'a> {
                 self.mark_do(it.seq);
                 Ok(())
             }
+            cmd::DO_SET_ROI_LOCATION | cmd::DO_SET_ROI_NONE | cmd::DO_SET_ROI => self.set_roi(it),
             cmd::NAV_TAKEOFF => self.takeoff(it),
             cmd::NAV_LOITER_TIME => self.loiter_time(it),
             cmd::NAV_LOITER_TURNS => self.loiter_turns(it),
@@ -506,6 +514,10 @@ impl<'a> Compiler<'a> {
     }
 
     fn leg_speed(&self, leg: &Leg, beta: f64) -> f64 {
+        // Under a region of interest the nose may point anywhere: the slowest direction's limit.
+        if self.rois.last().is_some_and(|r| r.1.is_some()) {
+            return leg.speed.min(self.env.speed_limit_m_s(beta)).min(self.env.max_side_speed_m_s).min(self.env.max_back_speed_m_s);
+        }
         leg.speed.min(self.env.speed_limit_m_s(beta))
     }
 
@@ -900,6 +912,24 @@ impl<'a> Compiler<'a> {
         Ok(())
     }
 
+    /// DO_SET_ROI_LOCATION / DO_SET_ROI (p1 = MAV_ROI_LOCATION 3, or MAV_ROI_NONE 0) /
+    /// DO_SET_ROI_NONE: the nose on the point from this item on (`roi`).
+    fn set_roi(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        let mode = if it.command == cmd::DO_SET_ROI { Self::finite_param(it, 0)? } else { 3.0 };
+        let point = match (it.command, mode) {
+            (cmd::DO_SET_ROI_NONE, _) | (cmd::DO_SET_ROI, 0.0) => None,
+            (_, 3.0) => {
+                let (xy, _) = Self::optional_xy(it)?;
+                let (x, y) = xy.ok_or_else(|| err(it.seq, Rule::InvalidParam(5), "a region of interest needs a position"))?;
+                Some(V3::new(x, y, 0.0))
+            }
+            (_, m) => return Err(err(it.seq, Rule::InvalidParam(1), format!("ROI mode {m} not supported (0 none, 3 location)"))),
+        };
+        self.rois.push((it.seq, point));
+        self.mark_do(it.seq);
+        Ok(())
+    }
+
     /// NAV_DELAY / CONDITION_DELAY: hover for param1 seconds where the previous item ends.
     /// ArduPilot's NAV_DELAY hovers the same way; its CONDITION_DELAY only delays the DO items
     /// after it while the flight goes on (akro hovers: the DO items it knows act at waypoints).
@@ -1228,6 +1258,15 @@ impl<'a> Compiler<'a> {
         let start_yaw = self.start_yaw;
         let reached = std::mem::take(&mut self.reached);
         self.b.pad_to_node();
+        // Where each ROI item takes effect: its reached sample, matched in flight order.
+        let mut spans = Vec::with_capacity(self.rois.len());
+        let mut marks = reached.iter();
+        for (seq, point) in &self.rois {
+            if let Some(&(_, i)) = marks.by_ref().find(|(s, _)| s == seq) {
+                spans.push((i, *point));
+            }
+        }
+        roi::apply(&mut self.b, &spans)?;
         let samples = if detailed { self.b.samples_with_rates() } else { Vec::new() };
         let (nodes, saturated) = self.b.finish_checked();
         let last = nodes.len() - 1;
