@@ -148,3 +148,40 @@ fn do_orbit_circles_the_point_with_the_nose_in() {
     assert!(h_err < 10f64.to_radians(), "{h_err}");
     assert_eq!(sim.status().mode, akro_core::FlightMode::Guided);
 }
+
+/// DO_SET_ROI_LOCATION: an 80 m square about a point, the nose on it all the way round (flown
+/// sideways and backwards); the true heading error to the point and the tilt, from 5 s after
+/// the ROI took effect to the last corner.
+#[test]
+fn roi_keeps_the_nose_on_the_point_around_a_square() {
+    let mut sim = Sim::new(25).unwrap();
+    let roi = MissionItem { seq: 1, command: 195, frame: 1, params: [0.0; 4], pos_ned_m: [40.0, 40.0, f64::NAN], autocontinue: true };
+    let m = vec![
+        items::takeoff(0, 15.0),
+        roi,
+        items::waypoint(2, [80.0, 0.0, -15.0], 0.0, f32::NAN),
+        items::waypoint(3, [80.0, 80.0, -15.0], 0.0, f32::NAN),
+        items::waypoint(4, [0.0, 80.0, -15.0], 0.0, f32::NAN),
+    ];
+    sim.fly_mission(m, 200.0).unwrap();
+    let r = reached(&sim);
+    let w = sim.trace().between(t_reached(&r, 1) + 5.0, t_reached(&r, 4));
+    let mut err = 0.0f64;
+    for s in w.s.iter() {
+        let p: [f64; 3] = s.truth.pos_ned_m;
+        let q: [f64; 4] = s.truth.q_eb;
+        let yaw = (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
+        let to_roi = (40.0 - p[1]).atan2(40.0 - p[0]);
+        err = err.max(((yaw - to_roi + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI).abs());
+    }
+    let (_, vmin, vmax) = w.speed_stats();
+    println!(
+        "closed loop ROI square: heading error to the point max {:.1}° over {:.0} s, speed {vmin:.1}..{vmax:.1} m/s, tilt max {:.1}°",
+        err.to_degrees(),
+        w.s[w.s.len() - 1].t_s - w.s[0].t_s,
+        w.max_tilt_rad().to_degrees()
+    );
+    assert!(err < 6f64.to_radians(), "{err}");
+    // The corners bank at 3/4 of the 45° limit; sideways flight adds no tilt beyond it.
+    assert!(w.max_tilt_rad() < 45f64.to_radians(), "{}", w.max_tilt_rad());
+}
