@@ -35,6 +35,12 @@
 //!   lost climbed back at speed at the envelope's climb rate (`segments::climb`) instead of a
 //!   stop and a climb in hover; otherwise (a set heading, a pirouette, no room, the collective
 //!   margin) the leg starts from hover as before.
+//! - ArduPilot mission semantics where NOTES §3 is silent (docs/akrod.md has the table): a
+//!   waypoint's param3 = 0 passes through the point (the turn starts at it and rejoins the next
+//!   leg from the outside), > 0 a fly-by within that distance; altitude changes between legs are
+//!   flown along the legs (`segments::climb`), the corner slower where the next leg needs it;
+//!   DO_JUMP is unrolled before synthesis (`compiler::jumps`), the ROI items set the sideslip of
+//!   each sample after synthesis (`compiler::roi`).
 
 pub mod builder;
 mod compiler;

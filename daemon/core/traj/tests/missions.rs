@@ -29,7 +29,7 @@ fn takeoff_waypoints_loiter_land() {
     // Waypoint 1 is passed as a fly-by: the path comes within a few metres of the corner.
     let near = |n: f64, e: f64| t.nodes.iter().map(|x| ((x.pos_ned_m[0] - n).powi(2) + (x.pos_ned_m[1] - e).powi(2)).sqrt()).fold(f64::MAX, f64::min);
     assert!(near(60.0, 0.0) < 12.0, "corner 1: {}", near(60.0, 0.0));
-    // Waypoint 3 (altitude change) is a stop: reached exactly.
+    // Waypoint 3 (a loiter follows) is a stop: reached exactly.
     let n3 = t.item_end_node[3].1;
     let p3 = t.nodes[n3].pos_ned_m;
     assert!((p3[0]).abs() < 0.5 && (p3[1] - 50.0).abs() < 0.5 && (p3[2] + 12.0).abs() < 0.05, "{p3:?}");
