@@ -39,12 +39,17 @@ fn a_square_with_pass_radius_0_passes_through_each_corner() {
     items.push(wp(4, 0.0, 0.0, 15.0));
     let (t, samples) = compile_detailed(&items, &ground_start(), &params(), &env).expect("compiles");
     let d: Vec<f64> = corners.iter().map(|(n, e)| pass_distance(&samples, *n, *e)).collect();
-    println!("square, p3 = 0: distance of the path to the corners {d:.2?} m");
+    // The turn starts at the point: the path overshoots the first corner (north, then east)
+    // on its outside by about the turn's diameter at the corner speed.
+    let over = samples.iter().map(|(s, _)| s.pos.x).fold(f64::MIN, f64::max) - 80.0;
+    println!("square, p3 = 0: distance of the path to the corners {d:.2?} m, overshoot beyond corner 1 {over:.1} m");
     assert!(d.iter().all(|x| *x < 1.0), "{d:?}");
+    assert!(over > 0.0 && over < 5.5, "{over}");
     // Flown without stopping from the first corner to the last.
     let v = min_speed(&t, end_of(&t, 1), end_of(&t, 3));
     println!("square: lowest speed between the corners {v:.1} m/s");
-    assert!(v > 0.5 * env.cruise_speed_m_s, "{v}");
+    // Corners at ≈ 3 m/s: the turn through the point may swing out ≤ 5 m.
+    assert!(v > 2.5, "{v}");
     // Bank within the corner limit (3/4 of the envelope's) on every node.
     let bank = t.nodes.iter().map(|n| { let q = &n.q_xe; (2.0 * (q[0] * q[1] + q[2] * q[3])).atan2(1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])).abs() }).fold(0.0, f64::max);
     assert!(bank <= 0.75 * env.max_bank_rad + 1e-3, "bank {bank}");
@@ -106,7 +111,7 @@ fn a_survey_with_altitude_changes_is_flown_without_stopping() {
     let stop = (end_of(&t, 4)..t.nodes.len()).find(|&k| t.nodes[k].m.kind == MoveKind::Decelerate).unwrap();
     let v = min_speed(&t, end_of(&t, 1), stop);
     println!("survey with altitude changes: lowest horizontal speed from wp 1 to wp 5: {v:.1} m/s");
-    assert!(v > 2.5, "stops: {v}");
+    assert!(v > 2.0, "stops: {v}");
     let kinds: Vec<MoveKind> = t.nodes[end_of(&t, 1)..end_of(&t, 4)].iter().map(|n| n.m.kind).collect();
     assert!(!kinds.contains(&MoveKind::Vertical) && !kinds.contains(&MoveKind::HoverRotate), "{kinds:?}");
     for (seq, alt) in [(2, 30.0), (3, 25.0), (4, 35.0), (5, 20.0)] {

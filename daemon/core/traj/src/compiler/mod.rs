@@ -24,6 +24,10 @@ const SAME_POINT_M: f64 = 0.5;
 const SAME_ALT_M: f64 = 0.3;
 /// Largest corner flown as a fly-by curve; sharper corners stop and turn in hover.
 const MAX_FLYBY_RAD: f64 = 150.0 * PI / 180.0;
+/// A turn through a waypoint (param3 = 0) swings out at most this far from the next leg's line
+/// [m]: the corner is flown slower where it would swing out farther (an 80 m square at 10 m/s
+/// cruise would swing out ≈ 20 m at 8 m/s).
+const THROUGH_SWING_M: f64 = 5.0;
 /// A MAVLink home line is within this distance of the start point [m].
 const HOME_LINE_M: f64 = 5.0;
 
@@ -768,16 +772,27 @@ impl<'a> Compiler<'a> {
         Ok(())
     }
 
+    /// Horizontal positions of a curve by `dchi` from track `chi` at `u`, started at the origin.
+    fn curve_path(&self, chi: f64, u: f64, dchi: f64) -> Vec<V3> {
+        let mut s = Builder::new(self.b.params, self.env, V3::zeros(), chi, MoveKind::Straight);
+        s.samples[0].vel = V3::new(chi.cos(), chi.sin(), 0.0) * u;
+        s.samples[0].u_x = u;
+        curve::curve(&mut s, dchi, self.corner_bank());
+        s.samples.iter().map(|x| V3::new(x.pos.x, x.pos.y, 0.0)).collect()
+    }
+
     /// Closest horizontal distance [m] of a curve by `dchi` from track `chi` at `u`, started
     /// `l1` before the corner, to the corner (the fly-by's pass distance).
     fn curve_pass_distance(&self, chi: f64, u: f64, dchi: f64, l1: f64) -> f64 {
-        let mut s = Builder::new(self.b.params, self.env, V3::zeros(), chi, MoveKind::Straight);
-        let e1 = V3::new(chi.cos(), chi.sin(), 0.0);
-        s.samples[0].vel = e1 * u;
-        s.samples[0].u_x = u;
-        curve::curve(&mut s, dchi, self.corner_bank());
-        let corner = e1 * l1;
-        s.samples.iter().map(|x| V3::new(x.pos.x - corner.x, x.pos.y - corner.y, 0.0).norm()).fold(f64::INFINITY, f64::min)
+        let corner = V3::new(chi.cos(), chi.sin(), 0.0) * l1;
+        self.curve_path(chi, u, dchi).iter().map(|p| (p - corner).norm()).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Farthest horizontal distance [m] of a turn started at a corner (track `chi`, speed `u`,
+    /// by `dchi`) from the line of the next leg (direction `e2` through the corner): how far a
+    /// turn through the point swings out.
+    fn curve_excursion(&self, chi: f64, u: f64, dchi: f64, e2: V3) -> f64 {
+        self.curve_path(chi, u, dchi).iter().map(|p| (p.x * e2.y - p.y * e2.x).abs()).fold(0.0, f64::max)
     }
 
     /// Corner in flight at the end of `leg` towards `next`: (speed, lead distance L1, Δχ) if
@@ -830,7 +845,8 @@ impl<'a> Compiler<'a> {
                 let ex = V3::new((chi + dchi).cos(), (chi + dchi).sin(), 0.0);
                 let dn = V3::new(next.target.x - p1.x, next.target.y - p1.y, 0.0);
                 let (along, lateral) = (dn.dot(&ex), (dn - ex * dn.dot(&ex)).norm());
-                (dchi.abs() <= MAX_FLYBY_RAD && lateral < 0.25 * SAME_POINT_M && along >= room_next).then_some((0.0, dchi))
+                let swing_ok = self.curve_excursion(chi, u, dchi, e2) <= THROUGH_SWING_M;
+                (dchi.abs() <= MAX_FLYBY_RAD && lateral < 0.25 * SAME_POINT_M && along >= room_next && swing_ok).then_some((0.0, dchi))
             } else {
                 let disp = self.curve_displacement(chi, u, dchi0);
                 // L1 e1 + L2 e2 = disp (the curve starts L1 before the corner and ends L2 after).
