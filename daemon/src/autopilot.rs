@@ -279,8 +279,8 @@ impl Autopilot {
         let p = c.params;
         let heading_mode = match p[2] {
             y if y.is_nan() || y == 2.0 || y == 3.0 || y == 5.0 => 0,
-            y if y == 0.0 => 1,
-            y if y == 1.0 => 3,
+            0.0 => 1,
+            1.0 => 3,
             y => return Err((RESULT_DENIED, format!("orbit: yaw behaviour {y} not supported (0, 1, 2, 3, 5)"))),
         };
         let radius = if p[0].is_nan() { 20.0 } else { p[0] as f64 };
