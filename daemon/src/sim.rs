@@ -203,6 +203,12 @@ impl SimVehicle {
             } else {
                 pos[2] = self.home.alt_msl_m() - alt;
             }
+            // Altitude 0 on a NAV item means "the current altitude" (ArduPilot's
+            // `loc_from_cmd`), in every global frame, MSL included: the compiler reads NaN so.
+            // Not on item 0: a QGC WPL home line sits there at altitude 0 (`akro_traj::is_home_line`).
+            if it.z == 0.0 && it.seq != 0 && ALT0_IS_CURRENT.contains(&it.command) {
+                pos[2] = f64::NAN;
+            }
         } else if frame_is_local(it.frame) {
             pos = [it.x as f64 / 1e4, it.y as f64 / 1e4, it.z as f64];
         } else {
@@ -211,6 +217,10 @@ impl SimVehicle {
         Ok(MissionItem { seq: it.seq, command: it.command, frame: it.frame, params: it.params, pos_ned_m: pos, autocontinue: it.autocontinue != 0 })
     }
 }
+
+/// NAV commands whose altitude 0 means "the current altitude" (ArduPilot Copter): WAYPOINT,
+/// LOITER_UNLIM, LOITER_TURNS, LOITER_TIME, LAND, SPLINE_WAYPOINT.
+const ALT0_IS_CURRENT: [u16; 6] = [16, 17, 18, 19, 21, 82];
 
 impl Vehicle for SimVehicle {
     fn status(&self) -> CoreStatus {

@@ -25,8 +25,9 @@ fn land_at(seq: u16, n: f64, e: f64) -> MissionItem {
     it
 }
 
+/// MAV_MISSION_INVALID_PARAM1 = 6 … INVALID_PARAM7 = 12.
 const fn invalid_param(i: u8) -> u8 {
-    4 + i
+    5 + i
 }
 
 #[test]

@@ -15,6 +15,8 @@ use akro_params::HeliParams;
 use std::f64::consts::{PI, TAU};
 
 mod aero;
+mod jumps;
+mod roi;
 
 /// Below this horizontal distance two points are the same place [m].
 const SAME_POINT_M: f64 = 0.5;
@@ -22,6 +24,10 @@ const SAME_POINT_M: f64 = 0.5;
 const SAME_ALT_M: f64 = 0.3;
 /// Largest corner flown as a fly-by curve; sharper corners stop and turn in hover.
 const MAX_FLYBY_RAD: f64 = 150.0 * PI / 180.0;
+/// A turn through a waypoint (param3 = 0) swings out at most this far from the next leg's line
+/// [m]: the corner is flown slower where it would swing out farther (an 80 m square at 10 m/s
+/// cruise would swing out ≈ 20 m at 8 m/s).
+const THROUGH_SWING_M: f64 = 5.0;
 /// A MAVLink home line is within this distance of the start point [m].
 const HOME_LINE_M: f64 = 5.0;
 
@@ -44,6 +50,19 @@ struct Leg {
     speed: f64,
     /// Pirouette superimposed on this leg.
     pirouette: Option<Pirouette>,
+    /// NAV_WAYPOINT param3: 0 the path passes through the waypoint (the turn starts at it),
+    /// > 0 a fly-by curve passing it at most this far [m].
+    pass_radius_m: f64,
+    /// NAV_WAYPOINT param2: reached (MISSION_ITEM_REACHED) once within this distance [m];
+    /// 0: where the leg ends (at the point, or at the turn through it).
+    accept_radius_m: f64,
+}
+
+impl Leg {
+    /// A plain leg to `target` (loiter entries, landings): ends at the point.
+    fn to(seq: u16, target: V3, speed: f64) -> Self {
+        Self { seq, target, heading: None, hold_s: 0.0, speed, pirouette: None, pass_radius_m: 0.0, accept_radius_m: 0.0 }
+    }
 }
 
 /// Horizontal position (if both x and y are set) and altitude (if z is set) of an item.
@@ -72,6 +91,8 @@ struct Compiler<'a> {
     deferred: Vec<u16>,
     pending: Option<Leg>,
     pirouette: Option<Pirouette>,
+    /// ROI items in flight order: (seq, point; None = DO_SET_ROI_NONE).
+    rois: Vec<(u16, Option<V3>)>,
 }
 
 /// How a command uses the item's position (x/y/z), which decides the frames it accepts.
@@ -87,8 +108,8 @@ enum PositionUse {
 
 fn position_use(command: u16) -> PositionUse {
     match command {
-        cmd::NAV_WAYPOINT | cmd::NAV_TAKEOFF => PositionUse::Required,
-        cmd::NAV_LAND | cmd::NAV_LOITER_TIME | cmd::NAV_LOITER_TURNS => PositionUse::Optional,
+        cmd::NAV_WAYPOINT | cmd::NAV_TAKEOFF | cmd::NAV_SPLINE_WAYPOINT | cmd::DO_SET_ROI_LOCATION | cmd::DO_SET_ROI => PositionUse::Required,
+        cmd::NAV_LAND | cmd::NAV_LOITER_TIME | cmd::NAV_LOITER_TURNS | cmd::NAV_LOITER_UNLIM | cmd::DO_SET_HOME => PositionUse::Optional,
         _ => PositionUse::Ignored,
     }
 }
@@ -100,42 +121,25 @@ fn err(seq: u16, rule: Rule, detail: impl Into<String>) -> CompileError {
 /// Compiles a mission into nodes every dT = 0.2 s (eq. 6.1), or refuses it with the item,
 /// the rule and the limit.
 pub fn compile(items: &[MissionItem], start: &StartState, params: &HeliParams, env: &Envelope) -> Result<CompiledTrajectory, CompileError> {
-    compile_inner(items, start, params, env, false).map(|r| r.0)
+    compile_inner(items, 0, start, params, env, false).map(|r| r.0)
 }
 
 /// As [`compile`], also returning the 50 Hz synthesis samples with their nominal rates
 /// (tests, tools and post-flight analysis).
 pub fn compile_detailed(items: &[MissionItem], start: &StartState, params: &HeliParams, env: &Envelope) -> Result<(CompiledTrajectory, Vec<(Sample, V3)>), CompileError> {
-    compile_inner(items, start, params, env, true)
+    compile_inner(items, 0, start, params, env, true)
 }
 
 /// Compiles the mission starting at item `first_seq` (mid-mission start, resume after an
-/// interruption): `items` is the whole mission (seq == index, so jump targets keep their meaning)
-/// and the items before `first_seq` are not flown. Seqs in the result are the mission's.
+/// interruption): `items` is the whole mission (seq == index, so DO_JUMP targets keep their
+/// meaning) and the items before `first_seq` are not flown; DO_JUMPs after it are unrolled as
+/// from a fresh start (their counters start at zero, as ArduPilot's on a mission start). Seqs
+/// in the result are the mission's.
 pub fn compile_from(items: &[MissionItem], first_seq: u16, start: &StartState, params: &HeliParams, env: &Envelope) -> Result<CompiledTrajectory, CompileError> {
-    let first = first_seq as usize;
-    if first >= items.len() {
-        return Err(CompileError::new(Some(first_seq), Rule::BadSequence, format!("start item {first_seq} is beyond the last item {}", items.len().saturating_sub(1))));
-    }
-    let offset = first_seq;
-    let rest: Vec<MissionItem> = items[first..]
-        .iter()
-        .map(|it| MissionItem { seq: it.seq.wrapping_sub(offset), ..*it })
-        .collect();
-    let mut t = compile(&rest, start, params, env).map_err(|mut e| {
-        e.item = e.item.map(|s| s + offset);
-        e
-    })?;
-    for (s, _) in &mut t.item_end_node {
-        *s += offset;
-    }
-    for n in &mut t.nodes {
-        n.item_seq = n.item_seq.map(|s| s + offset);
-    }
-    Ok(t)
+    compile_inner(items, first_seq as usize, start, params, env, false).map(|r| r.0)
 }
 
-fn compile_inner(items: &[MissionItem], start: &StartState, params: &HeliParams, env: &Envelope, detailed: bool) -> Result<(CompiledTrajectory, Vec<(Sample, V3)>), CompileError> {
+fn compile_inner(items: &[MissionItem], first: usize, start: &StartState, params: &HeliParams, env: &Envelope, detailed: bool) -> Result<(CompiledTrajectory, Vec<(Sample, V3)>), CompileError> {
     if !start.pos_ned_m.iter().all(|v| v.is_finite()) || !start.yaw_rad.is_finite() {
         return Err(CompileError::new(None, Rule::Synthesis, "start state is not finite"));
     }
@@ -147,6 +151,13 @@ fn compile_inner(items: &[MissionItem], start: &StartState, params: &HeliParams,
         if it.seq as usize != i {
             return Err(err(it.seq, Rule::BadSequence, format!("expected seq {i}")));
         }
+    }
+    if first >= items.len() {
+        return Err(CompileError::new(Some(first as u16), Rule::BadSequence, format!("start item {first} is beyond the last item {}", items.len() - 1)));
+    }
+    let flown = jumps::flight_order(items, first)?;
+    if flown.is_empty() {
+        return Err(CompileError::new(None, Rule::EmptyMission, "no item to fly (only DO_JUMPs)"));
     }
     let start_v = V3::from(start.pos_ned_m);
     let home = env.home_ned_m.filter(|h| h.iter().all(|v| v.is_finite())).map(V3::from);
@@ -171,11 +182,12 @@ fn compile_inner(items: &[MissionItem], start: &StartState, params: &HeliParams,
         deferred: Vec::new(),
         pending: None,
         pirouette: None,
+        rois: Vec::new(),
     };
     if start.on_ground {
         c.b.hold_samples(SAMPLES_PER_NODE);
     }
-    for it in items {
+    for it in &flown {
         c.item(it)?;
     }
     c.finish(detailed)
@@ -185,14 +197,6 @@ impl<'a> Compiler<'a> {
     fn mark(&mut self, seq: u16) {
         let i = self.b.samples.len() - 1;
         self.reached.push((seq, i));
-    }
-
-    /// Marks a reached waypoint and the DO items that followed it in the mission.
-    fn mark_leg(&mut self, seq: u16) {
-        self.mark(seq);
-        for s in std::mem::take(&mut self.deferred) {
-            self.mark(s);
-        }
     }
 
     fn check_point(&self, seq: u16, p: V3) -> Result<(), CompileError> {
@@ -216,15 +220,6 @@ impl<'a> Compiler<'a> {
         }
     }
 
-    fn position(it: &MissionItem) -> Result<V3, CompileError> {
-        for (i, v) in it.pos_ned_m.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(err(it.seq, Rule::InvalidParam(5 + i as u8), format!("{} is {v}", ["x", "y", "z"][i])));
-            }
-        }
-        Ok(V3::from(it.pos_ned_m))
-    }
-
     /// Horizontal position if given (both finite), with the z if finite.
     fn optional_xy(it: &MissionItem) -> Result<OptionalPos, CompileError> {
         let [x, y, z] = it.pos_ned_m;
@@ -242,12 +237,33 @@ impl<'a> Compiler<'a> {
     fn item(&mut self, it: &MissionItem) -> Result<(), CompileError> {
         let nav = matches!(
             it.command,
-            cmd::NAV_WAYPOINT | cmd::NAV_LOITER_TURNS | cmd::NAV_LOITER_TIME | cmd::NAV_RETURN_TO_LAUNCH | cmd::NAV_LAND | cmd::NAV_TAKEOFF
+            cmd::NAV_WAYPOINT
+                | cmd::NAV_SPLINE_WAYPOINT
+                | cmd::NAV_LOITER_UNLIM
+                | cmd::NAV_LOITER_TURNS
+                | cmd::NAV_LOITER_TIME
+                | cmd::NAV_RETURN_TO_LAUNCH
+                | cmd::NAV_LAND
+                | cmd::NAV_TAKEOFF
         );
         let known = nav
             || matches!(
                 it.command,
-                cmd::CONDITION_YAW | cmd::DO_CHANGE_SPEED | cmd::LOOP | cmd::AILERON_ROLL | cmd::HAMMERHEAD | cmd::TO_INVERTED | cmd::TO_REGULAR | cmd::PIROUETTE
+                cmd::CONDITION_YAW
+                    | cmd::DO_CHANGE_SPEED
+                    | cmd::NAV_DELAY
+                    | cmd::CONDITION_DELAY
+                    | cmd::DO_SET_HOME
+                    | cmd::DO_LAND_START
+                    | cmd::DO_SET_ROI_LOCATION
+                    | cmd::DO_SET_ROI_NONE
+                    | cmd::DO_SET_ROI
+                    | cmd::LOOP
+                    | cmd::AILERON_ROLL
+                    | cmd::HAMMERHEAD
+                    | cmd::TO_INVERTED
+                    | cmd::TO_REGULAR
+                    | cmd::PIROUETTE
             );
         if !known {
             return Err(err(it.seq, Rule::UnknownCommand, format!("MAV_CMD {} is not supported", it.command)));
@@ -277,8 +293,16 @@ impl<'a> Compiler<'a> {
             return Err(err(p.seq, Rule::Compatibility, "a pirouette must be followed by a straight leg (NAV_WAYPOINT)"));
         }
         match it.command {
-            cmd::NAV_WAYPOINT => self.waypoint(it),
+            cmd::NAV_WAYPOINT | cmd::NAV_SPLINE_WAYPOINT => self.waypoint(it),
             cmd::DO_CHANGE_SPEED => self.change_speed(it),
+            cmd::NAV_LOITER_UNLIM => self.loiter_unlim(it),
+            cmd::NAV_DELAY | cmd::CONDITION_DELAY => self.delay(it),
+            cmd::DO_SET_HOME => self.set_home(it),
+            cmd::DO_LAND_START => {
+                self.mark_do(it.seq);
+                Ok(())
+            }
+            cmd::DO_SET_ROI_LOCATION | cmd::DO_SET_ROI_NONE | cmd::DO_SET_ROI => self.set_roi(it),
             cmd::NAV_TAKEOFF => self.takeoff(it),
             cmd::NAV_LOITER_TIME => self.loiter_time(it),
             cmd::NAV_LOITER_TURNS => self.loiter_turns(it),
@@ -341,7 +365,11 @@ impl<'a> Compiler<'a> {
     // ---------------------------------------------------------------- waypoints and legs
 
     fn waypoint(&mut self, it: &MissionItem) -> Result<(), CompileError> {
-        let target = Self::position(it)?;
+        // ArduPilot (`loc_from_cmd`): latitude/longitude 0 is the point where the previous item
+        // leaves the helicopter, altitude 0 its altitude; the caller gives NaN for both.
+        let (xy, z) = Self::optional_xy(it)?;
+        let from = self.pending.map_or(self.b.pos(), |p| p.target);
+        let target = V3::new(xy.map_or(from.x, |p| p.0), xy.map_or(from.y, |p| p.1), z.unwrap_or(from.z));
         let hold = Self::finite_param(it, 0)?;
         if hold < 0.0 {
             return Err(err(it.seq, Rule::InvalidParam(1), format!("hold time {hold} s < 0")));
@@ -371,6 +399,18 @@ impl<'a> Compiler<'a> {
         }
         let from = self.pending.map_or(self.b.pos(), |p| p.target);
         let dh = ((target.x - from.x).powi(2) + (target.y - from.y).powi(2)).sqrt();
+        if dh < SAME_POINT_M && (target.z - from.z).abs() < SAME_ALT_M && xy.is_none() {
+            // "Here" (ArduPilot's spline files end on one): reached where the previous item
+            // ends, after its hold time.
+            if hold > 0.0 {
+                self.flush()?;
+                self.stop();
+                self.hover_item(it.seq, hold);
+            } else {
+                self.mark_do(it.seq);
+            }
+            return Ok(());
+        }
         if dh < SAME_POINT_M && (target.z - from.z).abs() < SAME_ALT_M {
             if self.pending.is_none() && self.flight == Flight::Hover && self.pirouette.is_none() {
                 // Hovering at the waypoint already (a mission started or resumed in the air over
@@ -380,7 +420,25 @@ impl<'a> Compiler<'a> {
             }
             return Err(err(it.seq, Rule::ZeroLengthLeg, format!("same point as the previous one ({dh:.2} m)")));
         }
-        let leg = Leg { seq: it.seq, target, heading: hdg.is_finite().then(|| hdg.to_radians()), hold_s: hold, speed: self.cruise, pirouette: self.pirouette.take() };
+        let accept = Self::finite_param(it, 1)?;
+        let pass = Self::finite_param(it, 2)?;
+        if !(0.0..=500.0).contains(&accept) {
+            return Err(err(it.seq, Rule::InvalidParam(2), format!("acceptance radius {accept} m not in [0, 500]")));
+        }
+        // ArduPilot: a negative pass radius passes counter-clockwise (planes); a copter has no
+        // side. A spline waypoint is passed through (its param2/3 are unused).
+        let (accept, pass) = if it.command == cmd::NAV_SPLINE_WAYPOINT { (0.0, 0.0) } else { (accept, pass.abs()) };
+        let leg = Leg {
+            seq: it.seq,
+            target,
+            // MAVLink: a spline waypoint has no heading (params 2..4 empty).
+            heading: (hdg.is_finite() && it.command == cmd::NAV_WAYPOINT).then(|| hdg.to_radians()),
+            hold_s: hold,
+            speed: self.cruise,
+            pirouette: self.pirouette.take(),
+            pass_radius_m: pass,
+            accept_radius_m: accept,
+        };
         // Pirouette legs are checked now so that the refusal names the right item.
         if let Some(p) = leg.pirouette {
             let u = leg.speed.min(self.env.max_side_speed_m_s).min(self.env.max_back_speed_m_s);
@@ -501,6 +559,10 @@ impl<'a> Compiler<'a> {
     }
 
     fn leg_speed(&self, leg: &Leg, beta: f64) -> f64 {
+        // Under a region of interest the nose may point anywhere: the slowest direction's limit.
+        if self.rois.last().is_some_and(|r| r.1.is_some()) {
+            return leg.speed.min(self.env.speed_limit_m_s(beta)).min(self.env.max_side_speed_m_s).min(self.env.max_back_speed_m_s);
+        }
         leg.speed.min(self.env.speed_limit_m_s(beta))
     }
 
@@ -519,27 +581,108 @@ impl<'a> Compiler<'a> {
         0.75 * self.env.max_bank_rad
     }
 
+    /// Horizontal distance [m] a height change by `dz` (NED, + down) takes in forward flight at
+    /// `u` (the envelope's climb or descent rate, eqs. 6.5–6.6 as in 6.3.3); 0 for none.
+    fn height_dist(&self, dz: f64, u: f64) -> f64 {
+        if dz.abs() <= SAME_ALT_M {
+            return 0.0;
+        }
+        let w = if dz < 0.0 { self.env.max_climb_m_s } else { self.env.max_descent_m_s };
+        climb::plan(dz.abs(), u, w, self.env.max_vert_accel_m_s2).1
+    }
+
+    /// Flies `dist` straight at the current speed, changing the height by `dz` (NED) on the
+    /// way (`segments::climb`): climbs at the start, descents at the end (stay high over
+    /// obstacles). The caller has checked that the height change fits.
+    fn cruise(&mut self, dist: f64, dz: f64) {
+        let d_h = self.height_dist(dz, self.b.last().u_x);
+        if d_h == 0.0 {
+            straight::straight(&mut self.b, MoveKind::Straight, dist);
+            return;
+        }
+        let (w, wd) = (if dz < 0.0 { self.env.max_climb_m_s } else { self.env.max_descent_m_s }, self.env.max_vert_accel_m_s2);
+        if dz < 0.0 {
+            climb::climb_along_track(&mut self.b, -dz, w, wd);
+            straight::straight(&mut self.b, MoveKind::Straight, dist - d_h);
+        } else {
+            straight::straight(&mut self.b, MoveKind::Straight, dist - d_h);
+            climb::climb_along_track(&mut self.b, -dz, w, wd);
+        }
+    }
+
+    /// Whether the height change `dz` can be flown along a leg at speed `u` (collective margin
+    /// of a climb; descents need less collective than level flight).
+    fn height_in_flight_ok(&self, dz: f64, u: f64) -> bool {
+        dz.abs() <= SAME_ALT_M || (u >= 2.0 && (dz > 0.0 || self.climb_keeps_margin(u, -dz)))
+    }
+
+    /// Marks a waypoint reached: within its acceptance radius (param2) when it has one, else at
+    /// the last sample; the DO items after it with it.
+    fn mark_waypoint(&mut self, leg: &Leg, leg_start: usize) {
+        let last = self.b.samples.len() - 1;
+        let i = if leg.accept_radius_m > 0.0 {
+            (leg_start..=last).find(|&i| (self.b.samples[i].pos - leg.target).norm() <= leg.accept_radius_m).unwrap_or(last)
+        } else {
+            last
+        };
+        self.reached.push((leg.seq, i));
+        for s in std::mem::take(&mut self.deferred) {
+            self.reached.push((s, i));
+        }
+    }
+
+    /// The corner at the end of a leg as planned: curve after a straight of the leg.
+    fn fly_corner(&mut self, leg: &Leg, next: Option<Leg>, dchi: f64, leg_start: usize) {
+        let bank = self.corner_bank();
+        if leg.pass_radius_m == 0.0 {
+            // Through the point: reached there, the turn belongs to the next leg.
+            self.mark_waypoint(leg, leg_start);
+            self.b.item = next.map(|n| n.seq);
+            curve::curve(&mut self.b, dchi, bank);
+        } else {
+            curve::curve(&mut self.b, dchi, bank);
+            self.mark_waypoint(leg, leg_start);
+        }
+        self.flight = Flight::Moving;
+        self.b.item = None;
+    }
+
     /// Flies `leg` from the current state. With `next` (a following waypoint) the corner may be
-    /// flown as a fly-by curve; otherwise the leg ends in hover at the waypoint.
+    /// flown in flight (through the point or as a fly-by curve, param3); otherwise the leg ends
+    /// in hover at the waypoint. Height changes are flown along the leg when they fit (class 7:
+    /// no stop for an altitude change), else vertically in hover (climbs before the leg,
+    /// descents at its end).
     fn fly_leg(&mut self, leg: Leg, next: Option<Leg>) -> Result<(), CompileError> {
         let a_max = self.env.max_accel_m_s2;
-        let cur = self.b.pos();
-        // Climbs happen before the leg, descents at its end (stay high over obstacles).
-        if self.flight == Flight::Hover && leg.target.z < cur.z - SAME_ALT_M {
-            vertical::vertical(&mut self.b, MoveKind::Vertical, leg.target.z - cur.z, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2, 0.0);
-        }
+        let leg_start = self.b.samples.len();
         let cur = self.b.pos();
         let d = V3::new(leg.target.x - cur.x, leg.target.y - cur.y, 0.0);
         let dist = d.norm();
         let chi_leg = if dist > 1e-6 { d.y.atan2(d.x) } else { self.b.chi };
         let beta = leg.heading.map_or(0.0, |h| wrap_pi(chi_leg - h));
         let pir = leg.pirouette;
+        let dz = leg.target.z - cur.z;
+        // The height change along the leg if it fits at the leg's speed, else in hover.
+        let u_plain = self.leg_speed(&leg, beta);
+        let dz_fly = if self.flight == Flight::Hover {
+            let fits = pir.is_none() && dist >= SAME_POINT_M && self.height_dist(dz, u_plain) + 2.0 * accel::plan(0.0, u_plain, a_max).1 <= dist;
+            if fits && self.height_in_flight_ok(dz, u_plain) {
+                dz
+            } else {
+                0.0
+            }
+        } else {
+            0.0
+        };
+        if self.flight == Flight::Hover && dz_fly == 0.0 && dz < -SAME_ALT_M {
+            vertical::vertical(&mut self.b, MoveKind::Vertical, dz, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2, 0.0);
+        }
         self.b.item = Some(leg.seq);
         if self.flight == Flight::Hover {
             if dist >= SAME_POINT_M {
                 let (u_max, beta_start) = match pir {
                     Some(p) => (leg.speed.min(self.env.max_side_speed_m_s).min(self.env.max_back_speed_m_s), beta + TAU * p.turns),
-                    None => (self.leg_speed(&leg, beta), beta),
+                    None => (u_plain, beta),
                 };
                 let psi_now = self.b.heading();
                 let dpsi = wrap_pi(chi_leg - beta_start - psi_now);
@@ -548,25 +691,36 @@ impl<'a> Compiler<'a> {
                 self.b.chi = chi_leg;
                 self.b.beta = chi_leg - (psi_now + dpsi);
                 let pir_dist = |u: f64| pir.map_or(0.0, |p| u * straight::pirouette_duration(p.turns, p.r_max, self.env.hover_yaw_accel_rad_s2));
-                // Fly-by at the end?
-                let flyby = self.plan_flyby(&leg, next, beta, chi_leg, u_max, dist, 0.0, pir.is_some());
+                let flyby = self.plan_flyby(&leg, next, beta, chi_leg, u_max, dist, 0.0, pir.is_some(), dz_fly);
                 match flyby {
-                    Some((u, l1, dchi)) => {
+                    Some((u_c, l1, dchi)) => {
+                        // A corner slower than the leg's speed (a height change on the next
+                        // leg): cruise at the leg's speed and slow down for the corner, when
+                        // that fits.
+                        let u = if u_plain > u_c + 0.1 && pir.is_none() {
+                            let need = accel::plan(0.0, u_plain, a_max).1 + accel::plan(u_plain, u_c, a_max).1 + self.height_dist(dz_fly, u_plain) + l1;
+                            if need <= dist && self.height_in_flight_ok(dz_fly, u_plain) {
+                                u_plain
+                            } else {
+                                u_c
+                            }
+                        } else {
+                            u_c
+                        };
                         let d_a = accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
-                        straight::straight(&mut self.b, MoveKind::Straight, dist - d_a - l1);
-                        let bank = self.corner_bank();
-                        curve::curve(&mut self.b, dchi, bank);
-                        self.mark_leg(leg.seq);
-                        self.flight = Flight::Moving;
-                        self.b.item = None;
+                        let d_s = if u > u_c { accel::plan(u, u_c, a_max).1 } else { 0.0 };
+                        self.cruise(dist - d_a - d_s - l1, dz_fly);
+                        accel::change_speed(&mut self.b, u_c, 0.0, MoveKind::Decelerate);
+                        self.fly_corner(&leg, next, dchi, leg_start);
                         return Ok(());
                     }
                     None => {
-                        // Largest speed whose acceleration, pirouette and deceleration fit.
+                        // Largest speed whose acceleration, pirouette, height change and
+                        // deceleration fit.
                         let mut u = u_max;
                         loop {
                             let (_, d_a) = accel::plan(0.0, u, a_max);
-                            if 2.0 * d_a + pir_dist(u) <= dist || u < 0.3 {
+                            if 2.0 * d_a + pir_dist(u) + self.height_dist(dz_fly, u) <= dist || u < 0.3 {
                                 break;
                             }
                             u *= 0.97;
@@ -575,40 +729,70 @@ impl<'a> Compiler<'a> {
                         let free = (dist - 2.0 * d_a - pir_dist(u)).max(0.0);
                         self.b.item = Some(leg.seq);
                         accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
-                        straight::straight(&mut self.b, MoveKind::Straight, 0.5 * free);
                         if let Some(p) = pir {
+                            straight::straight(&mut self.b, MoveKind::Straight, 0.5 * free);
                             straight::pirouette(&mut self.b, p.turns, p.r_max, self.env.hover_yaw_accel_rad_s2);
                             self.mark(p.seq);
+                            straight::straight(&mut self.b, MoveKind::Straight, 0.5 * free);
+                        } else {
+                            self.cruise(free, dz_fly);
                         }
-                        straight::straight(&mut self.b, MoveKind::Straight, 0.5 * free);
                         accel::change_speed(&mut self.b, 0.0, 0.0, MoveKind::Decelerate);
                     }
                 }
             }
         } else {
-            // Moving along this leg after a fly-by corner: remaining distance along the track.
+            // Moving along this leg after a corner flown in flight: remaining distance along
+            // the track, the height change on the way if it fits.
             let e = V3::new(self.b.chi.cos(), self.b.chi.sin(), 0.0);
             let rem = d.dot(&e);
             let u0 = self.b.last().u_x;
             let u_leg = self.leg_speed(&leg, beta);
-            let (_, d_c) = accel::plan(u0, u_leg, a_max);
-            let u = if d_c + accel::plan(u_leg, 0.0, a_max).1 <= rem { u_leg } else { u0 };
-            let d_c = if u == u0 { 0.0 } else { d_c };
+            let dz_fits = |c: &Self, u: f64, d_c: f64| d_c + accel::plan(u, 0.0, a_max).1 + c.height_dist(dz, u) <= rem && c.height_in_flight_ok(dz, u);
+            // The corner in flight at the leg's speed, the current one, or slower (a height
+            // change on the next leg may need it); else to a stop at the point.
+            let mut candidates = vec![u_leg, u0];
+            let mut v = u0.min(u_leg) * 0.85;
+            while v >= 2.0 {
+                candidates.push(v);
+                v *= 0.85;
+            }
+            // (cruise speed, its speed change, corner speed, its speed change, height, corner)
+            let mut plan = None;
+            if next.is_some() {
+                'search: for &u_c in &candidates {
+                    for u in [u_leg.max(u_c), u_c] {
+                        let d_c = if (u - u0).abs() < 1e-9 { 0.0 } else { accel::plan(u0, u, a_max).1 };
+                        let d_s = if (u - u_c).abs() < 1e-9 { 0.0 } else { accel::plan(u, u_c, a_max).1 };
+                        let dz_fly = if dz.abs() > SAME_ALT_M && self.height_in_flight_ok(dz, u) { dz } else { 0.0 };
+                        // plan_flyby counts the height change at the corner speed; it is flown at u.
+                        let avail = rem - d_c - d_s - self.height_dist(dz_fly, u) + self.height_dist(dz_fly, u_c);
+                        if let Some(f) = self.plan_flyby(&leg, next, beta, self.b.chi, u_c, avail, u_c, false, dz_fly) {
+                            plan = Some((u, d_c, u_c, d_s, dz_fly, Some(f)));
+                            break 'search;
+                        }
+                    }
+                }
+            }
+            let (u, d_c, u_c, d_s, dz_fly, flyby) = plan.unwrap_or_else(|| {
+                let (_, d_c) = accel::plan(u0, u_leg, a_max);
+                let u = if d_c + accel::plan(u_leg, 0.0, a_max).1 + self.height_dist(dz, u_leg) <= rem { u_leg } else { u0 };
+                let d_c = if u == u0 { 0.0 } else { d_c };
+                let dz_fly = if dz_fits(self, u, d_c) { dz } else { 0.0 };
+                (u, d_c, u, 0.0, dz_fly, None)
+            });
             self.b.item = Some(leg.seq);
-            let flyby = self.plan_flyby(&leg, next, beta, self.b.chi, u, rem - d_c, u, false);
             accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
             match flyby {
                 Some((_, l1, dchi)) => {
-                    straight::straight(&mut self.b, MoveKind::Straight, rem - d_c - l1);
-                    let bank = self.corner_bank();
-                        curve::curve(&mut self.b, dchi, bank);
-                    self.mark_leg(leg.seq);
-                    self.b.item = None;
+                    self.cruise(rem - d_c - d_s - l1, dz_fly);
+                    accel::change_speed(&mut self.b, u_c, 0.0, MoveKind::Decelerate);
+                    self.fly_corner(&leg, next, dchi, leg_start);
                     return Ok(());
                 }
                 None => {
                     let (_, d_d) = accel::plan(u, 0.0, a_max);
-                    straight::straight(&mut self.b, MoveKind::Straight, rem - d_c - d_d);
+                    self.cruise(rem - d_c - d_d, dz_fly);
                     accel::change_speed(&mut self.b, 0.0, 0.0, MoveKind::Decelerate);
                 }
             }
@@ -616,23 +800,54 @@ impl<'a> Compiler<'a> {
         self.flight = Flight::Hover;
         self.b.item = Some(leg.seq);
         let now = self.b.pos();
-        if leg.target.z > now.z + SAME_ALT_M {
-            vertical::vertical(&mut self.b, MoveKind::Vertical, leg.target.z - now.z, self.env.max_descent_m_s, self.env.max_vert_accel_m_s2, 0.0);
+        let dz_left = leg.target.z - now.z;
+        if dz_left.abs() > SAME_ALT_M {
+            let w = if dz_left > 0.0 { self.env.max_descent_m_s } else { self.env.max_climb_m_s };
+            vertical::vertical(&mut self.b, MoveKind::Vertical, dz_left, w, self.env.max_vert_accel_m_s2, 0.0);
         }
         if leg.hold_s > 0.0 {
             hover::hover(&mut self.b, leg.hold_s);
         }
-        self.mark_leg(leg.seq);
+        self.mark_waypoint(&leg, leg_start);
         self.b.item = None;
         Ok(())
     }
 
-    /// Fly-by corner at the end of `leg` towards `next`: (speed, lead distance L1, Δχ) if the
-    /// curve fits both legs, with the deceleration room on the next leg.
+    /// Horizontal positions of a curve by `dchi` from track `chi` at `u`, started at the origin.
+    fn curve_path(&self, chi: f64, u: f64, dchi: f64) -> Vec<V3> {
+        let mut s = Builder::new(self.b.params, self.env, V3::zeros(), chi, MoveKind::Straight);
+        s.samples[0].vel = V3::new(chi.cos(), chi.sin(), 0.0) * u;
+        s.samples[0].u_x = u;
+        curve::curve(&mut s, dchi, self.corner_bank());
+        s.samples.iter().map(|x| V3::new(x.pos.x, x.pos.y, 0.0)).collect()
+    }
+
+    /// Closest horizontal distance [m] of a curve by `dchi` from track `chi` at `u`, started
+    /// `l1` before the corner, to the corner (the fly-by's pass distance).
+    fn curve_pass_distance(&self, chi: f64, u: f64, dchi: f64, l1: f64) -> f64 {
+        let corner = V3::new(chi.cos(), chi.sin(), 0.0) * l1;
+        self.curve_path(chi, u, dchi).iter().map(|p| (p - corner).norm()).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Farthest horizontal distance [m] of a turn started at a corner (track `chi`, speed `u`,
+    /// by `dchi`) from the line of the next leg (direction `e2` through the corner): how far a
+    /// turn through the point swings out.
+    fn curve_excursion(&self, chi: f64, u: f64, dchi: f64, e2: V3) -> f64 {
+        self.curve_path(chi, u, dchi).iter().map(|p| (p.x * e2.y - p.y * e2.x).abs()).fold(0.0, f64::max)
+    }
+
+    /// Corner in flight at the end of `leg` towards `next`: (speed, lead distance L1, Δχ) if
+    /// the curve fits both legs with the room for the height changes and the deceleration on
+    /// the next leg. Through the point (param3 = 0): L1 = 0, Δχ such that the track after the
+    /// curve points at the next waypoint (the curve overshoots the corner on its outside).
+    /// Fly-by (param3 > 0): the curve tangent to both legs, slower where it would pass the point
+    /// farther than param3.
     #[allow(clippy::too_many_arguments)]
-    fn plan_flyby(&self, leg: &Leg, next: Option<Leg>, beta: f64, chi: f64, u_max: f64, avail: f64, u_entry: f64, pirouette: bool) -> Option<(f64, f64, f64)> {
+    fn plan_flyby(&self, leg: &Leg, next: Option<Leg>, beta: f64, chi: f64, u_max: f64, avail: f64, u_entry: f64, pirouette: bool, dz_leg: f64) -> Option<(f64, f64, f64)> {
         let next = next?;
-        if leg.hold_s > 0.0 || pirouette || beta.abs() > 1e-6 || next.heading.is_some() || (next.target.z - leg.target.z).abs() > SAME_ALT_M {
+        // The leg's height change must be flown on the way (else it ends in hover at the point).
+        let dz_unflown = leg.target.z - self.b.pos().z - dz_leg;
+        if leg.hold_s > 0.0 || pirouette || beta.abs() > 1e-6 || next.heading.is_some() || dz_unflown.abs() > SAME_ALT_M {
             return None;
         }
         let d2 = V3::new(next.target.x - leg.target.x, next.target.y - leg.target.y, 0.0);
@@ -640,9 +855,10 @@ impl<'a> Compiler<'a> {
         if len2 < SAME_POINT_M {
             return None;
         }
+        let dz_next = next.target.z - leg.target.z;
         let chi2 = d2.y.atan2(d2.x);
-        let dchi = wrap_pi(chi2 - chi);
-        if dchi.abs() > MAX_FLYBY_RAD {
+        let dchi0 = wrap_pi(chi2 - chi);
+        if dchi0.abs() > MAX_FLYBY_RAD {
             return None;
         }
         let e1 = V3::new(chi.cos(), chi.sin(), 0.0);
@@ -653,21 +869,39 @@ impl<'a> Compiler<'a> {
         }
         let a_max = self.env.max_accel_m_s2;
         while u >= 2.0 {
-            let (l1, l2) = if dchi.abs() < 0.01 {
-                (0.0, 0.0)
+            let d_a = if u_entry > 0.0 { 0.0 } else { accel::plan(0.0, u, a_max).1 };
+            let d_d = accel::plan(u, 0.0, a_max).1;
+            let room_next = self.height_dist(dz_next, u) + d_d;
+            let height_ok = self.height_in_flight_ok(dz_next, u);
+            let fits = if dchi0.abs() < 0.01 {
+                Some((0.0, dchi0))
+            } else if leg.pass_radius_m == 0.0 {
+                // Δχ by fixed point: the curve displaces the start of the next track.
+                let mut dchi = dchi0;
+                for _ in 0..12 {
+                    let p1 = leg.target + self.curve_displacement(chi, u, dchi);
+                    dchi = wrap_pi((next.target.y - p1.y).atan2(next.target.x - p1.x) - chi);
+                }
+                let p1 = leg.target + self.curve_displacement(chi, u, dchi);
+                let ex = V3::new((chi + dchi).cos(), (chi + dchi).sin(), 0.0);
+                let dn = V3::new(next.target.x - p1.x, next.target.y - p1.y, 0.0);
+                let (along, lateral) = (dn.dot(&ex), (dn - ex * dn.dot(&ex)).norm());
+                let swing_ok = self.curve_excursion(chi, u, dchi, e2) <= THROUGH_SWING_M;
+                (dchi.abs() <= MAX_FLYBY_RAD && lateral < 0.25 * SAME_POINT_M && along >= room_next && swing_ok).then_some((0.0, dchi))
             } else {
-                let disp = self.curve_displacement(chi, u, dchi);
+                let disp = self.curve_displacement(chi, u, dchi0);
                 // L1 e1 + L2 e2 = disp (the curve starts L1 before the corner and ends L2 after).
                 let det = e1.x * e2.y - e1.y * e2.x;
                 if det.abs() < 1e-9 {
                     return None;
                 }
-                ((disp.x * e2.y - disp.y * e2.x) / det, (e1.x * disp.y - e1.y * disp.x) / det)
+                let (l1, l2) = ((disp.x * e2.y - disp.y * e2.x) / det, (e1.x * disp.y - e1.y * disp.x) / det);
+                (l1 >= 0.0 && l2 >= 0.0 && l2 + room_next <= len2 && self.curve_pass_distance(chi, u, dchi0, l1) <= leg.pass_radius_m).then_some((l1, dchi0))
             };
-            let d_a = if u_entry > 0.0 { 0.0 } else { accel::plan(0.0, u, a_max).1 };
-            let d_d = accel::plan(u, 0.0, a_max).1;
-            if l1 >= 0.0 && l2 >= 0.0 && d_a + l1 <= avail && l2 + d_d <= len2 {
-                return Some((u, l1, dchi));
+            if let Some((l1, dchi)) = fits {
+                if height_ok && d_a + l1 + self.height_dist(dz_leg, u) <= avail {
+                    return Some((u, l1, dchi));
+                }
             }
             if u_entry > 0.0 {
                 return None;
@@ -701,11 +935,102 @@ impl<'a> Compiler<'a> {
         } else {
             self.cruise = v;
         }
+        self.mark_do(it.seq);
+        Ok(())
+    }
+
+    /// A DO item counts as reached with the waypoint before it (its leg is flown once the next
+    /// waypoint is known).
+    fn mark_do(&mut self, seq: u16) {
         if self.pending.is_some() {
-            self.deferred.push(it.seq);
+            self.deferred.push(seq);
         } else {
-            self.mark(it.seq);
+            self.mark(seq);
         }
+    }
+
+    /// DO_SET_HOME as a mission item: param1 = 1 the point where the previous item leaves the
+    /// helicopter, else the item's position. It moves the point a later NAV_RETURN_TO_LAUNCH of
+    /// this mission returns to (ArduPilot: home itself moves).
+    fn set_home(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        let p1 = Self::finite_param(it, 0)?;
+        let here = self.pending.map_or(self.b.pos(), |p| p.target);
+        let home = if p1 == 1.0 {
+            here
+        } else {
+            let (xy, _) = Self::optional_xy(it)?;
+            let (x, y) = xy.ok_or_else(|| err(it.seq, Rule::InvalidParam(5), "param1 = 0 needs a position (latitude/longitude)"))?;
+            V3::new(x, y, here.z)
+        };
+        // Only the range matters for a home (its height is the ground's).
+        self.check_point(it.seq, V3::new(home.x, home.y, self.ground_z - self.env.floor_agl_m))?;
+        self.home = home;
+        self.mark_do(it.seq);
+        Ok(())
+    }
+
+    /// DO_SET_ROI_LOCATION / DO_SET_ROI (p1 = MAV_ROI_LOCATION 3, or MAV_ROI_NONE 0) /
+    /// DO_SET_ROI_NONE: the nose on the point from this item on (`roi`).
+    fn set_roi(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        let mode = if it.command == cmd::DO_SET_ROI { Self::finite_param(it, 0)? } else { 3.0 };
+        let point = match (it.command, mode) {
+            (cmd::DO_SET_ROI_NONE, _) | (cmd::DO_SET_ROI, 0.0) => None,
+            (_, 3.0) => {
+                let (xy, _) = Self::optional_xy(it)?;
+                let (x, y) = xy.ok_or_else(|| err(it.seq, Rule::InvalidParam(5), "a region of interest needs a position"))?;
+                Some(V3::new(x, y, 0.0))
+            }
+            (_, m) => return Err(err(it.seq, Rule::InvalidParam(1), format!("ROI mode {m} not supported (0 none, 3 location)"))),
+        };
+        self.rois.push((it.seq, point));
+        self.mark_do(it.seq);
+        Ok(())
+    }
+
+    /// NAV_DELAY / CONDITION_DELAY: hover for param1 seconds where the previous item ends.
+    /// ArduPilot's NAV_DELAY hovers the same way; its CONDITION_DELAY only delays the DO items
+    /// after it while the flight goes on (akro hovers: the DO items it knows act at waypoints).
+    fn delay(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        let t = Self::finite_param(it, 0)?;
+        if it.command == cmd::NAV_DELAY && t == -1.0 {
+            return Err(err(it.seq, Rule::InvalidParam(1), "a delay until a time of day (param1 = -1) is not supported: give seconds"));
+        }
+        if !(0.0..=3600.0).contains(&t) {
+            return Err(err(it.seq, Rule::InvalidParam(1), format!("delay {t} s not in [0, 3600]")));
+        }
+        self.flush()?;
+        self.stop();
+        self.hover_item(it.seq, t);
+        Ok(())
+    }
+
+    /// Hovers `t_s` as item `seq`, reached at the end.
+    fn hover_item(&mut self, seq: u16, t_s: f64) {
+        self.b.item = Some(seq);
+        hover::hover(&mut self.b, t_s);
+        self.mark(seq);
+        self.b.item = None;
+    }
+
+    /// NAV_LOITER_UNLIM: to the point (NaN = where the previous item ends) and hover there; the
+    /// last flown item (the flight order ends at it), never reached, as in ArduPilot (which also
+    /// ignores its radius on a copter). The trajectory ends hovering there.
+    fn loiter_unlim(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        let (xy, z) = Self::optional_xy(it)?;
+        self.flush()?;
+        self.stop();
+        let cur = self.b.pos();
+        let target = V3::new(xy.map_or(cur.x, |p| p.0), xy.map_or(cur.y, |p| p.1), z.unwrap_or(cur.z));
+        self.check_point(it.seq, target)?;
+        if ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M || (target.z - cur.z).abs() > SAME_ALT_M {
+            self.fly_leg(Leg::to(it.seq, target, self.cruise), None)?;
+            self.reached.pop();
+        }
+        self.b.item = Some(it.seq);
+        hover::hover(&mut self.b, 2.0);
+        self.b.item = None;
         Ok(())
     }
 
@@ -759,7 +1084,7 @@ impl<'a> Compiler<'a> {
         self.check_point(it.seq, target)?;
         let moved = ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M || (target.z - cur.z).abs() > SAME_ALT_M;
         if moved {
-            self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+            self.fly_leg(Leg::to(it.seq, target, self.cruise), None)?;
             self.reached.pop();
         }
         self.hover_here(it.seq, hdg, t);
@@ -774,9 +1099,7 @@ impl<'a> Compiler<'a> {
             let chi_end = self.b.chi + dpsi;
             hover::hover_rotate(&mut self.b, dpsi, chi_end);
         }
-        hover::hover(&mut self.b, t_s);
-        self.mark(seq);
-        self.b.item = None;
+        self.hover_item(seq, t_s);
     }
 
     fn loiter_turns(&mut self, it: &MissionItem) -> Result<(), CompileError> {
@@ -825,7 +1148,7 @@ impl<'a> Compiler<'a> {
         let u_rate = if mode == CircleMode::ConstHeading { f64::INFINITY } else { r * self.env.max_rate_rad_s * 0.5 };
         let u = self.cruise.min(u_env).min(u_bank).min(u_rate);
         if (entry - cur).norm() >= SAME_POINT_M {
-            self.fly_leg(Leg { seq: it.seq, target: entry, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+            self.fly_leg(Leg::to(it.seq, entry, self.cruise), None)?;
             self.reached.pop();
         }
         self.b.item = Some(it.seq);
@@ -865,7 +1188,7 @@ impl<'a> Compiler<'a> {
             // takeoff to the floor); a move to the landing point does.
             if ((x - cur.x).powi(2) + (y - cur.y).powi(2)).sqrt() >= SAME_POINT_M {
                 self.check_point(it.seq, target)?;
-                self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+                self.fly_leg(Leg::to(it.seq, target, self.cruise), None)?;
                 self.reached.pop();
             }
         }
@@ -881,7 +1204,7 @@ impl<'a> Compiler<'a> {
         let cur = self.b.pos();
         let target = V3::new(self.home.x, self.home.y, cur.z);
         if ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M {
-            self.fly_leg(Leg { seq: it.seq, target, heading: None, hold_s: 0.0, speed: self.cruise, pirouette: None }, None)?;
+            self.fly_leg(Leg::to(it.seq, target, self.cruise), None)?;
             self.reached.pop();
         }
         self.descend_to_ground(it.seq);
@@ -1012,6 +1335,15 @@ impl<'a> Compiler<'a> {
         let start_yaw = self.start_yaw;
         let reached = std::mem::take(&mut self.reached);
         self.b.pad_to_node();
+        // Where each ROI item takes effect: its reached sample, matched in flight order.
+        let mut spans = Vec::with_capacity(self.rois.len());
+        let mut marks = reached.iter();
+        for (seq, point) in &self.rois {
+            if let Some(&(_, i)) = marks.by_ref().find(|(s, _)| s == seq) {
+                spans.push((i, *point));
+            }
+        }
+        roi::apply(&mut self.b, &spans)?;
         let samples = if detailed { self.b.samples_with_rates() } else { Vec::new() };
         let (nodes, saturated) = self.b.finish_checked();
         let last = nodes.len() - 1;
