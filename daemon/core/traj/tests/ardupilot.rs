@@ -275,7 +275,8 @@ fn wrap(a: f64) -> f64 {
 #[test]
 fn roi_points_the_nose_at_the_point_along_the_legs() {
     let env = Envelope::default();
-    let roi = MissionItem::new(1, cmd::DO_SET_ROI_LOCATION).at([40.0, 40.0, NAN]);
+    // A location item: sent in a global frame (QGC, MAVProxy), converted to NED by the daemon.
+    let roi = MissionItem { frame: frame::GLOBAL_RELATIVE_ALT_INT, ..MissionItem::new(1, cmd::DO_SET_ROI_LOCATION).at([40.0, 40.0, NAN]) };
     let items = vec![
         takeoff(0, 15.0),
         roi,

@@ -108,8 +108,9 @@ enum PositionUse {
 
 fn position_use(command: u16) -> PositionUse {
     match command {
-        cmd::NAV_WAYPOINT | cmd::NAV_TAKEOFF | cmd::NAV_SPLINE_WAYPOINT | cmd::DO_SET_ROI_LOCATION | cmd::DO_SET_ROI => PositionUse::Required,
-        cmd::NAV_LAND | cmd::NAV_LOITER_TIME | cmd::NAV_LOITER_TURNS | cmd::NAV_LOITER_UNLIM | cmd::DO_SET_HOME => PositionUse::Optional,
+        cmd::NAV_WAYPOINT | cmd::NAV_TAKEOFF | cmd::NAV_SPLINE_WAYPOINT | cmd::DO_SET_ROI_LOCATION => PositionUse::Required,
+        // DO_SET_ROI p1 0 (none) has no position, 3 (location) one.
+        cmd::NAV_LAND | cmd::NAV_LOITER_TIME | cmd::NAV_LOITER_TURNS | cmd::NAV_LOITER_UNLIM | cmd::DO_SET_HOME | cmd::DO_SET_ROI => PositionUse::Optional,
         _ => PositionUse::Ignored,
     }
 }
