@@ -478,7 +478,7 @@ impl<'a> Compiler<'a> {
         }
         self.b.item = Some(seq);
         accel::change_speed(&mut self.b, u, 0.0, MoveKind::Decelerate);
-        let bank = self.corner_bank();
+        let bank = self.corner_bank(u);
         curve::curve(&mut self.b, dchi, bank);
         if dh_climb > SAME_ALT_M {
             climb::climb_along_track(&mut self.b, dh_climb, w, wd);
@@ -493,7 +493,7 @@ impl<'a> Compiler<'a> {
         let mut b = Builder::new(self.b.params, self.env, V3::new(0.0, 0.0, -100.0), 0.0, MoveKind::Hover);
         accel::change_speed(&mut b, u, 0.0, MoveKind::Accelerate);
         straight::straight(&mut b, MoveKind::Straight, u);
-        curve::curve(&mut b, dchi, self.corner_bank());
+        curve::curve(&mut b, dchi, self.corner_bank(u));
         straight::straight(&mut b, MoveKind::Straight, u);
         b.finish_checked().1.is_none()
     }
@@ -531,13 +531,16 @@ impl<'a> Compiler<'a> {
         let dir = V3::new(chi.cos(), chi.sin(), 0.0);
         s.samples[0].vel = dir * u;
         s.samples[0].u_x = u;
-        curve::curve(&mut s, dchi, self.corner_bank());
+        curve::curve(&mut s, dchi, self.corner_bank(u));
         s.pos()
     }
 
-    fn corner_bank(&self) -> f64 {
-        // Corners use 3/4 of the bank limit: margin for the guidance corrections.
-        0.75 * self.env.max_bank_rad
+    fn corner_bank(&self, u: f64) -> f64 {
+        // Corners use 3/4 of the bank limit: margin for the guidance corrections; at low speed
+        // less, so that the turn rate g·tan Φ / u (eq. 6.17) stays within half the rate limit
+        // (as the circles' u/r, `loiter_turns`).
+        let rate_bank = (0.5 * self.env.max_rate_rad_s * u / akro_params::G_M_S2).atan();
+        (0.75 * self.env.max_bank_rad).min(rate_bank)
     }
 
     /// Horizontal distance [m] a height change by `dz` (NED, + down) takes in forward flight at
@@ -592,7 +595,7 @@ impl<'a> Compiler<'a> {
 
     /// The corner at the end of a leg as planned: curve after a straight of the leg.
     fn fly_corner(&mut self, leg: &Leg, next: Option<Leg>, dchi: f64, leg_start: usize) {
-        let bank = self.corner_bank();
+        let bank = self.corner_bank(self.b.last().u_x);
         if leg.pass_radius_m == 0.0 {
             // Through the point: reached there, the turn belongs to the next leg.
             self.mark_waypoint(leg, leg_start);
@@ -777,7 +780,7 @@ impl<'a> Compiler<'a> {
         let mut s = Builder::new(self.b.params, self.env, V3::zeros(), chi, MoveKind::Straight);
         s.samples[0].vel = V3::new(chi.cos(), chi.sin(), 0.0) * u;
         s.samples[0].u_x = u;
-        curve::curve(&mut s, dchi, self.corner_bank());
+        curve::curve(&mut s, dchi, self.corner_bank(u));
         s.samples.iter().map(|x| V3::new(x.pos.x, x.pos.y, 0.0)).collect()
     }
 
@@ -964,6 +967,19 @@ impl<'a> Compiler<'a> {
         Ok(())
     }
 
+    /// Flies to the point of a hover item (x/y and z: here where not given) and stops there;
+    /// the item is not reached yet.
+    fn fly_to_item_point(&mut self, seq: u16, xy: Option<(f64, f64)>, z: Option<f64>) -> Result<(), CompileError> {
+        let cur = self.b.pos();
+        let target = V3::new(xy.map_or(cur.x, |p| p.0), xy.map_or(cur.y, |p| p.1), z.unwrap_or(cur.z));
+        self.check_point(seq, target)?;
+        if ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M || (target.z - cur.z).abs() > SAME_ALT_M {
+            self.fly_leg(Leg::to(seq, target, self.cruise), None)?;
+            self.reached.pop();
+        }
+        Ok(())
+    }
+
     /// Hovers `t_s` as item `seq`, reached at the end.
     fn hover_item(&mut self, seq: u16, t_s: f64) {
         self.b.item = Some(seq);
@@ -980,13 +996,7 @@ impl<'a> Compiler<'a> {
         let (xy, z) = Self::optional_xy(it)?;
         self.flush()?;
         self.stop();
-        let cur = self.b.pos();
-        let target = V3::new(xy.map_or(cur.x, |p| p.0), xy.map_or(cur.y, |p| p.1), z.unwrap_or(cur.z));
-        self.check_point(it.seq, target)?;
-        if ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M || (target.z - cur.z).abs() > SAME_ALT_M {
-            self.fly_leg(Leg::to(it.seq, target, self.cruise), None)?;
-            self.reached.pop();
-        }
+        self.fly_to_item_point(it.seq, xy, z)?;
         self.b.item = Some(it.seq);
         hover::hover(&mut self.b, 2.0);
         self.b.item = None;
@@ -1029,14 +1039,7 @@ impl<'a> Compiler<'a> {
         let (xy, z) = Self::optional_xy(it)?;
         self.flush()?;
         self.stop();
-        let cur = self.b.pos();
-        let target = V3::new(xy.map_or(cur.x, |p| p.0), xy.map_or(cur.y, |p| p.1), z.unwrap_or(cur.z));
-        self.check_point(it.seq, target)?;
-        let moved = ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M || (target.z - cur.z).abs() > SAME_ALT_M;
-        if moved {
-            self.fly_leg(Leg::to(it.seq, target, self.cruise), None)?;
-            self.reached.pop();
-        }
+        self.fly_to_item_point(it.seq, xy, z)?;
         self.b.item = Some(it.seq);
         if hdg.is_finite() {
             let dpsi = wrap_pi(hdg.to_radians() - self.b.heading());
