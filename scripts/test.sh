@@ -28,7 +28,7 @@ trap 'rm -rf "$logs"' EXIT
 echo "== cargo test (release) =="
 t0=$SECONDS
 set +e
-cargo test --release --workspace 2>&1 | tee "$logs/cargo.log"
+cargo test --release --workspace --no-fail-fast 2>&1 | tee "$logs/cargo.log"
 cargo_rc=${PIPESTATUS[0]}
 set -e
 cargo_s=$((SECONDS - t0))

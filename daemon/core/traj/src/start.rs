@@ -97,7 +97,7 @@ pub fn compile_mission(items: &[MissionItem], first_seq: u16, start: &StartState
     // A jump to the home line would fly to the ground at home (ArduPilot refuses a jump to 0 too).
     if first_flown_seq(items, env) == 1 {
         if let Some(j) = items.iter().find(|it| it.command == cmd::DO_JUMP && it.params[0] == 0.0) {
-            return Err(CompileError::new(Some(j.seq), Rule::InvalidParam(1), "jump target 0 is the home line, which is not flown"));
+            return Err(CompileError::new(Some(j.seq), Rule::InvalidParam(1), "DO_JUMP target 0 is the home line, which is not flown"));
         }
     }
     let first_nav = items[first as usize..].iter().find(|it| is_nav(it.command));

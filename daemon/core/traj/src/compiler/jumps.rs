@@ -23,7 +23,7 @@ fn jump_of(items: &[MissionItem], it: &MissionItem) -> Result<(usize, u32), Comp
     let [target, repeats, _, _] = it.params.map(|p| p as f64);
     let whole = |v: f64| v.is_finite() && v.fract() == 0.0;
     if !whole(target) || target < 0.0 || target as usize >= items.len() {
-        return Err(err(it.seq, Rule::InvalidParam(1), format!("jump target {target} is not an item of the mission (0..{})", items.len() - 1)));
+        return Err(err(it.seq, Rule::InvalidParam(1), format!("DO_JUMP target {target} is not an item of the mission (0..{})", items.len() - 1)));
     }
     if target as u16 == it.seq {
         return Err(err(it.seq, Rule::InvalidParam(1), "a DO_JUMP cannot jump to itself"));
