@@ -43,6 +43,12 @@ pub struct Autopilot {
     pub streams: Streams,
     /// Last GCS heartbeat [wall µs]; None = never heard.
     last_gcs_us: Option<u64>,
+    /// Last SET_POSITION_TARGET_* and MANUAL_CONTROL (sender, wall µs): the context that tells a
+    /// PX4-encoded mode request with sub mode 0 from an ArduCopter custom mode (`px4_sub0_mode`).
+    setpoints_from: Option<(Peer, u64)>,
+    sticks_from: Option<(Peer, u64)>,
+    /// Last refusal of a streamed setpoint (text, wall µs): repeated at most every 2 s.
+    setpoint_warning: Option<(String, u64)>,
     gcs_lost: bool,
     intended_mode: FlightMode,
     /// The fence floor counts once the helicopter climbed above it after arming.
@@ -110,6 +116,9 @@ impl Autopilot {
             mission: MissionServer::new(MissionConfig::default()),
             streams: Streams::new(),
             last_gcs_us: None,
+            setpoints_from: None,
+            sticks_from: None,
+            setpoint_warning: None,
             gcs_lost: false,
             intended_mode: FlightMode::Stabilize,
             fence_active: false,
@@ -247,6 +256,7 @@ impl Autopilot {
                 self.streams.request_stream(r.req_stream_id as u8, r.req_message_rate, r.start_stop != 0);
             }
             MavMessage::MANUAL_CONTROL(m) if m.target == self.sysid => {
+                self.sticks_from = Some((from, now.wall_us));
                 let s = |x: i16| (x as f32 / 1000.0).clamp(-1.0, 1.0);
                 let sticks = Sticks { roll: s(m.y), pitch: -s(m.x), throttle: (m.z as f32 / 1000.0).clamp(0.0, 1.0), yaw: s(m.r) };
                 let _ = v.command(CoreCommand::Sticks(sticks));
@@ -260,22 +270,58 @@ impl Autopilot {
                 let _ = v.command(CoreCommand::Sticks(sticks));
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(p) if self.for_us(p.target_system, p.target_component) => {
+                self.setpoints_from = Some((from, now.wall_us));
                 let pos = [p.x as f64, p.y as f64, p.z as f64];
-                out.extend(self.reposition(pos, p.yaw as f64, v).err().map(|t| text(MavSeverity::MAV_SEVERITY_WARNING, &t)).unwrap_or_default());
+                let r = self.reposition(pos, p.yaw as f64, v);
+                out.extend(self.setpoint_refusal(now, r));
             }
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(p) if self.for_us(p.target_system, p.target_component) => {
+                self.setpoints_from = Some((from, now.wall_us));
                 let home = v.status().home;
                 let alt = match p.coordinate_frame as u8 {
                     0 | 5 => p.alt as f64, // GLOBAL: MSL
                     _ => home.alt_msl_m + p.alt as f64,
                 };
                 match v.to_ned(p.lat_int as f64 / 1e7, p.lon_int as f64 / 1e7, alt) {
-                    Some(ned) => out.extend(self.reposition(ned, p.yaw as f64, v).err().map(|t| text(MavSeverity::MAV_SEVERITY_WARNING, &t)).unwrap_or_default()),
-                    None => out.extend(text(MavSeverity::MAV_SEVERITY_WARNING, "SET_POSITION_TARGET_GLOBAL_INT: position invalid")),
+                    Some(ned) => {
+                        let r = self.reposition(ned, p.yaw as f64, v);
+                        out.extend(self.setpoint_refusal(now, r));
+                    }
+                    None => out.extend(self.setpoint_refusal(now, Err("SET_POSITION_TARGET_GLOBAL_INT: position invalid".into()))),
                 }
             }
             _ => {}
         }
+        out
+    }
+
+    /// MAVSDK sends PX4's main/sub mode numbers to a generic autopilot (NOTES §3); with sub mode
+    /// 0 they collide with ArduCopter's: PX4 OFFBOARD 6 is our RTL, POSCTL 3 our AUTO. PX4 enters
+    /// OFFBOARD only while setpoints stream and MAVSDK starts position control only after manual
+    /// input, so the stream decides: 6/0 from a sender streaming SET_POSITION_TARGET (last < 1 s)
+    /// is OFFBOARD → GUIDED; 3/0 from a sender streaming MANUAL_CONTROL is POSCTL → POSHOLD (the
+    /// sticks move the hold point). Otherwise `None`: the ArduCopter number (RTL, AUTO) stands.
+    fn px4_sub0_mode(&self, now: Clock, from: Peer, custom: f32, sub: f32) -> Option<FlightMode> {
+        let streaming = |s: Option<(Peer, u64)>| s.is_some_and(|(p, t)| p == from && now.wall_us.saturating_sub(t) < 1_000_000);
+        match (custom, sub) {
+            (c, s) if c == 6.0 && s == 0.0 && streaming(self.setpoints_from) => Some(FlightMode::Guided),
+            (c, s) if c == 3.0 && s == 0.0 && streaming(self.sticks_from) => Some(FlightMode::PosHold),
+            _ => None,
+        }
+    }
+
+    /// The STATUSTEXT for a refused setpoint; setpoints stream at 10–50 Hz, so the same refusal
+    /// is repeated at most every 2 s (wall time).
+    fn setpoint_refusal(&mut self, now: Clock, r: Result<(), String>) -> Vec<Out> {
+        let Err(t) = r else {
+            self.setpoint_warning = None;
+            return Vec::new();
+        };
+        if self.setpoint_warning.as_ref().is_some_and(|(w, at)| *w == t && now.wall_us.saturating_sub(*at) < 2_000_000) {
+            return Vec::new();
+        }
+        let out = text(MavSeverity::MAV_SEVERITY_WARNING, &t);
+        self.setpoint_warning = Some((t, now.wall_us));
         out
     }
 
@@ -391,7 +437,10 @@ impl Autopilot {
             21 => core(v.command(CoreCommand::Land)),
             20 => core(v.command(CoreCommand::Rtl)),
             // DO_SET_MODE (both encodings)
-            176 => self.set_mode(modes::from_do_set_mode(p[0], p[1], p[2]), v).map_err(|t| (RESULT_DENIED, t)),
+            176 => {
+                let req = self.px4_sub0_mode(now, from, p[1], p[2]).map_or_else(|| modes::from_do_set_mode(p[0], p[1], p[2]), |m| Ok(modes::ModeRequest::Mode(m)));
+                self.set_mode(req, v).map_err(|t| (RESULT_DENIED, t))
+            }
             // DO_SET_STANDARD_MODE
             262 => self.set_mode(modes::from_standard_mode(p[0]), v).map_err(|t| (RESULT_DENIED, t)),
             // MISSION_START

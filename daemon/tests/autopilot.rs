@@ -123,6 +123,33 @@ fn modes_in_both_encodings_and_standard_mode() {
     assert!(out.iter().any(|o| matches!(&o.msg, MavMessage::CURRENT_MODE(c) if c.custom_mode == 16 && c.standard_mode == MavStandardMode::MAV_STANDARD_MODE_POSITION_HOLD)));
 }
 
+/// PX4's main/sub numbers with sub mode 0 collide with ArduCopter's (OFFBOARD 6 = RTL, POSCTL 3 =
+/// AUTO): the sender's setpoint / manual-control stream decides, as PX4 itself only enters
+/// OFFBOARD with setpoints streaming.
+#[test]
+fn px4_offboard_and_posctl_only_with_their_streams() {
+    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut v = Fake::new();
+    // Without a stream: the ArduCopter numbers (RTL 6, AUTO 3 → the Fake accepts any mode).
+    ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 6.0, 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(v.st.mode, FlightMode::Rtl);
+    // Setpoints streaming from the same GCS: 6/0 is OFFBOARD → GUIDED.
+    let sp = MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA { target_system: 1, target_component: 1, z: -10.0, ..Default::default() });
+    ap.handle(now(1.0), &frame(sp.clone()), &mut v);
+    ap.handle(now(1.5), &cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 6.0, 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(v.st.mode, FlightMode::Guided);
+    // The stream stopped 2 s ago: RTL again.
+    ap.handle(now(3.5), &cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 6.0, 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(v.st.mode, FlightMode::Rtl);
+    // Manual control streaming: 3/0 is POSCTL → POSHOLD; without it, AUTO.
+    let mc = MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA { target: 1, z: 500, ..Default::default() });
+    ap.handle(now(4.0), &frame(mc), &mut v);
+    ap.handle(now(4.2), &cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 3.0, 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(v.st.mode, FlightMode::PosHold);
+    ap.handle(now(6.0), &cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 3.0, 0., 0., 0., 0., 0.]), &mut v);
+    assert_eq!(v.st.mode, FlightMode::Auto);
+}
+
 #[test]
 fn takeoff_altitude_conventions_and_reposition() {
     let mut ap = Autopilot::new(1, ParamStore::new(), true);

@@ -249,3 +249,52 @@ fn wpl_mission_with_landing_finishes_on_the_ground() {
     let p = sim.truth().pos_ned_m;
     assert!(p[0].hypot(p[1]) < 2.5, "{p:?}");
 }
+
+/// LOITER/POSHOLD with MANUAL_CONTROL sticks (ArduCopter loiter, MAVSDK position control): the
+/// sticks move the hold point; centred (or stale) sticks hold. GUIDED setpoint streams repeating
+/// the target change nothing.
+#[test]
+fn sticks_move_the_hold_point_and_setpoint_streams_do_not_restart() {
+    let mut sim = airborne(3, 12.0);
+    sim.command(CoreCommand::SetMode(FlightMode::PosHold)).unwrap();
+    sim.run_seconds(5.0);
+    let p0 = sim.truth().pos_ned_m;
+    let heading = sim.status().nav.euler_rad[2];
+    let fwd = Sticks { roll: 0.0, pitch: -0.5, throttle: 0.5, yaw: 0.0 };
+    for _ in 0..(8.0 / 0.1) as usize {
+        sim.command(CoreCommand::Sticks(fwd)).unwrap();
+        sim.run_seconds(0.1);
+    }
+    let centre = Sticks { roll: 0.0, pitch: 0.0, throttle: 0.5, yaw: 0.0 };
+    sim.command(CoreCommand::Sticks(centre)).unwrap();
+    sim.run_seconds(15.0);
+    let p1 = sim.truth().pos_ned_m;
+    let (dn, de) = (p1[0] - p0[0], p1[1] - p0[1]);
+    let along = dn * heading.cos() + de * heading.sin();
+    let across = -dn * heading.sin() + de * heading.cos();
+    println!("POSHOLD, half stick forward 8 s: moved {along:.2} m along the heading, {across:.2} m across, height change {:.2} m", p1[2] - p0[2]);
+    // Half stick beyond the dead band: (0.5 − 0.1)/0.9 × 5 m/s × 8 s = 17.8 m of hold point.
+    assert!((along - 17.8).abs() < 2.0 && across.abs() < 1.5 && (p1[2] - p0[2]).abs() < 1.0, "{along} {across}");
+    sim.run_seconds(10.0);
+    let p2 = sim.truth().pos_ned_m;
+    assert!((p2[0] - p1[0]).hypot(p2[1] - p1[1]) < 1.0, "centred sticks hold");
+    // Stale sticks (a client that stopped sending with the stick forward) do not move it.
+    sim.command(CoreCommand::Sticks(fwd)).unwrap();
+    sim.run_seconds(10.0);
+    let p3 = sim.truth().pos_ned_m;
+    let stale = (p3[0] - p2[0]).hypot(p3[1] - p2[1]);
+    assert!(stale < 2.0, "stale sticks moved the hold {stale} m (0.5 s of them: ≤ 1.1 m of hold point)");
+    // GUIDED: a stream of the same setpoint flies one trajectory to it.
+    sim.command(CoreCommand::SetMode(FlightMode::Guided)).unwrap();
+    let target = [p3[0] + 30.0, p3[1], p3[2]];
+    for _ in 0..200 {
+        sim.command(CoreCommand::Reposition { pos_ned_m: target, yaw_rad: f64::NAN }).unwrap();
+        sim.run_seconds(0.1);
+    }
+    let p4 = sim.truth().pos_ned_m;
+    let miss = ((p4[0] - target[0]).powi(2) + (p4[1] - target[1]).powi(2) + (p4[2] - target[2]).powi(2)).sqrt();
+    println!("GUIDED setpoint stream at 10 Hz for 20 s to a point 30 m away: {miss:.2} m from it at the end");
+    assert!(miss < 1.5, "{miss}");
+    // A setpoint where it already is: hold there, accepted (no zero-length leg).
+    sim.command(CoreCommand::Reposition { pos_ned_m: [p4[0], p4[1], p4[2]], yaw_rad: f64::NAN }).unwrap();
+}

@@ -107,6 +107,7 @@ impl FlightCore {
             CoreCommand::Reposition { pos_ned_m, yaw_rad } => self.reposition(pos_ned_m, yaw_rad),
             CoreCommand::Sticks(s) => {
                 self.sticks = sanitize(s);
+                self.sticks_time_us = self.time_us;
                 Ok(())
             }
             CoreCommand::GcsLink { connected } => {
@@ -460,6 +461,24 @@ impl FlightCore {
                 -pos[2], self.cfg.limits.max_alt_m
             )));
         }
+        // Setpoint streams (MAVSDK offboard, SET_POSITION_TARGET at 10–50 Hz) repeat the target:
+        // the trajectory to it is already flown, a recompile would restart it from rest.
+        let same_yaw = |a: f64, b: f64| (a.is_nan() && b.is_nan()) || (a - b).abs() < 1e-3;
+        let guided = matches!(self.activity, Activity::Traj { purpose: Purpose::Goto | Purpose::Hold, .. }) && self.mode == FlightMode::Guided;
+        if let Some((p0, y0)) = self.goto_target.filter(|_| guided) {
+            if (0..3).all(|i| (p0[i] - pos[i]).abs() < 0.05) && same_yaw(y0, yaw_rad) {
+                return Ok(());
+            }
+        }
+        let here = self.nav.pos_ned_m;
+        if (pos[0] - here.x).hypot(pos[1] - here.y) < 0.5 && (pos[2] - here.z).abs() < 0.3 {
+            // Already there: hold at the point (a zero-length leg has nothing to fly).
+            let yaw = if yaw_rad.is_finite() { yaw_rad } else { heading_rad(&self.nav.q_eb) };
+            self.start_hold_at(pos, yaw);
+            self.goto_target = Some((pos, yaw_rad));
+            self.set_mode_event(FlightMode::Guided);
+            return Ok(());
+        }
         let yaw_deg = if yaw_rad.is_finite() {
             yaw_rad.to_degrees() as f32
         } else {
@@ -478,6 +497,7 @@ impl FlightCore {
         ];
         let t = self.compile_here(&items)?;
         self.start_traj(t, Purpose::Goto);
+        self.goto_target = Some((pos, yaw_rad));
         self.set_mode_event(FlightMode::Guided);
         Ok(())
     }
@@ -551,9 +571,15 @@ impl FlightCore {
     /// Position hold at the current point (a hover trajectory, MaintainAll).
     pub(crate) fn start_hold(&mut self) {
         let p = self.nav.pos_ned_m;
+        self.start_hold_at([p.x, p.y, p.z], heading_rad(&self.nav.q_eb));
+    }
+
+    /// Position hold at `pos_ned_m` with heading `yaw_rad` (a hover trajectory, MaintainAll).
+    fn start_hold_at(&mut self, pos_ned_m: [f64; 3], yaw_rad: f64) {
         let inverted = self.reference.map_or(false, |r| r.inverted);
-        let yaw = heading_rad(&self.nav.q_eb);
-        let gen = TrajectoryGenerator::hover_at([p.x, p.y, p.z], yaw, inverted, &self.params, self.cfg.dt_s);
+        let gen = TrajectoryGenerator::hover_at(pos_ned_m, yaw_rad, inverted, &self.params, self.cfg.dt_s);
+        self.hold_target = Some((pos_ned_m, yaw_rad));
+        self.goto_target = None;
         self.item_targets.clear();
         self.ground_z = None;
         self.activity = Activity::Traj {

@@ -60,6 +60,13 @@ const ANCHOR_BLEED_VERT_MAX_M_S: f64 = 2.0;
 /// 20 % integrates into tens of metres of height error during a maneuver): bounds, time constant.
 const COL_TRIM_RATIO_MIN: f64 = 0.7;
 const COL_TRIM_RATIO_MAX: f64 = 1.5;
+/// LOITER / POSHOLD: hold-point speed at full roll/pitch stick [m/s] (ArduCopter LOIT_SPEED is
+/// 12.5 m/s; a small helicopter close to its pilot, 5 m/s).
+const STICK_HOLD_SPEED_M_S: f64 = 5.0;
+/// Stick dead band around centre (fraction of full deflection).
+const STICK_DEAD_BAND: f64 = 0.1;
+/// Sticks not refreshed for this long are centred (ArduPilot's RC override timeout is 1–3 s) [µs].
+const STICK_TIMEOUT_US: u64 = 500_000;
 const COL_TRIM_TAU_S: f64 = 5.0;
 
 /// Collective slew rate on the ground [1/s]: hover collective in ≈ 0.35 s.
@@ -105,6 +112,14 @@ pub struct FlightCore {
     pub(crate) home_set: bool,
     /// Accumulated shift of the path by re-anchoring (7.3), bled off in guided flight.
     pub(crate) anchor_offset_m: Vector3<f64>,
+    /// Position hold point (NED [m]) and heading [rad] of the Hold trajectory, which the sticks
+    /// move in LOITER / POSHOLD (`stick_reposition`).
+    pub(crate) hold_target: Option<([f64; 3], f64)>,
+    /// Sensor time of the last stick input [µs] (stale sticks do not move the hold point).
+    pub(crate) sticks_time_us: u64,
+    /// Target of the last GUIDED reposition (NED [m], yaw [rad] or NaN): a setpoint stream
+    /// repeating it changes nothing.
+    pub(crate) goto_target: Option<([f64; 3], f64)>,
     /// Heading the weathervane added to the current hold (reset with every new trajectory).
     pub(crate) vane: crate::weathervane::WeatherVane,
     /// Wind from the attitude the loops need (WIND_COV).
@@ -180,6 +195,9 @@ impl FlightCore {
             in_maneuver: None,
             home_set: false,
             anchor_offset_m: Vector3::zeros(),
+            hold_target: None,
+            sticks_time_us: 0,
+            goto_target: None,
             vane: Default::default(),
             wind: Default::default(),
             fading_out: false,
@@ -230,7 +248,10 @@ impl FlightCore {
         // 3–5. Reference → guidance → attitude/heave control, per activity.
         let u = match self.activity {
             Activity::Ground => self.fly_ground(),
-            Activity::Traj { .. } => self.fly_trajectory(),
+            Activity::Traj { .. } => {
+                self.stick_reposition();
+                self.fly_trajectory()
+            }
             Activity::Touchdown { .. } => self.fly_touchdown(),
             Activity::Stick => self.fly_sticks(),
             Activity::Bypass => {
@@ -340,6 +361,35 @@ impl FlightCore {
     }
 
     /// The autonomous path: trajectory → guidance (7.4) → attitude (7.5) / heave (7.6).
+    /// LOITER / POSHOLD with stick input (ArduCopter's loiter: the pilot repositions with the
+    /// sticks): roll/pitch deflection beyond the dead band moves the hold point at up to
+    /// STICK_HOLD_SPEED_M_S in the heading frame; centred sticks hold where the point is. Sticks
+    /// older than STICK_TIMEOUT_US (a client that stopped sending) count as centred.
+    fn stick_reposition(&mut self) {
+        let holding = matches!(self.activity, Activity::Traj { purpose: Purpose::Hold, .. });
+        if !holding || !matches!(self.mode, FlightMode::Loiter | FlightMode::PosHold) {
+            return;
+        }
+        let Some((mut p, yaw)) = self.hold_target else { return };
+        if self.time_us.saturating_sub(self.sticks_time_us) > STICK_TIMEOUT_US {
+            return;
+        }
+        let dead = |x: f64| if x.abs() < STICK_DEAD_BAND { 0.0 } else { (x - STICK_DEAD_BAND * x.signum()) / (1.0 - STICK_DEAD_BAND) };
+        // Stick pitch forward is negative (nose down), roll right positive.
+        let (fwd, right) = (-dead(self.sticks[1]), dead(self.sticks[0]));
+        if fwd == 0.0 && right == 0.0 {
+            return;
+        }
+        let (c, sn) = (yaw.cos(), yaw.sin());
+        let d = STICK_HOLD_SPEED_M_S * self.cfg.dt_s;
+        p[0] += d * (fwd * c - right * sn);
+        p[1] += d * (fwd * sn + right * c);
+        let inverted = self.reference.map_or(false, |r| r.inverted);
+        let gen = TrajectoryGenerator::hover_at(p, yaw, inverted, &self.params, self.cfg.dt_s);
+        self.activity = Activity::Traj { gen: Box::new(gen), purpose: Purpose::Hold };
+        self.hold_target = Some((p, yaw));
+    }
+
     fn fly_trajectory(&mut self) -> [f64; 4] {
         let (pos, vel) = (self.nav.pos_ned_m, self.nav.vel_ned_m_s);
         let Activity::Traj { gen, purpose } = &mut self.activity else {

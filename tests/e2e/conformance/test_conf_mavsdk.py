@@ -212,7 +212,7 @@ OFFBOARD_PTS = [(10.0, 0.0, -10.0), (10.0, 10.0, -10.0), (0.0, 10.0, -12.0), (0.
 def test_offboard_position_ned(tmp_path, gen):
     """offboard_position_ned.py: after the default takeoff, NED setpoints (from home): each one
     held within 1.5 m for ≥ 2 s; then land."""
-    rig, rc, out = fly(tmp_path, gen, "offboard", "--points", json.dumps(OFFBOARD_PTS), "--hold-s", 15, speedup=STREAM_SPEEDUP)
+    rig, rc, out = fly(tmp_path, gen, "offboard", "--points", json.dumps(OFFBOARD_PTS), "--hold-s", 30, speedup=STREAM_SPEEDUP)
     try:
         t = rig.truth
         check_ok(rig, rc, out)
