@@ -198,7 +198,7 @@ impl SimVehicle {
             }
             // lat = lon = 0 means "here" for NAV items (NOTES §3: LOITER_TIME 0,0).
             if it.x != 0 || it.y != 0 {
-                let ned = self.home.try_to_ned(lat, lon, alt).map_err(|e| bad(result::INVALID, &format!("position: {e}")))?;
+                let ned = self.home.try_to_ned(lat, lon, alt).map_err(|e| bad(result::for_geo(&e), &format!("position: {e}")))?;
                 pos = ned;
             } else {
                 pos[2] = self.home.alt_msl_m() - alt;

@@ -28,10 +28,24 @@ pub mod result {
     pub const NO_SPACE: u8 = 4;
     pub const INVALID: u8 = 5;
     pub const INVALID_PARAM1: u8 = 6;
+    pub const INVALID_PARAM5_X: u8 = 10;
+    pub const INVALID_PARAM6_Y: u8 = 11;
     pub const INVALID_PARAM7: u8 = 12;
     pub const INVALID_SEQUENCE: u8 = 13;
     pub const DENIED: u8 = 14;
     pub const OPERATION_CANCELLED: u8 = 15;
+
+    /// The code for a position the geodetic check refused: the field at fault (x latitude,
+    /// y longitude, z altitude), as ArduPilot answers MAV_MISSION_INVALID_PARAM5_X/6_Y/7.
+    pub fn for_geo(e: &akro_nav::geo::GeoError) -> u8 {
+        use akro_nav::geo::GeoError;
+        match e {
+            GeoError::LatitudeOutOfRange(_) => INVALID_PARAM5_X,
+            GeoError::LongitudeOutOfRange(_) => INVALID_PARAM6_Y,
+            GeoError::AltitudeOutOfRange(_) => INVALID_PARAM7,
+            GeoError::NotFinite => INVALID,
+        }
+    }
 }
 
 /// Why the `accept` hook refused a complete mission.
