@@ -307,13 +307,11 @@ impl Autopilot {
         let (lat, lon) = if c.is_int { (c.xy_int[0] as f64 / 1e7, c.xy_int[1] as f64 / 1e7) } else { (p[4] as f64, p[5] as f64) };
         let st = v.status();
         let here = st.nav.pos_ned_m;
-        let alt = if p[6].is_nan() {
-            None
-        } else if c.is_int && !matches!(c.frame, 0 | 5) {
-            Some(st.home.alt_msl_m + p[6] as f64)
-        } else {
-            Some(p[6] as f64)
-        };
+        // The centre altitude is above MSL whatever COMMAND_INT's frame says, as PX4 reads
+        // DO_ORBIT: MAVSDK's `action.do_orbit(.., absolute_altitude_m)` sends the MSL altitude in
+        // its default GLOBAL_RELATIVE_ALT frame, and adding home to it would put the circle
+        // hundreds of metres up.
+        let alt = if p[6].is_nan() { None } else { Some(p[6] as f64) };
         // COMMAND_INT marks an unset position with INT32_MAX.
         let unset = c.is_int && c.xy_int.contains(&i32::MAX);
         let center = if unset || lat.is_nan() || lon.is_nan() || (lat == 0.0 && lon == 0.0) {
