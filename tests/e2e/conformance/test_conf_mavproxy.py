@@ -115,8 +115,13 @@ def test_wp_load_nav_delay_then_rtl(tmp_path):
         t = rig.truth
         w = seq_window(t, 3)
         assert w is not None and w[1] - w[0] >= 57.0, f"NAV_DELAY 60 s lasted {None if w is None else round(w[1] - w[0], 1)} s" + explain(rig)
-        held = [s for s in t.since(w[0] + 5, w[1]) if horiz_m(rows[2][8:10], s[1:3]) > 2.0]
-        assert not held, "drifted > 2 m from the waypoint during NAV_DELAY" + explain(rig)
+        # Truth against the waypoint: the daemon holds its GPS-based estimate, whose error is the
+        # simulated GPS bias (NOTES §1: Gauss-Markov σ 0.7 m per axis, τ 120 s), so the suite's
+        # WP_TOL_M for a true position applies, not a tighter bound.
+        held = [s for s in t.since(w[0] + 5, w[1]) if horiz_m(rows[2][8:10], s[1:3]) > WP_TOL_M]
+        worst = max((horiz_m(rows[2][8:10], s[1:3]) for s in t.since(w[0] + 5, w[1])), default=0.0)
+        print(f"NAV_DELAY: {w[1] - w[0]:.1f} s, farthest {worst:.2f} m from the waypoint")
+        assert not held, f"drifted > {WP_TOL_M} m from the waypoint during NAV_DELAY (farthest {worst:.1f} m)" + explain(rig)
         assert horiz_m(t.origin[1:3], end[1:3]) <= LAND_TOL_M, "RTL did not land at home" + explain(rig)
 
 
