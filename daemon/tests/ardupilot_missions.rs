@@ -58,10 +58,10 @@ fn refusals_name_the_item_and_keep_the_mission() {
         assert_eq!(code, 6, "MAV_MISSION_INVALID_PARAM1");
         assert!(text.contains("item 7") && text.contains("DO_JUMP target"), "{text}");
     }
-    // An unsupported command (CONDITION_DISTANCE) in place of the jump.
-    let (code, text) = refuse(&mut v, &|m| m[7].command = 114);
+    // An unsupported command (DO_SET_SERVO) in place of the jump.
+    let (code, text) = refuse(&mut v, &|m| m[7].command = 183);
     assert_eq!(code, 3, "MAV_MISSION_UNSUPPORTED");
-    assert!(text.contains("item 7") && text.contains("114"), "{text}");
+    assert!(text.contains("item 7") && text.contains("183"), "{text}");
     // The spline mission is still the loaded one.
     assert_eq!(v.status().mission_current, Some(1));
 }

@@ -55,6 +55,7 @@ pub mod cmd {
     pub const NAV_SPLINE_WAYPOINT: u16 = 82;
     pub const NAV_DELAY: u16 = 93;
     pub const CONDITION_DELAY: u16 = 112;
+    pub const CONDITION_DISTANCE: u16 = 114;
     pub const CONDITION_YAW: u16 = 115;
     pub const DO_JUMP: u16 = 177;
     pub const DO_CHANGE_SPEED: u16 = 178;

@@ -237,6 +237,48 @@ fn loiter_unlimited_delays_home_and_land_start() {
     assert_eq!((e.item, e.rule), (Some(1), Rule::InvalidParam(1)), "{e}");
 }
 
+/// CONDITION_DISTANCE (ArduPilot Copter): the condition and the DO items after it are reached
+/// where the next leg first comes within param1 m of its waypoint; the path is unchanged.
+#[test]
+fn condition_distance_holds_the_do_items_until_near_the_next_waypoint() {
+    let p = params();
+    let env = Envelope::default();
+    let items = vec![
+        takeoff(0, 15.0),
+        wp(1, 40.0, 0.0, 15.0),
+        item(2, cmd::CONDITION_DISTANCE, [10.0, 0.0, 0.0, 0.0]),
+        item(3, cmd::DO_SET_HOME, [1.0, 0.0, 0.0, 0.0]),
+        wp(4, 40.0, 60.0, 15.0),
+        item(5, cmd::NAV_RETURN_TO_LAUNCH, [0.0; 4]),
+    ];
+    let t = compile(&items, &ground_start(), &p, &env).expect("compiles");
+    assert_eq!(seqs(&t), vec![0, 1, 2, 3, 4, 5]);
+    let d_at = |seq| {
+        let n = t.nodes[end_of(&t, seq)].pos_ned_m;
+        (n[0] - 40.0).hypot(n[1] - 60.0)
+    };
+    println!("CONDITION_DISTANCE 10 m: condition reached {:.1} m, DO_SET_HOME {:.1} m from waypoint 4", d_at(2), d_at(3));
+    // Within 10 m, and not long before: one node (0.2 s) at ≤ 10 m/s is ≤ 2 m.
+    for seq in [2, 3] {
+        assert!((8.0..=10.0 + 1e-6).contains(&d_at(seq)), "item {seq}: {}", d_at(seq));
+    }
+    assert!(end_of(&t, 3) <= end_of(&t, 4) && end_of(&t, 1) < end_of(&t, 2));
+    // DO_SET_HOME p1 = 1 acts where the previous item leaves the helicopter (waypoint 1,
+    // as without the condition: the compiler's home is the item's, not the reach point).
+    let last = t.nodes.last().unwrap().pos_ned_m;
+    assert!((last[0] - 40.0).abs() < 0.5 && last[1].abs() < 0.5 && t.ends_on_ground, "{last:?}");
+    // Followed by a NAV item other than a waypoint: the DO items act where the previous ends.
+    let items = vec![takeoff(0, 15.0), wp(1, 40.0, 0.0, 15.0), item(2, cmd::CONDITION_DISTANCE, [5.0, 0.0, 0.0, 0.0]), item(3, cmd::DO_LAND_START, [0.0; 4]), land(4)];
+    let t = compile(&items, &ground_start(), &p, &env).expect("compiles");
+    assert_eq!(seqs(&t), vec![0, 1, 2, 3, 4]);
+    // Bad distances are refused naming the item.
+    for bad in [-1.0, f32::NAN] {
+        let items = vec![takeoff(0, 15.0), item(1, cmd::CONDITION_DISTANCE, [bad, 0.0, 0.0, 0.0]), wp(2, 40.0, 0.0, 15.0)];
+        let e = compile(&items, &ground_start(), &p, &env).unwrap_err();
+        assert_eq!((e.item, e.rule), (Some(1), Rule::InvalidParam(1)), "{e}");
+    }
+}
+
 /// NAV_SPLINE_WAYPOINT: a smooth path through the points: each passed within a metre, the
 /// bank (curvature) continuous and within the corner limit.
 #[test]

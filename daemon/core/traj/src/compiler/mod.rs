@@ -93,6 +93,12 @@ struct Compiler<'a> {
     pirouette: Option<Pirouette>,
     /// ROI items in flight order: (seq, point; None = DO_SET_ROI_NONE).
     rois: Vec<(u16, Option<V3>)>,
+    /// An open CONDITION_DISTANCE: (param1 m, its seq and the DO items after it), waiting for
+    /// the next waypoint.
+    near_open: Option<(f64, Vec<u16>)>,
+    /// The CONDITION_DISTANCE of the pending leg: reached with its DO items where the leg
+    /// first comes within the distance of its waypoint.
+    near_pending: Option<(f64, Vec<u16>)>,
 }
 
 /// How a command uses the item's position (x/y/z), which decides the frames it accepts.
@@ -184,6 +190,8 @@ fn compile_inner(items: &[MissionItem], first: usize, start: &StartState, params
         pending: None,
         pirouette: None,
         rois: Vec::new(),
+        near_open: None,
+        near_pending: None,
     };
     if start.on_ground {
         c.b.hold_samples(SAMPLES_PER_NODE);
@@ -254,6 +262,7 @@ impl<'a> Compiler<'a> {
                     | cmd::DO_CHANGE_SPEED
                     | cmd::NAV_DELAY
                     | cmd::CONDITION_DELAY
+                    | cmd::CONDITION_DISTANCE
                     | cmd::DO_SET_HOME
                     | cmd::DO_LAND_START
                     | cmd::DO_SET_ROI_LOCATION
@@ -298,6 +307,7 @@ impl<'a> Compiler<'a> {
             cmd::DO_CHANGE_SPEED => self.change_speed(it),
             cmd::NAV_LOITER_UNLIM => self.loiter_unlim(it),
             cmd::NAV_DELAY | cmd::CONDITION_DELAY => self.delay(it),
+            cmd::CONDITION_DISTANCE => self.condition_distance(it),
             cmd::DO_SET_HOME => self.set_home(it),
             cmd::DO_LAND_START => {
                 self.mark_do(it.seq);
@@ -449,9 +459,12 @@ impl<'a> Compiler<'a> {
                 return Err(err(it.seq, Rule::LegTooShort, format!("pirouette needs {:.0} m, leg is {dh:.0} m", 2.0 * d_a + u * t_p)));
             }
         }
+        // A CONDITION_DISTANCE before this waypoint belongs to its leg, flown after `prev`.
+        let near = self.near_open.take();
         if let Some(prev) = self.pending.take() {
             self.fly_leg(prev, Some(leg))?;
         }
+        self.near_pending = near;
         self.pending = Some(leg);
         Ok(())
     }
@@ -463,6 +476,13 @@ impl<'a> Compiler<'a> {
         }
         for seq in std::mem::take(&mut self.deferred) {
             self.mark(seq);
+        }
+        // A CONDITION_DISTANCE followed by another NAV item than a waypoint (or by none): its
+        // DO items act where the previous item ends (see `condition_distance`).
+        if let Some((_, seqs)) = self.near_open.take() {
+            for seq in seqs {
+                self.mark(seq);
+            }
         }
         Ok(())
     }
@@ -629,6 +649,18 @@ impl<'a> Compiler<'a> {
         } else {
             last
         };
+        // The DO items behind a CONDITION_DISTANCE before this leg: where the leg first comes
+        // within the distance of the waypoint (horizontal, as ArduPilot's `wp_distance`), at
+        // the latest with the waypoint.
+        if let Some((d, seqs)) = self.near_pending.take() {
+            let t = leg.target;
+            let near = (leg_start..=last).find(|&k| {
+                let p = self.b.samples[k].pos;
+                ((p.x - t.x).powi(2) + (p.y - t.y).powi(2)).sqrt() <= d
+            });
+            let k = near.unwrap_or(last).min(i);
+            self.reached.extend(seqs.into_iter().map(|s| (s, k)));
+        }
         self.reached.push((leg.seq, i));
         for s in std::mem::take(&mut self.deferred) {
             self.reached.push((s, i));
@@ -946,7 +978,9 @@ impl<'a> Compiler<'a> {
     /// A DO item counts as reached with the waypoint before it (its leg is flown once the next
     /// waypoint is known).
     fn mark_do(&mut self, seq: u16) {
-        if self.pending.is_some() {
+        if let Some((_, seqs)) = self.near_open.as_mut() {
+            seqs.push(seq);
+        } else if self.pending.is_some() {
             self.deferred.push(seq);
         } else {
             self.mark(seq);
@@ -988,6 +1022,27 @@ impl<'a> Compiler<'a> {
         };
         self.rois.push((it.seq, point));
         self.mark_do(it.seq);
+        Ok(())
+    }
+
+    /// CONDITION_DISTANCE (ArduPilot Copter): the DO items after it, up to the next NAV item,
+    /// act once the helicopter is within param1 m of the next waypoint; the condition is
+    /// reached there too. The path is not changed. Before a NAV item other than a waypoint
+    /// (loiter, land, RTL, delay, maneuver) the DO items act where the previous item ends
+    /// (akro: its distance is counted to NAV_WAYPOINT / NAV_SPLINE_WAYPOINT only).
+    fn condition_distance(&mut self, it: &MissionItem) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        let d = Self::finite_param(it, 0)?;
+        if !(0.0..=10_000.0).contains(&d) {
+            return Err(err(it.seq, Rule::InvalidParam(1), format!("distance {d} m not in [0, 10000]")));
+        }
+        // A second condition before the first one's waypoint: the earlier one is met first.
+        if let Some((_, seqs)) = self.near_open.take() {
+            for s in seqs {
+                self.mark_do(s);
+            }
+        }
+        self.near_open = Some((d, vec![it.seq]));
         Ok(())
     }
 
