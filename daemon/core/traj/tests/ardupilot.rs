@@ -347,3 +347,38 @@ fn roi_points_the_nose_at_the_point_along_the_legs() {
     let e = compile(&[takeoff(0, 10.0), item(1, cmd::DO_SET_ROI, [2.0, 0.0, 0.0, 0.0])], &ground_start(), &params(), &env).unwrap_err();
     assert_eq!((e.item, e.rule), (Some(1), Rule::InvalidParam(1)), "{e}");
 }
+
+/// ArduPilot's autotest DO_CHANGE_SPEED mission (tests/e2e/conformance/data, local NED about
+/// its home): speed changes between long legs with a 118° corner and altitude changes compile
+/// within the rate limit.
+#[test]
+fn ardupilot_do_change_speed_mission_compiles_within_the_rate_limit() {
+    let env = Envelope::default();
+    let sp = |seq, v: f32| item(seq, cmd::DO_CHANGE_SPEED, [1.0, v, 0.0, 0.0]);
+    let wp = |seq, n, e, alt| wp_p(seq, n, e, alt, [0.0; 4]);
+    let items = vec![
+        wp(0, 0.0, 0.0, 0.0),
+        takeoff(1, 20.0),
+        item(2, cmd::DO_CHANGE_SPEED, [0.0, 4.0, 0.0, 0.0]),
+        wp(3, 67.3, -15.0, 20.0),
+        sp(4, 15.0),
+        wp(5, 343.2, 242.5, 14.0),
+        sp(6, 10.0),
+        wp(7, -3.8, 363.8, 18.0),
+        sp(8, 16.0),
+        wp(9, -94.8, 46.3, 20.0),
+        item(10, cmd::NAV_RETURN_TO_LAUNCH, [0.0; 4]),
+    ];
+    let mut worst = 0.0f64;
+    for k in 0..8 {
+        let start = StartState { pos_ned_m: [0.3 * (k as f64 - 4.0), 0.2, 0.0], yaw_rad: k as f64 * 0.8, on_ground: true };
+        let t = match compile_mission(&items, 0, &start, &params(), &env) {
+            Ok(t) => t,
+            Err(e) => panic!("start {start:?}: {e}"),
+        };
+        let wmax = t.nodes.iter().flat_map(|n| n.omega_b_rad_s.iter()).fold(0.0f64, |a, w| a.max(w.abs()));
+        worst = worst.max(wmax);
+    }
+    println!("DO_CHANGE_SPEED mission: largest nominal body rate {worst:.2} rad/s (limit {:.2})", env.max_rate_rad_s);
+    assert!(worst <= env.max_rate_rad_s, "{worst}");
+}

@@ -698,10 +698,13 @@ impl<'a> Compiler<'a> {
         let beta = leg.heading.map_or(0.0, |h| wrap_pi(chi_leg - h));
         let pir = leg.pirouette;
         let dz = leg.target.z - cur.z;
-        // The height change along the leg if it fits at the leg's speed, else in hover.
+        // The height change along the leg if it fits at the leg's speed, else in hover. Not
+        // with a held heading (sideslip β ≠ 0): the climb margins (`height_in_flight_ok`) are
+        // those of forward flight, and a descent in sideslip at the β speed limit saturates
+        // the nominal controls (ArduPilot's DO_CHANGE_SPEED autotest mission, p4 = 0: δlon 3.3).
         let u_plain = self.leg_speed(&leg, beta);
         let dz_fly = if self.flight == Flight::Hover {
-            let fits = pir.is_none() && dist >= SAME_POINT_M && self.height_dist(dz, u_plain) + 2.0 * accel::plan(0.0, u_plain, a_max).1 <= dist;
+            let fits = pir.is_none() && beta.abs() < 1e-6 && dist >= SAME_POINT_M && self.height_dist(dz, u_plain) + 2.0 * accel::plan(0.0, u_plain, a_max).1 <= dist;
             if fits && self.height_in_flight_ok(dz, u_plain) {
                 dz
             } else {
