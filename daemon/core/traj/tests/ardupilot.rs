@@ -62,20 +62,35 @@ fn a_square_with_pass_radius_0_passes_through_each_corner() {
     }
 }
 
-/// p3 > 0: a fly-by curve tangent to both legs that passes the point at most p3 away.
+/// p3 > 0: a fly-by curve tangent to both legs that passes the point at p3 (MAVLink: the
+/// radius to pass by the waypoint), never farther.
 #[test]
 fn a_pass_radius_gives_a_fly_by_within_it() {
     let env = Envelope::default();
-    for r in [3.0f32, 8.0] {
+    for r in [3.0f32, 8.0, 10.0, 15.0] {
         let items = vec![takeoff(0, 15.0), wp_p(1, 80.0, 0.0, 15.0, [0.0, 0.0, r, f32::NAN]), wp(2, 80.0, 80.0, 15.0)];
         let (t, samples) = compile_detailed(&items, &ground_start(), &params(), &env).expect("compiles");
         let d = pass_distance(&samples, 80.0, 0.0);
         // Around the corner (within 20 m of it).
         let v = t.nodes.iter().filter(|n| (n.pos_ned_m[0] - 80.0).hypot(n.pos_ned_m[1]) < 20.0).map(|n| n.vel_ned_m_s[0].hypot(n.vel_ned_m_s[1])).fold(f64::INFINITY, f64::min);
         println!("fly-by p3 = {r} m: passes {d:.2} m from the point, lowest speed {v:.1} m/s");
-        assert!(d <= r as f64 + 0.3 && d > 0.5, "{d}");
+        assert!(d <= r as f64 + 0.3 && d >= r as f64 - 1.0, "{d}");
         assert!(v > 2.0, "{v}");
     }
+    // The conformance square (test_conf_protocol): a slow turn through b after a climb, then
+    // p3 = 10 at c with a descent on the next leg.
+    let items = vec![
+        takeoff(0, 20.0),
+        wp(1, 60.0, 0.0, 20.0),
+        wp(2, 60.0, 60.0, 30.0),
+        wp_p(3, 0.0, 60.0, 30.0, [0.0, 0.0, 10.0, f32::NAN]),
+        wp_p(4, 0.0, 0.0, 25.0, [0.0, 10.0, 0.0, f32::NAN]),
+        land(5),
+    ];
+    let (_, samples) = compile_detailed(&items, &ground_start(), &params(), &env).expect("compiles");
+    let d = pass_distance(&samples, 0.0, 60.0);
+    println!("square with climbs, p3 = 10 m at c: passes {d:.2} m from c");
+    assert!((9.0..=10.3).contains(&d), "{d}");
 }
 
 /// p2: MISSION_ITEM_REACHED once within the acceptance radius (before the stop at the point).

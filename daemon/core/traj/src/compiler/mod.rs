@@ -589,11 +589,16 @@ impl<'a> Compiler<'a> {
 
     /// Curve displacement in NED for a curve from track `chi` at speed `u` by `dchi`.
     fn curve_displacement(&self, chi: f64, u: f64, dchi: f64) -> V3 {
+        self.curve_displacement_bank(chi, u, dchi, self.corner_bank(u))
+    }
+
+    /// [`Self::curve_displacement`] at a given bank (a fly-by gentler than the corner bank).
+    fn curve_displacement_bank(&self, chi: f64, u: f64, dchi: f64, bank: f64) -> V3 {
         let mut s = Builder::new(self.b.params, self.env, V3::zeros(), chi, MoveKind::Straight);
         let dir = V3::new(chi.cos(), chi.sin(), 0.0);
         s.samples[0].vel = dir * u;
         s.samples[0].u_x = u;
-        curve::curve(&mut s, dchi, self.corner_bank(u));
+        curve::curve(&mut s, dchi, bank);
         s.pos()
     }
 
@@ -668,8 +673,7 @@ impl<'a> Compiler<'a> {
     }
 
     /// The corner at the end of a leg as planned: curve after a straight of the leg.
-    fn fly_corner(&mut self, leg: &Leg, next: Option<Leg>, dchi: f64, leg_start: usize) {
-        let bank = self.corner_bank(self.b.last().u_x);
+    fn fly_corner(&mut self, leg: &Leg, next: Option<Leg>, dchi: f64, bank: f64, leg_start: usize) {
         if leg.pass_radius_m == 0.0 {
             // Through the point: reached there, the turn belongs to the next leg.
             self.mark_waypoint(leg, leg_start);
@@ -730,9 +734,9 @@ impl<'a> Compiler<'a> {
                 self.b.chi = chi_leg;
                 self.b.beta = chi_leg - (psi_now + dpsi);
                 let pir_dist = |u: f64| pir.map_or(0.0, |p| u * straight::pirouette_duration(p.turns, p.r_max, self.env.hover_yaw_accel_rad_s2));
-                let flyby = self.plan_flyby(&leg, next, beta, chi_leg, u_max, dist, 0.0, pir.is_some(), dz_fly);
+                let flyby = [true, false].into_iter().find_map(|exact| self.plan_flyby(&leg, next, beta, chi_leg, u_max, dist, 0.0, pir.is_some(), dz_fly, exact));
                 match flyby {
-                    Some((u_c, l1, dchi)) => {
+                    Some((u_c, l1, dchi, bank)) => {
                         // A corner slower than the leg's speed (a height change on the next
                         // leg): cruise at the leg's speed and slow down for the corner, when
                         // that fits.
@@ -750,7 +754,7 @@ impl<'a> Compiler<'a> {
                         let d_s = if u > u_c { accel::plan(u, u_c, a_max).1 } else { 0.0 };
                         self.cruise(dist - d_a - d_s - l1, dz_fly);
                         accel::change_speed(&mut self.b, u_c, 0.0, MoveKind::Decelerate);
-                        self.fly_corner(&leg, next, dchi, leg_start);
+                        self.fly_corner(&leg, next, dchi, bank, leg_start);
                         return Ok(());
                     }
                     None => {
@@ -790,25 +794,31 @@ impl<'a> Compiler<'a> {
             let dz_fits = |c: &Self, u: f64, d_c: f64| d_c + accel::plan(u, 0.0, a_max).1 + c.height_dist(dz, u) <= rem && c.height_in_flight_ok(dz, u);
             // The corner in flight at the leg's speed, the current one, or slower (a height
             // change on the next leg may need it); else to a stop at the point.
+            // Also the speeds between the current one and the leg's (accelerate after a slow
+            // turn through the point, then a fly-by faster than it), the fastest first.
             let mut candidates = vec![u_leg, u0];
-            let mut v = u0.min(u_leg) * 0.85;
+            let mut v = u0.max(u_leg) * 0.85;
             while v >= 2.0 {
                 candidates.push(v);
                 v *= 0.85;
             }
+            candidates.sort_by(|a, b| b.total_cmp(a));
             // (cruise speed, its speed change, corner speed, its speed change, height, corner)
             let mut plan = None;
+            // A fly-by passing at param3 first (`exact`), else one passing closer.
             if next.is_some() {
-                'search: for &u_c in &candidates {
-                    for u in [u_leg.max(u_c), u_c] {
-                        let d_c = if (u - u0).abs() < 1e-9 { 0.0 } else { accel::plan(u0, u, a_max).1 };
-                        let d_s = if (u - u_c).abs() < 1e-9 { 0.0 } else { accel::plan(u, u_c, a_max).1 };
-                        let dz_fly = if dz.abs() > SAME_ALT_M && self.height_in_flight_ok(dz, u) { dz } else { 0.0 };
-                        // plan_flyby counts the height change at the corner speed; it is flown at u.
-                        let avail = rem - d_c - d_s - self.height_dist(dz_fly, u) + self.height_dist(dz_fly, u_c);
-                        if let Some(f) = self.plan_flyby(&leg, next, beta, self.b.chi, u_c, avail, u_c, false, dz_fly) {
-                            plan = Some((u, d_c, u_c, d_s, dz_fly, Some(f)));
-                            break 'search;
+                'search: for exact in [true, false] {
+                    for &u_c in &candidates {
+                        for u in [u_leg.max(u_c), u_c] {
+                            let d_c = if (u - u0).abs() < 1e-9 { 0.0 } else { accel::plan(u0, u, a_max).1 };
+                            let d_s = if (u - u_c).abs() < 1e-9 { 0.0 } else { accel::plan(u, u_c, a_max).1 };
+                            let dz_fly = if dz.abs() > SAME_ALT_M && self.height_in_flight_ok(dz, u) { dz } else { 0.0 };
+                            // plan_flyby counts the height change at the corner speed; it is flown at u.
+                            let avail = rem - d_c - d_s - self.height_dist(dz_fly, u) + self.height_dist(dz_fly, u_c);
+                            if let Some(f) = self.plan_flyby(&leg, next, beta, self.b.chi, u_c, avail, u_c, false, dz_fly, exact) {
+                                plan = Some((u, d_c, u_c, d_s, dz_fly, Some(f)));
+                                break 'search;
+                            }
                         }
                     }
                 }
@@ -823,10 +833,10 @@ impl<'a> Compiler<'a> {
             self.b.item = Some(leg.seq);
             accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
             match flyby {
-                Some((_, l1, dchi)) => {
+                Some((_, l1, dchi, bank)) => {
                     self.cruise(rem - d_c - d_s - l1, dz_fly);
                     accel::change_speed(&mut self.b, u_c, 0.0, MoveKind::Decelerate);
-                    self.fly_corner(&leg, next, dchi, leg_start);
+                    self.fly_corner(&leg, next, dchi, bank, leg_start);
                     return Ok(());
                 }
                 None => {
@@ -854,18 +864,59 @@ impl<'a> Compiler<'a> {
 
     /// Horizontal positions of a curve by `dchi` from track `chi` at `u`, started at the origin.
     fn curve_path(&self, chi: f64, u: f64, dchi: f64) -> Vec<V3> {
+        self.curve_path_bank(chi, u, dchi, self.corner_bank(u))
+    }
+
+    fn curve_path_bank(&self, chi: f64, u: f64, dchi: f64, bank: f64) -> Vec<V3> {
         let mut s = Builder::new(self.b.params, self.env, V3::zeros(), chi, MoveKind::Straight);
         s.samples[0].vel = V3::new(chi.cos(), chi.sin(), 0.0) * u;
         s.samples[0].u_x = u;
-        curve::curve(&mut s, dchi, self.corner_bank(u));
+        curve::curve(&mut s, dchi, bank);
         s.samples.iter().map(|x| V3::new(x.pos.x, x.pos.y, 0.0)).collect()
     }
 
-    /// Closest horizontal distance [m] of a curve by `dchi` from track `chi` at `u`, started
-    /// `l1` before the corner, to the corner (the fly-by's pass distance).
-    fn curve_pass_distance(&self, chi: f64, u: f64, dchi: f64, l1: f64) -> f64 {
+    /// Closest horizontal distance [m] of a curve by `dchi` from track `chi` at `u` and `bank`,
+    /// started `l1` before the corner, to the corner (the fly-by's pass distance).
+    fn curve_pass_distance(&self, chi: f64, u: f64, dchi: f64, l1: f64, bank: f64) -> f64 {
         let corner = V3::new(chi.cos(), chi.sin(), 0.0) * l1;
-        self.curve_path(chi, u, dchi).iter().map(|p| (p - corner).norm()).fold(f64::INFINITY, f64::min)
+        self.curve_path_bank(chi, u, dchi, bank).iter().map(|p| (p - corner).norm()).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Fly-by curve (param3 > 0) by `dchi0` from track `chi` at `u`, tangent to both legs
+    /// (unit vectors `e1`, `e2`): (L1, L2, bank). It passes the point at param3 (MAVLink: the
+    /// radius to pass by the waypoint): banked less than the corner bank where that one would
+    /// turn tighter and pass closer; None if even the corner bank passes farther than param3.
+    fn flyby_curve(&self, chi: f64, u: f64, dchi0: f64, e1: V3, e2: V3, pass_m: f64) -> Option<(f64, f64, f64)> {
+        let det = e1.x * e2.y - e1.y * e2.x;
+        if det.abs() < 1e-9 {
+            return None;
+        }
+        let tangent = |bank: f64| {
+            let disp = self.curve_displacement_bank(chi, u, dchi0, bank);
+            // L1 e1 + L2 e2 = disp (the curve starts L1 before the corner and ends L2 after).
+            ((disp.x * e2.y - disp.y * e2.x) / det, (e1.x * disp.y - e1.y * disp.x) / det)
+        };
+        let pass = |bank: f64| self.curve_pass_distance(chi, u, dchi0, tangent(bank).0, bank);
+        let bank_max = self.corner_bank(u);
+        if pass(bank_max) > pass_m {
+            return None;
+        }
+        // The pass distance falls as the bank grows: bisect for the bank passing at param3.
+        let (mut lo, mut hi) = (0.02f64.min(bank_max), bank_max);
+        if pass(lo) <= pass_m {
+            hi = lo;
+        } else {
+            for _ in 0..10 {
+                let mid = 0.5 * (lo + hi);
+                if pass(mid) > pass_m {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+        }
+        let (l1, l2) = tangent(hi);
+        Some((l1, l2, hi))
     }
 
     /// Farthest horizontal distance [m] of a turn started at a corner (track `chi`, speed `u`,
@@ -882,7 +933,7 @@ impl<'a> Compiler<'a> {
     /// Fly-by (param3 > 0): the curve tangent to both legs, slower where it would pass the point
     /// farther than param3.
     #[allow(clippy::too_many_arguments)]
-    fn plan_flyby(&self, leg: &Leg, next: Option<Leg>, beta: f64, chi: f64, u_max: f64, avail: f64, u_entry: f64, pirouette: bool, dz_leg: f64) -> Option<(f64, f64, f64)> {
+    fn plan_flyby(&self, leg: &Leg, next: Option<Leg>, beta: f64, chi: f64, u_max: f64, avail: f64, u_entry: f64, pirouette: bool, dz_leg: f64, exact: bool) -> Option<(f64, f64, f64, f64)> {
         let next = next?;
         // The leg's height change must be flown on the way (else it ends in hover at the point).
         let dz_unflown = leg.target.z - self.b.pos().z - dz_leg;
@@ -912,8 +963,9 @@ impl<'a> Compiler<'a> {
             let d_d = accel::plan(u, 0.0, a_max).1;
             let room_next = self.height_dist(dz_next, u) + d_d;
             let height_ok = self.height_in_flight_ok(dz_next, u);
+            let bank0 = self.corner_bank(u);
             let fits = if dchi0.abs() < 0.01 {
-                Some((0.0, dchi0))
+                Some((0.0, dchi0, bank0))
             } else if leg.pass_radius_m == 0.0 {
                 // Δχ by fixed point: the curve displaces the start of the next track.
                 let mut dchi = dchi0;
@@ -926,20 +978,26 @@ impl<'a> Compiler<'a> {
                 let dn = V3::new(next.target.x - p1.x, next.target.y - p1.y, 0.0);
                 let (along, lateral) = (dn.dot(&ex), (dn - ex * dn.dot(&ex)).norm());
                 let swing_ok = self.curve_excursion(chi, u, dchi, e2) <= THROUGH_SWING_M;
-                (dchi.abs() <= MAX_FLYBY_RAD && lateral < 0.25 * SAME_POINT_M && along >= room_next && swing_ok).then_some((0.0, dchi))
+                (dchi.abs() <= MAX_FLYBY_RAD && lateral < 0.25 * SAME_POINT_M && along >= room_next && swing_ok).then_some((0.0, dchi, bank0))
             } else {
-                let disp = self.curve_displacement(chi, u, dchi0);
-                // L1 e1 + L2 e2 = disp (the curve starts L1 before the corner and ends L2 after).
-                let det = e1.x * e2.y - e1.y * e2.x;
-                if det.abs() < 1e-9 {
-                    return None;
+                let room = |l1: f64, l2: f64| l1 >= 0.0 && l2 >= 0.0 && l2 + room_next <= len2 && d_a + l1 + self.height_dist(dz_leg, u) <= avail;
+                match self.flyby_curve(chi, u, dchi0, e1, e2, leg.pass_radius_m) {
+                    Some((l1, l2, bank)) if room(l1, l2) => Some((l1, dchi0, bank)),
+                    // The gentler curve does not fit the legs: unless `exact`, the corner
+                    // bank's (closer to the point; the callers try `exact` first).
+                    Some(_) if exact => None,
+                    Some(_) => {
+                        let disp = self.curve_displacement(chi, u, dchi0);
+                        let det = e1.x * e2.y - e1.y * e2.x;
+                        let (l1, l2) = ((disp.x * e2.y - disp.y * e2.x) / det, (e1.x * disp.y - e1.y * disp.x) / det);
+                        room(l1, l2).then_some((l1, dchi0, bank0))
+                    }
+                    None => None,
                 }
-                let (l1, l2) = ((disp.x * e2.y - disp.y * e2.x) / det, (e1.x * disp.y - e1.y * disp.x) / det);
-                (l1 >= 0.0 && l2 >= 0.0 && l2 + room_next <= len2 && self.curve_pass_distance(chi, u, dchi0, l1) <= leg.pass_radius_m).then_some((l1, dchi0))
             };
-            if let Some((l1, dchi)) = fits {
+            if let Some((l1, dchi, bank)) = fits {
                 if height_ok && d_a + l1 + self.height_dist(dz_leg, u) <= avail {
-                    return Some((u, l1, dchi));
+                    return Some((u, l1, dchi, bank));
                 }
             }
             if u_entry > 0.0 {
