@@ -4,6 +4,7 @@ lat/lon 0, DO_JUMP with repeats, splines, NAV_DELAY, DO_CHANGE_SPEED, RTL in fra
 and `rally` modules, and `mode AUTO` in the air after `takeoff` (issue 13 classes 3–7). Truth from
 SIM_STATE on a second link."""
 import contextlib
+import math
 
 import pexpect
 import pytest
@@ -131,11 +132,22 @@ def test_wp_load_do_change_speed_long_legs(tmp_path):
     each speed is reached (± 10 %) on its leg (class 7); RTL home."""
     with flown_wpl(tmp_path, "ardupilot_copter_do_change_speed.txt", 900) as (rig, rows, end):
         t = rig.truth
-        for seq, want in ((5, 15.0), (7, 10.0), (9, 16.0)):
+        for seq, prev, speed in ((5, 3, 15.0), (7, 5, 10.0), (9, 7, 16.0)):
+            # The file's waypoints have p4 = 0: akro holds that heading (north) along the leg
+            # (NOTES §3, docs/akrod.md; ArduPilot ignores p4), so the leg is flown with sideslip
+            # at most at the envelope's speed for it (fwd 35, side 10, back 10 m/s, the ellipse
+            # of akro_traj::Envelope::speed_limit_m_s): the leg to item 9 (track −106°) is
+            # flown backwards-sideways, 10 m/s.
+            n, e = ne_m(rows[prev][8], rows[prev][9], rows[seq][8], rows[seq][9])
+            beta = math.atan2(e, n)
+            along = 35.0 if math.cos(beta) >= 0 else 10.0
+            limit = 1.0 / math.hypot(math.cos(beta) / along, math.sin(beta) / 10.0)
+            want = min(speed, limit)
             w = seq_window(t, seq)
             assert w is not None, f"item {seq} never current" + explain(rig)
             top = max(t.speed_h(s) for s in t.since(*w))
-            assert 0.9 * want <= top <= 1.1 * want, f"leg to item {seq}: top speed {top:.1f} m/s, DO_CHANGE_SPEED {want} m/s" + explain(rig)
+            print(f"leg to item {seq}: DO_CHANGE_SPEED {speed} m/s, sideslip {math.degrees(beta):.0f}° limit {limit:.1f} m/s, top {top:.2f} m/s")
+            assert 0.9 * want <= top <= 1.1 * want, f"leg to item {seq}: top speed {top:.1f} m/s, want {want:.1f} (DO_CHANGE_SPEED {speed} m/s)" + explain(rig)
         assert horiz_m(t.origin[1:3], end[1:3]) <= LAND_TOL_M, "RTL did not land at home" + explain(rig)
 
 
