@@ -345,9 +345,13 @@ def test_waypoints_pass_through_pass_by_and_acceptance_radius(gcs):
     for name, p, alt in (("a", a, 20.0), ("b", b, 30.0)):
         s = min(t.since(), key=lambda s: horiz_m(p, s[1:3]))
         dist = horiz_m(p, s[1:3])
-        assert dist <= 1.5, f"waypoint {name} (p3 = 0): passed {dist:.1f} m away, not through" + explain(rig)
+        # Truth against the point: the simulated GPS bias (NOTES §1, σ 0.7 m per axis) is in it,
+        # so the suite's WP_TOL_M; a pass-by (p3 = 10 below) stays ≥ 7 m away.
+        print(f"waypoint {name} (p3 = 0): passed {dist:.2f} m away at {t.speed_h(s):.1f} m/s")
+        assert dist <= WP_TOL_M, f"waypoint {name} (p3 = 0): passed {dist:.1f} m away, not through" + explain(rig)
         assert t.speed_h(s) >= 1.5, f"waypoint {name}: {t.speed_h(s):.2f} m/s at the waypoint (stopped; no hold time given)" + explain(rig)
     by = t.closest(*c)
+    print(f"waypoint c (p3 = 10): passed {by:.2f} m away")
     assert 7.0 <= by <= 13.0, f"waypoint c (p3 = 10): passed at {by:.1f} m, want 10 ± 3 m" + explain(rig)
     r = [tt for tt, seq in t.reached if seq == 4]
     assert r, "no MISSION_ITEM_REACHED for item 4" + explain(rig)
