@@ -62,20 +62,35 @@ fn a_square_with_pass_radius_0_passes_through_each_corner() {
     }
 }
 
-/// p3 > 0: a fly-by curve tangent to both legs that passes the point at most p3 away.
+/// p3 > 0: a fly-by curve tangent to both legs that passes the point at p3 (MAVLink: the
+/// radius to pass by the waypoint), never farther.
 #[test]
 fn a_pass_radius_gives_a_fly_by_within_it() {
     let env = Envelope::default();
-    for r in [3.0f32, 8.0] {
+    for r in [3.0f32, 8.0, 10.0, 15.0] {
         let items = vec![takeoff(0, 15.0), wp_p(1, 80.0, 0.0, 15.0, [0.0, 0.0, r, f32::NAN]), wp(2, 80.0, 80.0, 15.0)];
         let (t, samples) = compile_detailed(&items, &ground_start(), &params(), &env).expect("compiles");
         let d = pass_distance(&samples, 80.0, 0.0);
         // Around the corner (within 20 m of it).
         let v = t.nodes.iter().filter(|n| (n.pos_ned_m[0] - 80.0).hypot(n.pos_ned_m[1]) < 20.0).map(|n| n.vel_ned_m_s[0].hypot(n.vel_ned_m_s[1])).fold(f64::INFINITY, f64::min);
         println!("fly-by p3 = {r} m: passes {d:.2} m from the point, lowest speed {v:.1} m/s");
-        assert!(d <= r as f64 + 0.3 && d > 0.5, "{d}");
+        assert!(d <= r as f64 + 0.3 && d >= r as f64 - 1.0, "{d}");
         assert!(v > 2.0, "{v}");
     }
+    // The conformance square (test_conf_protocol): a slow turn through b after a climb, then
+    // p3 = 10 at c with a descent on the next leg.
+    let items = vec![
+        takeoff(0, 20.0),
+        wp(1, 60.0, 0.0, 20.0),
+        wp(2, 60.0, 60.0, 30.0),
+        wp_p(3, 0.0, 60.0, 30.0, [0.0, 0.0, 10.0, f32::NAN]),
+        wp_p(4, 0.0, 0.0, 25.0, [0.0, 10.0, 0.0, f32::NAN]),
+        land(5),
+    ];
+    let (_, samples) = compile_detailed(&items, &ground_start(), &params(), &env).expect("compiles");
+    let d = pass_distance(&samples, 0.0, 60.0);
+    println!("square with climbs, p3 = 10 m at c: passes {d:.2} m from c");
+    assert!((9.0..=10.3).contains(&d), "{d}");
 }
 
 /// p2: MISSION_ITEM_REACHED once within the acceptance radius (before the stop at the point).
@@ -237,6 +252,48 @@ fn loiter_unlimited_delays_home_and_land_start() {
     assert_eq!((e.item, e.rule), (Some(1), Rule::InvalidParam(1)), "{e}");
 }
 
+/// CONDITION_DISTANCE (ArduPilot Copter): the condition and the DO items after it are reached
+/// where the next leg first comes within param1 m of its waypoint; the path is unchanged.
+#[test]
+fn condition_distance_holds_the_do_items_until_near_the_next_waypoint() {
+    let p = params();
+    let env = Envelope::default();
+    let items = vec![
+        takeoff(0, 15.0),
+        wp(1, 40.0, 0.0, 15.0),
+        item(2, cmd::CONDITION_DISTANCE, [10.0, 0.0, 0.0, 0.0]),
+        item(3, cmd::DO_SET_HOME, [1.0, 0.0, 0.0, 0.0]),
+        wp(4, 40.0, 60.0, 15.0),
+        item(5, cmd::NAV_RETURN_TO_LAUNCH, [0.0; 4]),
+    ];
+    let t = compile(&items, &ground_start(), &p, &env).expect("compiles");
+    assert_eq!(seqs(&t), vec![0, 1, 2, 3, 4, 5]);
+    let d_at = |seq| {
+        let n = t.nodes[end_of(&t, seq)].pos_ned_m;
+        (n[0] - 40.0).hypot(n[1] - 60.0)
+    };
+    println!("CONDITION_DISTANCE 10 m: condition reached {:.1} m, DO_SET_HOME {:.1} m from waypoint 4", d_at(2), d_at(3));
+    // Within 10 m, and not long before: one node (0.2 s) at ≤ 10 m/s is ≤ 2 m.
+    for seq in [2, 3] {
+        assert!((8.0..=10.0 + 1e-6).contains(&d_at(seq)), "item {seq}: {}", d_at(seq));
+    }
+    assert!(end_of(&t, 3) <= end_of(&t, 4) && end_of(&t, 1) < end_of(&t, 2));
+    // DO_SET_HOME p1 = 1 acts where the previous item leaves the helicopter (waypoint 1,
+    // as without the condition: the compiler's home is the item's, not the reach point).
+    let last = t.nodes.last().unwrap().pos_ned_m;
+    assert!((last[0] - 40.0).abs() < 0.5 && last[1].abs() < 0.5 && t.ends_on_ground, "{last:?}");
+    // Followed by a NAV item other than a waypoint: the DO items act where the previous ends.
+    let items = vec![takeoff(0, 15.0), wp(1, 40.0, 0.0, 15.0), item(2, cmd::CONDITION_DISTANCE, [5.0, 0.0, 0.0, 0.0]), item(3, cmd::DO_LAND_START, [0.0; 4]), land(4)];
+    let t = compile(&items, &ground_start(), &p, &env).expect("compiles");
+    assert_eq!(seqs(&t), vec![0, 1, 2, 3, 4]);
+    // Bad distances are refused naming the item.
+    for bad in [-1.0, f32::NAN] {
+        let items = vec![takeoff(0, 15.0), item(1, cmd::CONDITION_DISTANCE, [bad, 0.0, 0.0, 0.0]), wp(2, 40.0, 0.0, 15.0)];
+        let e = compile(&items, &ground_start(), &p, &env).unwrap_err();
+        assert_eq!((e.item, e.rule), (Some(1), Rule::InvalidParam(1)), "{e}");
+    }
+}
+
 /// NAV_SPLINE_WAYPOINT: a smooth path through the points: each passed within a metre, the
 /// bank (curvature) continuous and within the corner limit.
 #[test]
@@ -304,4 +361,39 @@ fn roi_points_the_nose_at_the_point_along_the_legs() {
     // An ROI mode other than location / none is refused naming the item.
     let e = compile(&[takeoff(0, 10.0), item(1, cmd::DO_SET_ROI, [2.0, 0.0, 0.0, 0.0])], &ground_start(), &params(), &env).unwrap_err();
     assert_eq!((e.item, e.rule), (Some(1), Rule::InvalidParam(1)), "{e}");
+}
+
+/// ArduPilot's autotest DO_CHANGE_SPEED mission (tests/e2e/conformance/data, local NED about
+/// its home): speed changes between long legs with a 118° corner and altitude changes compile
+/// within the rate limit.
+#[test]
+fn ardupilot_do_change_speed_mission_compiles_within_the_rate_limit() {
+    let env = Envelope::default();
+    let sp = |seq, v: f32| item(seq, cmd::DO_CHANGE_SPEED, [1.0, v, 0.0, 0.0]);
+    let wp = |seq, n, e, alt| wp_p(seq, n, e, alt, [0.0; 4]);
+    let items = vec![
+        wp(0, 0.0, 0.0, 0.0),
+        takeoff(1, 20.0),
+        item(2, cmd::DO_CHANGE_SPEED, [0.0, 4.0, 0.0, 0.0]),
+        wp(3, 67.3, -15.0, 20.0),
+        sp(4, 15.0),
+        wp(5, 343.2, 242.5, 14.0),
+        sp(6, 10.0),
+        wp(7, -3.8, 363.8, 18.0),
+        sp(8, 16.0),
+        wp(9, -94.8, 46.3, 20.0),
+        item(10, cmd::NAV_RETURN_TO_LAUNCH, [0.0; 4]),
+    ];
+    let mut worst = 0.0f64;
+    for k in 0..8 {
+        let start = StartState { pos_ned_m: [0.3 * (k as f64 - 4.0), 0.2, 0.0], yaw_rad: k as f64 * 0.8, on_ground: true };
+        let t = match compile_mission(&items, 0, &start, &params(), &env) {
+            Ok(t) => t,
+            Err(e) => panic!("start {start:?}: {e}"),
+        };
+        let wmax = t.nodes.iter().flat_map(|n| n.omega_b_rad_s.iter()).fold(0.0f64, |a, w| a.max(w.abs()));
+        worst = worst.max(wmax);
+    }
+    println!("DO_CHANGE_SPEED mission: largest nominal body rate {worst:.2} rad/s (limit {:.2})", env.max_rate_rad_s);
+    assert!(worst <= env.max_rate_rad_s, "{worst}");
 }
