@@ -169,6 +169,14 @@ impl Autopilot {
                 if !self.for_us(ts, tc) {
                     return out;
                 }
+                // A MISSION_ITEM(_INT) with current = 2 is a GUIDED target, not part of an upload
+                // (MAVProxy `guided`, QGC "go to location"; ArduPilot handle_guided_request).
+                if matches!(f.msgid, decode::ID_MISSION_ITEM | decode::ID_MISSION_ITEM_INT) {
+                    if let Some(it) = decode::mission_item(f).filter(|it| it.current == 2 && it.mission_type == 0) {
+                        out.extend(self.guided_item(from, &it, v));
+                        return out;
+                    }
+                }
                 let before = self.mission.mission_id;
                 let plans_before = (self.mission.fence_id, self.mission.rally_id);
                 let vv = std::cell::RefCell::new(&mut *v);
@@ -275,6 +283,44 @@ impl Autopilot {
                 }
             }
             _ => {}
+        }
+        out
+    }
+
+    /// A GUIDED target sent as a mission item with current = 2: a NAV_WAYPOINT in a global frame
+    /// flown as a reposition (GUIDED only, as ArduPilot Copter's do_guided). The answer is a
+    /// MISSION_ACK: ACCEPTED, or ERROR with a STATUSTEXT saying why (ArduPilot sends ERROR too).
+    fn guided_item<V: Vehicle>(&mut self, from: Peer, it: &decode::ItemWire, v: &mut V) -> Vec<Out> {
+        let res = if it.command != 16 {
+            Err(format!("guided target: MAV_CMD {} is not NAV_WAYPOINT", it.command))
+        } else if decode::frame_is_local(it.frame) || !matches!(it.frame, 0 | 3 | 5 | 6) {
+            Err(format!("guided target: frame {} is not a global frame", it.frame))
+        } else {
+            let home = v.status().home;
+            // GLOBAL(_INT): above MSL; GLOBAL_RELATIVE_ALT(_INT): above home.
+            let alt = if matches!(it.frame, 0 | 5) { it.z as f64 } else { home.alt_msl_m + it.z as f64 };
+            match v.to_ned(it.x as f64 / 1e7, it.y as f64 / 1e7, alt) {
+                // No yaw: ArduPilot's do_guided ignores p4 (MAVProxy sends 0); keep the heading.
+                Some(ned) => self.reposition(ned, f64::NAN, v),
+                None => Err("guided target: position invalid".into()),
+            }
+        };
+        let (code, txt) = match res {
+            Ok(()) => (MavMissionResult::MAV_MISSION_ACCEPTED, None),
+            Err(t) => (MavMissionResult::MAV_MISSION_ERROR, Some(t)),
+        };
+        let mut out = vec![Reply {
+            to: Some(from),
+            msg: MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+                target_system: from.0,
+                target_component: from.1,
+                mavtype: code,
+                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+                opaque_id: 0,
+            }),
+        }];
+        if let Some(t) = txt {
+            out.extend(text(MavSeverity::MAV_SEVERITY_WARNING, &t));
         }
         out
     }
