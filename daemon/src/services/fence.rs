@@ -44,7 +44,14 @@ fn check_position(kind: &str, i: usize, it: &ItemWire) -> Result<(), MissionRefu
         return Err(refuse(result::UNSUPPORTED_FRAME, format!("{kind} item {i}: frame {} is not a global frame", it.frame)));
     }
     let (lat, lon) = lat_lon(it);
-    if !(-90.0..=90.0).contains(&lat) || !(-180.0..=180.0).contains(&lon) || (it.x == 0 && it.y == 0) {
+    // Out of range: the result names the field (x / y), as ArduPilot's mission item conversion.
+    if !(-90.0..=90.0).contains(&lat) {
+        return Err(refuse(result::INVALID_PARAM5_X, format!("{kind} item {i}: latitude {lat:.7} is not within ±90°")));
+    }
+    if !(-180.0..=180.0).contains(&lon) {
+        return Err(refuse(result::INVALID_PARAM6_Y, format!("{kind} item {i}: longitude {lon:.7} is not within ±180°")));
+    }
+    if it.x == 0 && it.y == 0 {
         return Err(refuse(result::INVALID, format!("{kind} item {i}: position {lat:.7}, {lon:.7} is not valid")));
     }
     Ok(())
@@ -269,6 +276,12 @@ mod tests {
         assert!(e.text.starts_with("rally item 1"), "{}", e.text);
         let high = ItemWire { z: 15_000.0, ..r };
         assert_eq!(validate_rally(&[high]).unwrap_err().code, result::INVALID_PARAM7);
+        // Latitude / longitude out of range: the result names x / y, the text the item.
+        let e = validate_rally(&[r, ItemWire { x: 910_000_000, ..r }]).unwrap_err();
+        assert_eq!(e.code, result::INVALID_PARAM5_X);
+        assert!(e.text.starts_with("rally item 1: latitude"), "{}", e.text);
+        assert_eq!(validate_rally(&[ItemWire { y: 1_810_000_000, ..r }]).unwrap_err().code, result::INVALID_PARAM6_Y);
+        assert_eq!(validate_fence(&[item(CMD_FENCE_CIRCLE_INCLUSION, 5.0, -91.0, 8.0)]).unwrap_err().code, result::INVALID_PARAM5_X);
     }
 
     #[test]

@@ -28,6 +28,8 @@ pub mod result {
     pub const NO_SPACE: u8 = 4;
     pub const INVALID: u8 = 5;
     pub const INVALID_PARAM1: u8 = 6;
+    pub const INVALID_PARAM5_X: u8 = 10;
+    pub const INVALID_PARAM6_Y: u8 = 11;
     pub const INVALID_PARAM7: u8 = 12;
     pub const INVALID_SEQUENCE: u8 = 13;
     pub const DENIED: u8 = 14;
