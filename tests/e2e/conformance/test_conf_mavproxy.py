@@ -211,7 +211,7 @@ def test_fence_module_load_list_and_breach(tmp_path):
         res = load(c, "fence", DATA / "ardupilot_cmac_fence.txt", "FENCE")
         assert res == "ACCEPTED", f"fence load refused: {res}" + explain(rig, c)
         c.sendline("fence list")
-        c.expect(r"Loaded (\d+) fence items", timeout=20)
+        c.expect(r"Saved (\d+) fence items", timeout=20)
         n = int(c.match.group(1))
         # MAVProxy turns the old format into a FENCE_RETURN_POINT and 4 polygon vertices.
         assert n == 5, f"fence list: {n} items back, want the 5 sent" + explain(rig, c)
@@ -260,7 +260,7 @@ def test_rally_module_load_list_and_rtl_to_nearest(tmp_path):
         rig = Rig(tmp_path).start()  # the same --state-dir: rally points persist
         c = mavproxy(rig)
         c.sendline("rally list")
-        c.expect(r"Loaded (\d+) rally items", timeout=20)
+        c.expect(r"Saved (\d+) rally items", timeout=20)
         assert int(c.match.group(1)) == 2, f"rally list after restart: {c.match.group(1)} points" + explain(rig, c)
         takeoff_guided(rig, c, 15)
         g = offset(HOME[0], HOME[1], 0.0, 60.0)
