@@ -332,7 +332,10 @@ impl Autopilot {
         if v.status().mode != FlightMode::Guided {
             return Err("reposition: only in GUIDED".into());
         }
-        let yaw = if yaw.is_finite() { yaw } else { v.status().nav.euler_rad[2] };
+        // A NaN yaw stays NaN: "the current yaw mode" (MAVLink DO_REPOSITION p4), which for
+        // ArduPilot Copter (WP_YAW_BEHAVIOR default) is facing the target along the track. (Holding
+        // the current heading instead flew sideways, and the compiler refuses some sideways legs
+        // with a small climb for their rates: MAVSDK's goto_location right after a takeoff.)
         v.command(CoreCommand::Reposition { pos_ned_m: pos, yaw_rad: yaw }).map_err(|e| format!("reposition: {}", e.reason))
     }
 
