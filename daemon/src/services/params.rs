@@ -47,6 +47,14 @@ impl ParamStore {
         })
     }
 
+    /// An INT32 value a client sent bytewise (the int's bytes in the float field: MAVSDK for any
+    /// autopilot but ArduPilot, PX4's encoding), recognised by a float no C-cast integer gives: a
+    /// non-zero subnormal (0 < |n| < 2^23) or a NaN (small negative ints). `None`: C-cast.
+    fn bytewise_int(i: usize, v: f32) -> Option<f32> {
+        let subnormal = v != 0.0 && v.abs() < f32::MIN_POSITIVE;
+        (PARAMS[i].kind == Kind::Int && (subnormal || v.is_nan())).then(|| v.to_bits() as i32 as f32)
+    }
+
     /// Check a candidate value against the declaration.
     pub fn check(i: usize, v: f32) -> Result<(), String> {
         let p = &PARAMS[i];
@@ -107,6 +115,11 @@ impl ParamStore {
                 if !for_us(ts, tc) {
                     return out;
                 }
+                // A bytewise INT32 is taken as its integer; the echo then goes out in both
+                // encodings, bytewise first (the setter compares the echo with what it sent), then
+                // C-cast (the value every other GCS keeps).
+                let bytewise = index_of(&name).and_then(|i| Self::bytewise_int(i, v));
+                let v = bytewise.unwrap_or(v);
                 match index_of(&name) {
                     None => out.send.extend(status_texts(MavSeverity::MAV_SEVERITY_WARNING, &format!("PARAM_SET {name}: unknown parameter"))),
                     Some(i) => match Self::check(i, v) {
@@ -122,6 +135,13 @@ impl ParamStore {
                                 }
                                 self.values = candidate;
                                 out.changed = Some(i);
+                            }
+                            if bytewise.is_some() {
+                                let mut echo = self.value_msg(i);
+                                if let MavMessage::PARAM_VALUE(d) = &mut echo {
+                                    d.param_value = f32::from_bits(v as i32 as u32);
+                                }
+                                out.send.push(echo);
                             }
                             out.send.push(self.value_msg(i));
                             if PARAMS[i].reboot && out.changed.is_some() {
@@ -213,6 +233,15 @@ mod tests {
             assert_eq!(values(&o), vec![(bad.0.to_string(), old)]);
             assert!(o.send.iter().any(|m| matches!(m, MavMessage::STATUSTEXT(_))));
         }
+        // An INT32 sent bytewise (MAVSDK, non-ArduPilot autopilot): taken as its integer; echoed
+        // bytewise (for the setter) then C-cast. A bytewise value out of range is refused.
+        let o = s.handle(&set("FENCE_ENABLE", f32::from_bits(1)), (1, 1));
+        assert_eq!(o.changed, index_of("FENCE_ENABLE"));
+        assert_eq!(s.values.fence_enable, 1.0);
+        assert_eq!(values(&o), vec![("FENCE_ENABLE".into(), f32::from_bits(1)), ("FENCE_ENABLE".into(), 1.0)]);
+        let o = s.handle(&set("FENCE_ENABLE", f32::from_bits(7)), (1, 1));
+        assert_eq!((o.changed, s.values.fence_enable), (None, 1.0));
+        assert_eq!(values(&o), vec![("FENCE_ENABLE".into(), 1.0)]);
         // Read by name and by index.
         let o = s.handle(&frame(MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA { param_index: -1, target_system: 1, target_component: 1, param_id: char_array("WPNAV_SPEED") })), (1, 1));
         assert_eq!(values(&o), vec![("WPNAV_SPEED".into(), 7.5)]);
