@@ -589,7 +589,9 @@ impl FlightCore {
             d <= START_POSE_TOLERANCE_M && t.nodes.first().map_or(false, |n| (n.m.kind == akro_traj::MoveKind::Ground) == on_ground)
         };
         let t = match &self.mission {
-            Some(t) if seq == first && fits(t) => (**t).clone(),
+            // Compiled at upload without the rally points: with rally points, compiled again
+            // (its NAV_RETURN_TO_LAUNCH goes to the nearest of home and them).
+            Some(t) if seq == first && fits(t) && self.rally_ned_m.is_empty() => (**t).clone(),
             _ => self.compile_mission_here(seq)?,
         };
         self.fly_mission(t, seq);
@@ -609,7 +611,13 @@ impl FlightCore {
     /// The stored mission compiled from the current pose, flying from item `seq` on.
     fn compile_mission_here(&self, seq: u16) -> Result<CompiledTrajectory, CommandError> {
         let items = self.mission_items.as_deref().unwrap_or(&[]);
-        compile_mission(items, seq, &self.start_state(), &self.params, &Envelope::default()).map_err(|e| failed(e.to_string()))
+        compile_mission(items, seq, &self.start_state(), &self.params, &self.mission_env()).map_err(|e| failed(e.to_string()))
+    }
+
+    /// The envelope a stored mission is compiled with: the default, with the rally points for
+    /// its NAV_RETURN_TO_LAUNCH items.
+    fn mission_env(&self) -> Envelope {
+        Envelope { rally_ne_m: self.rally_ned_m.iter().map(|r| [r[0], r[1]]).collect(), ..Envelope::default() }
     }
 
     /// A new mission (NED items, seq == index; what [`CoreCommand::LoadMissionItems`] does, with
@@ -617,7 +625,7 @@ impl FlightCore {
     /// a refusal comes at upload and the previous mission stays; flown by `start_mission`.
     pub fn load_mission_items(&mut self, items: Vec<MissionItem>) -> Result<(), MissionLoadError> {
         self.ensure_not_flying_mission().map_err(MissionLoadError::Busy)?;
-        let env = Envelope::default();
+        let env = self.mission_env();
         let start = self.start_state();
         let t = compile_mission(&items, 0, &start, &self.params, &env).map_err(MissionLoadError::Compile)?;
         for (seq, agl) in akro_traj::raised_takeoffs(&items, &start, &env) {
@@ -661,7 +669,7 @@ impl FlightCore {
         // From the current speed (decelerating along the track), not from a standstill here.
         let items = self.mission_items.as_deref().unwrap_or(&[]);
         let v = self.nav.vel_ned_m_s;
-        let t = akro_traj::compile_mission_in_flight(items, seq, &self.start_state(), [v.x, v.y, v.z], &self.params, &Envelope::default())
+        let t = akro_traj::compile_mission_in_flight(items, seq, &self.start_state(), [v.x, v.y, v.z], &self.params, &self.mission_env())
             .map_err(|e| failed(format!("item {seq}: {e}")))?;
         self.fly_mission(t, seq);
         Ok(())

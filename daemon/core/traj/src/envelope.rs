@@ -41,6 +41,9 @@ pub struct Envelope {
     /// Home (launch point) for NAV_RETURN_TO_LAUNCH, local NED [m]; None: the NED origin (home
     /// of the local frame), whatever the start point.
     pub home_ned_m: Option<[f64; 3]>,
+    /// Rally points (north, east, local NED) [m]: NAV_RETURN_TO_LAUNCH returns to the nearest of
+    /// home and these (ArduPilot Copter RTL with rally points). Empty: home.
+    pub rally_ne_m: Vec<[f64; 2]>,
     /// Horizontal distance from the start point the trajectory may never exceed [m].
     pub max_range_m: f64,
     /// Fading time of f_akro before and after aerobatics (eq. 7.9) [s].
@@ -70,6 +73,7 @@ impl Default for Envelope {
             aerobatic_floor_agl_m: 15.0,
             ground_down_m: None,
             home_ned_m: None,
+            rally_ne_m: Vec::new(),
             max_range_m: 1500.0,
             fade_s: 2.0,
             recovery_s: 3.0,

@@ -59,6 +59,22 @@ fn return_to_launch_goes_to_home_not_the_start() {
 }
 
 #[test]
+fn return_to_launch_goes_to_the_nearest_rally_point() {
+    // ArduPilot Copter: RTL (also the mission item) lands at the nearest of home and the rally
+    // points. From (120, -40): the rally point at (100, -60) (28 m) beats home and (-50, 0).
+    let start = StartState { pos_ned_m: [80.0, -40.0, -20.0], yaw_rad: 0.0, on_ground: false };
+    let items = [wp(0, 120.0, -40.0, 20.0), item(1, cmd::NAV_RETURN_TO_LAUNCH, [0.0; 4])];
+    let env = Envelope { rally_ne_m: vec![[-50.0, 0.0], [100.0, -60.0]], ..Envelope::default() };
+    let t = compile(&items, &start, &params(), &env).unwrap_or_else(|e| panic!("{e}"));
+    let last = t.nodes.last().unwrap().pos_ned_m;
+    assert!((last[0] - 100.0).abs() < 0.5 && (last[1] + 60.0).abs() < 0.5 && last[2].abs() < 0.05, "landed at {last:?}");
+    // Home nearer than every rally point: home.
+    let env = Envelope { rally_ne_m: vec![[300.0, 0.0]], ..Envelope::default() };
+    let last = compile(&items, &start, &params(), &env).unwrap().nodes.last().unwrap().pos_ned_m;
+    assert!(last[0].abs() < 0.5 && last[1].abs() < 0.5, "landed at {last:?}, home is nearer");
+}
+
+#[test]
 fn return_to_launch_without_explicit_home_goes_to_the_ned_origin() {
     let start = StartState { pos_ned_m: [80.0, -40.0, -20.0], yaw_rad: 0.0, on_ground: false };
     let items = [wp(0, 120.0, -40.0, 20.0), item(1, cmd::NAV_RETURN_TO_LAUNCH, [0.0; 4])];

@@ -1206,7 +1206,10 @@ impl<'a> Compiler<'a> {
         self.regular_only(it.seq, "return to launch")?;
         self.stop();
         let cur = self.b.pos();
-        let target = V3::new(self.home.x, self.home.y, cur.z);
+        // The nearest of home and the rally points (ArduPilot), at the current altitude.
+        let d = |ne: [f64; 2]| (ne[0] - cur.x).hypot(ne[1] - cur.y);
+        let ne = self.env.rally_ne_m.iter().fold([self.home.x, self.home.y], |best, &r| if d(r) < d(best) { r } else { best });
+        let target = V3::new(ne[0], ne[1], cur.z);
         if ((target.x - cur.x).powi(2) + (target.y - cur.y).powi(2)).sqrt() >= SAME_POINT_M {
             self.fly_leg(Leg::to(it.seq, target, self.cruise), None)?;
             self.reached.pop();
