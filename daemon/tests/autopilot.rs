@@ -298,3 +298,51 @@ fn fence_settings_reach_the_core_and_do_fence_enable() {
     assert!(s.onboard_control_sensors_present.contains(g) && s.onboard_control_sensors_enabled.contains(g));
     assert!(!s.onboard_control_sensors_health.contains(g), "breached: not healthy");
 }
+
+#[test]
+fn mission_item_with_current_2_is_a_guided_target() {
+    // MAVProxy `guided LAT LON ALT`: MISSION_ITEM_INT current = 2, not an upload. GUIDED: a
+    // reposition with no yaw (NaN: face the target), MISSION_ACK ACCEPTED; otherwise ERROR + text.
+    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut v = Fake::new();
+    let target = |current: u8, command: MavCmd, frame_: MavFrame| {
+        frame(MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+            target_system: 1,
+            target_component: 1,
+            seq: 0,
+            frame: frame_,
+            command,
+            current,
+            autocontinue: 0,
+            x: 473_980_000,
+            y: 85_460_000,
+            z: 15.0,
+            ..Default::default()
+        }))
+    };
+    let mission_acks = |out: &[akrod::autopilot::Out]| -> Vec<MavMissionResult> {
+        out.iter().filter_map(|r| if let MavMessage::MISSION_ACK(a) = &r.msg { Some(a.mavtype) } else { None }).collect()
+    };
+    let texts = |out: &[akrod::autopilot::Out]| out.iter().filter(|r| matches!(r.msg, MavMessage::STATUSTEXT(_))).count();
+    let rel = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT;
+    // Not in GUIDED: refused, nothing commanded.
+    let out = ap.handle(now(0.0), &target(2, MavCmd::MAV_CMD_NAV_WAYPOINT, rel), &mut v);
+    assert_eq!(mission_acks(&out), vec![MavMissionResult::MAV_MISSION_ERROR]);
+    assert!(texts(&out) > 0);
+    assert!(!v.commands.iter().any(|c| matches!(c, CoreCommand::Reposition { .. })));
+    v.st.mode = FlightMode::Guided;
+    let out = ap.handle(now(0.0), &target(2, MavCmd::MAV_CMD_NAV_WAYPOINT, rel), &mut v);
+    assert_eq!(mission_acks(&out), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+    assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::Reposition { pos_ned_m, yaw_rad } if *pos_ned_m == [10.0, 20.0, -30.0] && yaw_rad.is_nan())), "{:?}", v.commands);
+    // A local frame or another command: ERROR naming why.
+    for (c, f) in [(MavCmd::MAV_CMD_NAV_WAYPOINT, MavFrame::MAV_FRAME_LOCAL_NED), (MavCmd::MAV_CMD_NAV_LAND, rel)] {
+        let out = ap.handle(now(0.0), &target(2, c, f), &mut v);
+        assert_eq!(mission_acks(&out), vec![MavMissionResult::MAV_MISSION_ERROR]);
+        assert!(texts(&out) > 0);
+    }
+    // current = 0 without an upload: the mission protocol's answer (an error ACK), no reposition.
+    let n = v.commands.len();
+    let out = ap.handle(now(0.0), &target(0, MavCmd::MAV_CMD_NAV_WAYPOINT, rel), &mut v);
+    assert_eq!(mission_acks(&out), vec![MavMissionResult::MAV_MISSION_ERROR]);
+    assert_eq!(v.commands.len(), n);
+}
