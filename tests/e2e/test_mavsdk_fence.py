@@ -99,9 +99,8 @@ def test_mavsdk_qgc_plan_geofence_rally_and_breach(tmp_path):
             assert [i.command for i in fence_back] == [5001] * 4 + [5004], fence_back
             assert abs(fence_back[2].x / 1e7 - ll(40, 40)[0]) < 1e-6
             # Fly out of the fence: RTL to the nearest rally point (25 N, 25 E).
-            # Enabled from the second link with DO_FENCE_ENABLE: MAVSDK 4's set_param_int sends
-            # INT32 bytewise (its PX4 encoding for a non-ArduPilot autopilot), which the parameter
-            # service refuses as "not an integer" (docs/akrod.md, known limitation).
+            # Enabled from the second link with DO_FENCE_ENABLE (a second way in; MAVSDK's own
+            # bytewise set_param_int is covered by conformance test_geofence_breach_returns).
             truth.mav.command_long_send(1, 1, mavutil.mavlink.MAV_CMD_DO_FENCE_ENABLE, 0, 1, 0, 0, 0, 0, 0, 0)
             assert await truth_wait("FENCE_STATUS", lambda f: True, 5)
             async for h in tel.subscribe_health():
