@@ -33,6 +33,33 @@ def start_akrod(args):
     return proc
 
 
+def gcs_connect(port, source_system=255):
+    """A pymavlink GCS (compid 190) to an akrod `--gcs udpin:127.0.0.1:PORT` link, after its first
+    HEARTBEAT, targeting (1, 1)."""
+    m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=source_system, source_component=190)
+    # At --speedup 10 the telemetry is ≈ 580 datagrams/s and the default receive buffer holds
+    # ≈ 115 of them: a test busy for 0.2 s would lose replies in its own kernel buffer
+    # (test_udp_flood.py). Ask for 4 MB (the kernel caps it at net.core.rmem_max).
+    m.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 * 1024 * 1024)
+    # udpout needs a first packet for the daemon to learn our address.
+    m.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
+    assert hb is not None, "no heartbeat"
+    m.target_system, m.target_component = 1, 1
+    return m
+
+
+def stop_process(proc):
+    """Terminate a started process (akrod, sim-plant), killing it after 5 s."""
+    if proc and proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
 class Daemon:
     def __init__(self, state_dir, extra=(), speedup=10.0, tcp=False):
         self.port = free_port()
@@ -49,26 +76,10 @@ class Daemon:
         return self
 
     def connect(self, source_system=255, port=None):
-        m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port or self.port}", source_system=source_system, source_component=190)
-        # At --speedup 10 the telemetry is ≈ 580 datagrams/s and the default receive buffer holds
-        # ≈ 115 of them: a test busy for 0.2 s would lose replies in its own kernel buffer
-        # (test_udp_flood.py). Ask for 4 MB (the kernel caps it at net.core.rmem_max).
-        m.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 * 1024 * 1024)
-        # udpout needs a first packet for the daemon to learn our address.
-        m.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-        hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
-        assert hb is not None, "no heartbeat"
-        m.target_system, m.target_component = 1, 1
-        return m
+        return gcs_connect(port or self.port, source_system)
 
     def stop(self):
-        if self.proc and self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        stop_process(self.proc)
 
     def alive(self):
         return self.proc.poll() is None

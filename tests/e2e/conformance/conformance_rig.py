@@ -14,7 +14,7 @@ from pathlib import Path
 from pymavlink import mavutil
 
 # The e2e tests' own helpers (tests/e2e/conftest.py, imported as `conftest` there too).
-from conftest import command, keepalive, same_items, start_akrod  # noqa: F401,E402
+from conftest import command, gcs_connect, keepalive, same_items, start_akrod, stop_process  # noqa: F401,E402
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[2]
@@ -266,23 +266,11 @@ class Rig:
         if self.truth:
             self.truth.close()
             self.truth = None
-        if self.proc and self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        stop_process(self.proc)
 
     def connect(self, source_system=255):
         """A pymavlink GCS on the client link (client_link='udpin')."""
-        m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{self.port}", source_system=source_system, source_component=190)
-        m.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 * 1024 * 1024)
-        m.mav.heartbeat_send(MAV.MAV_TYPE_GCS, MAV.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-        hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
-        assert hb is not None, "no heartbeat"
-        m.target_system, m.target_component = 1, 1
-        return m
+        return gcs_connect(self.port, source_system)
 
 
 def run_client(python, args, timeout_s):
