@@ -34,13 +34,13 @@ pub(crate) enum Activity {
     /// Following a trajectory (mission, takeoff, hold, goto, RTL, land).
     Traj { gen: Box<TrajectoryGenerator>, purpose: Purpose },
     /// Final metres of a landing: hold x/y, descend at touchdown speed until the ground stops us.
-    Touchdown { pos_ned_m: [f64; 3], yaw_rad: f64, still_s: f64 },
+    Touchdown { pos_ned_m: [f64; 3], yaw_rad: f64 },
     /// STABILIZE / ACRO: attitude or rate references from the sticks (8.1.1).
     Stick,
     /// Sticks straight to the servos.
     Bypass,
     /// EKF failsafe: attitude level, heading held, slow descent.
-    BlindDescent { yaw_rad: f64, still_s: f64 },
+    BlindDescent { yaw_rad: f64 },
 }
 
 /// Time constant and speed limit of the bleed-off of the re-anchoring shift [s], [m/s]:
@@ -72,13 +72,8 @@ const COL_TRIM_TAU_S: f64 = 5.0;
 /// Collective slew rate on the ground [1/s]: hover collective in ≈ 0.35 s.
 const GROUND_COL_SLEW_PER_S: f64 = 1.0;
 
-/// Speed of the final descent onto the skids [m/s] and the stillness that means "on the ground".
+/// Speed of the final descent onto the skids [m/s] (what ends it: [`crate::land_detector`]).
 pub(crate) const TOUCHDOWN_SPEED_M_S: f64 = 0.4;
-const TOUCHDOWN_STILL_M_S: f64 = 0.12;
-const TOUCHDOWN_STILL_S: f64 = 0.5;
-/// Specific force along −z_B that only a ground contact produces while descending onto the
-/// skids at touchdown speed [m/s²] (1.25 g): the skids touched.
-const TOUCHDOWN_IMPACT_M_S2: f64 = 1.25 * akro_params::G_M_S2;
 
 /// The flight core (thesis Fig. 7.1): navigation → trajectory generator → guidance →
 /// attitude/heave control → servos, stepped once per IMU sample.
@@ -103,6 +98,8 @@ pub struct FlightCore {
     pub(crate) item_targets: Vec<(u16, [f64; 3])>,
     /// Ground height the trajectory being flown ends on (NED z), if it lands.
     pub(crate) ground_z: Option<f64>,
+    /// Touchdown evidence of the landing in progress.
+    pub(crate) land: crate::land_detector::LandDetector,
     pub(crate) mission_finished_sent: bool,
     /// The touchdown in progress ends the mission (MissionFinished on touchdown).
     pub(crate) landing_mission: bool,
@@ -189,6 +186,7 @@ impl FlightCore {
             mission_current: None,
             item_targets: Vec::new(),
             ground_z: None,
+            land: Default::default(),
             mission_finished_sent: false,
             landing_mission: false,
             last_reached: None,
@@ -495,12 +493,7 @@ impl FlightCore {
     }
 
     fn fly_touchdown(&mut self) -> [f64; 4] {
-        let Activity::Touchdown {
-            pos_ned_m,
-            yaw_rad,
-            still_s,
-        } = self.activity
-        else {
+        let Activity::Touchdown { pos_ned_m, yaw_rad } = self.activity else {
             unreachable!()
         };
         let z = self.nav.pos_ned_m.z;
@@ -511,28 +504,18 @@ impl FlightCore {
             [0.0, 0.0, TOUCHDOWN_SPEED_M_S],
             Phase::Land,
         );
-        let u = self.fly_reference(&r, Some(TOUCHDOWN_SPEED_M_S));
-        // The ground stops the commanded descent (or its impact shows in the accelerometer):
+        // The ground stops the commanded descent and carries the weight, or the skids hit it:
         // that is the touchdown. The collective is cut at once so the skids cannot bounce.
-        let still = if self.nav.vel_ned_m_s.z.abs() < TOUCHDOWN_STILL_M_S {
-            still_s + self.cfg.dt_s
-        } else {
-            0.0
-        };
-        if still >= TOUCHDOWN_STILL_S || self.ground_impact() {
+        let i = self.land_inputs(Some(self.ground_z.unwrap_or(0.0)));
+        if self.land.update(&i, self.cfg.dt_s).is_some() {
             self.touched_down();
             return [0.0; 4];
         }
-        self.activity = Activity::Touchdown {
-            pos_ned_m,
-            yaw_rad,
-            still_s: still,
-        };
-        u
+        self.fly_reference(&r, Some(TOUCHDOWN_SPEED_M_S))
     }
 
     fn fly_blind_descent(&mut self) -> [f64; 4] {
-        let Activity::BlindDescent { yaw_rad, still_s } = self.activity else {
+        let Activity::BlindDescent { yaw_rad } = self.activity else {
             unreachable!()
         };
         let rate = self.cfg.failsafe.ekf_fail_descent_m_s;
@@ -555,22 +538,27 @@ impl FlightCore {
             0.9 * self.hover_col
         };
         self.reference = None;
-        let still = if self.nav.valid.velocity && w_hat.abs() < TOUCHDOWN_STILL_M_S {
-            still_s + self.cfg.dt_s
-        } else {
-            0.0
-        };
-        if still >= TOUCHDOWN_STILL_S || self.ground_impact() {
+        // The home's ground when the vertical position is still trusted.
+        let ground = self.nav.valid.pos_vert.then_some(0.0);
+        let i = self.land_inputs(ground);
+        if self.land.update(&i, self.cfg.dt_s).is_some() {
             self.touched_down();
             return [0.0; 4];
         }
-        self.activity = Activity::BlindDescent { yaw_rad, still_s: still };
         [a.cmd[0], a.cmd[1], col, a.cmd[2]]
     }
 
-    /// The skids hit the ground: a specific force along −z_B well above 1 g.
-    fn ground_impact(&self) -> bool {
-        -self.nav.accel_b_m_s2.z > TOUCHDOWN_IMPACT_M_S2
+    /// What the land detector reads now, with the ground the landing expects at NED z
+    /// `ground_z` (`None`: unknown).
+    pub(crate) fn land_inputs(&self, ground_z: Option<f64>) -> crate::land_detector::LandInputs {
+        let v = self.nav.valid;
+        crate::land_detector::LandInputs {
+            vz_ned_m_s: v.velocity.then_some(self.nav.vel_ned_m_s.z),
+            specific_force_up_m_s2: -self.nav.accel_b_m_s2.z,
+            col_cmd: self.actuators.d_col as f64,
+            hover_col: self.hover_col,
+            height_above_ground_m: ground_z.filter(|_| v.pos_vert).map(|g| g - self.nav.pos_ned_m.z),
+        }
     }
 
     fn fly_sticks(&mut self) -> [f64; 4] {
@@ -672,10 +660,8 @@ impl FlightCore {
             );
             let yaw = heading_rad(&self.nav.q_eb);
             self.set_mode_event(FlightMode::Land);
-            self.activity = Activity::BlindDescent {
-                yaw_rad: yaw,
-                still_s: 0.0,
-            };
+            self.activity = Activity::BlindDescent { yaw_rad: yaw };
+            self.land.reset();
             self.set_landed(LandedState::Landing);
         } else if self.failsafe.ekf && ok {
             self.failsafe.ekf = false;
@@ -726,13 +712,13 @@ impl FlightCore {
                 // Last half metre of the planned descent, or the skids already touched: finish
                 // on the skids (the planned ground height carries the barometer's error).
                 let ground_z = self.ground_z.unwrap_or(0.0);
-                if r.pos_ned_m[2] > ground_z - 0.5 || self.ground_impact() {
+                if r.pos_ned_m[2] > ground_z - 0.5 || self.land.impact(&self.land_inputs(Some(ground_z))) {
                     let yaw = heading_rad(&r.q_nom_eb);
                     self.activity = Activity::Touchdown {
                         pos_ned_m: r.pos_ned_m,
                         yaw_rad: yaw,
-                        still_s: 0.0,
                     };
+                    self.land.reset();
                 }
             }
             Phase::Ground => {
@@ -742,8 +728,8 @@ impl FlightCore {
                     self.activity = Activity::Touchdown {
                         pos_ned_m: r.pos_ned_m,
                         yaw_rad: yaw,
-                        still_s: 0.0,
                     };
+                    self.land.reset();
                 }
             }
             Phase::Flight | Phase::Aerobatic => self.set_landed(LandedState::InAir),

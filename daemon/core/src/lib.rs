@@ -21,8 +21,10 @@
 //!   next one) — so absolute mission waypoints and planned heights are still met.
 //! - The open-loop collective of aerobatics (eq. 7.57) is scaled by the thrust-trim ratio the
 //!   heave loop needed in guided flight (robustness to thrust-model errors).
-//! - Touchdown is detected by the skid impact (specific force > 1.25 g) or by the ground stopping
-//!   a commanded 0.4 m/s descent; the collective is then cut and the core disarms. On the skids
+//! - Touchdown is detected from physical evidence only ([`land_detector`]): the ground carrying a
+//!   collective well below hover with no vertical speed for 0.5 s, or the skid impact (specific
+//!   force > 1.25 g) within 3 m of the expected ground; the collective is then cut and the core
+//!   disarms. A target's or a trajectory's coordinates never disarm. On the skids
 //!   before takeoff the loops are held reset and the collective is slewed, never stepped.
 
 pub mod api;
@@ -35,6 +37,7 @@ pub mod geofence;
 pub mod geometry;
 pub mod guidance;
 pub mod heave;
+pub mod land_detector;
 pub mod ident;
 pub mod manual;
 mod nav_view;
