@@ -4,6 +4,7 @@
 //! protocol timeouts use the monotonic wall clock, SYSTEM_TIME the Unix clock).
 
 use crate::decode::{self, CommandWire};
+use crate::services::command::{self, DoorContext};
 use crate::services::mission::{MissionConfig, MissionServer, Peer, Reply};
 use crate::services::modes::{self, ModeRequest};
 use crate::services::param_table::ParamValues;
@@ -279,24 +280,15 @@ impl Autopilot {
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(p) if self.for_us(p.target_system, p.target_component) => {
                 self.setpoints_from = Some((from, now.wall_us));
-                let pos = [p.x as f64, p.y as f64, p.z as f64];
-                let r = self.reposition(pos, p.yaw as f64, v);
+                let r = command::check_local_target(&p, &self.door(v)).and_then(|t| self.reposition(t.pos_ned_m, t.yaw_rad, v));
                 out.extend(self.setpoint_refusal(now, r));
             }
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(p) if self.for_us(p.target_system, p.target_component) => {
                 self.setpoints_from = Some((from, now.wall_us));
-                let home = v.status().home;
-                let alt = match p.coordinate_frame as u8 {
-                    0 | 5 => p.alt as f64, // GLOBAL: MSL
-                    _ => home.alt_msl_m + p.alt as f64,
-                };
-                match v.to_ned(p.lat_int as f64 / 1e7, p.lon_int as f64 / 1e7, alt) {
-                    Some(ned) => {
-                        let r = self.reposition(ned, p.yaw as f64, v);
-                        out.extend(self.setpoint_refusal(now, r));
-                    }
-                    None => out.extend(self.setpoint_refusal(now, Err("SET_POSITION_TARGET_GLOBAL_INT: position invalid".into()))),
-                }
+                let to_ned = |la, lo, al| v.to_ned(la, lo, al);
+                let t = command::check_global_target(&p, &self.door(v), &to_ned);
+                let r = t.and_then(|t| self.reposition(t.pos_ned_m, t.yaw_rad, v));
+                out.extend(self.setpoint_refusal(now, r));
             }
             _ => {}
         }
@@ -342,14 +334,11 @@ impl Autopilot {
         } else if decode::frame_is_local(it.frame) || !matches!(it.frame, 0 | 3 | 5 | 6) {
             Err(format!("guided target: frame {} is not a global frame", it.frame))
         } else {
-            let home = v.status().home;
-            // GLOBAL(_INT): above MSL; GLOBAL_RELATIVE_ALT(_INT): above home.
-            let alt = if matches!(it.frame, 0 | 5) { it.z as f64 } else { home.alt_msl_m + it.z as f64 };
-            match v.to_ned(it.x as f64 / 1e7, it.y as f64 / 1e7, alt) {
-                // No yaw: ArduPilot's do_guided ignores p4 (MAVProxy sends 0); keep the heading.
-                Some(ned) => self.reposition(ned, f64::NAN, v),
-                None => Err("guided target: position invalid".into()),
-            }
+            // GLOBAL(_INT): above MSL; GLOBAL_RELATIVE_ALT(_INT): above home (the door's reading).
+            let to_ned = |la, lo, al| v.to_ned(la, lo, al);
+            let ctx = self.door(v);
+            // No yaw: ArduPilot's do_guided ignores p4 (MAVProxy sends 0); keep the heading.
+            command::global_to_ned("guided target", it.frame, it.x as f64 / 1e7, it.y as f64 / 1e7, it.z as f64, &ctx, &to_ned).and_then(|ned| self.reposition(ned, f64::NAN, v))
         };
         let (code, txt) = match res {
             Ok(()) => (MavMissionResult::MAV_MISSION_ACCEPTED, None),
@@ -369,6 +358,20 @@ impl Autopilot {
             out.extend(text(MavSeverity::MAV_SEVERITY_WARNING, &t));
         }
         out
+    }
+
+    /// What the door (services::command) checks commands and setpoints against.
+    fn door<V: Vehicle>(&self, v: &V) -> DoorContext {
+        let st = v.status();
+        DoorContext {
+            home_lat_deg: st.home.lat_deg,
+            home_lon_deg: st.home.lon_deg,
+            home_alt_msl_m: st.home.alt_msl_m,
+            pos_ned_m: st.nav.pos_ned_m,
+            yaw_rad: st.nav.euler_rad[2],
+            max_alt_m: self.params.values.lim_alt_max_m as f64,
+            max_dist_m: self.params.values.lim_dist_max_m as f64,
+        }
     }
 
     fn reposition<V: Vehicle>(&mut self, pos: [f64; 3], yaw: f64, v: &mut V) -> Result<(), String> {
@@ -440,7 +443,15 @@ impl Autopilot {
         let p = c.params;
         let mut out = Vec::new();
         let core = |r: Result<(), akro_core::CommandError>| -> Result<(), (u8, String)> { r.map_err(|e| (e.kind.mav_result(), e.reason)) };
-        let res: Result<(), (u8, String)> = match c.command {
+        // The door: every field the command uses, checked before anything acts on it
+        // (services::command); DO_REPOSITION's target comes resolved from it.
+        let door = {
+            let to_ned = |la, lo, al| v.to_ned(la, lo, al);
+            command::check_command(c, &self.door(v), &to_ned)
+        };
+        let res: Result<(), (u8, String)> = match door {
+          Err(t) => Err((RESULT_DENIED, t)),
+          Ok(target) => match c.command {
             // COMPONENT_ARM_DISARM
             400 => {
                 if p[0] == 1.0 {
@@ -517,18 +528,14 @@ impl Autopilot {
                 }
             }
             // DO_REPOSITION: p4 yaw deg, lat/lon/alt (COMMAND_INT ints ×1e7).
+            // The door resolved the target (frames, NaN altitude, unset position).
             192 => {
-                let (lat, lon) = if c.is_int { (c.xy_int[0] as f64 / 1e7, c.xy_int[1] as f64 / 1e7) } else { (p[4] as f64, p[5] as f64) };
-                let home = v.status().home;
-                let alt = if c.is_int && !matches!(c.frame, 0 | 5) { home.alt_msl_m + p[6] as f64 } else { p[6] as f64 };
                 // MAV_DO_REPOSITION_FLAGS_CHANGE_MODE: switch to GUIDED first.
                 if (p[1] as u32) & 1 == 1 && v.status().mode != FlightMode::Guided {
                     let _ = v.command(CoreCommand::SetMode(FlightMode::Guided));
                 }
-                match v.to_ned(lat, lon, alt) {
-                    Some(ned) => self.reposition(ned, (p[3] as f64).to_radians(), v).map_err(|t| (RESULT_DENIED, t)),
-                    None => Err((RESULT_DENIED, "reposition: position invalid".into())),
-                }
+                let ned = target.expect("the door resolves DO_REPOSITION's target");
+                self.reposition(ned, (p[3] as f64).to_radians(), v).map_err(|t| (RESULT_DENIED, t))
             }
             // DO_FENCE_ENABLE: p1 0 disable, 1 enable (sets FENCE_ENABLE, persisted); ArduPilot's
             // 2 "disable the floor only" is refused.
@@ -592,6 +599,7 @@ impl Autopilot {
                 None => Err((RESULT_FAILED, HOME_NOT_SET.into())),
             },
             _ => Err((RESULT_UNSUPPORTED, String::new())),
+          },
         };
         if MavCmd::from_u16(c.command).is_none() {
             // COMMAND_ACK wire layout: command u16, result u8, progress u8, result_param2 i32,

@@ -1,4 +1,5 @@
 //! MAVLink services: I/O-free state machines; `now` is always an argument.
+pub mod command;
 pub mod core_config;
 pub mod fence;
 pub mod ident;

@@ -105,7 +105,9 @@ declare_params! {
     LIM_CLIMB => lim_climb_m_s: Real = 2.0, [0.2, 5.0], "m/s", false,
         "STABILIZE: climb rate at full throttle deflection.";
     LIM_ALT_MAX => lim_alt_max_m: Real = 120.0, [5.0, 500.0], "m", false,
-        "Highest takeoff / guided altitude above home.";
+        "Highest takeoff / guided altitude above home (and the highest a GUIDED command or setpoint may ask for).";
+    LIM_DIST_MAX => lim_dist_max_m: Real = 2000.0, [50.0, 100000.0], "m", false,
+        "Farthest a GUIDED command or setpoint (DO_REPOSITION, DO_ORBIT, NAV_LAND, SET_POSITION_TARGET_*, guided mission items) may put its target from home, horizontally: beyond it the command is DENIED with the distance (issue 17).";
     LIM_VZ => lim_vz_m_s: Real = 1.0, [0.2, 3.0], "m/s", false,
         "Takeoff and landing vertical speed.";
     WPNAV_SPEED => wpnav_speed_m_s: Real = 5.0, [0.5, 20.0], "m/s", false,
