@@ -13,7 +13,7 @@ use mavlink::dialects::common::*;
 use num_traits::FromPrimitive;
 
 mod common;
-use common::{cmd, frame, SimDaemon};
+use common::{cmd, frame, hovering, SimDaemon};
 
 /// SplitMix64: a tiny deterministic generator (the test must replay from its seed alone).
 struct Rng(u64);
@@ -236,26 +236,6 @@ impl Watch {
             }
         }
     }
-}
-
-/// A helicopter hovering in GUIDED at 50 m above home.
-fn hovering(seed: u64) -> SimDaemon {
-    let mut d = SimDaemon::new(seed);
-    for _ in 0..3000 {
-        d.step();
-        if d.v.status().prearm.all_ok() {
-            break;
-        }
-    }
-    d.send(&cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
-    d.send(&cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
-    d.send(&cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 50.0]));
-    for _ in 0..(50 * 40) {
-        d.step();
-    }
-    let t = d.v.truth().unwrap();
-    assert!(d.v.status().armed && -t.pos_ned_m[2] > 45.0, "takeoff to 50 m: at {:.1} m", -t.pos_ned_m[2]);
-    d
 }
 
 /// A fuzz window: each message generated from its own seed, followed by that many control

@@ -51,6 +51,11 @@ pub struct FailsafeConfig {
     pub ekf_fail_descent_m_s: f64,
     /// Seconds the EKF may be invalid before the failsafe triggers (short dropouts are ridden out).
     pub ekf_fail_delay_s: f64,
+    /// EKF consistency (ArduPilot FS_EKF_THRESH): the solution counts as bad when at least two
+    /// of the velocity, horizontal position and compass innovation test ratios (the √ that
+    /// EKF_STATUS_REPORT reports as "variance") reach this; 1 = only when measurements are
+    /// rejected outright.
+    pub ekf_variance_threshold: f64,
 }
 
 impl Default for FailsafeConfig {
@@ -59,6 +64,7 @@ impl Default for FailsafeConfig {
             gcs_loss_action: GcsLossAction::Hold,
             ekf_fail_descent_m_s: 0.5,
             ekf_fail_delay_s: 1.0,
+            ekf_variance_threshold: 0.8,
         }
     }
 }
@@ -123,10 +129,11 @@ fn check_fields(fields: &[(&'static str, f64, f64)]) -> Result<(), CommandError>
 impl FailsafeConfig {
     /// Every field with its upper bound (all must lie in (0, max]): the one declaration that
     /// `validate` and `FlightCore::new` check.
-    pub(crate) fn bounded_fields(&self) -> [(&'static str, f64, f64); 2] {
+    pub(crate) fn bounded_fields(&self) -> [(&'static str, f64, f64); 3] {
         [
             ("failsafe.ekf_fail_descent_m_s", self.ekf_fail_descent_m_s, 3.0),
             ("failsafe.ekf_fail_delay_s", self.ekf_fail_delay_s, 30.0),
+            ("failsafe.ekf_variance_threshold", self.ekf_variance_threshold, 1.0),
         ]
     }
 

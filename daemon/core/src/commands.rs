@@ -287,6 +287,14 @@ impl FlightCore {
                     },
                 ),
                 check("failsafe", !self.failsafe.ekf, "EKF failsafe active"),
+                check("ekf", !self.ekf_inconsistent(), "EKF inconsistent: innovations over FS_EKF_THRESH"),
+                {
+                    let since = self.crash_at_us.map(|t| self.time_us.saturating_sub(t) as f64 / 1e6);
+                    match since.filter(|&s| s < crate::crash_check::ARM_LOCKOUT_S) {
+                        Some(s) => check("crash", false, &format!("crash detected {s:.1} s ago: arming locked for {} s", crate::crash_check::ARM_LOCKOUT_S)),
+                        None => check("crash", true, ""),
+                    }
+                },
                 {
                     let p = self.nav.pos_ned_m;
                     match self.fence.prearm([p.x, p.y, p.z]) {
@@ -306,7 +314,7 @@ impl FlightCore {
         // The manual bypass does not need navigation (identification flights).
         let needed = |c: &PreArmCheck| self.mode != FlightMode::Bypass || matches!(c.name, "landed" | "sensors" | "plant_link");
         if let Some(c) = report.checks.iter().find(|c| !c.ok && needed(c)) {
-            let kind = if matches!(c.name, "sensors" | "attitude" | "position" | "gps_settle") {
+            let kind = if matches!(c.name, "sensors" | "attitude" | "position" | "gps_settle" | "ekf") {
                 Refusal::TemporarilyRejected
             } else {
                 Refusal::Denied

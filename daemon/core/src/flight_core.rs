@@ -100,6 +100,11 @@ pub struct FlightCore {
     pub(crate) ground_z: Option<f64>,
     /// Touchdown evidence of the landing in progress.
     pub(crate) land: crate::land_detector::LandDetector,
+    /// Crash detection, and when the last crash was detected (sensor time [µs]).
+    pub(crate) crash: crate::crash_check::CrashCheck,
+    pub(crate) crash_at_us: Option<u64>,
+    /// Climb rate from the barometer alone (the blind descent's vertical speed).
+    pub(crate) baro_climb: crate::baro_climb::BaroClimb,
     pub(crate) mission_finished_sent: bool,
     /// The touchdown in progress ends the mission (MissionFinished on touchdown).
     pub(crate) landing_mission: bool,
@@ -187,6 +192,9 @@ impl FlightCore {
             item_targets: Vec::new(),
             ground_z: None,
             land: Default::default(),
+            crash: Default::default(),
+            crash_at_us: None,
+            baro_climb: Default::default(),
             mission_finished_sent: false,
             landing_mission: false,
             last_reached: None,
@@ -232,6 +240,9 @@ impl FlightCore {
             omega_b_rad_s: r.omega_b_rad_s,
         });
         self.ekf.update(frame, aid.as_ref());
+        if let Some(b) = frame.baro {
+            self.baro_climb.update(frame.time_us, b.pressure_alt_m as f64);
+        }
         self.nav = match self.nav_override.take() {
             Some(n) => n,
             None => self.ekf.solution(),
@@ -262,6 +273,8 @@ impl FlightCore {
             }
             Activity::BlindDescent { .. } => self.fly_blind_descent(),
         };
+        // 5a. Crash check (ArduPilot's): far off the attitude reference while at rest.
+        let u = if self.crash_detected() { [0.0; 4] } else { u };
         // 6. Actuators: clipped to the servo range; NaN can never reach a servo. On the skids the
         // collective is slewed (spool-up/down), never stepped.
         let mut u = u;
@@ -520,6 +533,7 @@ impl FlightCore {
         };
         let rate = self.cfg.failsafe.ekf_fail_descent_m_s;
         let q = yaw_quat(yaw_rad);
+        self.q_ref = q;
         // Attitude level (position loops cannot be trusted); the heave loop holds the descent
         // rate on whatever vertical velocity the filter still has.
         let a = self.attitude.update(&AttitudeInput {
@@ -530,17 +544,21 @@ impl FlightCore {
             vel_ref_b_m_s: [0.0; 2],
             u_nom: [0.0; 3],
         });
-        let w_hat = self.nav.vel_ned_m_s.z;
-        let col = if self.nav.valid.velocity || self.nav.valid.pos_vert {
+        // The barometer's own climb rate: the filter's vertical velocity is what failed when the
+        // innovations did (a failing accelerometer integrates into it).
+        let baro_vz = self.baro_climb.vz_ned_m_s(self.time_us);
+        let w_hat = baro_vz.unwrap_or(self.nav.vel_ned_m_s.z);
+        let col = if baro_vz.is_some() || self.nav.valid.velocity || self.nav.valid.pos_vert {
             self.heave.update(rate, w_hat, 0.0, HeaveRegime::Regular, self.hover_col).d_col
         } else {
             // No vertical information at all: slightly below hover collective, open loop.
             0.9 * self.hover_col
         };
         self.reference = None;
-        // The home's ground when the vertical position is still trusted.
+        // The home's ground when the vertical position is still trusted; the barometer's speed.
         let ground = self.nav.valid.pos_vert.then_some(0.0);
-        let i = self.land_inputs(ground);
+        let mut i = self.land_inputs(ground);
+        i.vz_ned_m_s = baro_vz.or(i.vz_ned_m_s);
         if self.land.update(&i, self.cfg.dt_s).is_some() {
             self.touched_down();
             return [0.0; 4];
@@ -646,22 +664,44 @@ impl FlightCore {
         }
     }
 
+    /// The crash check of this step; a crash disarms (collective cut) and locks arming.
+    fn crash_detected(&mut self) -> bool {
+        let controlled = matches!(self.activity, Activity::Traj { .. } | Activity::Touchdown { .. } | Activity::BlindDescent { .. });
+        let checking = self.armed && controlled && self.in_maneuver.is_none() && self.landed != LandedState::OnGround;
+        let g = akro_params::G_M_S2;
+        if !self.crash.update(checking, &self.q_ref, &self.nav.q_eb, &self.nav.accel_b_m_s2, g, self.cfg.dt_s) {
+            return false;
+        }
+        let err = self.q_ref.angle_to(&self.nav.q_eb).to_degrees();
+        self.text(severity::CRITICAL, format!("Crash: disarming (attitude {err:.0} deg off its reference for 2 s, at rest)"));
+        self.crash_at_us = Some(self.time_us);
+        self.crash.reset();
+        self.touched_down();
+        true
+    }
+
+    /// EKF consistency (FS_EKF_THRESH): two of the velocity, horizontal position and compass
+    /// innovation test ratios at or over the threshold (ArduPilot's EKF failsafe test).
+    pub(crate) fn ekf_inconsistent(&self) -> bool {
+        let v = self.ekf.status().ekf_status_report_variances();
+        let t = self.cfg.failsafe.ekf_variance_threshold;
+        [v[0], v[1], v[3]].iter().filter(|&&x| x as f64 >= t).count() >= 2
+    }
+
     fn supervise_nav(&mut self) {
         let navigated = matches!(self.activity, Activity::Traj { .. } | Activity::Touchdown { .. });
         let v = self.nav.valid;
-        let ok = v.attitude && v.velocity && v.pos_horiz && v.pos_vert;
+        let ok = v.attitude && v.velocity && v.pos_horiz && v.pos_vert && !self.ekf_inconsistent();
         self.ekf_bad_s = if ok { 0.0 } else { self.ekf_bad_s + self.cfg.dt_s };
         if navigated && self.ekf_bad_s >= self.cfg.failsafe.ekf_fail_delay_s && !self.failsafe.ekf {
             self.failsafe.ekf = true;
             self.events.push(CoreEvent::FailsafeTriggered(FailsafeKind::Ekf));
-            self.text(
-                severity::CRITICAL,
-                "EKF failsafe: navigation invalid, levelling and descending".into(),
-            );
+            let why = if self.ekf_inconsistent() { "innovations over FS_EKF_THRESH" } else { "navigation invalid" };
+            self.text(severity::CRITICAL, format!("EKF failsafe: {why}, levelling and descending"));
             let yaw = heading_rad(&self.nav.q_eb);
             self.set_mode_event(FlightMode::Land);
             self.activity = Activity::BlindDescent { yaw_rad: yaw };
-            self.land.reset();
+            self.land = crate::land_detector::LandDetector::cautious();
             self.set_landed(LandedState::Landing);
         } else if self.failsafe.ekf && ok {
             self.failsafe.ekf = false;

@@ -24,6 +24,8 @@ pub const SUPPORTED_S: f64 = 0.5;
 pub const LOW_COLLECTIVE_FRACTION: f64 = 0.85;
 /// Specific force (low-passed) at least this fraction of g: something carries the weight.
 pub const SUPPORTED_FORCE_FRACTION: f64 = 0.92;
+/// The supported window of a [`LandDetector::cautious`] detector [s].
+pub const CAUTIOUS_WINDOW_S: f64 = 3.0;
 /// Specific force of a skid impact [m/s²].
 pub const IMPACT_M_S2: f64 = 1.25 * G_M_S2;
 /// An impact counts only this close above the expected ground [m] (the planned ground carries
@@ -46,10 +48,23 @@ pub struct LandInputs {
     pub height_above_ground_m: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct LandDetector {
     supported_s: f64,
     force_lp: Option<f64>,
+    /// How long the supported evidence must hold [s], and the force low-pass [s].
+    window_s: f64,
+    force_tau_s: f64,
+    /// Whether a single impact sample counts (not on a failed accelerometer).
+    impact_counts: bool,
+    /// Vertical speed that counts as still [m/s].
+    still_m_s: f64,
+}
+
+impl Default for LandDetector {
+    fn default() -> Self {
+        Self { supported_s: 0.0, force_lp: None, window_s: SUPPORTED_S, force_tau_s: FORCE_TAU_S, impact_counts: true, still_m_s: STILL_M_S }
+    }
 }
 
 /// Which evidence ended the landing.
@@ -64,23 +79,33 @@ impl LandDetector {
         *self = Self::default();
     }
 
+    /// For a landing on a navigation that failed its consistency test (the EKF failsafe): no
+    /// impact credit (one accelerometer sample of a failing sensor says nothing), and the
+    /// supported evidence must hold [`CAUTIOUS_WINDOW_S`] with the force low-passed over 1 s —
+    /// a missed touchdown only keeps a low collective on the skids, a false one drops the
+    /// helicopter. Its vertical speed is the barometer's (see `baro_climb`), still below
+    /// 0.3 m/s (that estimate's noise is ≈ 0.1 m/s).
+    pub fn cautious() -> Self {
+        Self { window_s: CAUTIOUS_WINDOW_S, force_tau_s: 1.0, impact_counts: false, still_m_s: 0.3, ..Self::default() }
+    }
+
     /// One step of `dt_s`; `Some` once the evidence says the skids carry the helicopter.
     pub fn update(&mut self, i: &LandInputs, dt_s: f64) -> Option<Touchdown> {
         let f = i.specific_force_up_m_s2;
         let lp = match self.force_lp {
-            Some(lp) if f.is_finite() => lp + (f - lp) * (dt_s / FORCE_TAU_S).min(1.0),
+            Some(lp) if f.is_finite() => lp + (f - lp) * (dt_s / self.force_tau_s).min(1.0),
             Some(lp) => lp,
             None => if f.is_finite() { f } else { G_M_S2 },
         };
         self.force_lp = Some(lp);
-        if self.impact(i) {
+        if self.impact_counts && self.impact(i) {
             return Some(Touchdown::Impact);
         }
-        let supported = i.vz_ned_m_s.is_some_and(|vz| vz.abs() < STILL_M_S)
+        let supported = i.vz_ned_m_s.is_some_and(|vz| vz.abs() < self.still_m_s)
             && i.col_cmd < LOW_COLLECTIVE_FRACTION * i.hover_col
             && lp >= SUPPORTED_FORCE_FRACTION * G_M_S2;
         self.supported_s = if supported { self.supported_s + dt_s } else { 0.0 };
-        (self.supported_s >= SUPPORTED_S).then_some(Touchdown::Supported)
+        (self.supported_s >= self.window_s).then_some(Touchdown::Supported)
     }
 
     /// The skids hit the ground the landing expects (see the module text).
@@ -163,6 +188,17 @@ mod tests {
         run(&mut d, &i, 0.4);
         d.update(&LandInputs { vz_ned_m_s: Some(0.3), ..i }, DT);
         assert_eq!(run(&mut d, &i, 0.4), None);
+    }
+
+    #[test]
+    fn a_cautious_detector_ignores_impacts_and_wants_three_seconds() {
+        let mut d = LandDetector::cautious();
+        let spike = LandInputs { specific_force_up_m_s2: 30.0, height_above_ground_m: Some(0.5), ..hover() };
+        assert_eq!(d.update(&spike, DT), None);
+        let i = LandInputs { col_cmd: 0.3, height_above_ground_m: Some(0.5), ..hover() };
+        let mut d = LandDetector::cautious();
+        assert_eq!(run(&mut d, &i, CAUTIOUS_WINDOW_S - 0.1), None);
+        assert_eq!(run(&mut d, &i, 0.2), Some(Touchdown::Supported));
     }
 
     #[test]

@@ -29,8 +29,10 @@
 
 pub mod api;
 pub mod attitude;
+pub mod baro_climb;
 mod commands;
 pub mod controllers;
+pub mod crash_check;
 mod fence_action;
 mod flight_core;
 pub mod geofence;

@@ -42,6 +42,7 @@ pub fn failsafe(v: &ParamValues) -> FailsafeConfig {
         gcs_loss_action: gcs_loss_action(v),
         ekf_fail_descent_m_s: v.fs_ekf_descent_m_s as f64,
         ekf_fail_delay_s: v.fs_ekf_delay_s as f64,
+        ekf_variance_threshold: decimal_f64(v.fs_ekf_thresh),
     }
 }
 

@@ -84,6 +84,8 @@ declare_params! {
         "Seconds the EKF may be invalid before the EKF failsafe (level attitude, slow descent).";
     FS_EKF_DESCENT => fs_ekf_descent_m_s: Real = 0.5, [0.1, 3.0], "m/s", false,
         "Descent speed of the EKF failsafe.";
+    FS_EKF_THRESH => fs_ekf_thresh: Real = 0.8, [0.5, 1.0], "", false,
+        "EKF consistency failsafe (ArduPilot FS_EKF_THRESH): when two of the velocity, horizontal position and compass innovation test ratios (EKF_STATUS_REPORT variances) reach it for FS_EKF_DELAY in navigated flight, the EKF failsafe levels and descends; arming is refused while they do. 1 = only when measurements are being rejected.";
     FENCE_ALT_MIN => fence_alt_min_m: Real = 0.0, [0.0, 200.0], "m", false,
         "Geofence altitude floor above home while flying a mission (0 = off); a breach while airborne in AUTO/GUIDED switches to RTL.";
     FENCE_ENABLE => fence_enable: Int = 0.0, [0.0, 1.0], "", false,

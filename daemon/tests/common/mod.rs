@@ -86,3 +86,24 @@ impl SimDaemon {
         self.ap.tick(now, &mut self.v);
     }
 }
+
+/// A helicopter hovering in GUIDED at 50 m above home.
+pub fn hovering(seed: u64) -> SimDaemon {
+    let mut d = SimDaemon::new(seed);
+    for _ in 0..3000 {
+        d.step();
+        if akrod::vehicle::Vehicle::status(&d.v).prearm.all_ok() {
+            break;
+        }
+    }
+    d.send(&cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    d.send(&cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    d.send(&cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 50.0]));
+    for _ in 0..(50 * 40) {
+        d.step();
+    }
+    let t = akrod::vehicle::Vehicle::truth(&d.v).unwrap();
+    assert!(akrod::vehicle::Vehicle::status(&d.v).armed && -t.pos_ned_m[2] > 45.0, "takeoff to 50 m: at {:.1} m", -t.pos_ned_m[2]);
+    d
+}
+
