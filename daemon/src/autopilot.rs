@@ -8,7 +8,8 @@ use crate::services::mission::{MissionConfig, MissionServer, Peer, Reply};
 use crate::services::modes::{self, ModeRequest};
 use crate::services::param_table::ParamValues;
 use crate::services::params::ParamStore;
-use crate::services::streams::{id, Group, Streams};
+use crate::link::LinkId;
+use crate::services::streams::{id, Group, IntervalChange, Streams};
 use crate::services::{core_config, fence, ident, reference, status_texts, telemetry as tm};
 use crate::vehicle::Vehicle;
 use crate::wire::RawFrame;
@@ -40,7 +41,15 @@ pub struct Autopilot {
     pub compid: u8,
     pub params: ParamStore,
     pub mission: MissionServer,
+    /// The streams of a link not registered with `add_link` (and the template of new links:
+    /// the SR_* rates).
     pub streams: Streams,
+    /// Per-link streams (ArduPilot: per channel): what one GCS asks changes its link only.
+    link_streams: std::collections::BTreeMap<LinkId, Streams>,
+    /// The link of the frame being handled (`handle_on`).
+    rx_link: Option<LinkId>,
+    /// Telemetry addressed to one link, drained by the shell with `take_link_out`.
+    link_out: Vec<(LinkId, MavMessage)>,
     /// Last GCS heartbeat [wall µs]; None = never heard.
     last_gcs_us: Option<u64>,
     /// Last SET_POSITION_TARGET_* and MANUAL_CONTROL (sender, wall µs): the context that tells a
@@ -115,6 +124,9 @@ impl Autopilot {
             params,
             mission: MissionServer::new(MissionConfig::default()),
             streams: Streams::new(),
+            link_streams: Default::default(),
+            rx_link: None,
+            link_out: Vec::new(),
             last_gcs_us: None,
             setpoints_from: None,
             sticks_from: None,
@@ -142,15 +154,62 @@ impl Autopilot {
         s
     }
 
+    /// The SR_* rates: the default of every link (a change applies to every link, replacing
+    /// what REQUEST_DATA_STREAM asked for that group, as setting SRn_* does in ArduPilot).
     fn apply_stream_params(&mut self) {
         let v = self.params.values;
-        let g = &mut self.streams.group_hz;
-        g.insert(Group::Position, v.sr_position_hz);
-        g.insert(Group::Attitude, v.sr_attitude_hz);
-        g.insert(Group::ExtStatus, v.sr_ext_stat_hz);
-        g.insert(Group::Extra2, v.sr_extra2_hz);
-        g.insert(Group::RcChan, v.sr_rc_chan_hz);
-        g.insert(Group::Sim, if self.sim { v.sr_sim_state_hz } else { 0.0 });
+        let sim = self.sim;
+        for s in std::iter::once(&mut self.streams).chain(self.link_streams.values_mut()) {
+            let g = &mut s.group_hz;
+            g.insert(Group::Position, v.sr_position_hz);
+            g.insert(Group::Attitude, v.sr_attitude_hz);
+            g.insert(Group::ExtStatus, v.sr_ext_stat_hz);
+            g.insert(Group::Extra2, v.sr_extra2_hz);
+            g.insert(Group::RcChan, v.sr_rc_chan_hz);
+            g.insert(Group::Sim, if sim { v.sr_sim_state_hz } else { 0.0 });
+        }
+    }
+
+    /// A ground-station link: from now on its telemetry is scheduled on its own (the SR_* rates
+    /// to start with) and goes out through `take_link_out`.
+    pub fn add_link(&mut self, link: LinkId) {
+        let mut s = Streams::new();
+        s.group_hz = self.streams.group_hz.clone();
+        s.max_hz = self.streams.max_hz;
+        self.link_streams.insert(link, s);
+    }
+
+    /// The fastest any stream goes (the control rate) [Hz].
+    pub fn set_max_stream_hz(&mut self, hz: f32) {
+        for s in std::iter::once(&mut self.streams).chain(self.link_streams.values_mut()) {
+            s.max_hz = hz;
+        }
+    }
+
+    /// The streams of one link (None: of the unregistered default).
+    pub fn streams_of(&self, link: Option<LinkId>) -> &Streams {
+        link.and_then(|l| self.link_streams.get(&l)).unwrap_or(&self.streams)
+    }
+
+    /// The streams a stream request applies to: those of the link it came on.
+    fn rx_streams(&mut self) -> &mut Streams {
+        match self.rx_link.and_then(|l| self.link_streams.get_mut(&l)) {
+            Some(s) => s,
+            None => &mut self.streams,
+        }
+    }
+
+    /// Telemetry for one link each (see `link_out`).
+    pub fn take_link_out(&mut self) -> Vec<(LinkId, MavMessage)> {
+        std::mem::take(&mut self.link_out)
+    }
+
+    /// `handle` of a frame that arrived on `link` (stream requests apply to that link).
+    pub fn handle_on<V: Vehicle>(&mut self, link: LinkId, now: Clock, f: &RawFrame, v: &mut V) -> Vec<Out> {
+        self.rx_link = Some(link);
+        let out = self.handle(now, f, v);
+        self.rx_link = None;
+        out
     }
 
     pub fn gcs_loss_action(v: &ParamValues) -> GcsLossAction {
@@ -261,7 +320,7 @@ impl Autopilot {
                 out.push(Reply { to: Some(from), msg: MavMessage::TIMESYNC(TIMESYNC_DATA { tc1: now_ns, ts1: t.ts1, target_system: from.0, target_component: from.1 }) });
             }
             MavMessage::REQUEST_DATA_STREAM(r) if self.for_us(r.target_system, r.target_component) => {
-                self.streams.request_stream(r.req_stream_id as u8, r.req_message_rate, r.start_stop != 0);
+                self.rx_streams().request_stream(r.req_stream_id as u8, r.req_message_rate, r.start_stop != 0);
             }
             MavMessage::MANUAL_CONTROL(m) if m.target == self.sysid => {
                 self.sticks_from = Some((from, now.wall_us));
@@ -555,11 +614,18 @@ impl Autopilot {
             // AKRO_IDENT (MAV_CMD_USER_1): identification sweep start/stop (services::ident).
             ident::MAV_CMD_AKRO_IDENT => ident::command(&p, &self.params.values, v),
             // SET_MESSAGE_INTERVAL
+            // (of the link it came on; HEARTBEAT stays 1 Hz, faster than the control rate is
+            // clamped, see services::streams)
             511 => {
-                if p[0].is_finite() && self.streams.set_interval(p[0] as u32, p[1]) {
-                    Ok(())
-                } else {
-                    Err((RESULT_DENIED, format!("message {} cannot be streamed", p[0])))
+                let msgid = if p[0].is_finite() && p[0] >= 0.0 && p[0] < 16_777_216.0 { p[0] as u32 } else { u32::MAX };
+                match self.rx_streams().set_interval(msgid, p[1]) {
+                    Ok(IntervalChange::Set) => Ok(()),
+                    Ok(IntervalChange::Clamped(us)) => {
+                        out.extend(text(MavSeverity::MAV_SEVERITY_INFO, &format!("message {msgid}: interval {} us clamped to {us} us (the control rate)", p[1])));
+                        Ok(())
+                    }
+                    Err(_) if msgid == u32::MAX => Err((RESULT_DENIED, format!("message {} cannot be streamed", p[0]))),
+                    Err(reason) => Err((RESULT_DENIED, reason)),
                 }
             }
             // REQUEST_MESSAGE
@@ -788,9 +854,22 @@ impl Autopilot {
             out.push(Reply { to: None, msg: tm::heartbeat(&st) });
             out.push(Reply { to: None, msg: tm::current_mode(&st, self.intended_mode) });
         }
-        for m in self.streams.due(now.boot_us) {
-            if let Some(msg) = self.build(now, m, v) {
-                out.push(Reply { to: None, msg });
+        if self.link_streams.is_empty() {
+            for m in self.streams.due(now.boot_us) {
+                if let Some(msg) = self.build(now, m, v) {
+                    out.push(Reply { to: None, msg });
+                }
+            }
+        } else {
+            // Each link on its own schedule; a message due on several links is built once.
+            let due: Vec<(LinkId, Vec<u32>)> = self.link_streams.iter_mut().map(|(&l, s)| (l, s.due(now.boot_us))).collect();
+            let mut built: std::collections::HashMap<u32, Option<MavMessage>> = Default::default();
+            for (l, msgs) in due {
+                for m in msgs {
+                    if let Some(msg) = built.entry(m).or_insert_with(|| self.build(now, m, v)) {
+                        self.link_out.push((l, msg.clone()));
+                    }
+                }
             }
         }
         // GCS link supervision (only once a GCS was heard: no failsafe for a silent script).

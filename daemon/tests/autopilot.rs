@@ -373,3 +373,74 @@ fn mission_item_with_current_2_is_a_guided_target() {
     assert_eq!(mission_acks(&out), vec![MavMissionResult::MAV_MISSION_ERROR]);
     assert_eq!(v.commands.len(), n);
 }
+
+/// What two links got from `ticks` control steps of 20 ms from `t0` [s]: per link, per message id.
+fn per_link_counts(ap: &mut Autopilot, v: &mut Fake, t0: f64, ticks: u32) -> std::collections::HashMap<(usize, u32), u32> {
+    use mavlink::Message;
+    let mut c = std::collections::HashMap::new();
+    for k in 0..ticks {
+        // Whole µs (a float clock would land a step 1 µs before its slot now and then).
+        let broadcast = ap.tick(common::clock_at_us((t0 * 1e6) as u64 + k as u64 * 20_000), v);
+        assert!(
+            !broadcast.iter().any(|o| matches!(o.msg, MavMessage::ATTITUDE(_) | MavMessage::GLOBAL_POSITION_INT(_))),
+            "with links registered, streams go per link"
+        );
+        for (l, m) in ap.take_link_out() {
+            *c.entry((l, m.message_id())).or_default() += 1;
+        }
+    }
+    c
+}
+
+fn text_of(out: &[akrod::autopilot::Out]) -> String {
+    out.iter()
+        .filter_map(|o| match &o.msg {
+            MavMessage::STATUSTEXT(t) => Some(akrod::wire::from_char_array(&t.text)),
+            _ => None,
+        })
+        .collect::<Vec<_>>()
+        .join(" | ")
+}
+
+#[test]
+fn streams_are_per_link_and_heartbeat_cannot_be_silenced() {
+    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut v = Fake::new();
+    ap.add_link(0);
+    ap.add_link(1);
+    ap.set_max_stream_hz(50.0);
+    let interval = |msgid: f32, us: f32| cmd(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, [msgid, us, 0., 0., 0., 0., 0.]);
+    // HEARTBEAT: off, 1 µs, 2 s are refused with the reason; the default (0) and 1 Hz accepted.
+    for us in [-1.0, 1.0, 2e6] {
+        let out = ap.handle_on(0, now(0.0), &interval(0.0, us), &mut v);
+        assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_DENIED, "{us}");
+        assert!(text_of(&out).contains("HEARTBEAT is always sent at 1 Hz"), "{}", text_of(&out));
+    }
+    for us in [0.0, 1e6] {
+        assert_eq!(acks(&ap.handle_on(0, now(0.0), &interval(0.0, us), &mut v))[0].1, MavResult::MAV_RESULT_ACCEPTED);
+    }
+    // Intervals below −1 are invalid (MAVLink), on any message.
+    let out = ap.handle_on(0, now(0.0), &interval(30.0, -5.0), &mut v);
+    assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_DENIED);
+    assert!(text_of(&out).contains("invalid"), "{}", text_of(&out));
+    // Link 0 turns ATTITUDE off and stops every REQUEST_DATA_STREAM group; link 1 asks for
+    // GLOBAL_POSITION_INT every µs: clamped to the control rate (said so), accepted.
+    assert_eq!(acks(&ap.handle_on(0, now(0.0), &interval(30.0, -1.0), &mut v))[0].1, MavResult::MAV_RESULT_ACCEPTED);
+    let stop_all = frame(MavMessage::REQUEST_DATA_STREAM(REQUEST_DATA_STREAM_DATA { req_message_rate: 0, target_system: 1, target_component: 1, req_stream_id: MavDataStream::MAV_DATA_STREAM_ALL, start_stop: 0 }));
+    ap.handle_on(0, now(0.0), &stop_all, &mut v);
+    let out = ap.handle_on(1, now(0.0), &interval(33.0, 1.0), &mut v);
+    assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_ACCEPTED);
+    assert!(text_of(&out).contains("clamped to 20000 us"), "{}", text_of(&out));
+    // 10 s of 50 Hz steps.
+    let c = per_link_counts(&mut ap, &mut v, 0.0, 500);
+    let n = |l: usize, id: u32| c.get(&(l, id)).copied().unwrap_or(0);
+    assert_eq!((n(0, 0), n(1, 0)), (10, 10), "HEARTBEAT 1 Hz on both links");
+    assert_eq!((n(0, 30), n(1, 30)), (0, 100), "ATTITUDE off on link 0 only (SR_ATTITUDE 10 Hz on link 1)");
+    assert_eq!((n(0, 33), n(1, 33)), (0, 500), "GLOBAL_POSITION_INT: stopped on 0, 50 Hz on 1");
+    assert_eq!(n(0, 1), 0, "SYS_STATUS stopped with the rest on link 0");
+    assert_eq!(n(1, 1), 20, "SYS_STATUS at SR_EXT_STAT 2 Hz on link 1");
+    // An SR_* change is the new default of every link (as setting SRn_* in ArduPilot).
+    ap.handle_on(1, now(10.0), &common::param_set("SR_EXT_STAT", 5.0), &mut v);
+    let c = per_link_counts(&mut ap, &mut v, 10.0, 500);
+    assert_eq!((c.get(&(0, 1)).copied(), c.get(&(1, 1)).copied()), (Some(50), Some(50)));
+}
