@@ -13,6 +13,7 @@ pub mod mission_file;
 pub mod persist;
 pub mod run;
 pub mod services;
+pub mod signing;
 pub mod sim;
 pub mod tlog;
 pub mod vehicle;

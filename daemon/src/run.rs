@@ -6,9 +6,10 @@ use crate::autopilot::{Autopilot, Clock, Out};
 use crate::cli::Options;
 use crate::hil_log;
 use crate::link::{self, Inbound, LinkHandle, LinkId};
-use crate::persist::write_atomic;
+use crate::persist::{write_atomic, write_atomic_private};
 use crate::services::core_config;
 use crate::services::params::ParamStore;
+use crate::signing::{self, Signing, Verdict};
 use crate::sim::SimVehicle;
 use crate::tlog::Tlog;
 use crate::vehicle::Vehicle;
@@ -164,9 +165,143 @@ struct Shell {
     /// Encoder of the tlog-only records (own sequence numbers: the GCS links see no gaps).
     tlog_enc: Encoder,
     tlog: Option<Tlog>,
+    /// MAVLink 2 signing of the ground-station links (`signing.key` in the state directory).
+    signing: Signing,
+    state_dir: PathBuf,
+    signing_saved_at: Instant,
 }
 
 impl Shell {
+    /// The shell of the ground-station links; a key file that cannot be read refuses the start
+    /// (running unsigned after a damaged key file would silently drop the protection).
+    fn new(links: Vec<LinkHandle>, sysid: u8, tlog: Tlog, state_dir: &std::path::Path) -> Result<Self, RunError> {
+        let kfile = state_dir.join(signing::KEY_FILE);
+        let signing = match std::fs::read_to_string(&kfile) {
+            Ok(text) => Signing::from_text(&text).map_err(|e| RunError::Refused(format!("{}: {e} (delete it to start without signing)", kfile.display())))?,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Signing::disabled(),
+            Err(e) => return Err(RunError::Refused(format!("{}: {e}", kfile.display()))),
+        };
+        let mut sh = Shell {
+            links,
+            routes: HashMap::new(),
+            enc: Encoder::new(sysid, 1),
+            tlog_enc: Encoder::new(sysid, 1),
+            tlog: Some(tlog),
+            signing,
+            state_dir: state_dir.to_path_buf(),
+            signing_saved_at: Instant::now(),
+        };
+        // The timestamp advanced on start is saved at once (a second restart advances again).
+        sh.signing_upkeep(true);
+        Ok(sh)
+    }
+
+    /// After the ready line: whether signing is on.
+    fn say_signing(&self) {
+        if self.signing.enabled() {
+            eprintln!("akrod: MAVLink 2 signing on ({}): unsigned frames other than RADIO_STATUS are dropped", self.state_dir.join(signing::KEY_FILE).display());
+        }
+    }
+
+    /// Bytes to one link or all (signed per link when signing is on), and to the tlog (unsigned).
+    fn deliver(&mut self, to: Option<LinkId>, bytes: Vec<u8>) {
+        if let Some(t) = &mut self.tlog {
+            let _ = t.write(unix_us(), &bytes);
+        }
+        let targets = match to {
+            Some(l) => l..l + 1,
+            None => 0..self.links.len(),
+        };
+        if !self.signing.enabled() {
+            let bytes = Arc::new(bytes);
+            for l in &self.links[targets] {
+                l.send(bytes.clone());
+            }
+            return;
+        }
+        for l in &self.links[targets] {
+            l.send(Arc::new(self.signing.sign(l.id, &bytes, unix_us())));
+        }
+    }
+
+    /// Telemetry for one link each (the per-link streams).
+    fn send_links(&mut self, outs: Vec<(LinkId, mavlink::dialects::common::MavMessage)>) {
+        for (l, msg) in outs {
+            let bytes = self.enc.encode(&msg);
+            self.deliver(Some(l), bytes);
+        }
+    }
+
+    /// A received frame: signing (unsigned / badly signed / replayed frames are dropped when a
+    /// key is set), SETUP_SIGNING (handled here: never logged, forwarded or given to the
+    /// services, it carries the key), then routing. True: for the services.
+    fn accept(&mut self, inb: &Inbound, our_sysid: u8) -> bool {
+        let verdict = self.signing.check(inb.link, &inb.frame);
+        if verdict != Verdict::Accept {
+            let n = self.signing.rejected.total();
+            if n.is_power_of_two() {
+                tracing::warn!("signing: dropped a frame (msg {}, from {}/{}, link {}): {verdict:?}; {n} dropped so far", inb.frame.msgid, inb.frame.sysid, inb.frame.compid, inb.link);
+            }
+            return false;
+        }
+        if inb.frame.msgid == signing::ID_SETUP_SIGNING {
+            self.setup_signing(&inb.frame, our_sysid);
+            return false;
+        }
+        self.route(inb, our_sysid)
+    }
+
+    /// SETUP_SIGNING for us: the key (all zero: off) is saved first and used only once saved.
+    /// "signing off" still goes out signed with the old key (the GCS that cleared it may still
+    /// be checking signatures), "signing on" with the new one.
+    fn setup_signing(&mut self, f: &crate::wire::RawFrame, our_sysid: u8) {
+        let Some(mavlink::dialects::common::MavMessage::SETUP_SIGNING(s)) = f.decode() else { return };
+        if s.target_system != our_sysid {
+            return;
+        }
+        let mut next = self.signing.clone();
+        next.advance(unix_us());
+        next.setup(s.secret_key, s.initial_timestamp);
+        let kfile = self.state_dir.join(signing::KEY_FILE);
+        if let Err(e) = write_atomic_private(&kfile, next.to_text().as_bytes()) {
+            self.send(texts(MavSeverity::MAV_SEVERITY_ERROR, &format!("SETUP_SIGNING: key not saved ({e}): signing unchanged")));
+            return;
+        }
+        let t = if next.enabled() {
+            format!("signing on: key from {}/{} saved; unsigned frames are now dropped", f.sysid, f.compid)
+        } else {
+            format!("signing off (all-zero key from {}/{})", f.sysid, f.compid)
+        };
+        eprintln!("akrod: {t}");
+        if !next.enabled() {
+            self.send(texts(MavSeverity::MAV_SEVERITY_NOTICE, &t));
+        }
+        self.signing.advance(unix_us());
+        self.signing.setup(s.secret_key, s.initial_timestamp);
+        self.signing_saved_at = Instant::now();
+        if self.signing.enabled() {
+            self.signing.saved_now();
+            self.send(texts(MavSeverity::MAV_SEVERITY_NOTICE, &t));
+        }
+    }
+
+    /// The signing timestamp follows the clock and is saved every 30 s (and when `force`d) while
+    /// signing is on.
+    fn signing_upkeep(&mut self, force: bool) {
+        if !self.signing.enabled() {
+            return;
+        }
+        self.signing.advance(unix_us());
+        let due = force || self.signing_saved_at.elapsed() >= Duration::from_micros(signing::SAVE_PERIOD_US);
+        if due && self.signing.needs_save() {
+            self.signing_saved_at = Instant::now();
+            match write_atomic_private(&self.state_dir.join(signing::KEY_FILE), self.signing.to_text().as_bytes()) {
+                Ok(()) => self.signing.saved_now(),
+                Err(e) => tracing::error!("saving the signing timestamp: {e}"),
+            }
+        }
+    }
+
     /// What every ground-station link's parsers counted.
     fn gcs_comm(&self) -> link::CommCounts {
         self.links.iter().fold(link::CommCounts::default(), |a, l| a + l.counters.get())
@@ -177,20 +312,9 @@ impl Shell {
             if let mavlink::dialects::common::MavMessage::STATUSTEXT(t) = &o.msg {
                 tracing::info!(severity = t.severity as u8, "{}", crate::wire::from_char_array(&t.text));
             }
-            let bytes = Arc::new(self.enc.encode(&o.msg));
-            if let Some(t) = &mut self.tlog {
-                let _ = t.write(unix_us(), &bytes);
-            }
-            match o.to.and_then(|p| self.routes.get(&p)) {
-                Some(&l) => {
-                    self.links[l].send(bytes);
-                }
-                None => {
-                    for l in &self.links {
-                        l.send(bytes.clone());
-                    }
-                }
-            }
+            let bytes = self.enc.encode(&o.msg);
+            let to = o.to.and_then(|p| self.routes.get(&p)).copied();
+            self.deliver(to, bytes);
         }
     }
 
@@ -212,20 +336,9 @@ impl Shell {
 
     fn send_raw(&mut self, raw: Vec<(Option<(u8, u8)>, u32, Vec<u8>)>) {
         for (to, id, payload) in raw {
-            let bytes = Arc::new(self.enc.encode_raw(id, &payload));
-            if let Some(t) = &mut self.tlog {
-                let _ = t.write(unix_us(), &bytes);
-            }
-            match to.and_then(|p| self.routes.get(&p)) {
-                Some(&l) => {
-                    self.links[l].send(bytes);
-                }
-                None => {
-                    for l in &self.links {
-                        l.send(bytes.clone());
-                    }
-                }
-            }
+            let bytes = self.enc.encode_raw(id, &payload);
+            let to = to.and_then(|p| self.routes.get(&p)).copied();
+            self.deliver(to, bytes);
         }
     }
 
@@ -288,10 +401,17 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
     }
     drop(in_tx);
     let tlog = Tlog::create(&p.state_dir, unix_us()).map_err(|e| RunError::Refused(format!("tlog in {}: {e}", p.state_dir.display())))?;
-    eprintln!("akrod: sim ready (sysid {}, speedup {}, control {} Hz), tlog {}, links: {}", opts.cli.sysid, opts.cli.speedup, v_rate_hz(&p.vehicle), tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
-    let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog_enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
+    let tlog_path = tlog.path.clone();
+    let mut sh = Shell::new(links, opts.cli.sysid, tlog, &p.state_dir)?;
+    eprintln!("akrod: sim ready (sysid {}, speedup {}, control {} Hz), tlog {}, links: {}", opts.cli.sysid, opts.cli.speedup, v_rate_hz(&p.vehicle), tlog_path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
+    sh.say_signing();
     let ap = &mut p.autopilot;
     let v = &mut p.vehicle;
+    // Streams per link, at most at the control rate.
+    for l in &sh.links {
+        ap.add_link(l.id);
+    }
+    ap.set_max_stream_hz(v_rate_hz(v) as f32);
     let _ = v.command(CoreCommand::SetGcsLossAction(Autopilot::gcs_loss_action(&ap.params.values)));
     let speedup = opts.cli.speedup;
     let wall0 = Instant::now();
@@ -309,8 +429,8 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
     'run: loop {
         // 1. Everything that arrived.
         while let Ok(inb) = in_rx.try_recv() {
-            if sh.route(&inb, ap.sysid) {
-                let outs = ap.handle(clock(v), &inb.frame, v);
+            if sh.accept(&inb, ap.sysid) {
+                let outs = ap.handle_on(inb.link, clock(v), &inb.frame, v);
                 sh.send(outs);
                 sh.send_raw(ap.take_raw());
             }
@@ -337,6 +457,7 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
             (ap.link_drop_rate, ap.link_errors) = link::sys_status_comm(sh.gcs_comm());
             let outs = ap.tick(clock(v), v);
             sh.send(outs);
+            sh.send_links(ap.take_link_out());
             sh.log_only(ap.take_tlog_only());
             if stop_at.is_some_and(|t| v.time_us() >= t) {
                 break 'run;
@@ -346,6 +467,7 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
             if let Some(t) = &mut sh.tlog {
                 let _ = t.flush();
             }
+            sh.signing_upkeep(false);
             flush_at = Instant::now();
         }
         // 3. Wait for input or the next step.
@@ -359,8 +481,8 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
         tokio::select! {
             r = in_rx.recv() => {
                 let Some(inb) = r else { return Err("all links closed".into()) };
-                if sh.route(&inb, ap.sysid) {
-                    let outs = ap.handle(clock(v), &inb.frame, v);
+                if sh.accept(&inb, ap.sysid) {
+                    let outs = ap.handle_on(inb.link, clock(v), &inb.frame, v);
                     sh.send(outs);
                     sh.send_raw(ap.take_raw());
                 }
@@ -371,6 +493,10 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
         }
     }
     persist(ap, &p.state_dir);
+    sh.signing_upkeep(true);
+    if sh.signing.rejected.total() > 0 {
+        eprintln!("akrod: signing dropped {:?}", sh.signing.rejected);
+    }
     if let Some(t) = &mut sh.tlog {
         let _ = t.flush();
     }
@@ -424,10 +550,17 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
     let (plant_tx, mut plant_rx) = mpsc::channel::<Inbound>(8192);
     let plant = link::spawn(PLANT_LINK, ep.clone(), plant_tx).await.map_err(|e| RunError::Refused(format!("--board {ep}: {e}")))?;
     let tlog = Tlog::create(&p.state_dir, unix_us()).map_err(|e| RunError::Refused(format!("tlog in {}: {e}", p.state_dir.display())))?;
-    eprintln!("akrod: board ready (sysid {}, plant {ep}, control {} Hz), tlog {}, links: {}", opts.cli.sysid, v_rate_hz(&p.vehicle), tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
-    let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog_enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
+    let tlog_path = tlog.path.clone();
+    let mut sh = Shell::new(links, opts.cli.sysid, tlog, &p.state_dir)?;
+    eprintln!("akrod: board ready (sysid {}, plant {ep}, control {} Hz), tlog {}, links: {}", opts.cli.sysid, v_rate_hz(&p.vehicle), tlog_path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
+    sh.say_signing();
     let ap = &mut p.autopilot;
     let v = &mut p.vehicle;
+    // Streams per link, at most at the control rate.
+    for l in &sh.links {
+        ap.add_link(l.id);
+    }
+    ap.set_max_stream_hz(v_rate_hz(v) as f32);
     let _ = v.command(CoreCommand::SetGcsLossAction(Autopilot::gcs_loss_action(&ap.params.values)));
     let hil_cfg = akro_hil::BoardLinkConfig {
         own_sysid: opts.cli.sysid,
@@ -448,9 +581,9 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
     loop {
         // Ground stations.
         while let Ok(inb) = in_rx.try_recv() {
-            if sh.route(&inb, ap.sysid) {
+            if sh.accept(&inb, ap.sysid) {
                 let clock = Clock { boot_us: board.boot_us(v, wall_us()), wall_us: wall_us(), unix_us: unix_us() };
-                let outs = ap.handle(clock, &inb.frame, v);
+                let outs = ap.handle_on(inb.link, clock, &inb.frame, v);
                 sh.send(outs);
                 sh.send_raw(ap.take_raw());
             }
@@ -498,6 +631,7 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
                 let clock = Clock { boot_us: board.boot_us(v, wall_us()), wall_us: wall_us(), unix_us: unix_us() };
                 let outs = ap.tick(clock, v);
                 sh.send(outs);
+                sh.send_links(ap.take_link_out());
                 sh.log_only(ap.take_tlog_only());
             }
         }
@@ -508,14 +642,15 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
             if let Some(t) = &mut sh.tlog {
                 let _ = t.flush();
             }
+            sh.signing_upkeep(false);
             flush_at = Instant::now();
         }
         tokio::select! {
             r = in_rx.recv() => {
                 let Some(inb) = r else { return Err("all links closed".into()) };
-                if sh.route(&inb, ap.sysid) {
+                if sh.accept(&inb, ap.sysid) {
                     let clock = Clock { boot_us: board.boot_us(v, wall_us()), wall_us: wall_us(), unix_us: unix_us() };
-                    let outs = ap.handle(clock, &inb.frame, v);
+                    let outs = ap.handle_on(inb.link, clock, &inb.frame, v);
                     sh.send(outs);
                     sh.send_raw(ap.take_raw());
                 }
@@ -530,6 +665,10 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
         }
     }
     persist(ap, &p.state_dir);
+    sh.signing_upkeep(true);
+    if sh.signing.rejected.total() > 0 {
+        eprintln!("akrod: signing dropped {:?}", sh.signing.rejected);
+    }
     if let Some(t) = &mut sh.tlog {
         let _ = t.flush();
     }
