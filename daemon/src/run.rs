@@ -209,7 +209,7 @@ impl Shell {
             let _ = t.write(unix_us(), &bytes);
         }
         let targets = match to {
-            Some(l) => l..l + 1,
+            Some(l) => l.min(self.links.len())..(l + 1).min(self.links.len()),
             None => 0..self.links.len(),
         };
         if !self.signing.enabled() {
