@@ -161,3 +161,15 @@ def test_mavproxy_signing_setup_and_remove(tmp_path):
         if c is not None:
             c.close(force=True)
         stop_process(d)
+
+
+def test_damaged_key_file_refuses_the_start(tmp_path):
+    """A signing.key that does not parse: exit 2 naming the file, rather than running unsigned."""
+    import subprocess
+    state = tmp_path / "state"
+    state.mkdir()
+    (state / "signing.key").write_text('key = "00ff"\ntimestamp = 12\n')
+    r = subprocess.run([AKROD_BIN, "--sim", "--gcs", f"udpin:127.0.0.1:{free_port()}", "--state-dir", str(state)],
+                       capture_output=True, text=True, timeout=20)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert "signing.key: key: not 64 hex digits (delete it to start without signing)" in r.stderr, r.stderr
