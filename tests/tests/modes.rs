@@ -298,3 +298,50 @@ fn sticks_move_the_hold_point_and_setpoint_streams_do_not_restart() {
     // A setpoint where it already is: hold there, accepted (no zero-length leg).
     sim.command(CoreCommand::Reposition { pos_ned_m: [p4[0], p4[1], p4[2]], yaw_rad: f64::NAN }).unwrap();
 }
+
+/// Crash check (issue 17): navigation says the helicopter lies on its side at rest (attitude 90°
+/// off its reference, the ground carrying 1 g along body y) while armed in a guided mode: 2 s
+/// later "Crash: disarming", disarmed, and arming is locked out for 10 s with the reason; after
+/// that it arms again. (The navigation is injected: a plant tipped over by hand rights itself
+/// under the rotor thrust faster than the check is meant to fire.)
+#[test]
+fn a_tipped_over_helicopter_is_a_crash_and_locks_arming() {
+    let mut sim = airborne(4, 3.0);
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let side = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(h, h, 0.0, 0.0));
+    let t0 = sim.time_s();
+    let mut disarmed_after = None;
+    for _ in 0..250 {
+        let t = sim.truth();
+        let mut n = akro_core::nav::NavSolution::default();
+        n.time_us = t.time_us;
+        n.pos_ned_m = [t.pos_ned_m[0], t.pos_ned_m[1], -0.3].into();
+        n.q_eb = side;
+        n.accel_b_m_s2 = side.inverse() * nalgebra::Vector3::new(0.0, 0.0, -9.80665);
+        n.valid = akro_core::nav::NavValid { attitude: true, heading: true, velocity: true, pos_horiz: true, pos_vert: true };
+        sim.core_mut().debug_override_nav(n);
+        sim.tick();
+        if !sim.status().armed {
+            disarmed_after = Some(sim.time_s() - t0);
+            break;
+        }
+    }
+    let t = disarmed_after.expect("disarmed");
+    assert!((1.9..2.5).contains(&t), "disarmed after {t:.2} s");
+    let texts: Vec<String> = sim.events().iter().filter_map(|(_, e)| match e { CoreEvent::StatusText { text, .. } => Some(text.clone()), _ => None }).collect();
+    println!("disarmed {t:.2} s after tipping over: {:?}", texts.iter().rev().take(3).collect::<Vec<_>>());
+    assert!(texts.iter().any(|t| t.starts_with("Crash: disarming")), "{texts:?}");
+    // Back on its skids (the real navigation again): arming stays locked for 10 s.
+    sim.run_seconds(5.0);
+    sim.command(CoreCommand::SetMode(FlightMode::Guided)).unwrap();
+    let e = sim.command(CoreCommand::Arm).unwrap_err();
+    assert!(e.reason.contains("crash detected"), "{e}");
+    // The lock-out lapses after 10 s. (The injected attitude made the loops roll the real
+    // helicopter onto its back meanwhile: its EKF diverged, so arming stays refused for that.)
+    sim.run_seconds(6.0);
+    let tr = sim.truth();
+    assert!(tr.on_ground && tr.q_eb[1].abs() > 0.9, "on its back: {:?}", tr.q_eb);
+    let e = sim.command(CoreCommand::Arm).unwrap_err();
+    assert!(!e.reason.contains("crash detected"), "{e}");
+    println!("11 s after the crash: {e}");
+}

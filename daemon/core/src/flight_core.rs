@@ -676,7 +676,7 @@ impl FlightCore {
         self.text(severity::CRITICAL, format!("Crash: disarming (attitude {err:.0} deg off its reference for 2 s, at rest)"));
         self.crash_at_us = Some(self.time_us);
         self.crash.reset();
-        self.touched_down();
+        self.on_the_skids();
         true
     }
 
@@ -778,6 +778,12 @@ impl FlightCore {
 
     pub(crate) fn touched_down(&mut self) {
         self.text(severity::INFO, "Touchdown: disarming".into());
+        self.on_the_skids();
+    }
+
+    /// Disarmed on the ground after a landing (or a crash): the mission's landing item done,
+    /// the loops reset, LAND/RTL back to LOITER.
+    fn on_the_skids(&mut self) {
         if self.landing_mission && matches!(self.activity, Activity::Touchdown { .. }) {
             // The mission ended with its landing: its last item is done.
             if let Some(&(last, _)) = self.item_targets.last() {

@@ -136,6 +136,7 @@ impl Sim {
             n.vel_ned_m_s = t.vel_ned_m_s.into();
             n.q_eb = crate::trace::uq(t.q_eb);
             n.omega_b_rad_s = t.omega_b_rad_s.into();
+            n.accel_b_m_s2 = t.accel_b_m_s2.into();
             n.valid = akro_core::nav::NavValid {
                 attitude: true,
                 heading: true,
