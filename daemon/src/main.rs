@@ -2,9 +2,15 @@
 use akrod::cli::{check, Cli};
 use clap::Parser;
 
+use std::io::IsTerminal;
+
 fn main() {
+    // Colour codes only on a terminal: a captured stderr (a log file, a test) stays plain text.
     tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"))).with_writer(std::io::stderr).init();
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")))
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .init();
     let cli = Cli::parse();
     if cli.params_md {
         print!("{}", akrod::services::param_table::markdown());

@@ -24,7 +24,8 @@ pub fn from_wpl(text: &str) -> Result<Vec<ItemWire>, String> {
     }
     let mut out = Vec::new();
     for (n, line) in lines.enumerate() {
-        if line.trim().is_empty() {
+        // Comments (`#`, as MAVProxy's reader skips them: the state files' integrity line).
+        if line.trim().is_empty() || line.trim_start().starts_with('#') {
             continue;
         }
         let f: Vec<&str> = line.split_whitespace().collect();
@@ -32,6 +33,12 @@ pub fn from_wpl(text: &str) -> Result<Vec<ItemWire>, String> {
             return Err(format!("line {}: expected 12 fields", n + 2));
         }
         let num = |i: usize| f[i].parse::<f64>().map_err(|_| format!("line {}: field {} `{}` is not a number", n + 2, i + 1, f[i]));
+        // Strict order: item k has sequence number k (two swapped lines would otherwise answer a
+        // request for item 2 with item 3).
+        let seq = num(0)?;
+        if seq != out.len() as f64 {
+            return Err(format!("line {}: sequence number {} where {} was expected", n + 2, f[0], out.len()));
+        }
         let frame = num(2)? as u8;
         let scale = if frame_is_local(frame) { 1e4 } else { 1e7 };
         out.push(ItemWire {
@@ -66,5 +73,12 @@ mod tests {
         assert_eq!((back[1].x, back[1].y), (123456, -5000));
         assert!(from_wpl("hello\n").is_err());
         assert!(from_wpl("QGC WPL 110\n0 1 2\n").is_err());
+        // `#` comments are skipped; sequence numbers must run 0, 1, 2…
+        let text = to_wpl(&[it, local]);
+        let commented = text.replacen('\n', "\n# a comment\n", 1);
+        assert_eq!(from_wpl(&commented).unwrap().len(), 2);
+        let mut lines: Vec<&str> = text.lines().collect();
+        lines.swap(1, 2);
+        assert_eq!(from_wpl(&lines.join("\n")).unwrap_err(), "line 2: sequence number 1 where 0 was expected");
     }
 }

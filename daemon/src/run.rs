@@ -8,6 +8,7 @@ use crate::hil_log;
 use crate::link::{self, Inbound, LinkHandle, LinkId};
 use crate::persist::write_atomic;
 use crate::services::core_config;
+use crate::services::param_table::ParamValues;
 use crate::services::params::ParamStore;
 use crate::sim::SimVehicle;
 use crate::tlog::Tlog;
@@ -37,19 +38,59 @@ pub struct Prepared {
     pub vehicle: SimVehicle,
     pub autopilot: Autopilot,
     pub state_dir: PathBuf,
+    /// What the start found wrong in the state dir (damaged files, refused values): already on
+    /// stderr, sent as STATUSTEXT once the links are up.
+    pub notices: Vec<(MavSeverity, String)>,
 }
 
-pub fn prepare(opts: &Options) -> Result<Prepared, String> {
-    let cli = &opts.cli;
-    let state_dir = cli.state_dir.clone();
-    std::fs::create_dir_all(&state_dir).map_err(|e| format!("--state-dir {}: {e}", state_dir.display()))?;
-    // Parameters: defaults, then the persisted changes (a bad file refuses the start).
-    let mut store = ParamStore::new();
-    let pfile = state_dir.join(PARAMS_FILE);
-    if let Ok(text) = std::fs::read_to_string(&pfile) {
-        store.load_toml(&pfile.display().to_string(), &text).map_err(|e| e.to_string())?;
+/// Problems of the state dir found by `prepare`: each said on stderr at once (at the default
+/// log level), kept for the STATUSTEXT.
+#[derive(Default)]
+struct Notices(Vec<(MavSeverity, String)>);
+
+impl Notices {
+    fn say(&mut self, sev: MavSeverity, text: String) {
+        match sev {
+            MavSeverity::MAV_SEVERITY_WARNING => tracing::warn!("{text}"),
+            _ => tracing::error!("{text}"),
+        }
+        self.0.push((sev, text));
     }
-    let v = store.values;
+
+    /// A damaged state file: named with the reason, moved aside, the start goes on without it.
+    fn damaged(&mut self, path: &std::path::Path, why: &str, without: &str) {
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("state file");
+        let aside = match crate::persist::keep_aside(path, unix_us() / 1_000_000) {
+            Ok(to) => format!("kept as {}", to.file_name().and_then(|n| n.to_str()).unwrap_or("?")),
+            Err(e) => format!("could not be moved aside: {e}"),
+        };
+        self.say(MavSeverity::MAV_SEVERITY_ERROR, format!("{name} damaged: {why}; {aside}; starting with {without}"));
+    }
+
+    /// Read one of the daemon's state files: its verified body, or None (missing, or damaged:
+    /// then named and moved aside). An unchecked file (no integrity line) is taken with a warning.
+    fn read(&mut self, path: &std::path::Path, without: &str) -> Option<String> {
+        match crate::persist::read_state(path) {
+            Ok(None) => None,
+            Ok(Some((body, integrity))) => {
+                if integrity == crate::persist::Integrity::Unchecked {
+                    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("state file");
+                    self.say(MavSeverity::MAV_SEVERITY_WARNING, format!("{name}: no integrity line (hand-written or older akrod): loaded unchecked"));
+                }
+                Some(body)
+            }
+            Err(why) => {
+                self.damaged(path, &why, without);
+                None
+            }
+        }
+    }
+}
+
+/// The vehicle (core + plant) the parameter values `v` describe, with the options' controllers,
+/// home and plant airframe.
+fn build_vehicle(opts: &Options, v: &ParamValues) -> Result<SimVehicle, String> {
+    let cli = &opts.cli;
     // Controllers: the shipped file of CTL_RATE_HZ or --controllers (named file, key and reason
     // on error); the file's rate is the core's step and the embedded plant's IMU rate.
     let rate_hz = v.ctl_rate_hz as u32;
@@ -72,14 +113,15 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
     let mut params = akro_params::HeliParams::akroheli();
     // The SIM_* parameters at start set the simulated sensor noise (of the core's EKF tuning and
     // of the plant, whichever airframe it flies; a PARAM_SET later changes only the plant's), and
-    // the control rate sets the plant's IMU rate.
+    // the control rate sets the plant's IMU rate. The EKF assumes at least its noise floors
+    // (`EkfConfig::MIN_*`): a SIM_* level of 0 is a perfect simulated sensor.
     // The decimal the parameter was set to, not the f32's binary neighbour: SIM_GPS_NOISE 0.8
     // is the 0.8 of akroheli.toml, so the embedded plant draws the same noise as `sim-plant`.
     let sim_plant = |params: &mut akro_params::HeliParams| {
         params.sensors.imu_rate_hz = controllers.rate_hz;
         // The plant integrates a whole number of RK4 steps per IMU sample, at 500 Hz or more.
         params.sim.rate_hz = controllers.rate_hz * (params.sim.rate_hz / controllers.rate_hz).ceil();
-        let n = crate::services::sim_noise::noise(&v);
+        let n = crate::services::sim_noise::noise(v);
         params.sensors.gps_h_noise_m = n.gps_h_noise_m;
         params.sensors.gps_h_bias_m = n.gps_h_bias_m;
         params.sensors.gyro_noise_rad_s = n.gyro_noise_rad_s;
@@ -90,8 +132,8 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
     let mut cfg = CoreConfig::default();
     cfg.dt_s = 1.0 / controllers.rate_hz;
     cfg.home = HomeConfig { lat_deg: opts.home.lat_deg, lon_deg: opts.home.lon_deg, alt_msl_m: opts.home.alt_msl_m };
-    cfg.failsafe = core_config::failsafe(&v);
-    cfg.limits = core_config::limits(&v);
+    cfg.failsafe = core_config::failsafe(v);
+    cfg.limits = core_config::limits(v);
     // --plant-airframe: the embedded plant flies that airframe (with the SIM_* sensor noise),
     // the core keeps the nominal one.
     let plant_params = match &cli.plant_airframe {
@@ -102,31 +144,73 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         }
         None => params.clone(),
     };
-    let mut vehicle = match &opts.board {
+    match &opts.board {
         Some(_) => SimVehicle::new_external(cfg, &params, controllers),
         None => SimVehicle::with_plant_airframe(cfg, &params, &plant_params, controllers, cli.seed),
     }
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| e.to_string())
+}
+
+pub fn prepare(opts: &Options) -> Result<Prepared, String> {
+    let cli = &opts.cli;
+    let state_dir = cli.state_dir.clone();
+    std::fs::create_dir_all(&state_dir).map_err(|e| format!("--state-dir {}: {e}", state_dir.display()))?;
+    let mut notices = Notices::default();
+    // Parameters: defaults, then the persisted changes. A damaged file is moved aside (defaults);
+    // a value the table or the core refuses falls back to its default: never a refused start.
+    let mut store = ParamStore::new();
+    let pfile = state_dir.join(PARAMS_FILE);
+    if let Some(text) = notices.read(&pfile, "default parameters") {
+        match store.load_toml_keys(PARAMS_FILE, &text) {
+            Ok(bad) => {
+                for e in bad {
+                    notices.say(MavSeverity::MAV_SEVERITY_CRITICAL, format!("{e}: default used"));
+                }
+            }
+            Err(e) => notices.damaged(&pfile, &e.to_string(), "default parameters"),
+        }
+    }
+    let (values, refused) = core_config::start_values(&store.values);
+    for r in refused {
+        notices.say(MavSeverity::MAV_SEVERITY_CRITICAL, r);
+    }
+    store.values = values;
+    let mut vehicle = match build_vehicle(opts, &store.values) {
+        Ok(v) => v,
+        // Last resort (values each accepted, refused together): all defaults, if they build.
+        Err(e) if store.values != ParamValues::default() => {
+            let v = build_vehicle(opts, &ParamValues::default())?;
+            notices.say(MavSeverity::MAV_SEVERITY_CRITICAL, format!("{PARAMS_FILE}: the stored parameters are refused ({e}): all defaults used"));
+            store.values = ParamValues::default();
+            v
+        }
+        Err(e) => return Err(e),
+    };
     let mut autopilot = Autopilot::new(cli.sysid, store, true);
-    // The persisted mission (refused now, e.g. compiled against a changed envelope: warn, drop).
+    // The persisted mission: damaged → named, moved aside, no mission; refused now (e.g.
+    // compiled against a changed envelope) → named, not loaded.
     let mfile = state_dir.join(MISSION_FILE);
-    if let Ok(text) = std::fs::read_to_string(&mfile) {
+    if let Some(text) = notices.read(&mfile, "no mission") {
         match crate::mission_file::from_wpl(&text) {
             Ok(items) => match vehicle.load_mission(&items) {
                 Ok(()) => autopilot.mission.set_items(items),
-                Err(r) => tracing::warn!("{}: stored mission not loaded: {}", mfile.display(), r.text),
+                Err(r) => notices.say(MavSeverity::MAV_SEVERITY_ERROR, format!("{MISSION_FILE}: stored mission not loaded: {}", r.text)),
             },
-            Err(e) => tracing::warn!("{}: {e}", mfile.display()),
+            Err(e) => notices.damaged(&mfile, &e, "no mission"),
         }
     }
-    // The persisted fence and rally points: refused now (a corrupt or hand-edited file) →
-    // warn and start without them, like the mission.
-    for (name, mt) in [(FENCE_FILE, crate::decode::MISSION_TYPE_FENCE), (RALLY_FILE, crate::decode::MISSION_TYPE_RALLY)] {
+    // The persisted fence and rally points, like the mission.
+    for (name, mt, without) in [(FENCE_FILE, crate::decode::MISSION_TYPE_FENCE, "no fence"), (RALLY_FILE, crate::decode::MISSION_TYPE_RALLY, "no rally points")] {
         let f = state_dir.join(name);
-        if let Ok(text) = std::fs::read_to_string(&f) {
-            match crate::mission_file::from_wpl(&text).and_then(|items| autopilot.mission.set_plan(mt, items).map_err(|r| r.text)) {
-                Ok(()) => {}
-                Err(e) => tracing::warn!("{}: not loaded: {e}", f.display()),
+        if let Some(text) = notices.read(&f, without) {
+            match crate::mission_file::from_wpl(&text) {
+                // The daemon saves only lists it accepted: a refused one is damaged too.
+                Ok(items) => {
+                    if let Err(r) = autopilot.mission.set_plan(mt, items) {
+                        notices.damaged(&f, &format!("refused: {}", r.text), without);
+                    }
+                }
+                Err(e) => notices.damaged(&f, &e, without),
             }
         }
     }
@@ -144,7 +228,7 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         }
         vehicle.set_auto_start(t);
     }
-    Ok(Prepared { vehicle, autopilot, state_dir })
+    Ok(Prepared { vehicle, autopilot, state_dir, notices: notices.0 })
 }
 
 fn v_rate_hz(v: &SimVehicle) -> f64 {
@@ -290,9 +374,14 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
     let tlog = Tlog::create(&p.state_dir, unix_us()).map_err(|e| RunError::Refused(format!("tlog in {}: {e}", p.state_dir.display())))?;
     eprintln!("akrod: sim ready (sysid {}, speedup {}, control {} Hz), tlog {}, links: {}", opts.cli.sysid, opts.cli.speedup, v_rate_hz(&p.vehicle), tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
     let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog_enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
+    let mut notices = StartNotices::new(std::mem::take(&mut p.notices));
+    notices.broadcast(&mut sh);
     let ap = &mut p.autopilot;
     let v = &mut p.vehicle;
     let _ = v.command(CoreCommand::SetGcsLossAction(Autopilot::gcs_loss_action(&ap.params.values)));
+    // What the start changed (--mission) is saved before anything is acknowledged.
+    let outs = persist(ap, &p.state_dir);
+    sh.send(outs);
     let speedup = opts.cli.speedup;
     let wall0 = Instant::now();
     let sim0 = v.time_us();
@@ -309,13 +398,9 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
     'run: loop {
         // 1. Everything that arrived.
         while let Ok(inb) = in_rx.try_recv() {
-            if sh.route(&inb, ap.sysid) {
-                let outs = ap.handle(clock(v), &inb.frame, v);
-                sh.send(outs);
-                sh.send_raw(ap.take_raw());
-            }
+            let now = clock(v);
+            handle_frame(&mut sh, ap, v, now, &inb, &p.state_dir, &mut notices);
         }
-        persist(ap, &p.state_dir);
         // 2. Advance the simulation to where the wall clock says it should be.
         let steps = if speedup == 0.0 {
             10
@@ -359,18 +444,16 @@ async fn run_sim(opts: Options, mut p: Prepared) -> Result<(), RunError> {
         tokio::select! {
             r = in_rx.recv() => {
                 let Some(inb) = r else { return Err("all links closed".into()) };
-                if sh.route(&inb, ap.sysid) {
-                    let outs = ap.handle(clock(v), &inb.frame, v);
-                    sh.send(outs);
-                    sh.send_raw(ap.take_raw());
-                }
+                let now = clock(v);
+                handle_frame(&mut sh, ap, v, now, &inb, &p.state_dir, &mut notices);
             }
             _ = tokio::time::sleep(wait) => {}
             _ = &mut ctrl_c => break,
             _ = sigterm.recv() => break,
         }
     }
-    persist(ap, &p.state_dir);
+    let outs = persist(ap, &p.state_dir);
+    sh.send(outs);
     if let Some(t) = &mut sh.tlog {
         let _ = t.flush();
     }
@@ -426,9 +509,14 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
     let tlog = Tlog::create(&p.state_dir, unix_us()).map_err(|e| RunError::Refused(format!("tlog in {}: {e}", p.state_dir.display())))?;
     eprintln!("akrod: board ready (sysid {}, plant {ep}, control {} Hz), tlog {}, links: {}", opts.cli.sysid, v_rate_hz(&p.vehicle), tlog.path.display(), opts.gcs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join(" "));
     let mut sh = Shell { links, routes: HashMap::new(), enc: Encoder::new(opts.cli.sysid, 1), tlog_enc: Encoder::new(opts.cli.sysid, 1), tlog: Some(tlog) };
+    let mut notices = StartNotices::new(std::mem::take(&mut p.notices));
+    notices.broadcast(&mut sh);
     let ap = &mut p.autopilot;
     let v = &mut p.vehicle;
     let _ = v.command(CoreCommand::SetGcsLossAction(Autopilot::gcs_loss_action(&ap.params.values)));
+    // What the start changed (--mission) is saved before anything is acknowledged.
+    let outs = persist(ap, &p.state_dir);
+    sh.send(outs);
     let hil_cfg = akro_hil::BoardLinkConfig {
         own_sysid: opts.cli.sysid,
         origin: akro_hil::GeoOrigin { lat_deg: opts.home.lat_deg, lon_deg: opts.home.lon_deg, alt_msl_m: opts.home.alt_msl_m },
@@ -448,14 +536,9 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
     loop {
         // Ground stations.
         while let Ok(inb) = in_rx.try_recv() {
-            if sh.route(&inb, ap.sysid) {
-                let clock = Clock { boot_us: board.boot_us(v, wall_us()), wall_us: wall_us(), unix_us: unix_us() };
-                let outs = ap.handle(clock, &inb.frame, v);
-                sh.send(outs);
-                sh.send_raw(ap.take_raw());
-            }
+            let clock = Clock { boot_us: board.boot_us(v, wall_us()), wall_us: wall_us(), unix_us: unix_us() };
+            handle_frame(&mut sh, ap, v, clock, &inb, &p.state_dir, &mut notices);
         }
-        persist(ap, &p.state_dir);
         // The plant: every frame that arrived (each steps the core once and is answered).
         let log_hil = ap.params.values.log_hil != 0.0;
         let mut outs = Vec::new();
@@ -513,12 +596,8 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
         tokio::select! {
             r = in_rx.recv() => {
                 let Some(inb) = r else { return Err("all links closed".into()) };
-                if sh.route(&inb, ap.sysid) {
-                    let clock = Clock { boot_us: board.boot_us(v, wall_us()), wall_us: wall_us(), unix_us: unix_us() };
-                    let outs = ap.handle(clock, &inb.frame, v);
-                    sh.send(outs);
-                    sh.send_raw(ap.take_raw());
-                }
+                let clock = Clock { boot_us: board.boot_us(v, wall_us()), wall_us: wall_us(), unix_us: unix_us() };
+                handle_frame(&mut sh, ap, v, clock, &inb, &p.state_dir, &mut notices);
             }
             r = plant_rx.recv() => {
                 let Some(inb) = r else { return Err("plant link closed".into()) };
@@ -529,7 +608,8 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
             _ = sigterm.recv() => break,
         }
     }
-    persist(ap, &p.state_dir);
+    let outs = persist(ap, &p.state_dir);
+    sh.send(outs);
     if let Some(t) = &mut sh.tlog {
         let _ = t.flush();
     }
@@ -537,25 +617,70 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
     Ok(())
 }
 
-fn persist(ap: &mut Autopilot, dir: &std::path::Path) {
+/// A frame from a ground-station link: routed, handled if it is for us, and — before any answer
+/// leaves — whatever it changed made durable (`persist`): a PARAM_VALUE or MISSION_ACK then
+/// acknowledges a change that survives kill -9 or a power cut. Both run loops use this.
+#[allow(clippy::too_many_arguments)]
+fn handle_frame(sh: &mut Shell, ap: &mut Autopilot, v: &mut SimVehicle, clock: Clock, inb: &Inbound, dir: &std::path::Path, notices: &mut StartNotices) {
+    if sh.route(inb, ap.sysid) {
+        notices.tell(sh, inb);
+        let mut outs = ap.handle(clock, &inb.frame, v);
+        outs.extend(persist(ap, dir));
+        sh.send(outs);
+        sh.send_raw(ap.take_raw());
+    }
+}
+
+/// The start's notices (`Prepared::notices`) as STATUSTEXT: broadcast once the links are up,
+/// then once more to each ground station the first time it is heard (one connecting later, e.g.
+/// to a `udpin` link that had no peer yet, sees them too).
+struct StartNotices {
+    msgs: Vec<mavlink::dialects::common::MavMessage>,
+    told: std::collections::HashSet<(u8, u8)>,
+}
+
+impl StartNotices {
+    fn new(notices: Vec<(MavSeverity, String)>) -> Self {
+        let msgs = notices.iter().flat_map(|(sev, t)| crate::services::status_texts(*sev, t)).collect();
+        Self { msgs, told: Default::default() }
+    }
+
+    fn broadcast(&self, sh: &mut Shell) {
+        sh.send(self.msgs.iter().map(|msg| Out { to: None, msg: msg.clone() }).collect());
+    }
+
+    fn tell(&mut self, sh: &mut Shell, inb: &Inbound) {
+        let peer = (inb.frame.sysid, inb.frame.compid);
+        if !self.msgs.is_empty() && self.told.insert(peer) {
+            sh.send(self.msgs.iter().map(|msg| Out { to: Some(peer), msg: msg.clone() }).collect());
+        }
+    }
+}
+
+/// Write what changed (parameters, mission, fence/rally) durably (`write_atomic`: fsync of the
+/// file and of the directory), with the integrity line. A failed write is reported (stderr and
+/// the returned STATUSTEXT) and retried at the next change.
+fn persist(ap: &mut Autopilot, dir: &std::path::Path) -> Vec<Out> {
+    let mut out = Vec::new();
+    let mut save = |name: &str, body: String| {
+        if let Err(e) = write_atomic(&dir.join(name), crate::persist::seal(&body).as_bytes()) {
+            tracing::error!("saving {name}: {e}");
+            out.extend(texts(MavSeverity::MAV_SEVERITY_CRITICAL, &format!("{name} NOT saved: {e}")));
+        }
+    };
     if ap.params_dirty {
         ap.params_dirty = false;
-        if let Err(e) = write_atomic(&dir.join(PARAMS_FILE), ap.params.to_toml().as_bytes()) {
-            tracing::error!("saving parameters: {e}");
-        }
+        save(PARAMS_FILE, ap.params.to_toml());
     }
     if ap.mission_dirty {
         ap.mission_dirty = false;
-        if let Err(e) = write_atomic(&dir.join(MISSION_FILE), crate::mission_file::to_wpl(ap.mission.items()).as_bytes()) {
-            tracing::error!("saving mission: {e}");
-        }
+        save(MISSION_FILE, crate::mission_file::to_wpl(ap.mission.items()));
     }
     if ap.plans_dirty {
         ap.plans_dirty = false;
         for (name, items) in [(FENCE_FILE, ap.mission.fence()), (RALLY_FILE, ap.mission.rally())] {
-            if let Err(e) = write_atomic(&dir.join(name), crate::mission_file::to_wpl(items).as_bytes()) {
-                tracing::error!("saving {name}: {e}");
-            }
+            save(name, crate::mission_file::to_wpl(items));
         }
     }
+    out
 }

@@ -167,7 +167,8 @@ impl FlightCore {
         let attitude = AttitudeController::new(AttitudeConfig::from_params(params), loops.roll, loops.pitch, loops.yaw)
             .map_err(|r| bad("attitude", r))?;
         let heave = HeaveController::new(loops.heave, params.servo.limit).map_err(|r| bad("heave", r))?;
-        let ekf = Ekf::new(EkfConfig::from_params(params), home);
+        // A bad EKF configuration (airframe sensor values) is refused, never a panic.
+        let ekf = Ekf::try_new(EkfConfig::from_params(params), home).map_err(|e| CoreError::BadConfig { key: "ekf", reason: e.to_string() })?;
         Ok(Self {
             hover_col: NominalControls::new(params).hover_col(false),
             sticks_ref: StickReference::new(cfg.limits.stick_max_tilt_rad, cfg.limits.stick_max_rate_rad_s, cfg.dt_s),

@@ -78,6 +78,44 @@ pub fn apply<V: Vehicle>(values: &ParamValues, index: usize, v: &mut V) -> Resul
     v.command(cmd).map_err(|e| e.reason)
 }
 
+/// Whether the core and the embedded plant accept `values` (parameter `index` just set), checked
+/// without a vehicle: the checks `apply` and `sim_noise::apply` make on a PARAM_SET, made at the
+/// start on the persisted values (a hand-edited file, or one from another version of the table).
+pub fn check_at_start(values: &ParamValues, index: usize) -> Result<(), String> {
+    let Some(p) = PARAMS.get(index) else { return Ok(()) };
+    match group_of(p.name) {
+        Some(CoreGroup::Limits) => limits(values).validate().map_err(|e| e.reason)?,
+        Some(CoreGroup::Failsafe) => failsafe(values).validate().map_err(|e| e.reason)?,
+        Some(CoreGroup::Fence) => super::fence::config(values).validate()?,
+        None => {}
+    }
+    if super::sim_noise::is_sim_noise(p.name) {
+        super::sim_noise::noise(values).validate()?;
+    }
+    Ok(())
+}
+
+/// The values the daemon starts with: `loaded` parameter by parameter in table order (as a
+/// sequence of PARAM_SETs would), each one `check_at_start` refuses replaced by its default.
+/// The list names each replaced parameter, its value and the reason.
+pub fn start_values(loaded: &ParamValues) -> (ParamValues, Vec<String>) {
+    let mut v = ParamValues::default();
+    let mut refused = Vec::new();
+    for (i, p) in PARAMS.iter().enumerate() {
+        let x = loaded.get(i).unwrap_or(p.default);
+        if x == p.default {
+            continue;
+        }
+        let mut candidate = v;
+        candidate.put(i, x);
+        match check_at_start(&candidate, i) {
+            Ok(()) => v = candidate,
+            Err(reason) => refused.push(format!("{} = {x} refused at start ({reason}): default {} used", p.name, p.default)),
+        }
+    }
+    (v, refused)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -117,6 +155,21 @@ mod tests {
         let mut v = ParamValues::default();
         v.lim_rate_dps = 114.6;
         assert!(limits(&v).validate().is_err(), "just above: the core refuses");
+    }
+
+    #[test]
+    fn start_values_replace_what_the_core_refuses_by_the_default() {
+        let mut loaded = ParamValues::default();
+        loaded.wpnav_speed_m_s = 7.0;
+        loaded.lim_rate_dps = 500.0; // beyond the core's bound (a hand-edited file)
+        loaded.sim_acc_noise = -1.0;
+        let (v, refused) = start_values(&loaded);
+        assert_eq!(v.wpnav_speed_m_s, 7.0);
+        assert_eq!((v.lim_rate_dps, v.sim_acc_noise), (ParamValues::default().lim_rate_dps, ParamValues::default().sim_acc_noise));
+        assert_eq!(refused.len(), 2, "{refused:?}");
+        assert!(refused[0].starts_with("LIM_RATE_DPS = 500 refused at start ("), "{refused:?}");
+        assert!(refused[1].starts_with("SIM_ACC_NOISE = -1 refused at start ("), "{refused:?}");
+        assert_eq!(start_values(&ParamValues::default()), (ParamValues::default(), vec![]));
     }
 
     #[test]

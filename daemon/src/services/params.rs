@@ -174,18 +174,36 @@ impl ParamStore {
 
     /// Load persisted values; any bad key refuses the whole file (named key and reason).
     pub fn load_toml(&mut self, file: &str, text: &str) -> Result<(), ParamFileError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| ParamFileError::Syntax { file: file.into(), reason: e.message().to_string() })?;
         let mut next = self.clone();
+        match next.load_toml_keys(file, text)?.into_iter().next() {
+            Some(e) => Err(e),
+            None => {
+                *self = next;
+                Ok(())
+            }
+        }
+    }
+
+    /// Load persisted values key by key (the daemon's start): a file that is not TOML is an Err
+    /// and changes nothing; a bad key (unknown, not a number, refused by the table) keeps that
+    /// parameter's current value and is listed, the other keys are taken.
+    pub fn load_toml_keys(&mut self, file: &str, text: &str) -> Result<Vec<ParamFileError>, ParamFileError> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| ParamFileError::Syntax { file: file.into(), reason: e.message().to_string() })?;
+        let mut bad = Vec::new();
         for (k, v) in table {
             let x = match v {
                 toml::Value::Float(f) => f as f32,
                 toml::Value::Integer(n) => n as f32,
-                other => return Err(ParamFileError::Key { file: file.into(), key: k, reason: format!("expected a number, found {}", other.type_str()) }),
+                other => {
+                    bad.push(ParamFileError::Key { file: file.into(), key: k, reason: format!("expected a number, found {}", other.type_str()) });
+                    continue;
+                }
             };
-            next.set(&k, x).map_err(|reason| ParamFileError::Key { file: file.into(), key: k.clone(), reason })?;
+            if let Err(reason) = self.set(&k, x) {
+                bad.push(ParamFileError::Key { file: file.into(), key: k, reason });
+            }
         }
-        *self = next;
-        Ok(())
+        Ok(bad)
     }
 }
 
@@ -285,5 +303,11 @@ mod tests {
         assert!(t.load_toml("p.toml", "NOPE = 1\n").is_err());
         assert!(t.load_toml("p.toml", "WPNAV_SPEED = \"fast\"\n").is_err());
         assert!(t.load_toml("p.toml", "= =").is_err());
+        // Key by key: the good keys are taken, each bad one is named and keeps its value.
+        let bad = t.load_toml_keys("p.toml", "WPNAV_SPEED = 7.0\nNOPE = 1\nSR_POSITION = 500\nLIM_VZ = \"x\"\n").unwrap();
+        let keys: Vec<String> = bad.iter().map(|e| e.to_string()).collect();
+        assert_eq!(keys.len(), 3, "{keys:?}");
+        assert!(keys.iter().any(|k| k.contains("NOPE")) && keys.iter().any(|k| k.contains("SR_POSITION")) && keys.iter().any(|k| k.contains("LIM_VZ")), "{keys:?}");
+        assert_eq!((t.values.wpnav_speed_m_s, t.values.sr_position_hz), (7.0, 10.0));
     }
 }

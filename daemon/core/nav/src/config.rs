@@ -164,15 +164,27 @@ impl EkfConfig {
         }
     }
 
-    /// Sensor noise and ranges from `params.sensors`; gates and timeouts chosen here.
+    /// Floors of the assumed white-noise σ taken from `params.sensors`: a perfect (σ 0)
+    /// simulated sensor is a legitimate plant setting (akrod's SIM_* parameters start at 0), but
+    /// the filter's noise must stay > 0 (its innovation covariance would become singular). Chosen
+    /// well below the nominal levels (0.003 rad/s, 0.05 m/s², 0.8 m, 0.3 m): a floor never
+    /// changes the tuning of a real sensor. The GPS floor is the RTK-fixed preset's 1.5 cm, the
+    /// best receiver modelled.
+    pub const MIN_GYRO_NOISE_RAD_S: f64 = 1e-4;
+    pub const MIN_ACCEL_NOISE_M_S2: f64 = 1e-3;
+    pub const MIN_GPS_H_NOISE_M: f64 = 0.015;
+    pub const MIN_BARO_NOISE_M: f64 = 0.01;
+
+    /// Sensor noise and ranges from `params.sensors` (white noise at least the `MIN_*` floors);
+    /// gates and timeouts chosen here.
     pub fn from_params(p: &HeliParams) -> Self {
         let s = &p.sensors;
         Self {
             imu_rate_hz: s.imu_rate_hz,
-            gyro_noise_rad_s: s.gyro_noise_rad_s,
+            gyro_noise_rad_s: s.gyro_noise_rad_s.max(Self::MIN_GYRO_NOISE_RAD_S),
             gyro_bias_rw_rad_s_sqrt_s: s.gyro_bias_rw_rad_s_sqrt_s,
             gyro_bias_init_rad_s: s.gyro_bias_init_rad_s,
-            accel_noise_m_s2: s.accel_noise_m_s2,
+            accel_noise_m_s2: s.accel_noise_m_s2.max(Self::MIN_ACCEL_NOISE_M_S2),
             accel_bias_rw_m_s2_sqrt_s: s.accel_bias_rw_m_s2_sqrt_s,
             accel_bias_init_m_s2: s.accel_bias_init_m_s2,
             att_model_noise_rad_sqrt_s: 2e-4,
@@ -188,7 +200,7 @@ impl EkfConfig {
             max_imu_gap_s: 0.25,
             gps_latency_s: s.gps_latency_s,
             gps_max_delay_s: (3.0 * s.gps_latency_s).max(0.5),
-            gps_h_noise_m: s.gps_h_noise_m,
+            gps_h_noise_m: s.gps_h_noise_m.max(Self::MIN_GPS_H_NOISE_M),
             gps_h_bias_m: s.gps_h_bias_m,
             gps_bias_tau_s: s.gps_bias_tau_s,
             gps_v_noise_m: s.gps_v_noise_m,
@@ -209,7 +221,7 @@ impl EkfConfig {
             pos_invalid_std_m: 10.0,
             gps_max_range_m: 100_000.0,
             gps_max_speed_m_s: 150.0,
-            baro_noise_m: s.baro_noise_m,
+            baro_noise_m: s.baro_noise_m.max(Self::MIN_BARO_NOISE_M),
             baro_drift_m_sqrt_s: s.baro_drift_m_sqrt_s,
             // Chosen: the barometer of the spec (NOTES §1: σ 0.3 m white plus a slow drift
             // from zero) is referenced to the home altitude, its offset only drifts; 2 cm keeps
@@ -346,6 +358,25 @@ mod tests {
         let m = c.mag_field_unit_ned();
         assert!(((m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) - 1.0).abs() < 1e-12);
         assert!((m[2] - 63.5f64.to_radians().sin()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn perfect_sensors_get_the_noise_floors() {
+        let mut p = HeliParams::akroheli();
+        p.sensors.gyro_noise_rad_s = 0.0;
+        p.sensors.accel_noise_m_s2 = 0.0;
+        p.sensors.gps_h_noise_m = 0.0;
+        p.sensors.gps_h_bias_m = 0.0;
+        p.sensors.baro_noise_m = 0.0;
+        let c = EkfConfig::from_params(&p);
+        assert!(c.validate().is_ok(), "{:?}", c.validate());
+        assert_eq!(c.gyro_noise_rad_s, EkfConfig::MIN_GYRO_NOISE_RAD_S);
+        assert_eq!(c.accel_noise_m_s2, EkfConfig::MIN_ACCEL_NOISE_M_S2);
+        assert_eq!(c.gps_h_noise_m, EkfConfig::MIN_GPS_H_NOISE_M);
+        assert_eq!(c.baro_noise_m, EkfConfig::MIN_BARO_NOISE_M);
+        // Above the floors the levels are taken as they are.
+        let d = EkfConfig::from_params(&HeliParams::akroheli());
+        assert_eq!((d.accel_noise_m_s2, d.baro_noise_m), (0.05, 0.3));
     }
 
     #[test]
