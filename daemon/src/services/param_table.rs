@@ -131,15 +131,15 @@ declare_params! {
     CTL_RATE_HZ => ctl_rate_hz: Int = 50.0, [50.0, 200.0; 50.0, 100.0, 200.0], "Hz", true,
         "Control rate: the core's step, the shipped controller file params/controllers_<rate>hz.toml (embedded) and the embedded plant's IMU rate; --controllers overrides the file (its rate wins).";
     SIM_GPS_NOISE => sim_gps_noise_m: Real = 0.8, [0.0, 50.0], "m", false,
-        "Simulation (--sim): GPS horizontal white noise sigma per axis. Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
+        "Simulation (--sim): GPS horizontal white noise sigma per axis (0: a perfect receiver; the EKF assumes at least 0.015 m). Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
     SIM_GPS_BIAS => sim_gps_bias_m: Real = 0.7, [0.0, 50.0], "m", false,
         "Simulation (--sim): GPS horizontal Gauss-Markov bias sigma per axis (the current bias is rescaled to the new sigma). Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
     SIM_GYRO_NOISE => sim_gyro_noise: Real = 0.003, [0.0, 1.0], "rad/s", false,
-        "Simulation (--sim): gyro white noise sigma per sample. Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
+        "Simulation (--sim): gyro white noise sigma per sample (0: a perfect gyro; the EKF assumes at least 0.0001 rad/s). Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
     SIM_ACC_NOISE => sim_acc_noise: Real = 0.05, [0.0, 5.0], "m/s/s", false,
-        "Simulation (--sim): accelerometer white noise sigma per sample. Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
+        "Simulation (--sim): accelerometer white noise sigma per sample (0: a perfect accelerometer; the EKF assumes at least 0.001 m/s/s). Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
     SIM_BARO_NOISE => sim_baro_noise_m: Real = 0.3, [0.0, 10.0], "m", false,
-        "Simulation (--sim): barometric altitude white noise sigma. Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
+        "Simulation (--sim): barometric altitude white noise sigma (0: a perfect barometer; the EKF assumes at least 0.01 m). Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
     SIM_GPS_TYPE => sim_gps_type: Int = 0.0, [0.0, 2.0], "", false,
         "Simulation (--sim): GPS receiver class of the embedded plant: 0 sbas (3D fix, the SIM_GPS_NOISE / SIM_GPS_BIAS levels), 1 rtk_float (fix type 5), 2 rtk_fixed (fix type 6), each with its preset white noise, bias, latency and rate (docs/akrod.md). Applies from the next fix; the EKF takes its GPS noise from the fix type each fix reports, as with a real receiver. With --board the external plant keeps its own receiver (sim-plant --gps-type).";
     ID_AXIS => id_axis: Int = 1.0, [1.0, 4.0], "", false,
@@ -209,6 +209,16 @@ mod tests {
         }
         assert_eq!(v.get(PARAMS.len()), None);
         assert!(PARAMS.iter().find(|p| p.name == "SR_SIM_STATE").unwrap().default >= 10.0);
+    }
+
+    #[test]
+    fn sim_noise_descriptions_name_the_ekf_floors() {
+        use akro_nav::EkfConfig as E;
+        for (name, floor) in [("SIM_GPS_NOISE", E::MIN_GPS_H_NOISE_M), ("SIM_GYRO_NOISE", E::MIN_GYRO_NOISE_RAD_S), ("SIM_ACC_NOISE", E::MIN_ACCEL_NOISE_M_S2), ("SIM_BARO_NOISE", E::MIN_BARO_NOISE_M)] {
+            let p = PARAMS.iter().find(|p| p.name == name).unwrap();
+            assert_eq!(p.min, 0.0, "{name}: a perfect simulated sensor is allowed");
+            assert!(p.description.contains(&format!("the EKF assumes at least {floor} ")), "{name}: {}", p.description);
+        }
     }
 
     #[test]
