@@ -14,6 +14,20 @@ REPO = Path(__file__).resolve().parents[2]
 AKROD_BIN = os.environ.get("AKROD_BIN", str(REPO / "target" / "release" / "akrod"))
 
 
+def pytest_configure(config):
+    config.addinivalue_line("markers", "slow: a long campaign (e.g. kill -9 x 100): skipped unless selected with -m slow")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Opt-in: tests marked slow run only when `-m` names them."""
+    if "slow" in (config.getoption("-m") or ""):
+        return
+    skip = pytest.mark.skip(reason="slow: run with -m slow")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
+
+
 def free_port(kind=socket.SOCK_DGRAM):
     s = socket.socket(socket.AF_INET, kind)
     s.bind(("127.0.0.1", 0))
@@ -26,8 +40,14 @@ def start_akrod(args):
     """Start akrod, wait for its ready line, then keep draining stderr (a full pipe would block it)."""
     import threading
     proc = subprocess.Popen(args, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    # What the start says about the state dir (damaged files, refused values) comes first.
+    before = []
     line = proc.stderr.readline()
-    assert "sim ready" in line, f"akrod did not start: {line!r} rc={proc.poll()}"
+    while line and "sim ready" not in line:
+        before.append(line)
+        line = proc.stderr.readline()
+    assert "sim ready" in line, f"akrod did not start: {before + [line]!r} rc={proc.poll()}"
+    proc.before_ready = before
     proc.log = []
     threading.Thread(target=lambda: [proc.log.append(l) for l in proc.stderr], daemon=True).start()
     return proc

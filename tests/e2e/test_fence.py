@@ -3,8 +3,6 @@ FENCE and RALLY mission types, refusals that keep the previous lists, persistenc
 restart, and a breach in flight reported in SYS_STATUS, FENCE_STATUS and STATUSTEXT, with RTL
 landing at the nearest rally point (truth from SIM_STATE)."""
 import math
-import subprocess
-import threading
 import time
 
 import pytest
@@ -112,14 +110,14 @@ def test_fence_rally_upload_download_refuse_clear_persist(tmp_path):
         assert download_type(m, FENCE) == []
     finally:
         d.stop()
-    # A corrupt fence file: the daemon warns naming the file and the line, still starts, no fence.
+    # A corrupt fence file: the daemon names the file and the line, keeps it aside, still starts,
+    # no fence.
     (tmp_path / "state" / "fence.waypoints").write_text("QGC WPL 110\n0 0 0 5001 3 0 0 0 1 2\n")
-    d.proc = subprocess.Popen(d.args, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    d.start()
     try:
-        lines = [d.proc.stderr.readline() for _ in range(2)]
-        assert "fence.waypoints: not loaded: line 2: expected 12 fields" in lines[0], lines
-        assert "sim ready" in lines[1], lines
-        threading.Thread(target=lambda: [None for _ in d.proc.stderr], daemon=True).start()
+        lines = d.proc.before_ready
+        assert any("fence.waypoints damaged: line 2: expected 12 fields; kept as fence.waypoints.corrupt-" in l for l in lines), lines
+        assert list((tmp_path / "state").glob("fence.waypoints.corrupt-*"))
         m = d.connect()
         assert download_type(m, FENCE) == []
     finally:
