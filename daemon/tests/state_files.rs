@@ -229,3 +229,45 @@ fn damaged_state_files_are_named_kept_aside_and_replaced_by_defaults() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Hand-edited mission/fence/rally files with extreme numbers (NaN, ±inf, 1e30, huge
+/// coordinates, any command and frame) in every field: the start names or loads them, never
+/// panics or refuses to start. (A small deterministic generator, no dependency.)
+#[test]
+fn hand_edited_lists_with_extreme_numbers_never_break_the_start() {
+    let dir = state_dir("extreme");
+    let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    // (Not altitudes of kilometres: the trajectory compiler samples a climb of any height —
+    // a stored or uploaded takeoff to 100 km takes 0.9 GB, −9e8 m in frame 255 aborts on a 4.5 GB
+    // allocation: a compiler limit left to its owners, see the issue-17 report.)
+    const NUMBERS: [&str; 14] = ["0", "1", "-1", "3", "16", "22", "21", "5001", "5100", "nan", "inf", "-inf", "1e30", "-900"];
+    let mut named = 0;
+    for case in 0..120 {
+        let mut text = String::from("QGC WPL 110\n");
+        for seq in 0..(next() % 6) {
+            let mut f: Vec<String> = (0..12).map(|_| NUMBERS[(next() % NUMBERS.len() as u64) as usize].to_string()).collect();
+            f[0] = seq.to_string();
+            // Plausible coordinates half of the time, so that some lists get to the compiler.
+            if next() % 2 == 0 {
+                f[8] = format!("{}", HOME.0 + (next() % 100) as f64 * 1e-4);
+                f[9] = format!("{}", HOME.1);
+            }
+            text.push_str(&(f.join("\t") + "\n"));
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        for name in [MISSION_FILE, FENCE_FILE, RALLY_FILE] {
+            std::fs::write(dir.join(name), &text).unwrap();
+        }
+        let p = start(&dir).unwrap_or_else(|e| panic!("case {case}: start refused: {e}\n{text}"));
+        named += p.notices.iter().filter(|(sev, _)| *sev != MavSeverity::MAV_SEVERITY_WARNING).count();
+    }
+    assert!(named > 100, "most of these lists are refused, each named: {named}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
