@@ -167,7 +167,11 @@ pub fn index_of(name: &str) -> Option<usize> {
 pub fn markdown() -> String {
     let mut s = String::from(
         "# akrod parameters\n\nGenerated from `daemon/src/services/param_table.rs` (`akrod --params-md`); do not edit.\n\
-         Set them with any GCS (PARAM_SET); changed values persist in `<state-dir>/params.toml`.\n\n\
+         Set them with any GCS (PARAM_SET); changed values persist in `<state-dir>/params.toml` (saved \
+         before the PARAM_VALUE that acknowledges them is sent).\n\n\
+         Every value a range allows is one the flight core and the embedded plant accept, at start and \
+         in flight (tested for both ends of every range and every allowed value). A stored value refused \
+         at start (a hand-edited file) falls back to its default, said on stderr and by STATUSTEXT.\n\n\
          | name | default | range | unit | restart | description |\n|---|---|---|---|---|---|\n",
     );
     for p in PARAMS {
