@@ -86,6 +86,10 @@ pub fn gravity() -> V3 {
     V3::new(0.0, 0.0, G_M_S2)
 }
 
+/// The longest trajectory compiled: 2 h of flight at 50 Hz (longer than any endurance of the
+/// airframe; ≈ 360 000 samples).
+pub const MAX_SAMPLES: usize = 2 * 3600 * 50;
+
 impl<'a> Builder<'a> {
     pub fn new(params: &'a HeliParams, env: &'a Envelope, pos: V3, yaw_rad: f64, kind: MoveKind) -> Self {
         let mut b = Self {
@@ -231,12 +235,19 @@ impl<'a> Builder<'a> {
         Regular { vel: l.vel, acc: V3::zeros(), chi: self.chi, theta_xr, phi_xr: 0.0, beta: self.beta, u_x: l.u_x }
     }
 
-    /// Holds the current steady state (hover, or straight flight at constant velocity) for `n` samples.
+    /// Holds the current steady state (hover, or straight flight at constant velocity) for `n`
+    /// samples (at most up to [`MAX_SAMPLES`]: the compiler refuses a longer trajectory, and a
+    /// hold of 10⁹ s sent over a link must not take the memory or the CPU with it).
     pub fn hold_samples(&mut self, n: usize) {
         let r = self.steady();
-        for _ in 0..n {
+        for _ in 0..n.min((MAX_SAMPLES + 1).saturating_sub(self.samples.len())) {
             self.push_regular(&r);
         }
+    }
+
+    /// Beyond the longest trajectory the compiler accepts ([`MAX_SAMPLES`]).
+    pub fn too_long(&self) -> bool {
+        self.samples.len() > MAX_SAMPLES
     }
 
     /// Number of samples for a duration (rounded, at least one).

@@ -46,6 +46,9 @@ pub struct Envelope {
     pub rally_ne_m: Vec<[f64; 2]>,
     /// Horizontal distance from the start point the trajectory may never exceed [m].
     pub max_range_m: f64,
+    /// Height above ground no point may exceed [m] (a climb is sampled: a takeoff to 10⁵ m would
+    /// take a gigabyte).
+    pub ceiling_agl_m: f64,
     /// Fading time of f_akro before and after aerobatics (eq. 7.9) [s].
     pub fade_s: f64,
     /// Straight flight after an aerobatic maneuver before the next connecting segment [s].
@@ -75,6 +78,7 @@ impl Default for Envelope {
             home_ned_m: None,
             rally_ne_m: Vec::new(),
             max_range_m: 1500.0,
+            ceiling_agl_m: 1000.0,
             fade_s: 2.0,
             recovery_s: 3.0,
         }
@@ -100,6 +104,7 @@ impl Envelope {
             ("hover_yaw_accel_rad_s2", self.hover_yaw_accel_rad_s2),
             ("bank_rate_rad_s", self.bank_rate_rad_s),
             ("max_range_m", self.max_range_m),
+            ("ceiling_agl_m", self.ceiling_agl_m),
             ("fade_s", self.fade_s),
             ("recovery_s", self.recovery_s),
         ];

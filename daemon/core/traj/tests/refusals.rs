@@ -267,3 +267,26 @@ fn invalid_envelope_and_start() {
     let e = compile(&[takeoff(0, 10.0)], &start, &params(), &Envelope::default()).unwrap_err();
     assert_eq!((e.item, e.rule), (None, Rule::Synthesis));
 }
+
+/// Sizes a link can send that the compiler must refuse before it samples them (issue 17: a
+/// takeoff to 99 999 m took 0.9 GB, a waypoint at z = −9·10⁸ m aborted on a 4.5 GB allocation,
+/// a 10⁹ s loiter would take the memory and the CPU).
+#[test]
+fn absurd_heights_and_durations_are_refused_without_sampling_them() {
+    let e = refuse(vec![takeoff(0, 99_999.0), land(1)], ground_start());
+    check(&e, Some(0), Rule::OutOfRange, DENIED);
+    assert!(e.to_string().contains("ceiling 1000 m"), "{e}");
+    let e = refuse(vec![takeoff(0, 20.0), wp(1, 10.0, 0.0, 9e8), land(2)], ground_start());
+    check(&e, Some(1), Rule::OutOfRange, DENIED);
+    // LOITER_TIME (19) for 10⁹ s: the trajectory would outlast any flight.
+    let mut loiter = item(1, 19, [1e9, 0.0, 0.0, 0.0]);
+    loiter.pos_ned_m = [f64::NAN, f64::NAN, f64::NAN];
+    let e = refuse(vec![takeoff(0, 20.0), loiter, land(2)], ground_start());
+    check(&e, Some(1), Rule::OutOfRange, DENIED);
+    assert!(e.to_string().contains("more than 2 h"), "{e}");
+    // (Each refused without sampling the absurd part: sampling the 10⁹ s hold would take hours.)
+    // A long but real hold is still fine: 30 min.
+    let mut loiter = item(1, 19, [1800.0, 0.0, 0.0, 0.0]);
+    loiter.pos_ned_m = [f64::NAN, f64::NAN, f64::NAN];
+    compile(&[takeoff(0, 20.0), loiter, land(2)], &ground_start(), &params(), &Envelope::default()).unwrap();
+}

@@ -198,6 +198,10 @@ fn compile_inner(items: &[MissionItem], first: usize, start: &StartState, params
     }
     for it in &flown {
         c.item(it)?;
+        if c.b.too_long() {
+            let h = crate::builder::MAX_SAMPLES as f64 * crate::node::DT_SAMPLE_S / 3600.0;
+            return Err(err(it.seq, Rule::OutOfRange, format!("the trajectory would last more than {h:.0} h")));
+        }
     }
     c.finish(detailed)
 }
@@ -212,6 +216,9 @@ impl<'a> Compiler<'a> {
         let agl = self.ground_z - p.z;
         if agl < self.env.floor_agl_m - 1e-9 {
             return Err(err(seq, Rule::BelowFloor, format!("{agl:.1} m above ground < floor {:.1} m", self.env.floor_agl_m)));
+        }
+        if !(agl <= self.env.ceiling_agl_m) {
+            return Err(err(seq, Rule::OutOfRange, format!("{agl:.1} m above ground > ceiling {:.0} m", self.env.ceiling_agl_m)));
         }
         let r = ((p.x - self.start.x).powi(2) + (p.y - self.start.y).powi(2)).sqrt();
         if r > self.env.max_range_m {
