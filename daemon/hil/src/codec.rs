@@ -295,9 +295,10 @@ pub fn encode_truth(t: &TruthState) -> Result<HIL_STATE_QUATERNION_DATA, CodecEr
     }
     let v = t.vel_ned_m_s;
     let speed_cm_s = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() * 100.0;
-    let i16_max = i16::MAX as f64;
-    let mg = |a: f64, f| round_to::<i16>(f, a / G0_M_S2 * 1000.0, -i16_max, i16_max);
-    let cms = |x: f64, f| round_to::<i16>(f, x * 100.0, -i16_max, i16_max);
+    // The whole i16 range: decode_truth takes −32768 too, so a decoded truth always re-encodes.
+    let (i16_min, i16_max) = (i16::MIN as f64, i16::MAX as f64);
+    let mg = |a: f64, f| round_to::<i16>(f, a / G0_M_S2 * 1000.0, i16_min, i16_max);
+    let cms = |x: f64, f| round_to::<i16>(f, x * 100.0, i16_min, i16_max);
     Ok(HIL_STATE_QUATERNION_DATA {
         time_usec: t.time_us,
         attitude_quaternion: t.q_eb.map(|q| q as f32),

@@ -204,3 +204,31 @@ fn truth_round_trip_within_wire_resolution() {
     assert!((back.q_eb[3] - 0.3826834).abs() < 1e-7);
     assert!(encode_truth(&TruthState { q_eb: [f64::NAN, 0.0, 0.0, 0.0], ..t }).is_err());
 }
+
+/// Found by the hil_codec fuzz target (tools/fuzz): a HIL_STATE_QUATERNION with vz = −32768 cm/s
+/// (i16::MIN) decoded, but the encoder's range stopped at −32767, so the decoded truth did not
+/// re-encode. Every i16 velocity and acceleration now survives decode → encode → decode.
+#[test]
+fn truth_at_the_i16_extremes_round_trips() {
+    use akro_hil::codec::{decode_truth, encode_truth, GeoOrigin};
+    use akro_hil::mavlink::dialects::common::HIL_STATE_QUATERNION_DATA;
+    let origin = GeoOrigin { lat_deg: 47.397742, lon_deg: 8.545594, alt_msl_m: 488.0 };
+    for x in [i16::MIN, i16::MAX] {
+        let d = HIL_STATE_QUATERNION_DATA {
+            attitude_quaternion: [1.0, 0.0, 0.0, 0.0],
+            lat: 473_977_420,
+            lon: 85_455_940,
+            alt: 488_000,
+            vx: x,
+            vy: x,
+            vz: x,
+            xacc: x,
+            yacc: x,
+            zacc: x,
+            ..Default::default()
+        };
+        let t = decode_truth(&d, &origin).unwrap();
+        let e = encode_truth(&t).unwrap_or_else(|e| panic!("{x}: decoded truth does not re-encode: {e}"));
+        assert_eq!((e.vx, e.vy, e.vz, e.xacc, e.yacc, e.zacc), (x, x, x, x, x, x));
+    }
+}
