@@ -51,6 +51,23 @@ if [ ${#py_suites[@]} -gt 0 ]; then
 fi
 py_s=$((SECONDS - t0))
 
+# Optional: the real libFuzzer targets (fuzz/, nightly + cargo-fuzz) for AKRO_FUZZ_SECONDS each.
+# Off unless asked for (the nightly build of fuzz/ alone takes minutes); the stable smoke run of
+# every target is in the cargo tests above (tools/fuzz/tests/smoke.rs). See fuzz/README.md.
+fuzz_summary=""
+if [ "${AKRO_FUZZ_SECONDS:-0}" -gt 0 ] && cargo +nightly --version >/dev/null 2>&1 && cargo fuzz --version >/dev/null 2>&1; then
+    echo "== libFuzzer: every target for ${AKRO_FUZZ_SECONDS} s =="
+    t0=$SECONDS
+    fuzz_rc=0
+    for t in $(cd fuzz && cargo fuzz list); do
+        # New inputs go to a scratch corpus (first directory); the committed seeds stay as they are.
+        mkdir -p "$logs/corpus-$t" "fuzz/artifacts/$t"
+        (cd fuzz && cargo +nightly fuzz run -s none "$t" "$logs/corpus-$t" "corpus/$t" -- -max_total_time="$AKRO_FUZZ_SECONDS" \
+            -max_len=4096 -artifact_prefix="artifacts/$t/" 2>&1 | tail -n 3) || fuzz_rc=1
+    done
+    fuzz_summary="; libFuzzer $((SECONDS - t0)) s (exit ${fuzz_rc})"
+fi
+
 # cargo: the sum of every "test result:" line; pytest: its final counts line.
 cargo_counts=$(awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i; if ($(i+1) ~ /^ignored/) g += $i } }
     END { printf "%d passed, %d failed, %d ignored", p, f, g }' "$logs/cargo.log")
@@ -58,6 +75,6 @@ py_counts=$(grep -E '[0-9]+ (passed|failed|errors?|skipped)' "$logs/pytest.log" 
     awk '{ gsub(/[,=]/, " "); for (i = 1; i < NF; i++) { if ($(i+1) ~ /^passed/) p = $i; if ($(i+1) ~ /^(failed|errors?)$/) f += $i; if ($(i+1) ~ /^skipped/) k = $i } }
     END { printf "%d passed, %d failed, %d skipped", p, f, k }')
 verdict=OK
-[ "$cargo_rc" = 0 ] && [ "$py_rc" = 0 ] || verdict=FAILED
-echo "== summary: cargo test ${cargo_counts} (${cargo_s} s, exit ${cargo_rc}); pytest ${py_counts} (${py_s} s, exit ${py_rc}); ${verdict} =="
+[ "$cargo_rc" = 0 ] && [ "$py_rc" = 0 ] && [ "${fuzz_rc:-0}" = 0 ] || verdict=FAILED
+echo "== summary: cargo test ${cargo_counts} (${cargo_s} s, exit ${cargo_rc}); pytest ${py_counts} (${py_s} s, exit ${py_rc})${fuzz_summary}; ${verdict} =="
 [ "$verdict" = OK ]
