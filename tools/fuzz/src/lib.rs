@@ -13,7 +13,7 @@
 //! mutating the bytes therefore mutates field values, and the seeds are real messages
 //! ([`seeds`]).
 
-use akrod::autopilot::{Autopilot, Clock};
+use akrod::autopilot::Autopilot;
 use akrod::decode::ItemWire;
 use akrod::services::mission::{MissionConfig, MissionRefusal, MissionServer};
 use akrod::services::param_table::{ParamValues, PARAMS};
@@ -87,11 +87,12 @@ pub fn gcs_frame(msgid: u32, payload: &[u8]) -> Option<RawFrame> {
     FrameParser::new().push(&bytes).pop()
 }
 
-/// The clock the services see at sensor time `us` (boot and wall time follow the sensor clock,
-/// as in daemon/tests/common).
-pub fn clock_at_us(us: u64) -> Clock {
-    Clock { boot_us: us, wall_us: us, unix_us: 1_700_000_000_000_000 + us }
-}
+/// What the daemon's integration tests share (daemon/tests/common: GCS frames, the fake clock,
+/// `SimDaemon` — the services wired to the embedded simulation as `run` wires them), compiled
+/// into this crate too so that the fuzz targets drive the daemon exactly as those tests do.
+#[path = "../../../daemon/tests/common/mod.rs"]
+pub mod common;
+pub use common::{clock_at_us, SimDaemon};
 
 // ---------------------------------------------------------------------------------------------
 // A cheap vehicle for the framer target (the command target flies the real one).
@@ -465,7 +466,7 @@ pub fn commands(data: &[u8]) {
     drive_commands(data, &mut d);
     // Let what was commanded play out for a second.
     for _ in 0..50 {
-        d.step();
+        Daemon::step(&mut d);
     }
 }
 
@@ -542,41 +543,15 @@ fn drive_commands(data: &[u8], d: &mut impl Daemon) {
     }
 }
 
-/// The daemon as `run` builds it around the embedded simulation, no sockets (daemon/tests/common
-/// `SimDaemon`): core configured from the default parameters, clock = sensor clock.
-pub struct SimDaemon {
-    pub ap: Autopilot,
-    pub v: akrod::sim::SimVehicle,
-}
-
-impl SimDaemon {
-    pub fn new(seed: u64) -> Self {
-        use akrod::services::core_config;
-        let values = ParamValues::default();
-        let cfg = akro_core::CoreConfig { limits: core_config::limits(&values), failsafe: core_config::failsafe(&values), ..Default::default() };
-        let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
-        let v = akrod::sim::SimVehicle::new(cfg, &akro_params::HeliParams::akroheli(), controllers, seed).unwrap();
-        SimDaemon { ap: Autopilot::new(1, ParamStore::new(), true), v }
-    }
-
-    pub fn now(&self) -> Clock {
-        clock_at_us(self.v.time_us())
-    }
-
-}
-
 impl Daemon for SimDaemon {
     fn send(&mut self, f: &RawFrame) {
-        let now = self.now();
-        let _ = self.ap.handle(now, f, &mut self.v);
+        let _ = SimDaemon::send(self, f);
     }
 
+    /// One control step (a failed simulation step panics: it would end the vehicle task), and
+    /// the estimate must stay finite.
     fn step(&mut self) {
-        if let Err(e) = self.v.step() {
-            panic!("simulation step failed: {e}");
-        }
-        let now = self.now();
-        let _ = self.ap.tick(now, &mut self.v);
+        SimDaemon::step(self);
         let st = self.v.status();
         let n = &st.nav;
         assert!(n.pos_ned_m.iter().chain(&n.vel_ned_m_s).all(|x| x.is_finite()), "non-finite estimate: {n:?}");

@@ -2,7 +2,9 @@
 //! (tests/data missions, params/*.toml). `cargo run --release -p akro-fuzz --bin write-seeds`
 //! writes them to fuzz/corpus/<target>/ (committed); the smoke test runs that directory.
 
-use crate::{command_kind as ck, mission_kind as mk, params_kind as pk, payload_of, record, Daemon, SimDaemon};
+use crate::common::{cmd, param_set};
+use crate::{command_kind as ck, mission_kind as mk, params_kind as pk, payload_of, record, SimDaemon};
+use akrod::wire::RawFrame;
 use akrod::wire::{char_array, encode_v1, encode_v2};
 use mavlink::dialects::common::*;
 
@@ -16,20 +18,9 @@ fn rec(out: &mut Vec<u8>, kind: u8, msg: &MavMessage) {
     record(out, kind, &payload_of(msg));
 }
 
-fn command_long(command: MavCmd, p: [f32; 7]) -> MavMessage {
-    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-        param1: p[0],
-        param2: p[1],
-        param3: p[2],
-        param4: p[3],
-        param5: p[4],
-        param6: p[5],
-        param7: p[6],
-        command,
-        target_system: 1,
-        target_component: 1,
-        confirmation: 0,
-    })
+/// A record of a frame's payload (as sent: trailing zeros truncated).
+fn recf(out: &mut Vec<u8>, kind: u8, f: RawFrame) {
+    record(out, kind, &f.payload);
 }
 
 fn command_int(command: MavCmd, frame: MavFrame, x: i32, y: i32, z: f32) -> MavMessage {
@@ -59,10 +50,6 @@ fn heartbeat() -> MavMessage {
         system_status: MavState::MAV_STATE_ACTIVE,
         mavlink_version: 3,
     })
-}
-
-fn param_set(name: &str, v: f32, t: MavParamType) -> MavMessage {
-    MavMessage::PARAM_SET(PARAM_SET_DATA { param_value: v, target_system: 1, target_component: 1, param_id: char_array(name), param_type: t })
 }
 
 fn mission_count(count: u16, mt: MavMissionType) -> MavMessage {
@@ -111,8 +98,8 @@ fn mission_items() -> Vec<MavMessage> {
 fn framer_seeds() -> Vec<(String, Vec<u8>)> {
     let msgs = vec![
         heartbeat(),
-        command_long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
-        param_set("WPNAV_SPEED", 7.5, MavParamType::MAV_PARAM_TYPE_REAL32),
+        cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).decode().unwrap(),
+        param_set("WPNAV_SPEED", 7.5).decode().unwrap(),
         MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA { target_system: 1, target_component: 1 }),
         mission_count(3, MavMissionType::MAV_MISSION_TYPE_MISSION),
         mission_items().remove(1),
@@ -225,22 +212,21 @@ fn mission_seeds() -> Vec<(String, Vec<u8>)> {
 }
 
 fn params_seeds() -> Vec<(String, Vec<u8>)> {
-    let real = MavParamType::MAV_PARAM_TYPE_REAL32;
     let mut a = Vec::new();
     rec(&mut a, pk::REQUEST_LIST, &MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA { target_system: 1, target_component: 1 }));
-    rec(&mut a, pk::SET, &param_set("WPNAV_SPEED", 7.5, real));
-    rec(&mut a, pk::SET, &param_set("WPNAV_SPEED", 99.0, real));
-    rec(&mut a, pk::SET, &param_set("FENCE_ENABLE", f32::from_bits(1), MavParamType::MAV_PARAM_TYPE_INT32));
-    rec(&mut a, pk::SET, &param_set("SIM_GPS_NOISE", 0.0, real));
+    recf(&mut a, pk::SET, param_set("WPNAV_SPEED", 7.5));
+    recf(&mut a, pk::SET, param_set("WPNAV_SPEED", 99.0));
+    recf(&mut a, pk::SET, param_set("FENCE_ENABLE", f32::from_bits(1)));
+    recf(&mut a, pk::SET, param_set("SIM_GPS_NOISE", 0.0));
     rec(&mut a, pk::REQUEST_READ, &MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA { param_index: -1, target_system: 1, target_component: 1, param_id: char_array("WPNAV_SPEED") }));
     rec(&mut a, pk::REQUEST_READ, &MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA { param_index: 3, target_system: 1, target_component: 1, param_id: char_array("") }));
     let mut b = Vec::new();
     record(&mut b, pk::REFUSE, &[1]);
-    rec(&mut b, pk::SET, &param_set("CTL_RATE_HZ", 100.0, real));
+    recf(&mut b, pk::SET, param_set("CTL_RATE_HZ", 100.0));
     record(&mut b, pk::REFUSE, &[0]);
-    rec(&mut b, pk::SET, &param_set("CTL_RATE_HZ", 100.0, real));
-    rec(&mut b, pk::SET, &param_set("FS_GCS_ACTION", 1.5, MavParamType::MAV_PARAM_TYPE_INT32));
-    rec(&mut b, pk::SET, &param_set("LIM_RATE_DPS", f32::NAN, real));
+    recf(&mut b, pk::SET, param_set("CTL_RATE_HZ", 100.0));
+    recf(&mut b, pk::SET, param_set("FS_GCS_ACTION", 1.5));
+    recf(&mut b, pk::SET, param_set("LIM_RATE_DPS", f32::NAN));
     vec![("list_set_read".into(), a), ("refused_then_applied".into(), b)]
 }
 
@@ -248,8 +234,8 @@ fn commands_seeds() -> Vec<(String, Vec<u8>)> {
     let step = |out: &mut Vec<u8>, n: u8| record(out, ck::STEP, &[n]);
     // SET_MODE wire payload: custom_mode u32 (4 = ArduCopter GUIDED), target_system, base_mode (1 = custom mode enabled).
     let guided: [u8; 6] = [4, 0, 0, 0, 1, 1];
-    let arm = command_long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
-    let takeoff = command_long(MavCmd::MAV_CMD_NAV_TAKEOFF, [0.0, 0.0, 0.0, f32::NAN, 0.0, 0.0, 10.0]);
+    let arm = cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let takeoff = cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0.0, 0.0, 0.0, f32::NAN, 0.0, 0.0, 10.0]);
     // On the ground: wait for the EKF, GUIDED, arm, take off, hover.
     let mut hover = Vec::new();
     rec(&mut hover, ck::HEARTBEAT, &heartbeat());
@@ -257,8 +243,8 @@ fn commands_seeds() -> Vec<(String, Vec<u8>)> {
         step(&mut hover, 250);
     }
     record(&mut hover, ck::SET_MODE, &guided);
-    rec(&mut hover, ck::COMMAND_LONG, &arm);
-    rec(&mut hover, ck::COMMAND_LONG, &takeoff);
+    recf(&mut hover, ck::COMMAND_LONG, arm);
+    recf(&mut hover, ck::COMMAND_LONG, takeoff);
     for _ in 0..4 {
         step(&mut hover, 250);
         rec(&mut hover, ck::HEARTBEAT, &heartbeat());
@@ -313,11 +299,11 @@ fn commands_seeds() -> Vec<(String, Vec<u8>)> {
         }),
     );
     step(&mut wild, 100);
-    rec(&mut wild, ck::COMMAND_LONG, &command_long(MavCmd::MAV_CMD_NAV_LAND, [0.0; 7]));
+    recf(&mut wild, ck::COMMAND_LONG, cmd(MavCmd::MAV_CMD_NAV_LAND, [0.0; 7]));
     step(&mut wild, 200);
     // Sticks in LOITER (ArduCopter mode 5), a mission started from the air, RTL, a disarm.
     let mut sticks = hover.clone();
-    rec(&mut sticks, ck::COMMAND_LONG, &command_long(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    recf(&mut sticks, ck::COMMAND_LONG, cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
     for r in [500i16, -1000, 32767] {
         rec(&mut sticks, ck::MANUAL_CONTROL, &MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA { x: r, y: -r, z: 500, r: r / 2, target: 1, ..Default::default() }));
         step(&mut sticks, 25);
@@ -327,12 +313,12 @@ fn commands_seeds() -> Vec<(String, Vec<u8>)> {
         rec(&mut sticks, ck::MISSION_ITEM_INT, &it);
     }
     rec(&mut sticks, ck::MISSION_SET_CURRENT, &MavMessage::MISSION_SET_CURRENT(MISSION_SET_CURRENT_DATA { seq: 1, target_system: 1, target_component: 1 }));
-    rec(&mut sticks, ck::COMMAND_LONG, &command_long(MavCmd::MAV_CMD_MISSION_START, [0.0; 7]));
+    recf(&mut sticks, ck::COMMAND_LONG, cmd(MavCmd::MAV_CMD_MISSION_START, [0.0; 7]));
     step(&mut sticks, 200);
-    rec(&mut sticks, ck::PARAM_SET, &param_set("WPNAV_SPEED", 2.0, MavParamType::MAV_PARAM_TYPE_REAL32));
-    rec(&mut sticks, ck::COMMAND_LONG, &command_long(MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, [0.0; 7]));
+    recf(&mut sticks, ck::PARAM_SET, param_set("WPNAV_SPEED", 2.0));
+    recf(&mut sticks, ck::COMMAND_LONG, cmd(MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, [0.0; 7]));
     step(&mut sticks, 200);
-    rec(&mut sticks, ck::COMMAND_LONG, &command_long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [0.0, 21196.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    recf(&mut sticks, ck::COMMAND_LONG, cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [0.0, 21196.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
     step(&mut sticks, 50);
     vec![("hover".into(), hover), ("issue17_wild_then_land".into(), wild), ("sticks_mission_rtl".into(), sticks)]
 }

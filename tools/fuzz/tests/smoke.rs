@@ -51,45 +51,22 @@ fn n() -> usize {
     std::env::var("AKRO_FUZZ_SMOKE_N").ok().and_then(|s| s.parse().ok()).unwrap_or(DEFAULT_N)
 }
 
-#[test]
-fn framer() {
-    run("framer", n());
+/// One `#[test]` per target: `name => share of n()`.
+macro_rules! smoke {
+    ($($name:ident => $n:expr;)*) => { $( #[test] fn $name() { run(stringify!($name), $n); } )* };
 }
-#[test]
-fn hil_codec() {
-    run("hil_codec", n());
-}
-#[test]
-fn mission() {
-    run("mission", n());
-}
-#[test]
-fn params() {
-    run("params", n());
-}
-#[test]
-fn commands() {
-    run("commands", n() / 100);
-}
-#[test]
-fn commands_fake() {
-    run("commands_fake", n());
-}
-#[test]
-fn wpl() {
-    run("wpl", n());
-}
-#[test]
-fn params_toml() {
-    run("params_toml", n());
-}
-#[test]
-fn controllers_toml() {
-    run("controllers_toml", n());
-}
-#[test]
-fn heli_toml() {
-    run("heli_toml", n());
+
+smoke! {
+    framer => n();
+    hil_codec => n();
+    mission => n();
+    params => n();
+    commands => n() / 100;
+    commands_fake => n();
+    wpl => n();
+    params_toml => n();
+    controllers_toml => n();
+    heli_toml => n();
 }
 
 /// The committed seeds are the ones `write-seeds` makes (a change to a message or a file shows).
