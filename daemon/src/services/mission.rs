@@ -375,7 +375,7 @@ impl MissionServer {
         let Some(u) = self.upload.as_mut().filter(|u| u.peer == from) else {
             // Our final ACK was lost: the GCS repeats the last item. Answer the same again.
             if let Some(fin) = &self.finished {
-                if fin.peer == from && it.seq + 1 == fin.count && fin.mission_type == it.mission_type && now_us.saturating_sub(fin.at_us) < self.cfg.ack_linger_us {
+                if fin.peer == from && it.seq as u32 + 1 == fin.count as u32 && fin.mission_type == it.mission_type && now_us.saturating_sub(fin.at_us) < self.cfg.ack_linger_us {
                     out.push(ack(from, fin.code, fin.mission_type, self.list_id(fin.mission_type)));
                     return;
                 }
@@ -833,5 +833,19 @@ mod tests {
     fn item_without_upload_gets_error() {
         let mut h = Harness::new();
         assert_eq!(acks(&h.send(GCS, item(0))), vec![MavMissionResult::MAV_MISSION_ERROR]);
+    }
+
+    /// Found by the mission fuzz target (tools/fuzz): after a finished upload, an item with
+    /// seq 65535 from the same GCS overflowed `seq + 1` in the "repeated last item" check (a
+    /// panic wherever overflow checks are on: debug builds, the fuzz build). It is an item
+    /// without an upload: error ACK, the mission kept.
+    #[test]
+    fn item_seq_65535_after_an_upload_gets_error() {
+        let mut h = Harness::new();
+        assert_eq!(acks(&h.upload(2)), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
+        assert_eq!(acks(&h.send(GCS, item(u16::MAX))), vec![MavMissionResult::MAV_MISSION_ERROR]);
+        assert_eq!(h.s.items().len(), 2);
+        // The lost-ACK repeat of the real last item is still answered with the result.
+        assert_eq!(acks(&h.send(GCS, item(1))), vec![MavMissionResult::MAV_MISSION_ACCEPTED]);
     }
 }
