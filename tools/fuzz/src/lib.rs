@@ -509,7 +509,8 @@ impl Daemon for FakeDaemon {
     }
 }
 
-fn drive_commands(data: &[u8], d: &mut impl Daemon) {
+/// Feed the records of `data` to `d` (the body of both command targets).
+pub fn drive_commands(data: &[u8], d: &mut impl Daemon) {
     use command_kind as k;
     let mut steps = 0u32;
     let max_steps = d.max_steps();

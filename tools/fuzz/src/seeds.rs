@@ -236,19 +236,20 @@ fn commands_seeds() -> Vec<(String, Vec<u8>)> {
     let guided: [u8; 6] = [4, 0, 0, 0, 1, 1];
     let arm = cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
     let takeoff = cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0.0, 0.0, 0.0, f32::NAN, 0.0, 0.0, 10.0]);
-    // On the ground: wait for the EKF, GUIDED, arm, take off, hover.
+    // On the ground: wait for the EKF, GUIDED, arm, take off, hover; a GCS heartbeat every
+    // second throughout (without it the GCS-loss failsafe takes over).
     let mut hover = Vec::new();
-    rec(&mut hover, ck::HEARTBEAT, &heartbeat());
-    for _ in 0..4 {
-        step(&mut hover, 250);
-    }
+    let wait = |out: &mut Vec<u8>, s: u32| {
+        for _ in 0..s {
+            rec(out, ck::HEARTBEAT, &heartbeat());
+            step(out, 50);
+        }
+    };
+    wait(&mut hover, 20);
     record(&mut hover, ck::SET_MODE, &guided);
     recf(&mut hover, ck::COMMAND_LONG, arm);
     recf(&mut hover, ck::COMMAND_LONG, takeoff);
-    for _ in 0..4 {
-        step(&mut hover, 250);
-        rec(&mut hover, ck::HEARTBEAT, &heartbeat());
-    }
+    wait(&mut hover, 20);
     // Then the issue-17 traffic: out-of-range coordinates and infinite accelerations, then LAND.
     let mut wild = hover.clone();
     rec(&mut wild, ck::COMMAND_INT, &command_int(MavCmd::MAV_CMD_NAV_LAND, MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 900_000_000, 0, 0.0));
@@ -285,7 +286,7 @@ fn commands_seeds() -> Vec<(String, Vec<u8>)> {
             ..Default::default()
         }),
     );
-    step(&mut wild, 100);
+    wait(&mut wild, 2);
     rec(
         &mut wild,
         ck::SET_POSITION_TARGET_LOCAL_NED,
@@ -298,9 +299,9 @@ fn commands_seeds() -> Vec<(String, Vec<u8>)> {
             ..Default::default()
         }),
     );
-    step(&mut wild, 100);
+    wait(&mut wild, 2);
     recf(&mut wild, ck::COMMAND_LONG, cmd(MavCmd::MAV_CMD_NAV_LAND, [0.0; 7]));
-    step(&mut wild, 200);
+    wait(&mut wild, 4);
     // Sticks in LOITER (ArduCopter mode 5), a mission started from the air, RTL, a disarm.
     let mut sticks = hover.clone();
     recf(&mut sticks, ck::COMMAND_LONG, cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
@@ -314,12 +315,12 @@ fn commands_seeds() -> Vec<(String, Vec<u8>)> {
     }
     rec(&mut sticks, ck::MISSION_SET_CURRENT, &MavMessage::MISSION_SET_CURRENT(MISSION_SET_CURRENT_DATA { seq: 1, target_system: 1, target_component: 1 }));
     recf(&mut sticks, ck::COMMAND_LONG, cmd(MavCmd::MAV_CMD_MISSION_START, [0.0; 7]));
-    step(&mut sticks, 200);
+    wait(&mut sticks, 4);
     recf(&mut sticks, ck::PARAM_SET, param_set("WPNAV_SPEED", 2.0));
     recf(&mut sticks, ck::COMMAND_LONG, cmd(MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, [0.0; 7]));
-    step(&mut sticks, 200);
+    wait(&mut sticks, 4);
     recf(&mut sticks, ck::COMMAND_LONG, cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [0.0, 21196.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
-    step(&mut sticks, 50);
+    wait(&mut sticks, 1);
     vec![("hover".into(), hover), ("issue17_wild_then_land".into(), wild), ("sticks_mission_rtl".into(), sticks)]
 }
 

@@ -9,7 +9,7 @@ use rand::SeedableRng;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;
 
-const DEFAULT_N: usize = 3000;
+const DEFAULT_N: usize = 10_000;
 
 fn corpus(name: &str) -> Vec<(String, Vec<u8>)> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus").join(name);
@@ -80,4 +80,16 @@ fn committed_seeds_are_current() {
             assert!(c.1 == bytes, "{name}/{file} differs from its generator: run `cargo run --release -p akro-fuzz --bin write-seeds`");
         }
     }
+}
+
+/// The command seeds fly: the hover seed leaves the helicopter armed in the air (so mutations of
+/// it fuzz commands in flight, not only on the ground).
+#[test]
+fn hover_seed_reaches_the_air() {
+    let seed = akro_fuzz::seeds("commands").into_iter().find(|(f, _)| f == "hover").unwrap().1;
+    let mut d = akro_fuzz::SimDaemon::new(7);
+    akro_fuzz::drive_commands(&seed, &mut d);
+    let st = akrod::vehicle::Vehicle::status(&d.v);
+    assert!(st.armed, "not armed after the hover seed");
+    assert!(st.nav.pos_ned_m[2] < -5.0, "altitude {:.1} m after the hover seed", -st.nav.pos_ned_m[2]);
 }
