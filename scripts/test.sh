@@ -63,7 +63,7 @@ if [ "${AKRO_FUZZ_SECONDS:-0}" -gt 0 ] && cargo +nightly --version >/dev/null 2>
         # New inputs go to a scratch corpus (first directory); the committed seeds stay as they are.
         mkdir -p "$logs/corpus-$t" "fuzz/artifacts/$t"
         (cd fuzz && cargo +nightly fuzz run -s none "$t" "$logs/corpus-$t" "corpus/$t" -- -max_total_time="$AKRO_FUZZ_SECONDS" \
-            -max_len=4096 -artifact_prefix="artifacts/$t/" 2>&1 | tail -n 3) || fuzz_rc=1
+            -max_len=4096 -artifact_prefix="artifacts/$t/" 2>&1 | { grep -E "^Done|panicked|ERROR|Test unit" || true; } | sed "s/^/$t: /") || fuzz_rc=1
     done
     fuzz_summary="; libFuzzer $((SECONDS - t0)) s (exit ${fuzz_rc})"
 fi
