@@ -28,12 +28,33 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(skip)
 
 
+def _ephemeral_range():
+    try:
+        lo, hi = map(int, open("/proc/sys/net/ipv4/ip_local_port_range").read().split())
+        return lo, hi
+    except (OSError, ValueError):
+        return 32768, 60999
+
+
 def free_port(kind=socket.SOCK_DGRAM):
-    s = socket.socket(socket.AF_INET, kind)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
+    """A loopback port free for `kind` now, chosen below the kernel's ephemeral range: a port
+    bound to 0 and closed again is one the kernel hands out to the next client socket (a
+    mavsdk_server's, a pymavlink udpout's) before akrod binds it ("Address already in use")."""
+    import random
+    lo, _ = _ephemeral_range()
+    for _ in range(200):
+        port = random.randint(max(1024, lo - 12000), lo - 1)
+        try:
+            for k in (socket.SOCK_DGRAM, socket.SOCK_STREAM):
+                s = socket.socket(socket.AF_INET, k)
+                try:
+                    s.bind(("127.0.0.1", port))
+                finally:
+                    s.close()
+            return port
+        except OSError:
+            continue
+    raise RuntimeError("no free loopback port below the ephemeral range")
 
 
 def start_akrod(args):

@@ -14,7 +14,7 @@ from pathlib import Path
 from pymavlink import mavutil
 
 # The e2e tests' own helpers (tests/e2e/conftest.py, imported as `conftest` there too).
-from conftest import command, gcs_connect, keepalive, same_items, start_akrod, stop_process  # noqa: F401,E402
+from conftest import command, free_port, gcs_connect, keepalive, same_items, start_akrod, stop_process  # noqa: F401,E402
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[2]
@@ -34,14 +34,6 @@ SPEEDUP = float(os.environ.get("CONFORMANCE_SPEEDUP", "20"))
 STREAM_SPEEDUP = min(SPEEDUP, 10.0)
 
 EARTH_R_M = 6378137.0
-
-
-def free_port(kind=socket.SOCK_DGRAM):
-    s = socket.socket(socket.AF_INET, kind)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
 
 
 def ne_m(lat0, lon0, lat, lon):
