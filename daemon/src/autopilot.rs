@@ -423,8 +423,6 @@ impl Autopilot {
     fn door<V: Vehicle>(&self, v: &V) -> DoorContext {
         let st = v.status();
         DoorContext {
-            home_lat_deg: st.home.lat_deg,
-            home_lon_deg: st.home.lon_deg,
             home_alt_msl_m: st.home.alt_msl_m,
             pos_ned_m: st.nav.pos_ned_m,
             yaw_rad: st.nav.euler_rad[2],

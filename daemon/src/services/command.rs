@@ -20,9 +20,8 @@ use mavlink::dialects::common::{PositionTargetTypemask, SET_POSITION_TARGET_GLOB
 /// What the door measures against: home, the vehicle's pose and the limits.
 #[derive(Debug, Clone, Copy)]
 pub struct DoorContext {
-    /// Home (NED origin): latitude, longitude [deg], altitude above MSL [m].
-    pub home_lat_deg: f64,
-    pub home_lon_deg: f64,
+    /// Altitude of home (the NED origin) above MSL [m]; latitude/longitude go to NED through the
+    /// vehicle's own conversion (`to_ned`).
     pub home_alt_msl_m: f64,
     /// Estimated position (NED about home) [m] and heading [rad] of the vehicle.
     pub pos_ned_m: [f64; 3],
@@ -285,15 +284,17 @@ mod tests {
     use mavlink::dialects::common::{MavFrame, PositionTargetTypemask as M};
 
     fn ctx() -> DoorContext {
-        DoorContext { home_lat_deg: 47.397742, home_lon_deg: 8.545594, home_alt_msl_m: 488.0, pos_ned_m: [10.0, 0.0, -50.0], yaw_rad: std::f64::consts::FRAC_PI_2, max_alt_m: 120.0, max_dist_m: 2000.0 }
+        DoorContext { home_alt_msl_m: 488.0, pos_ned_m: [10.0, 0.0, -50.0], yaw_rad: std::f64::consts::FRAC_PI_2, max_alt_m: 120.0, max_dist_m: 2000.0 }
     }
 
-    /// Flat-earth NED about the context's home (enough for the door's checks).
+    const HOME_LAT_DEG: f64 = 47.397742;
+    const HOME_LON_DEG: f64 = 8.545594;
+
+    /// Flat-earth NED about the test home (enough for the door's checks).
     fn to_ned(lat: f64, lon: f64, alt: f64) -> Option<[f64; 3]> {
-        let c = ctx();
-        let n = (lat - c.home_lat_deg).to_radians() * 6_371_000.0;
-        let e = (lon - c.home_lon_deg).to_radians() * 6_371_000.0 * c.home_lat_deg.to_radians().cos();
-        Some([n, e, c.home_alt_msl_m - alt])
+        let n = (lat - HOME_LAT_DEG).to_radians() * 6_371_000.0;
+        let e = (lon - HOME_LON_DEG).to_radians() * 6_371_000.0 * HOME_LAT_DEG.to_radians().cos();
+        Some([n, e, ctx().home_alt_msl_m - alt])
     }
 
     fn cmd_int(command: u16, frame: u8, x: i32, y: i32, p: [f32; 7]) -> CommandWire {
