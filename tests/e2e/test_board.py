@@ -10,7 +10,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from conftest import AKROD_BIN, REPO, command, free_port, keepalive, upload, wait_for
+from conftest import AKROD_BIN, REPO, command, free_port, keepalive, stop_process, upload, wait_for
 
 SIM_PLANT_BIN = os.environ.get("SIM_PLANT_BIN", str(REPO / "target" / "release" / "sim-plant"))
 HOME = (47.397742, 8.545594)
@@ -45,16 +45,6 @@ def start_daemon(plant_port, state_dir, kind="tcp"):
     assert m.recv_match(type="HEARTBEAT", blocking=True, timeout=10) is not None, "no heartbeat"
     m.target_system, m.target_component = 1, 1
     return proc, m
-
-
-def stop(proc):
-    if proc.poll() is None:
-        proc.terminate()
-        try:
-            proc.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
 
 
 def short_mission(alt=10.0):
@@ -123,8 +113,8 @@ def test_board_flies_mission_over_hil(tmp_path, kind):
         assert daemon.poll() is None and plant.poll() is None
     finally:
         stop_ka.set()
-        stop(daemon)
-        stop(plant)
+        stop_process(daemon)
+        stop_process(plant)
 
 
 def test_board_reports_killed_plant_and_keeps_heartbeat(tmp_path):
@@ -182,5 +172,5 @@ def test_board_reports_killed_plant_and_keeps_heartbeat(tmp_path):
         assert up is not None, "did not fly again after the reconnect"
     finally:
         stop_ka.set()
-        stop(daemon)
-        stop(plant)
+        stop_process(daemon)
+        stop_process(plant)
