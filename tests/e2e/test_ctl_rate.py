@@ -11,7 +11,8 @@ import time
 from pymavlink import mavutil
 
 from conftest import Daemon, command, keepalive, wait_for
-from test_board import start_plant, stop, drain
+from test_board import start_plant, drain
+from conftest import stop_process as stop
 from conftest import AKROD_BIN, free_port
 
 mav = mavutil.mavlink

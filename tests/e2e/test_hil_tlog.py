@@ -9,7 +9,8 @@ from pathlib import Path
 from pymavlink import mavutil
 
 from conftest import AKROD_BIN, REPO
-from test_board import HOME, start_plant, stop
+from test_board import HOME, start_plant
+from conftest import stop_process as stop
 
 DURATION_S = 45.0
 

@@ -24,7 +24,8 @@ import pytest
 from pymavlink import mavutil
 
 from conftest import AKROD_BIN, Daemon, free_port, keepalive, upload, wait_for
-from test_board import HOME, SIM_PLANT_BIN, drain, stop
+from test_board import HOME, SIM_PLANT_BIN, drain
+from conftest import stop_process as stop
 
 mav = mavutil.mavlink
 R = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT

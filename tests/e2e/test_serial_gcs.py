@@ -22,7 +22,8 @@ import pytest
 from pymavlink import mavutil
 
 from conftest import Daemon, command, download, keepalive, mission_items, same_items, upload, wait_for
-from test_board import drain, stop
+from test_board import drain
+from conftest import stop_process as stop
 
 mav = mavutil.mavlink
 BAUD = 57600

@@ -76,7 +76,8 @@ def test_board_with_rtk_plant_reports_rtk_fixed(tmp_path):
     reports it in GPS_RAW_INT with the same accuracy fields as the embedded plant (they come
     from the fix type and DOP only, which HIL_GPS carries)."""
     import subprocess
-    from test_board import SIM_PLANT_BIN, drain, start_daemon, stop
+    from test_board import SIM_PLANT_BIN, drain, start_daemon
+    from conftest import stop_process as stop
 
     proc = subprocess.Popen([SIM_PLANT_BIN, "--tcp", "127.0.0.1:0", "--seed", "5", "--speedup", "5", "--stats-period", "0",
                              "--gps-type", "rtk_fixed"], stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)

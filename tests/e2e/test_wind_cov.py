@@ -9,7 +9,8 @@ import subprocess
 from pymavlink import mavutil
 
 from conftest import command, keepalive, wait_for
-from test_board import SIM_PLANT_BIN, drain, start_daemon, stop
+from test_board import SIM_PLANT_BIN, drain, start_daemon
+from conftest import stop_process as stop
 
 mav = mavutil.mavlink
 
