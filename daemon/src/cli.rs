@@ -82,7 +82,7 @@ pub fn parse_home(s: &str) -> Result<Home, String> {
 }
 
 /// Checked options.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct Options {
     pub cli: Cli,
     pub home: Home,
