@@ -3,14 +3,14 @@
 use akro_core::CoreConfig;
 use akro_hil::{BoardLinkConfig, HilPlantServer, PlantAction, PlantServerConfig};
 use akrod::board::BoardDriver;
-use akrod::sim::SimVehicle;
+use akrod::sim::Helicopter;
 use criterion::{criterion_group, criterion_main, Criterion};
 use sim_plant::{Plant, SimConfig};
 
 fn lockstep(c: &mut Criterion) {
     let params = akro_params::HeliParams::akroheli();
     let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
-    let mut v = SimVehicle::new_external(CoreConfig::default(), &params, controllers).unwrap();
+    let mut v = Helicopter::new_external(CoreConfig::default(), &params, controllers).unwrap();
     let mut plant = Plant::new(&params, SimConfig { seed: 5, ..SimConfig::default() }).unwrap();
     let mut server = HilPlantServer::new(PlantServerConfig { speedup: 0.0, ..Default::default() }).unwrap();
     let mut d = BoardDriver::new(BoardLinkConfig::default());

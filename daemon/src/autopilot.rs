@@ -63,7 +63,6 @@ pub struct Autopilot {
     intended_mode: FlightMode,
     /// The fence floor counts once the helicopter climbed above it after arming.
     fence_active: bool,
-    pub sim: bool,
     /// Parameter index that changed (the runner persists the store).
     pub params_dirty: bool,
     /// The mission changed (the runner persists it).
@@ -118,7 +117,7 @@ const RESULT_FAILED: u8 = 4;
 const HOME_NOT_SET: &str = "home position not set yet: EKF still settling";
 
 impl Autopilot {
-    pub fn new(sysid: u8, params: ParamStore, sim: bool) -> Self {
+    pub fn new(sysid: u8, params: ParamStore) -> Self {
         let mut s = Self {
             sysid,
             compid: 1,
@@ -135,7 +134,6 @@ impl Autopilot {
             gcs_lost: false,
             intended_mode: FlightMode::Stabilize,
             fence_active: false,
-            sim,
             params_dirty: false,
             mission_dirty: false,
             plans_dirty: false,
@@ -159,7 +157,6 @@ impl Autopilot {
     /// what REQUEST_DATA_STREAM asked for that group, as setting SRn_* does in ArduPilot).
     fn apply_stream_params(&mut self) {
         let v = self.params.values;
-        let sim = self.sim;
         for s in std::iter::once(&mut self.streams).chain(self.link_streams.values_mut()) {
             let g = &mut s.group_hz;
             g.insert(Group::Position, v.sr_position_hz);
@@ -167,7 +164,8 @@ impl Autopilot {
             g.insert(Group::ExtStatus, v.sr_ext_stat_hz);
             g.insert(Group::Extra2, v.sr_extra2_hz);
             g.insert(Group::RcChan, v.sr_rc_chan_hz);
-            g.insert(Group::Sim, if sim { v.sr_sim_state_hz } else { 0.0 });
+            // SIM_STATE only where there is a truth (embedded plant, sim-plant): `build` is None otherwise.
+            g.insert(Group::Sim, v.sr_sim_state_hz);
         }
     }
 

@@ -7,7 +7,7 @@
 use crate::endpoint::Endpoint;
 pub use crate::frame_timing::GapStats;
 use crate::frame_timing::FrameTiming;
-use crate::sim::SimVehicle;
+use crate::sim::Helicopter;
 use crate::vehicle::Vehicle;
 use akro_core::CoreCommand;
 use akro_hil::{BoardEvent, BoardLinkConfig, HilBoardLink, Rejected};
@@ -98,7 +98,7 @@ impl BoardDriver {
     /// Telemetry clock [µs]: the sensor clock while frames flow; while the plant is silent it
     /// continues on wall time (the services keep their heartbeat); never goes backwards, also
     /// when the plant restarts its timeline.
-    pub fn boot_us(&mut self, v: &SimVehicle, wall_us: u64) -> u64 {
+    pub fn boot_us(&mut self, v: &Helicopter, wall_us: u64) -> u64 {
         let t = match self.silent_since {
             Some((b, w)) => b + wall_us.saturating_sub(w),
             None => self.boot_offset_us + v.time_us(),
@@ -120,7 +120,7 @@ impl BoardDriver {
     }
 
     /// Bytes received from the plant at wall time `wall_us`.
-    pub fn on_bytes(&mut self, wall_us: u64, bytes: &[u8], v: &mut SimVehicle) -> BoardOutput {
+    pub fn on_bytes(&mut self, wall_us: u64, bytes: &[u8], v: &mut Helicopter) -> BoardOutput {
         let mut out = BoardOutput::default();
         let events = self.link.on_bytes(wall_us, bytes);
         self.handle(wall_us, events, v, &mut out);
@@ -128,14 +128,14 @@ impl BoardDriver {
     }
 
     /// Time-driven: heartbeat to the plant, silence (failsafe text), missing replies.
-    pub fn poll(&mut self, wall_us: u64, v: &mut SimVehicle) -> BoardOutput {
+    pub fn poll(&mut self, wall_us: u64, v: &mut Helicopter) -> BoardOutput {
         let mut out = BoardOutput::default();
         let events = self.link.poll(wall_us);
         self.handle(wall_us, events, v, &mut out);
         out
     }
 
-    fn handle(&mut self, wall_us: u64, events: Vec<BoardEvent>, v: &mut SimVehicle, out: &mut BoardOutput) {
+    fn handle(&mut self, wall_us: u64, events: Vec<BoardEvent>, v: &mut Helicopter, out: &mut BoardOutput) {
         for e in events {
             match e {
                 BoardEvent::Frame(f) => {

@@ -1,11 +1,11 @@
 //! The vehicle: flight core + its plant. The plant is either embedded (`sim_plant::Plant`, stepped
-//! in lockstep by [`SimVehicle::step`]) or external (`--board`: frames arrive over the HIL link and
-//! are fed with [`SimVehicle::step_frame`]). Either way the sensor timestamp is the core's clock.
+//! in lockstep by [`Helicopter::step`]) or external (`--board`: frames arrive over the HIL link and
+//! are fed with [`Helicopter::step_frame`]). Either way the sensor timestamp is the core's clock.
 //! Implements [`Vehicle`] for the services.
 
 use crate::decode::{frame_is_global, frame_is_local, ItemWire};
 use crate::services::mission::{result, MissionRefusal};
-use crate::vehicle::{TickSample, Vehicle};
+use crate::vehicle::{TickSample, Vehicle, VehicleKind};
 use akro_core::{CommandError, CoreCommand, CoreConfig, CoreEvent, CoreStatus, FlightCore, MissionLoadError};
 use akro_frames::{ActuatorCmd, SensorFrame, TruthState};
 use akro_nav::geo::GeoHome;
@@ -13,7 +13,7 @@ use akro_params::HeliParams;
 use akro_traj::MissionItem;
 use sim_plant::{Plant, SimConfig};
 
-pub struct SimVehicle {
+pub struct Helicopter {
     pub core: FlightCore,
     /// The embedded plant; None with an external plant (`--board`).
     pub plant: Option<Plant>,
@@ -51,7 +51,7 @@ pub enum SimError {
     NoEmbeddedPlant,
 }
 
-impl SimVehicle {
+impl Helicopter {
     pub fn new(cfg: CoreConfig, params: &HeliParams, controllers: akro_core::ControllerSet, seed: u64) -> Result<Self, SimError> {
         Self::with_plant_airframe(cfg, params, params, controllers, seed)
     }
@@ -222,7 +222,14 @@ impl SimVehicle {
 /// LOITER_UNLIM, LOITER_TURNS, LOITER_TIME, LAND, SPLINE_WAYPOINT.
 const ALT0_IS_CURRENT: [u16; 6] = [16, 17, 18, 19, 21, 82];
 
-impl Vehicle for SimVehicle {
+impl Vehicle for Helicopter {
+    fn kind(&self) -> VehicleKind {
+        if self.plant.is_some() {
+            VehicleKind::Simulated
+        } else {
+            VehicleKind::Board
+        }
+    }
     fn status(&self) -> CoreStatus {
         self.core.status()
     }
@@ -274,7 +281,7 @@ impl Vehicle for SimVehicle {
     fn set_sensor_noise(&mut self, noise: &sim_plant::sensors::SensorNoise) -> Result<(), String> {
         match &mut self.plant {
             Some(p) => p.set_sensor_noise(noise).map_err(|e| e.to_string()),
-            None => Ok(()),
+            None => Err("no embedded plant".into()),
         }
     }
     fn set_tick_log(&mut self, all_ticks: bool) {

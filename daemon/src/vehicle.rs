@@ -1,6 +1,6 @@
 //! What the MAVLink services need from the vehicle: the flight core's command/status/events
 //! interface plus mission loading and, in simulation, the truth. The embedded simulation
-//! (`sim::SimVehicle`) implements it; tests use a scripted fake.
+//! (`sim::Helicopter`) implements it; tests use a scripted fake.
 
 use crate::decode::ItemWire;
 use crate::services::mission::MissionRefusal;
@@ -15,7 +15,16 @@ pub struct TickSample {
     pub status: CoreStatus,
 }
 
+/// What flies: the embedded simulation, or a board (a flight board or a `sim-plant` process
+/// over the HIL link: the daemon cannot change its sensors).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VehicleKind {
+    Simulated,
+    Board,
+}
+
 pub trait Vehicle {
+    fn kind(&self) -> VehicleKind;
     fn status(&self) -> CoreStatus;
     fn command(&mut self, cmd: CoreCommand) -> Result<(), CommandError>;
     fn take_events(&mut self) -> Vec<CoreEvent>;
@@ -28,10 +37,10 @@ pub trait Vehicle {
     fn truth(&self) -> Option<TruthState>;
     /// The last sensor frame (HIGHRES_IMU, GPS_RAW_INT).
     fn last_sensors(&self) -> Option<SensorFrame>;
-    /// Change the simulated plant's sensor noise from the next frame on (SIM_* parameters). A
-    /// vehicle without an embedded plant (a board, a test fake) ignores it.
+    /// Change the simulated plant's sensor noise from the next frame on (SIM_* parameters; only
+    /// asked of a `VehicleKind::Simulated` vehicle).
     fn set_sensor_noise(&mut self, _noise: &sim_plant::sensors::SensorNoise) -> Result<(), String> {
-        Ok(())
+        Err("no simulated sensors".into())
     }
     /// Record every control tick (not only those of an identification sweep) from now on.
     fn set_tick_log(&mut self, _all_ticks: bool) {}

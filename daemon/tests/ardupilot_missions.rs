@@ -6,7 +6,7 @@
 use akro_core::{CoreConfig, HomeConfig};
 use akrod::decode::ItemWire;
 use akrod::mission_file::from_wpl;
-use akrod::sim::SimVehicle;
+use akrod::sim::Helicopter;
 use akrod::vehicle::Vehicle;
 
 const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/ardupilot/");
@@ -17,12 +17,12 @@ fn load(name: &str) -> Vec<ItemWire> {
 }
 
 /// A simulated vehicle on the ground at the file's home line.
-fn vehicle_at(items: &[ItemWire]) -> SimVehicle {
+fn vehicle_at(items: &[ItemWire]) -> Helicopter {
     let h = &items[0];
     let home = HomeConfig { lat_deg: h.x as f64 / 1e7, lon_deg: h.y as f64 / 1e7, alt_msl_m: h.z as f64 };
     let cfg = CoreConfig { home, ..CoreConfig::default() };
     let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
-    SimVehicle::new(cfg, &akro_params::HeliParams::akroheli(), controllers, 1).unwrap()
+    Helicopter::new(cfg, &akro_params::HeliParams::akroheli(), controllers, 1).unwrap()
 }
 
 #[test]
@@ -41,7 +41,7 @@ fn refusals_name_the_item_and_keep_the_mission() {
     let good = load("copter_spline_mission.txt");
     let mut v = vehicle_at(&good);
     v.load_mission(&good).unwrap();
-    let refuse = |v: &mut SimVehicle, edit: &dyn Fn(&mut Vec<ItemWire>)| {
+    let refuse = |v: &mut Helicopter, edit: &dyn Fn(&mut Vec<ItemWire>)| {
         let mut items = good.clone();
         edit(&mut items);
         let r = v.load_mission(&items).expect_err("must be refused");

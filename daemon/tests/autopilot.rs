@@ -8,7 +8,7 @@ use akrod::autopilot::Autopilot;
 use akrod::decode::ItemWire;
 use akrod::services::mission::MissionRefusal;
 use akrod::services::params::ParamStore;
-use akrod::vehicle::Vehicle;
+use akrod::vehicle::{Vehicle, VehicleKind};
 use akrod::wire::{encode_v2, FrameParser};
 use mavlink::dialects::common::*;
 
@@ -39,6 +39,9 @@ impl Fake {
 }
 
 impl Vehicle for Fake {
+    fn kind(&self) -> VehicleKind {
+        VehicleKind::Simulated
+    }
     fn status(&self) -> CoreStatus {
         self.st.clone()
     }
@@ -91,7 +94,7 @@ fn acks(out: &[akrod::autopilot::Out]) -> Vec<(MavCmd, MavResult, u8)> {
 
 #[test]
 fn arm_disarm_force_and_refusal_reason() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::new();
     let out = ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0., 0., 0., 0., 0., 0.]), &mut v);
     assert_eq!(acks(&out), vec![(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, MavResult::MAV_RESULT_ACCEPTED, 255)]);
@@ -105,7 +108,7 @@ fn arm_disarm_force_and_refusal_reason() {
 
 #[test]
 fn modes_in_both_encodings_and_standard_mode() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::new();
     ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 5.0, 0., 0., 0., 0., 0.]), &mut v);
     assert_eq!(v.st.mode, FlightMode::Loiter);
@@ -128,7 +131,7 @@ fn modes_in_both_encodings_and_standard_mode() {
 /// OFFBOARD with setpoints streaming.
 #[test]
 fn px4_offboard_and_posctl_only_with_their_streams() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::new();
     // Without a stream: the ArduCopter numbers (RTL 6, AUTO 3 → the Fake accepts any mode).
     ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 6.0, 0., 0., 0., 0., 0.]), &mut v);
@@ -152,7 +155,7 @@ fn px4_offboard_and_posctl_only_with_their_streams() {
 
 #[test]
 fn takeoff_altitude_conventions_and_reposition() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::new();
     ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_NAV_TAKEOFF, [0., 0., 0., 0., 0., 0., 15.0]), &mut v);
     assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::Takeoff { alt_m } if *alt_m == 15.0)));
@@ -171,7 +174,7 @@ fn takeoff_altitude_conventions_and_reposition() {
 
 #[test]
 fn unknown_command_gets_unsupported_with_its_own_id() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::new();
     let out = ap.handle(now(0.0), &cmd(MavCmd::MAV_CMD_DO_FLIGHTTERMINATION, [1.0; 7]), &mut v);
     assert_eq!(acks(&out), vec![(MavCmd::MAV_CMD_DO_FLIGHTTERMINATION, MavResult::MAV_RESULT_UNSUPPORTED, 255)]);
@@ -197,7 +200,7 @@ fn unknown_command_gets_unsupported_with_its_own_id() {
 
 #[test]
 fn streams_interval_request_message_and_sim_state_rate() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::new();
     let count = |ap: &mut Autopilot, v: &mut Fake, t0: f64, secs: f64, pick: &dyn Fn(&MavMessage) -> bool| {
         let steps = (secs / 0.02).round() as u64;
@@ -230,7 +233,7 @@ fn streams_interval_request_message_and_sim_state_rate() {
 
 #[test]
 fn gcs_link_loss_only_in_the_air_with_fake_clock() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::new();
     let gcs_hb = frame(MavMessage::HEARTBEAT(HEARTBEAT_DATA { mavtype: MavType::MAV_TYPE_GCS, ..Default::default() }));
     ap.handle(now(0.0), &gcs_hb, &mut v);
@@ -251,7 +254,7 @@ fn gcs_link_loss_only_in_the_air_with_fake_clock() {
 fn fence_floor_triggers_rtl_after_climbing_above_it() {
     let mut params = ParamStore::new();
     params.set("FENCE_ALT_MIN", 10.0).unwrap();
-    let mut ap = Autopilot::new(1, params, true);
+    let mut ap = Autopilot::new(1, params);
     let mut v = Fake::new();
     v.st.armed = true;
     v.st.landed = LandedState::InAir;
@@ -268,7 +271,7 @@ fn fence_floor_triggers_rtl_after_climbing_above_it() {
 
 #[test]
 fn events_become_mission_messages_and_params_apply() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::new();
     v.events = vec![CoreEvent::ItemReached(3), CoreEvent::StatusText { severity: 4, text: "x".repeat(70) }];
     let out = ap.tick(now(0.0), &mut v);
@@ -291,7 +294,7 @@ fn events_become_mission_messages_and_params_apply() {
 
 #[test]
 fn fence_settings_reach_the_core_and_do_fence_enable() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::new();
     // First tick: the FENCE_* settings, the (empty) fence and rally points go to the core once.
     ap.tick(now(0.0), &mut v);
@@ -330,7 +333,7 @@ fn fence_settings_reach_the_core_and_do_fence_enable() {
 fn mission_item_with_current_2_is_a_guided_target() {
     // MAVProxy `guided LAT LON ALT`: MISSION_ITEM_INT current = 2, not an upload. GUIDED: a
     // reposition with no yaw (NaN: face the target), MISSION_ACK ACCEPTED; otherwise ERROR + text.
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::new();
     let target = |current: u8, command: MavCmd, frame_: MavFrame| {
         frame(MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
@@ -404,7 +407,7 @@ fn text_of(out: &[akrod::autopilot::Out]) -> String {
 
 #[test]
 fn streams_are_per_link_and_heartbeat_cannot_be_silenced() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::new();
     ap.add_link(0);
     ap.add_link(1);

@@ -1,13 +1,13 @@
 //! `--board` without sockets: the plant side (`sim_plant::Plant` + `akro_hil::HilPlantServer`,
 //! what the `sim-plant` binary runs) and the daemon side (`BoardDriver` + an external
-//! `SimVehicle`) exchange bytes in memory, in lockstep, with an injected wall clock.
+//! `Helicopter`) exchange bytes in memory, in lockstep, with an injected wall clock.
 
 use akro_core::{CoreCommand, CoreConfig, CoreEvent, FailsafeKind, LandedState};
 use akro_frames::SensorFrame;
 use akro_hil::mavlink::dialects::common::{HilSensorUpdatedFlags, MavMessage, HIL_SENSOR_DATA};
 use akro_hil::{BoardLinkConfig, FrameEncoder, HilPlantServer, PlantAction, PlantServerConfig};
 use akrod::board::{BoardDriver, BoardOutput};
-use akrod::sim::SimVehicle;
+use akrod::sim::Helicopter;
 use akrod::vehicle::Vehicle;
 use sim_plant::{Plant, SimConfig};
 
@@ -18,12 +18,12 @@ fn controllers() -> akro_core::ControllerSet {
     akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap()
 }
 
-fn embedded() -> SimVehicle {
-    SimVehicle::new(CoreConfig::default(), &akro_params::HeliParams::akroheli(), controllers(), SEED).unwrap()
+fn embedded() -> Helicopter {
+    Helicopter::new(CoreConfig::default(), &akro_params::HeliParams::akroheli(), controllers(), SEED).unwrap()
 }
 
-fn external() -> SimVehicle {
-    SimVehicle::new_external(CoreConfig::default(), &akro_params::HeliParams::akroheli(), controllers()).unwrap()
+fn external() -> Helicopter {
+    Helicopter::new_external(CoreConfig::default(), &akro_params::HeliParams::akroheli(), controllers()).unwrap()
 }
 
 /// The plant process, in memory.
@@ -60,7 +60,7 @@ impl PlantSide {
 
 /// Runs plant and daemon until `frames` core steps happened (1 ms of wall time per exchange);
 /// returns the outputs seen.
-fn exchange(p: &mut PlantSide, d: &mut BoardDriver, v: &mut SimVehicle, now_us: &mut u64, frames: u32) -> Vec<BoardOutput> {
+fn exchange(p: &mut PlantSide, d: &mut BoardDriver, v: &mut Helicopter, now_us: &mut u64, frames: u32) -> Vec<BoardOutput> {
     let mut outs = Vec::new();
     let mut steps = 0;
     let mut idle = 0;

@@ -11,7 +11,7 @@ use akrod::autopilot::Autopilot;
 use akrod::decode::ItemWire;
 use akrod::services::mission::MissionRefusal;
 use akrod::services::params::ParamStore;
-use akrod::vehicle::{TickSample, Vehicle};
+use akrod::vehicle::{TickSample, Vehicle, VehicleKind};
 use mavlink::dialects::common::*;
 
 mod common;
@@ -39,6 +39,9 @@ struct Fake {
 }
 
 impl Vehicle for Fake {
+    fn kind(&self) -> VehicleKind {
+        VehicleKind::Simulated
+    }
     fn status(&self) -> CoreStatus {
         status(0)
     }
@@ -92,7 +95,7 @@ fn ident(p: [f32; 7]) -> akrod::wire::RawFrame {
 
 #[test]
 fn akro_ident_starts_the_sweep_from_the_parameters_and_overrides() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::default();
     ap.handle(now(0.0), &param_set("ID_T1", 4.0), &mut v);
     ap.handle(now(0.0), &param_set("ID_AXIS", 2.0), &mut v);
@@ -111,7 +114,7 @@ fn akro_ident_starts_the_sweep_from_the_parameters_and_overrides() {
 
 #[test]
 fn refusals_are_acknowledged_with_the_reason() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::default();
     let n = v.commands.len();
     for (p, what) in [([2.0, 0.0, 0.0], "param1 2"), ([1.0, 5.0, 0.0], "axis 5"), ([1.0, 0.0, -0.1], "amplitude -0.1")] {
@@ -132,7 +135,7 @@ fn refusals_are_acknowledged_with_the_reason() {
 
 #[test]
 fn sweep_events_become_statustext_and_ticks_go_to_the_tlog_only() {
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::default();
     let c = ChirpConfig { channel: IdentChannel::Col, amplitude: 0.05, omega0_rad_s: 2.0, omega1_rad_s: 60.0, t1_s: 30.0 };
     v.events = vec![

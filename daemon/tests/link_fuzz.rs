@@ -1,3 +1,4 @@
+#![allow(deprecated)] // the MAV_FRAME_*_INT names GCSs still send
 //! Nothing a link sends brings the helicopter down (issue 17): random and extreme GUIDED traffic
 //! (commands in both encodings, setpoints in every frame, mode changes, guided mission items) sent
 //! to a helicopter hovering at 50 m, through the real services (`Autopilot::handle`) and the

@@ -1,5 +1,5 @@
 //! PARAM_SET of the core's parameters (LIM_*, FS_EKF_*, WPNAV_SPEED) takes effect at once, without
-//! a restart: the services (`Autopilot`) wired to the embedded simulation (`SimVehicle`, real
+//! a restart: the services (`Autopilot`) wired to the embedded simulation (`Helicopter`, real
 //! flight core and plant), driven with a fake clock that follows the sensor clock.
 
 use akro_core::{CoreCommand, Refusal};

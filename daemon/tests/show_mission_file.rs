@@ -7,7 +7,7 @@ use akro_core::CoreConfig;
 use akro_nav::geo::GeoHome;
 use akrod::decode::ItemWire;
 use akrod::mission_file::{from_wpl, to_wpl};
-use akrod::sim::SimVehicle;
+use akrod::sim::Helicopter;
 use akrod::vehicle::Vehicle;
 
 const PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/show_mission.waypoints");
@@ -75,7 +75,7 @@ fn the_file_is_the_demo_and_the_daemon_accepts_it() {
     }
     assert_eq!(items.len(), akro_traj::demo::show_mission().len());
     let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
-    let mut v = SimVehicle::new(CoreConfig::default(), &akro_params::HeliParams::akroheli(), controllers, 1).unwrap();
+    let mut v = Helicopter::new(CoreConfig::default(), &akro_params::HeliParams::akroheli(), controllers, 1).unwrap();
     v.load_mission(&items).unwrap_or_else(|r| panic!("refused: {}", r.text));
     assert_eq!(v.status().mission_current, Some(0));
 }

@@ -1,7 +1,7 @@
 //! PARAM_SET of the SIM_* sensor-noise parameters changes the embedded plant's sensors from the
 //! next frame, deterministically, without a restart; out-of-range values are
 //! refused with the old value echoed. Services (`Autopilot`) wired to the embedded simulation
-//! (`SimVehicle`: real core and plant) with a fake clock that follows the sensor clock.
+//! (`Helicopter`: real core and plant) with a fake clock that follows the sensor clock.
 
 use akro_frames::SensorFrame;
 use akrod::autopilot::Out;
@@ -87,4 +87,27 @@ fn out_of_range_noise_is_refused_with_the_old_value() {
         assert_eq!(echoed(&o, "SIM_GPS_NOISE"), Some(0.8), "{bad}");
         assert_eq!(d.v.plant.as_ref().unwrap().sensors().noise(), noise);
     }
+}
+
+#[test]
+fn sim_parameters_are_refused_on_a_board_with_the_reason() {
+    use akrod::autopilot::Autopilot;
+    use akrod::services::params::ParamStore;
+    use akrod::vehicle::VehicleKind;
+    let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
+    let mut board = akrod::sim::Helicopter::new_external(akro_core::CoreConfig::default(), &akro_params::HeliParams::akroheli(), controllers).unwrap();
+    assert_eq!(board.kind(), VehicleKind::Board);
+    let mut ap = Autopilot::new(1, ParamStore::new());
+    for name in ["SIM_GPS_NOISE", "SIM_GPS_BIAS", "SIM_GYRO_NOISE", "SIM_ACC_NOISE", "SIM_BARO_NOISE", "SIM_GPS_TYPE"] {
+        let before = ap.params.values.get(akrod::services::param_table::index_of(name).unwrap()).unwrap();
+        let out = ap.handle(common::clock_at(1.0), &param_set(name, 1.0), &mut board);
+        assert_eq!(echoed(&out, name), Some(before), "{name}: the old value is echoed");
+        let said: String = out.iter().filter_map(|o| if let MavMessage::STATUSTEXT(t) = &o.msg { Some(from_char_array(&t.text)) } else { None }).collect();
+        assert!(said.contains(name) && said.contains("board"), "{name}: {said}");
+        assert!(!ap.params_dirty, "{name}: nothing to save");
+    }
+    // The embedded simulation takes them.
+    let mut d = SimDaemon::new(1);
+    assert_eq!(d.v.kind(), VehicleKind::Simulated);
+    assert_eq!(echoed(&d.set("SIM_ACC_NOISE", 1.0), "SIM_ACC_NOISE"), Some(1.0));
 }

@@ -20,7 +20,7 @@ use crate::autopilot::{Autopilot, Clock, Out};
 use crate::cli::Options;
 use crate::link::{self, Inbound, LinkHandle};
 use crate::persist::write_atomic;
-use crate::sim::SimVehicle;
+use crate::sim::Helicopter;
 use crate::tlog::Tlog;
 use crate::vehicle::Vehicle;
 use akro_core::CoreCommand;
@@ -169,7 +169,7 @@ pub async fn serve(opts: &Options, mut p: Prepared, links: Links, mut plant: Pla
 /// leaves — whatever it changed made durable (`persist`): a PARAM_VALUE or MISSION_ACK then
 /// acknowledges a change that survives kill -9 or a power cut.
 #[allow(clippy::too_many_arguments)]
-fn handle_frame(sh: &mut Shell, ap: &mut Autopilot, v: &mut SimVehicle, clock: Clock, inb: &Inbound, dir: &std::path::Path, notices: &mut StartNotices) {
+fn handle_frame(sh: &mut Shell, ap: &mut Autopilot, v: &mut Helicopter, clock: Clock, inb: &Inbound, dir: &std::path::Path, notices: &mut StartNotices) {
     if sh.accept(inb, ap.sysid) {
         notices.tell(sh, inb);
         let mut outs = ap.handle_on(inb.link, clock, &inb.frame, v);

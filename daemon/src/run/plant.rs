@@ -11,7 +11,7 @@ use crate::cli::Options;
 use crate::endpoint::Endpoint;
 use crate::hil_log;
 use crate::link::{self, CommCounts, Inbound, LinkHandle, LinkId};
-use crate::sim::SimVehicle;
+use crate::sim::Helicopter;
 use crate::vehicle::Vehicle;
 use mavlink::dialects::common::MavSeverity;
 use std::path::PathBuf;
@@ -35,7 +35,7 @@ pub enum PlantSource {
     Board(Board),
 }
 
-/// The simulated plant inside the vehicle (`SimVehicle::step`).
+/// The simulated plant inside the vehicle (`Helicopter::step`).
 pub struct Embedded {
     /// Sim time per wall time; 0: as fast as possible.
     speedup: f64,
@@ -66,7 +66,7 @@ pub(super) enum Advanced {
 }
 
 /// The services after a core step: core events, due telemetry (per link), the tlog-only records.
-fn services_tick(sh: &mut Shell, ap: &mut Autopilot, v: &mut SimVehicle, now: Clock, plant_comm: CommCounts) {
+fn services_tick(sh: &mut Shell, ap: &mut Autopilot, v: &mut Helicopter, now: Clock, plant_comm: CommCounts) {
     (ap.link_drop_rate, ap.link_errors) = link::sys_status_comm(sh.gcs_comm() + plant_comm);
     let outs = ap.tick(now, v);
     sh.send(outs);
@@ -75,7 +75,7 @@ fn services_tick(sh: &mut Shell, ap: &mut Autopilot, v: &mut SimVehicle, now: Cl
 }
 
 /// `--arm-at` refused at its time: said to every link, and the run ends with it.
-fn auto_start_failed(sh: &mut Shell, v: &mut SimVehicle) -> Result<(), RunError> {
+fn auto_start_failed(sh: &mut Shell, v: &mut Helicopter) -> Result<(), RunError> {
     match v.take_auto_start_error() {
         Some(e) => {
             sh.send(texts(MavSeverity::MAV_SEVERITY_CRITICAL, &e));
@@ -91,7 +91,7 @@ fn wall_us(wall0: Instant) -> u64 {
 
 impl PlantSource {
     /// The embedded plant of `v`, starting now.
-    pub fn embedded(opts: &Options, v: &SimVehicle) -> Result<Self, RunError> {
+    pub fn embedded(opts: &Options, v: &Helicopter) -> Result<Self, RunError> {
         let truth_csv = match &opts.cli.truth_csv {
             Some(path) => Some(TruthCsv::create(path).map_err(RunError::Refused)?),
             None => None,
@@ -106,7 +106,7 @@ impl PlantSource {
     }
 
     /// The board at `ep` (its link is opened now: an error refuses the start).
-    pub async fn board(opts: &Options, ep: Endpoint, v: &SimVehicle) -> Result<Self, RunError> {
+    pub async fn board(opts: &Options, ep: Endpoint, v: &Helicopter) -> Result<Self, RunError> {
         let (tx, rx) = mpsc::channel::<Inbound>(8192);
         let link = link::spawn(PLANT_LINK, ep.clone(), tx).await.map_err(|e| RunError::Refused(format!("--board {ep}: {e}")))?;
         let cfg = akro_hil::BoardLinkConfig {
@@ -119,7 +119,7 @@ impl PlantSource {
     }
 
     /// The loop starts now: the embedded plant's sim time follows the wall clock from here.
-    pub(super) fn start(&mut self, v: &SimVehicle) {
+    pub(super) fn start(&mut self, v: &Helicopter) {
         match self {
             PlantSource::Embedded(e) => (e.wall0, e.sim0_us) = (Instant::now(), v.time_us()),
             PlantSource::Board(b) => (b.wall0, b.idle_tick_at) = (Instant::now(), Instant::now()),
@@ -136,7 +136,7 @@ impl PlantSource {
 
     /// The services' clock: boot time follows the sensor clock (the board's, extrapolated on
     /// wall time while it is silent).
-    pub(super) fn clock(&mut self, v: &SimVehicle) -> Clock {
+    pub(super) fn clock(&mut self, v: &Helicopter) -> Clock {
         match self {
             PlantSource::Embedded(e) => Clock { boot_us: v.time_us(), wall_us: wall_us(e.wall0), unix_us: unix_us() },
             PlantSource::Board(b) => {
@@ -147,8 +147,8 @@ impl PlantSource {
     }
 
     /// Advance the core to now, the services ticking after each step.
-    pub(super) fn advance(&mut self, sh: &mut Shell, ap: &mut Autopilot, v: &mut SimVehicle, stop_at_us: Option<u64>) -> Result<Advanced, RunError> {
-        let done = |v: &SimVehicle| stop_at_us.is_some_and(|t| v.time_us() >= t);
+    pub(super) fn advance(&mut self, sh: &mut Shell, ap: &mut Autopilot, v: &mut Helicopter, stop_at_us: Option<u64>) -> Result<Advanced, RunError> {
+        let done = |v: &Helicopter| stop_at_us.is_some_and(|t| v.time_us() >= t);
         match self {
             PlantSource::Embedded(e) => {
                 let steps = if e.speedup == 0.0 {

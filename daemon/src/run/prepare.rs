@@ -8,7 +8,7 @@ use crate::cli::Options;
 use crate::services::core_config;
 use crate::services::param_table::ParamValues;
 use crate::services::params::ParamStore;
-use crate::sim::SimVehicle;
+use crate::sim::Helicopter;
 use crate::vehicle::Vehicle;
 use akro_core::{CoreConfig, HomeConfig};
 use mavlink::dialects::common::MavSeverity;
@@ -22,7 +22,7 @@ pub const RALLY_FILE: &str = "rally.waypoints";
 
 /// Everything built before the loop starts; errors refuse the start (exit code 2).
 pub struct Prepared {
-    pub vehicle: SimVehicle,
+    pub vehicle: Helicopter,
     pub autopilot: Autopilot,
     pub state_dir: PathBuf,
     /// What the start found wrong in the state dir (damaged files, refused values): already on
@@ -76,7 +76,7 @@ impl Notices {
 
 /// The vehicle (core + plant) the parameter values `v` describe, with the options' controllers,
 /// home and plant airframe.
-fn build_vehicle(opts: &Options, v: &ParamValues) -> Result<SimVehicle, String> {
+fn build_vehicle(opts: &Options, v: &ParamValues) -> Result<Helicopter, String> {
     let cli = &opts.cli;
     // Controllers: the shipped file of CTL_RATE_HZ or --controllers (named file, key and reason
     // on error); the file's rate is the core's step and the embedded plant's IMU rate.
@@ -132,8 +132,8 @@ fn build_vehicle(opts: &Options, v: &ParamValues) -> Result<SimVehicle, String> 
         None => params.clone(),
     };
     match &opts.board {
-        Some(_) => SimVehicle::new_external(cfg, &params, controllers),
-        None => SimVehicle::with_plant_airframe(cfg, &params, &plant_params, controllers, cli.seed),
+        Some(_) => Helicopter::new_external(cfg, &params, controllers),
+        None => Helicopter::with_plant_airframe(cfg, &params, &plant_params, controllers, cli.seed),
     }
     .map_err(|e| e.to_string())
 }
@@ -173,7 +173,7 @@ pub fn prepare(opts: &Options) -> Result<Prepared, String> {
         }
         Err(e) => return Err(e),
     };
-    let mut autopilot = Autopilot::new(cli.sysid, store, true);
+    let mut autopilot = Autopilot::new(cli.sysid, store);
     // The persisted mission: damaged → named, moved aside, no mission; refused now (e.g.
     // compiled against a changed envelope) → named, not loaded.
     let mfile = state_dir.join(MISSION_FILE);

@@ -5,7 +5,7 @@
 
 use super::core_config::decimal_f64;
 use super::param_table::{ParamValues, PARAMS};
-use crate::vehicle::Vehicle;
+use crate::vehicle::{Vehicle, VehicleKind};
 use sim_plant::sensors::SensorNoise;
 
 /// True for the parameters that set the simulated sensor noise.
@@ -31,7 +31,12 @@ pub fn noise(v: &ParamValues) -> SensorNoise {
 /// parameter; Err is the plant's reason for refusing them (the caller keeps the old value).
 pub fn apply<V: Vehicle>(values: &ParamValues, index: usize, v: &mut V) -> Result<(), String> {
     match PARAMS.get(index) {
-        Some(p) if is_sim_noise(p.name) => v.set_sensor_noise(&noise(values)),
+        Some(p) if is_sim_noise(p.name) => match v.kind() {
+            VehicleKind::Simulated => v.set_sensor_noise(&noise(values)),
+            // ArduPilot has SIM_* only in SITL; here they stay in the table (one params.toml for
+            // both) but a set that would change nothing is refused, not "succeeded".
+            VehicleKind::Board => Err(format!("{}: simulator parameter, and this vehicle flies a board (--board): its sensors are its own", p.name)),
+        },
         _ => Ok(()),
     }
 }

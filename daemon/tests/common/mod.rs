@@ -7,7 +7,7 @@ use akrod::autopilot::{Autopilot, Clock, Out};
 use akrod::services::core_config;
 use akrod::services::param_table::ParamValues;
 use akrod::services::params::ParamStore;
-use akrod::sim::SimVehicle;
+use akrod::sim::Helicopter;
 use akrod::wire::{char_array, encode_v2, FrameParser, RawFrame};
 use mavlink::dialects::common::*;
 
@@ -57,7 +57,7 @@ pub fn clock_at_us(us: u64) -> Clock {
 /// embedded simulation (real flight core and plant), no sockets; its clock is the sensor clock.
 pub struct SimDaemon {
     pub ap: Autopilot,
-    pub v: SimVehicle,
+    pub v: Helicopter,
 }
 
 impl SimDaemon {
@@ -65,8 +65,8 @@ impl SimDaemon {
         let values = ParamValues::default();
         let cfg = CoreConfig { limits: core_config::limits(&values), failsafe: core_config::failsafe(&values), ..CoreConfig::default() };
         let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
-        let v = SimVehicle::new(cfg, &akro_params::HeliParams::akroheli(), controllers, seed).unwrap();
-        SimDaemon { ap: Autopilot::new(1, ParamStore::new(), true), v }
+        let v = Helicopter::new(cfg, &akro_params::HeliParams::akroheli(), controllers, seed).unwrap();
+        SimDaemon { ap: Autopilot::new(1, ParamStore::new()), v }
     }
 
     pub fn now(&self) -> Clock {

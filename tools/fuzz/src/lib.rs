@@ -18,7 +18,7 @@ use akrod::decode::ItemWire;
 use akrod::services::mission::{MissionConfig, MissionRefusal, MissionServer};
 use akrod::services::param_table::{ParamValues, PARAMS};
 use akrod::services::params::ParamStore;
-use akrod::vehicle::Vehicle;
+use akrod::vehicle::{Vehicle, VehicleKind};
 use akrod::wire::{Encoder, FrameParser, RawFrame};
 use mavlink::dialects::common::*;
 use mavlink::{Message, MavlinkVersion};
@@ -118,6 +118,13 @@ impl Default for FakeVehicle {
 }
 
 impl Vehicle for FakeVehicle {
+    fn kind(&self) -> VehicleKind {
+        VehicleKind::Simulated
+    }
+    /// Simulated sensors that take any level the parameter table allows.
+    fn set_sensor_noise(&mut self, _noise: &sim_plant::sensors::SensorNoise) -> Result<(), String> {
+        Ok(())
+    }
     fn status(&self) -> akro_core::CoreStatus {
         self.status.clone()
     }
@@ -157,7 +164,7 @@ impl Vehicle for FakeVehicle {
 pub fn framer(data: &[u8]) {
     let Some((&ctl, stream)) = data.split_first() else { return };
     let mut p = FrameParser::new();
-    let mut ap = Autopilot::new(1, ParamStore::new(), true);
+    let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = FakeVehicle::default();
     // Chunk sizes 1..=64 from the control byte: split frames, whole datagrams and everything between.
     let chunk = 1 + (ctl as usize & 0x3F);
@@ -457,7 +464,7 @@ pub const COMMANDS_MAX_STEPS: u32 = 6000;
 
 /// The command path: `Autopilot::handle` with COMMAND_LONG / COMMAND_INT / SET_POSITION_TARGET_*
 /// / SET_MODE / MANUAL_CONTROL (and the odd mission and parameter message) against the real
-/// embedded simulation (flight core + plant, `SimVehicle`, wired as daemon/tests/common
+/// embedded simulation (flight core + plant, `Helicopter`, wired as daemon/tests/common
 /// `SimDaemon`), stepping the simulation between messages. Invariants: no panic, the simulation
 /// never fails a step (a plant error ends the daemon's vehicle task), the core's estimate stays
 /// finite. Slow (a real flight per input): see [`commands_fake`] for the fast variant.
@@ -474,7 +481,7 @@ pub fn commands(data: &[u8]) {
 /// "step" is the services' tick 20 ms later): the command decoding, mode, setpoint and mission
 /// paths of `Autopilot` at libFuzzer speed, without the flight core.
 pub fn commands_fake(data: &[u8]) {
-    let mut d = FakeDaemon { ap: Autopilot::new(1, ParamStore::new(), true), v: FakeVehicle::default(), t_us: 0 };
+    let mut d = FakeDaemon { ap: Autopilot::new(1, ParamStore::new()), v: FakeVehicle::default(), t_us: 0 };
     drive_commands(data, &mut d);
 }
 
