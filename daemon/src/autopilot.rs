@@ -31,11 +31,7 @@ pub struct Clock {
 /// A message to send: to one peer (routed to the link it was last heard on) or to all.
 pub type Out = Reply;
 
-/// Default takeoff altitude when a takeoff command carries none (NaN p7, PX4 mode Takeoff) [m].
-pub const DEFAULT_TAKEOFF_ALT_M: f64 = akro_traj::DEFAULT_TAKEOFF_ALT_M;
-/// A COMMAND_LONG NAV_TAKEOFF altitude within this margin of the home elevation or above it is
-/// read as above MSL (PX4/MAVSDK), below it as above home (ArduCopter/MAVProxy) [m].
-pub const AMSL_GUESS_MARGIN_M: f64 = 50.0;
+pub use crate::services::command::{AMSL_GUESS_MARGIN_M, DEFAULT_TAKEOFF_ALT_M};
 
 pub struct Autopilot {
     pub sysid: u8,
@@ -109,12 +105,6 @@ fn text(sev: MavSeverity, t: &str) -> Vec<Out> {
     status_texts(sev, t).into_iter().map(|msg| Reply { to: None, msg }).collect()
 }
 
-const RESULT_ACCEPTED: u8 = 0;
-const RESULT_DENIED: u8 = 2;
-const RESULT_UNSUPPORTED: u8 = 3;
-const RESULT_FAILED: u8 = 4;
-/// Why HOME_POSITION is refused before home is set (ArduPilot answers FAILED too).
-const HOME_NOT_SET: &str = "home position not set yet: EKF still settling";
 
 impl Autopilot {
     pub fn new(sysid: u8, params: ParamStore) -> Self {
@@ -443,42 +433,6 @@ impl Autopilot {
         v.command(CoreCommand::Reposition { pos_ned_m: pos, yaw_rad: yaw }).map_err(|e| format!("reposition: {}", e.reason))
     }
 
-    /// MAV_CMD_DO_ORBIT → [`CoreCommand::Orbit`] (GUIDED). The yaw behaviour maps onto the
-    /// circle heading modes: 0 front to the centre → nose in; 1 initial heading → constant;
-    /// 2 uncontrolled, 3 front tangent, 5 unchanged, NaN → nose forward; 4 (RC) → DENIED.
-    /// Radius NaN → 20 m; turns p4/2π, 0 or NaN → the compiler's maximum (100 circles).
-    fn orbit<V: Vehicle>(&mut self, c: &CommandWire, v: &mut V) -> Result<(), (u8, String)> {
-        let p = c.params;
-        let heading_mode = match p[2] {
-            y if y.is_nan() || y == 2.0 || y == 3.0 || y == 5.0 => 0,
-            0.0 => 1,
-            1.0 => 3,
-            y => return Err((RESULT_DENIED, format!("orbit: yaw behaviour {y} not supported (0, 1, 2, 3, 5)"))),
-        };
-        let radius = if p[0].is_nan() { 20.0 } else { p[0] as f64 };
-        let turns = if p[3].is_nan() || p[3] == 0.0 { 100.0 } else { p[3] as f64 / std::f64::consts::TAU };
-        let (lat, lon) = if c.is_int { (c.xy_int[0] as f64 / 1e7, c.xy_int[1] as f64 / 1e7) } else { (p[4] as f64, p[5] as f64) };
-        let st = v.status();
-        let here = st.nav.pos_ned_m;
-        // The centre altitude is above MSL whatever COMMAND_INT's frame says, as PX4 reads
-        // DO_ORBIT: MAVSDK's `action.do_orbit(.., absolute_altitude_m)` sends the MSL altitude in
-        // its default GLOBAL_RELATIVE_ALT frame, and adding home to it would put the circle
-        // hundreds of metres up.
-        let alt = if p[6].is_nan() { None } else { Some(p[6] as f64) };
-        // COMMAND_INT marks an unset position with INT32_MAX.
-        let unset = c.is_int && c.xy_int.contains(&i32::MAX);
-        let center = if unset || lat.is_nan() || lon.is_nan() || (lat == 0.0 && lon == 0.0) {
-            [f64::NAN, f64::NAN, alt.map_or(f64::NAN, |a| st.home.alt_msl_m - a)]
-        } else {
-            match v.to_ned(lat, lon, alt.unwrap_or(st.home.alt_msl_m - here[2])) {
-                Some(ned) => [ned[0], ned[1], if alt.is_some() { ned[2] } else { f64::NAN }],
-                None => return Err((RESULT_DENIED, "orbit: centre position invalid".into())),
-            }
-        };
-        v.command(CoreCommand::Orbit { center_ned_m: center, radius_m: radius, speed_m_s: p[1] as f64, turns, heading_mode })
-            .map_err(|e| (e.kind.mav_result(), e.reason))
-    }
-
     fn set_mode<V: Vehicle>(&mut self, req: Result<ModeRequest, String>, v: &mut V) -> Result<(), String> {
         match req? {
             ModeRequest::Mode(m) => {
@@ -493,198 +447,31 @@ impl Autopilot {
         }
     }
 
-    /// COMMAND_LONG / COMMAND_INT → COMMAND_ACK to the sender (+ STATUSTEXT with the reason).
+    /// COMMAND_LONG / COMMAND_INT → the command service; its answer as COMMAND_ACK to the
+    /// sender, with notes before it and the reason of a refusal and the requested messages after.
     fn command<V: Vehicle>(&mut self, now: Clock, from: Peer, c: &CommandWire, v: &mut V) -> Vec<Out> {
-        let p = c.params;
-        let mut out = Vec::new();
-        let core = |r: Result<(), akro_core::CommandError>| -> Result<(), (u8, String)> { r.map_err(|e| (e.kind.mav_result(), e.reason)) };
-        // The door: every field the command uses, checked before anything acts on it
-        // (services::command); DO_REPOSITION's target comes resolved from it.
-        let door = {
-            let to_ned = |la, lo, al| v.to_ned(la, lo, al);
-            command::check_command(c, &self.door(v), &to_ned)
-        };
-        let res: Result<(), (u8, String)> = match door {
-          Err(t) => Err((RESULT_DENIED, t)),
-          Ok(target) => match c.command {
-            // COMPONENT_ARM_DISARM
-            400 => {
-                if p[0] == 1.0 {
-                    core(v.command(CoreCommand::Arm))
-                } else if p[0] == 0.0 {
-                    if p[1] == 21196.0 {
-                        core(v.command(CoreCommand::ForceDisarm))
-                    } else {
-                        core(v.command(CoreCommand::Disarm))
-                    }
-                } else {
-                    Err((RESULT_DENIED, format!("arm: p1 {} is neither 0 nor 1", p[0])))
-                }
-            }
-            // NAV_TAKEOFF: p7 altitude above home (COMMAND_LONG, ArduCopter convention); COMMAND_INT
-            // in a GLOBAL frame: above MSL.
-            22 => {
-                let home = v.status().home.alt_msl_m;
-                let alt = if !p[6].is_finite() || p[6] == 0.0 {
-                    DEFAULT_TAKEOFF_ALT_M
-                } else if c.is_int && matches!(c.frame, 0 | 5) {
-                    p[6] as f64 - home
-                } else if home > AMSL_GUESS_MARGIN_M && p[6] as f64 >= home - AMSL_GUESS_MARGIN_M {
-                    // PX4 semantics (what MAVSDK sends to a non-ArduPilot autopilot): p7 above MSL.
-                    // A height above home this close to the home's own elevation would be far
-                    // outside every altitude limit, so the reading is unambiguous.
-                    p[6] as f64 - home
-                } else {
-                    p[6] as f64
-                };
-                if alt <= 0.0 {
-                    Err((RESULT_DENIED, format!("takeoff: altitude {alt:.1} m is not above home")))
-                } else {
-                    let cur = v.status().mode;
-                    if cur != FlightMode::Guided {
-                        let _ = v.command(CoreCommand::SetMode(FlightMode::Guided));
-                    }
-                    core(v.command(CoreCommand::Takeoff { alt_m: alt }))
-                }
-            }
-            21 => core(v.command(CoreCommand::Land)),
-            20 => core(v.command(CoreCommand::Rtl)),
-            // DO_SET_MODE (both encodings)
-            176 => {
-                let req = self.px4_sub0_mode(now, from, p[1], p[2]).map_or_else(|| modes::from_do_set_mode(p[0], p[1], p[2]), |m| Ok(modes::ModeRequest::Mode(m)));
-                self.set_mode(req, v).map_err(|t| (RESULT_DENIED, t))
-            }
-            // DO_SET_STANDARD_MODE
-            262 => self.set_mode(modes::from_standard_mode(p[0]), v).map_err(|t| (RESULT_DENIED, t)),
-            // MISSION_START
-            300 => {
-                let first = if p[0].is_finite() && p[0] >= 0.0 { p[0] as u16 } else { 0 };
-                let r = core(v.command(CoreCommand::MissionStart { first_item: first }));
-                if r.is_ok() {
-                    self.mission_complete = false;
-                    self.last_reached = None;
-                }
-                r
-            }
-            // DO_SET_MISSION_CURRENT
-            224 => {
-                if p[0].is_finite() && p[0] >= 0.0 && p[0].fract() == 0.0 {
-                    core(v.command(CoreCommand::SetMissionCurrent(p[0] as u16)))
-                } else {
-                    Err((RESULT_DENIED, format!("set mission current: {} is not an item", p[0])))
-                }
-            }
-            // DO_CHANGE_SPEED
-            178 => {
-                if p[1].is_finite() && p[1] > 0.0 {
-                    core(v.command(CoreCommand::ChangeSpeed { speed_m_s: p[1] as f64 }))
-                } else {
-                    Err((RESULT_DENIED, format!("change speed: {} m/s", p[1])))
-                }
-            }
-            // DO_REPOSITION: p4 yaw deg, lat/lon/alt (COMMAND_INT ints ×1e7).
-            // The door resolved the target (frames, NaN altitude, unset position).
-            192 => {
-                // MAV_DO_REPOSITION_FLAGS_CHANGE_MODE: switch to GUIDED first.
-                if (p[1] as u32) & 1 == 1 && v.status().mode != FlightMode::Guided {
-                    let _ = v.command(CoreCommand::SetMode(FlightMode::Guided));
-                }
-                let ned = target.expect("the door resolves DO_REPOSITION's target");
-                self.reposition(ned, (p[3] as f64).to_radians(), v).map_err(|t| (RESULT_DENIED, t))
-            }
-            // DO_FENCE_ENABLE: p1 0 disable, 1 enable (sets FENCE_ENABLE, persisted); ArduPilot's
-            // 2 "disable the floor only" is refused.
-            207 => {
-                if p[0] == 1.0 && v.status().fence.present == 0 {
-                    // ArduPilot: enabling with nothing to check fails.
-                    Err((RESULT_FAILED, "fence enable: no fence present (FENCE_TYPE selects nothing uploaded)".into()))
-                } else if p[0] == 0.0 || p[0] == 1.0 {
-                    match self.params.set("FENCE_ENABLE", p[0]) {
-                        Ok(_) => {
-                            self.params_dirty = true;
-                            core(v.command(CoreCommand::SetFenceConfig(fence::config(&self.params.values))))
-                        }
-                        Err(e) => Err((RESULT_DENIED, e)),
-                    }
-                } else {
-                    Err((RESULT_DENIED, format!("fence enable: p1 {} is neither 0 nor 1", p[0])))
-                }
-            }
-            // DO_ORBIT: p1 radius (+ clockwise), p2 speed, p3 MAV_ORBIT_YAW_BEHAVIOUR, p4 radians
-            // to fly (0 / NaN: "forever", see docs/akrod.md), lat/lon/alt of the centre (NaN or
-            // 0,0: here, alt NaN: current).
-            34 => self.orbit(c, v),
-            // AKRO_IDENT (MAV_CMD_USER_1): identification sweep start/stop (services::ident).
-            ident::MAV_CMD_AKRO_IDENT => ident::command(&p, &self.params.values, v),
-            // SET_MESSAGE_INTERVAL
-            // (of the link it came on; HEARTBEAT stays 1 Hz, faster than the control rate is
-            // clamped, see services::streams)
-            511 => {
-                let msgid = if p[0].is_finite() && p[0] >= 0.0 && p[0] < 16_777_216.0 { p[0] as u32 } else { u32::MAX };
-                match self.rx_streams().set_interval(msgid, p[1]) {
-                    Ok(IntervalChange::Set) => Ok(()),
-                    Ok(IntervalChange::Clamped(us)) => {
-                        out.extend(text(MavSeverity::MAV_SEVERITY_INFO, &format!("message {msgid}: interval {} us clamped to {us} us (the control rate)", p[1])));
-                        Ok(())
-                    }
-                    Err(_) if msgid == u32::MAX => Err((RESULT_DENIED, format!("message {} cannot be streamed", p[0]))),
-                    Err(reason) => Err((RESULT_DENIED, reason)),
-                }
-            }
-            // REQUEST_MESSAGE
-            512 => {
-                let msgs = self.one_shot(now, p[0] as u32, p[1], v);
-                if msgs.is_empty() && p[0] as u32 == id::HOME_POSITION {
-                    Err((RESULT_FAILED, HOME_NOT_SET.into()))
-                } else if msgs.is_empty() {
-                    Err((RESULT_UNSUPPORTED, format!("message {} cannot be requested", p[0])))
-                } else {
-                    out.push(ack(c.command, RESULT_ACCEPTED, from));
-                    out.extend(msgs.into_iter().map(|m| Reply { to: Some(from), msg: m }));
-                    return out;
-                }
-            }
-            // REQUEST_AUTOPILOT_CAPABILITIES
-            520 => {
-                out.push(ack(c.command, RESULT_ACCEPTED, from));
-                out.push(Reply { to: Some(from), msg: tm::autopilot_version(self.sysid) });
-                return out;
-            }
-            // GET_HOME_POSITION
-            410 => match tm::home_position(&v.status()) {
-                Some(home) => {
-                    out.push(ack(c.command, RESULT_ACCEPTED, from));
-                    out.push(Reply { to: Some(from), msg: home });
-                    return out;
-                }
-                // ArduPilot answers FAILED while home is not set.
-                None => Err((RESULT_FAILED, HOME_NOT_SET.into())),
-            },
-            _ => Err((RESULT_UNSUPPORTED, String::new())),
-          },
-        };
-        if MavCmd::from_u16(c.command).is_none() {
-            // COMMAND_ACK wire layout: command u16, result u8, progress u8, result_param2 i32,
+        let ctx = self.door(v);
+        let a = command::handle(now, from, c, &ctx, self, v);
+        if a.unknown_id {
+            // A command id the typed dialect cannot express: the ACK goes out raw. COMMAND_ACK
+            // wire layout: command u16, result u8, progress u8, result_param2 i32,
             // target_system u8, target_component u8.
             let mut p = Vec::with_capacity(10);
             p.extend_from_slice(&c.command.to_le_bytes());
-            p.push(RESULT_UNSUPPORTED);
+            p.push(a.result);
             p.push(0);
             p.extend_from_slice(&0i32.to_le_bytes());
             p.push(from.0);
             p.push(from.1);
             self.raw_out.push((Some(from), 77, p));
-            return out;
+            return Vec::new();
         }
-        match res {
-            Ok(()) => out.push(ack(c.command, RESULT_ACCEPTED, from)),
-            Err((code, reason)) => {
-                out.push(ack(c.command, code, from));
-                if !reason.is_empty() {
-                    out.extend(text(MavSeverity::MAV_SEVERITY_WARNING, &reason));
-                }
-            }
+        let mut out: Vec<Out> = a.notes.iter().flat_map(|t| text(MavSeverity::MAV_SEVERITY_INFO, t)).collect();
+        out.push(ack(c.command, a.result, from));
+        if !a.reason.is_empty() {
+            out.extend(text(MavSeverity::MAV_SEVERITY_WARNING, &a.reason));
         }
+        out.extend(a.replies.into_iter().map(|m| Reply { to: Some(from), msg: m }));
         out
     }
 
@@ -906,6 +693,43 @@ impl Autopilot {
         }
         out.extend(self.mission.poll(now.wall_us));
         out
+    }
+}
+
+/// What the command service changes outside the flight core.
+impl command::CommandHost for Autopilot {
+    fn set_mode<V: Vehicle>(&mut self, req: Result<ModeRequest, String>, v: &mut V) -> Result<(), String> {
+        Autopilot::set_mode(self, req, v)
+    }
+    fn px4_sub0_mode(&self, now: Clock, from: Peer, custom: f32, sub: f32) -> Option<FlightMode> {
+        Autopilot::px4_sub0_mode(self, now, from, custom, sub)
+    }
+    fn reposition<V: Vehicle>(&mut self, pos_ned_m: [f64; 3], yaw_rad: f64, v: &mut V) -> Result<(), String> {
+        Autopilot::reposition(self, pos_ned_m, yaw_rad, v)
+    }
+    fn set_fence_enable(&mut self, on: bool) -> Result<akro_core::FenceConfig, String> {
+        self.params.set("FENCE_ENABLE", if on { 1.0 } else { 0.0 })?;
+        self.params_dirty = true;
+        Ok(fence::config(&self.params.values))
+    }
+    fn mission_started(&mut self) {
+        self.mission_complete = false;
+        self.last_reached = None;
+    }
+    fn values(&self) -> &ParamValues {
+        &self.params.values
+    }
+    fn set_message_interval(&mut self, msgid: u32, interval_us: f32) -> Result<IntervalChange, String> {
+        self.rx_streams().set_interval(msgid, interval_us)
+    }
+    fn one_shot<V: Vehicle>(&mut self, now: Clock, msgid: u32, p2: f32, v: &mut V) -> Vec<MavMessage> {
+        Autopilot::one_shot(self, now, msgid, p2, v)
+    }
+    fn autopilot_version(&self) -> MavMessage {
+        tm::autopilot_version(self.sysid)
+    }
+    fn home_position<V: Vehicle>(&self, v: &V) -> Option<MavMessage> {
+        tm::home_position(&v.status())
     }
 }
 

@@ -430,11 +430,12 @@ pub enum Refusal {
 impl Refusal {
     /// MAV_RESULT: TEMPORARILY_REJECTED 1, DENIED 2, UNSUPPORTED 3, FAILED 4.
     pub fn mav_result(self) -> u8 {
+        use akro_traj::results::command::*;
         match self {
-            Refusal::TemporarilyRejected => 1,
-            Refusal::Denied => 2,
-            Refusal::Unsupported => 3,
-            Refusal::Failed => 4,
+            Refusal::TemporarilyRejected => TEMPORARILY_REJECTED,
+            Refusal::Denied => DENIED,
+            Refusal::Unsupported => UNSUPPORTED,
+            Refusal::Failed => FAILED,
         }
     }
 }

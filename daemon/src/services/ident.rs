@@ -16,7 +16,7 @@ use mavlink::dialects::common::*;
 pub const MAV_CMD_AKRO_IDENT: u16 = 31010;
 
 /// MAV_RESULT_DENIED: a malformed command (its own parameters), before the core sees it.
-const RESULT_DENIED: u8 = 2;
+use akro_traj::results::command::DENIED as RESULT_DENIED;
 
 /// The sweep the parameters describe, with the command's overrides (0 = the parameter).
 pub fn chirp_config(v: &ParamValues, axis_override: f32, amp_override: f32) -> Result<ChirpConfig, String> {

@@ -19,21 +19,9 @@ use num_traits::FromPrimitive;
 /// Who we are talking to (system, component).
 pub type Peer = (u8, u8);
 
-/// MAV_MISSION_RESULT codes used here.
+/// MAV_MISSION_RESULT codes (the one table: `akro_traj::results`).
 pub mod result {
-    pub const ACCEPTED: u8 = 0;
-    pub const ERROR: u8 = 1;
-    pub const UNSUPPORTED_FRAME: u8 = 2;
-    pub const UNSUPPORTED: u8 = 3;
-    pub const NO_SPACE: u8 = 4;
-    pub const INVALID: u8 = 5;
-    pub const INVALID_PARAM1: u8 = 6;
-    pub const INVALID_PARAM5_X: u8 = 10;
-    pub const INVALID_PARAM6_Y: u8 = 11;
-    pub const INVALID_PARAM7: u8 = 12;
-    pub const INVALID_SEQUENCE: u8 = 13;
-    pub const DENIED: u8 = 14;
-    pub const OPERATION_CANCELLED: u8 = 15;
+    pub use akro_traj::results::mission::*;
 
     /// The code for a position the geodetic check refused: the field at fault (x latitude,
     /// y longitude, z altitude), as ArduPilot answers MAV_MISSION_INVALID_PARAM5_X/6_Y/7.

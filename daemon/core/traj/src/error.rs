@@ -81,16 +81,11 @@ impl CompileError {
 
     /// MAV_MISSION_RESULT code for MISSION_ACK.
     pub fn mav_mission_result(&self) -> u8 {
-        const ERROR: u8 = 1;
-        const UNSUPPORTED_FRAME: u8 = 2;
-        const UNSUPPORTED: u8 = 3;
-        const INVALID_PARAM1: u8 = 6;
-        const INVALID_SEQUENCE: u8 = 13;
-        const DENIED: u8 = 14;
+        use crate::results::mission::*;
         match self.rule {
             Rule::UnknownCommand => UNSUPPORTED,
             Rule::UnsupportedFrame => UNSUPPORTED_FRAME,
-            Rule::InvalidParam(i) if (1..=7).contains(&i) => INVALID_PARAM1 + i - 1,
+            Rule::InvalidParam(i) if (1..=7).contains(&i) => invalid_param(i),
             Rule::InvalidParam(_) => ERROR,
             Rule::BadSequence => INVALID_SEQUENCE,
             Rule::Compatibility | Rule::NotAirborne | Rule::EmptyMission => INVALID_SEQUENCE,

@@ -53,6 +53,7 @@ mod mission;
 mod node;
 mod profiles;
 mod quat;
+pub mod results;
 pub mod segments;
 mod spline;
 mod start;
