@@ -37,9 +37,11 @@ def _ephemeral_range():
 
 
 def free_port(kind=socket.SOCK_DGRAM):
-    """A loopback port free for `kind` now, chosen below the kernel's ephemeral range: a port
-    bound to 0 and closed again is one the kernel hands out to the next client socket (a
-    mavsdk_server's, a pymavlink udpout's) before akrod binds it ("Address already in use")."""
+    """A loopback port free for `kind` now, for a *client* that must listen first (a MAVSDK or
+    MAVProxy `udpin`; akrod's own ports are bound to 0 and read from its ready line:
+    `ready_ports`). Chosen below the kernel's ephemeral range: a port bound to 0 and closed
+    again is one the kernel hands out to the next client socket before the listener binds it
+    ("Address already in use")."""
     import random
     lo, _ = _ephemeral_range()
     for _ in range(200):
@@ -57,6 +59,25 @@ def free_port(kind=socket.SOCK_DGRAM):
     raise RuntimeError("no free loopback port below the ephemeral range")
 
 
+# A port nobody listens on, for an akrod `udpout` whose telemetry no test reads (discard).
+UNHEARD = "udpout:127.0.0.1:9"
+
+
+def ready_links(line):
+    """The links of akrod's ready line, as bound: `... links: udpin:127.0.0.1:40123 tcpin:...`
+    (a `udpin`/`tcpin` on port 0 comes back with the port the kernel chose)."""
+    return line.rsplit("links: ", 1)[1].split() if "links: " in line else []
+
+
+def ready_ports(links):
+    """The port of each link: bound (udpin, tcpin) or destination (udpout, tcpout); None for serial."""
+    out = []
+    for e in links:
+        kind, _, rest = e.partition(":")
+        out.append(int(rest.rsplit(":", 1)[1]) if kind in ("udpin", "tcpin", "udpout", "tcpout") else None)
+    return out
+
+
 def start_akrod(args):
     """Start akrod, wait for its ready line, then keep draining stderr (a full pipe would block it)."""
     import threading
@@ -69,6 +90,8 @@ def start_akrod(args):
         line = proc.stderr.readline()
     assert "sim ready" in line, f"akrod did not start: {before + [line]!r} rc={proc.poll()}"
     proc.before_ready = before
+    proc.links = ready_links(line)
+    proc.ports = ready_ports(proc.links)
     proc.log = []
     threading.Thread(target=lambda: [proc.log.append(l) for l in proc.stderr], daemon=True).start()
     return proc
@@ -102,18 +125,44 @@ def stop_process(proc):
 
 
 class Daemon:
+    """akrod --sim on loopback. Its `udpin` (and `tcpin`) ports are bound to 0 on the first start
+    and read from the ready line (no port picked for akrod to bind: no race with other sockets);
+    a restart binds the same ports again, as a GCS expects. `extra` links given as
+    `udpin:127.0.0.1:0` are resolved likewise: `link_ports` holds every link's port."""
+
     def __init__(self, state_dir, extra=(), speedup=10.0, tcp=False):
-        self.port = free_port()
-        self.tcp_port = free_port(socket.SOCK_STREAM) if tcp else None
+        self.port = None
+        self.tcp_port = None
+        self.tcp = tcp
         self.state_dir = Path(state_dir)
-        self.args = [AKROD_BIN, "--sim", "--gcs", f"udpin:127.0.0.1:{self.port}", "--speedup", str(speedup), "--state-dir", str(state_dir)]
-        if tcp:
-            self.args += ["--gcs", f"tcpin:127.0.0.1:{self.tcp_port}"]
-        self.args += list(extra)
+        self.speedup = speedup
+        self.extra = list(extra)
+        self.link_ports = []
         self.proc = None
+
+    @property
+    def args(self):
+        gcs = ["--gcs", f"udpin:127.0.0.1:{self.port or 0}"]
+        if self.tcp:
+            gcs += ["--gcs", f"tcpin:127.0.0.1:{self.tcp_port or 0}"]
+        extra = list(self.extra)
+        # On a restart the extra links bound to 0 take the ports they had.
+        if self.link_ports:
+            n = len(gcs) // 2
+            k = 0
+            for i, a in enumerate(extra):
+                if i > 0 and extra[i - 1] == "--gcs":
+                    if a.endswith(":0") and self.link_ports[n + k] is not None:
+                        extra[i] = a[:-2] + f":{self.link_ports[n + k]}"
+                    k += 1
+        return [AKROD_BIN, "--sim", *gcs, "--speedup", str(self.speedup), "--state-dir", str(self.state_dir), *extra]
 
     def start(self):
         self.proc = start_akrod(self.args)
+        self.link_ports = self.proc.ports
+        self.port = self.link_ports[0]
+        if self.tcp:
+            self.tcp_port = self.link_ports[1]
         return self
 
     def connect(self, source_system=255, port=None):

@@ -10,7 +10,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from conftest import AKROD_BIN, REPO, command, free_port, keepalive, stop_process, upload, wait_for
+from conftest import AKROD_BIN, REPO, command, keepalive, ready_links, ready_ports, stop_process, upload, wait_for
 
 SIM_PLANT_BIN = os.environ.get("SIM_PLANT_BIN", str(REPO / "target" / "release" / "sim-plant"))
 HOME = (47.397742, 8.545594)
@@ -33,13 +33,13 @@ def start_plant(speedup, kind="tcp", port=0):
 
 
 def start_daemon(plant_port, state_dir, kind="tcp"):
-    gcs_port = free_port()
-    proc = subprocess.Popen([AKROD_BIN, "--board", f"{kind}:127.0.0.1:{plant_port}", "--gcs", f"udpin:127.0.0.1:{gcs_port}",
+    proc = subprocess.Popen([AKROD_BIN, "--board", f"{kind}:127.0.0.1:{plant_port}", "--gcs", "udpin:127.0.0.1:0",
                              "--speedup", "0", "--seed", "5", "--state-dir", str(state_dir)],
                             stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     line = proc.stderr.readline()
     assert "board ready" in line, f"akrod did not start: {line!r} rc={proc.poll()}"
     drain(proc)
+    gcs_port = ready_ports(ready_links(line))[0]
     m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
     m.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
     assert m.recv_match(type="HEARTBEAT", blocking=True, timeout=10) is not None, "no heartbeat"

@@ -13,7 +13,7 @@ from pymavlink import mavutil
 from conftest import Daemon, command, keepalive, wait_for
 from test_board import start_plant, drain
 from conftest import stop_process as stop
-from conftest import AKROD_BIN, free_port
+from conftest import AKROD_BIN, UNHEARD, free_port, ready_links, ready_ports
 
 mav = mavutil.mavlink
 
@@ -88,15 +88,16 @@ def test_ctl_rate_100_after_restart_hovers(tmp_path):
 
 def test_board_reports_a_plant_at_another_rate(tmp_path):
     set_ctl_rate(tmp_path, 200)
-    port, gcs_port = free_port(socket.SOCK_STREAM), free_port()
+    port = free_port(socket.SOCK_STREAM)  # sim-plant listens there, after akrod started
     # The daemon first (it retries the plant every 1 s), so that the GCS hears the report.
-    daemon = subprocess.Popen([AKROD_BIN, "--board", f"tcp:127.0.0.1:{port}", "--gcs", f"udpin:127.0.0.1:{gcs_port}", "--state-dir", str(tmp_path / "state")],
+    daemon = subprocess.Popen([AKROD_BIN, "--board", f"tcp:127.0.0.1:{port}", "--gcs", "udpin:127.0.0.1:0", "--state-dir", str(tmp_path / "state")],
                               stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     plant = None
     try:
         line = daemon.stderr.readline()
         assert "board ready" in line and "control 200 Hz" in line, line
         drain(daemon)
+        gcs_port = ready_ports(ready_links(line))[0]
         m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
         m.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
         assert m.recv_match(type="HEARTBEAT", blocking=True, timeout=10) is not None
@@ -129,7 +130,7 @@ def test_100_hz_over_tcp_is_bit_identical_to_embedded(tmp_path):
     for name in ("s_emb", "s_tcp"):
         (tmp_path / name).mkdir()
         (tmp_path / name / "params.toml").write_text("CTL_RATE_HZ = 100\n")
-    args = lambda name, plant: [AKROD_BIN, *plant, "--gcs", f"udpout:127.0.0.1:{free_port()}", "--speedup", "0", "--seed", "5",
+    args = lambda name, plant: [AKROD_BIN, *plant, "--gcs", UNHEARD, "--speedup", "0", "--seed", "5",
                                 "--state-dir", str(tmp_path / name), "--mission", str(mission), "--arm-at", "15", "--duration", "60"]
     emb = tmp_path / "emb.csv"
     r = subprocess.run(args("s_emb", ["--sim"]) + ["--truth-csv", str(emb)], capture_output=True, text=True, timeout=60)

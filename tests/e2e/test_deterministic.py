@@ -14,7 +14,7 @@ import time
 
 from pymavlink import mavutil
 
-from conftest import AKROD_BIN, REPO, free_port
+from conftest import AKROD_BIN, REPO, UNHEARD
 
 SIM_PLANT_BIN = os.environ.get("SIM_PLANT_BIN", str(REPO / "target" / "release" / "sim-plant"))
 MISSION = REPO / "tests" / "data" / "show_mission.waypoints"
@@ -25,7 +25,7 @@ SEED, ARM_AT_S, DURATION_S, SHOW_ALT_M, SHOW_ITEMS = 5, 30, 330, 102.0, 14
 
 def akrod_args(state_dir, plant):
     # No GCS answers on this port: nothing but the command line commands the vehicle.
-    return [AKROD_BIN, *plant, "--gcs", f"udpout:127.0.0.1:{free_port()}", "--speedup", "0", "--seed", str(SEED),
+    return [AKROD_BIN, *plant, "--gcs", UNHEARD, "--speedup", "0", "--seed", str(SEED),
             "--state-dir", str(state_dir), "--mission", str(MISSION), "--arm-at", str(ARM_AT_S), "--duration", str(DURATION_S)]
 
 
@@ -122,7 +122,7 @@ def test_refused_deterministic_starts_say_why(tmp_path):
     fast = tmp_path / "fast.waypoints"
     fast.write_text("QGC WPL 110\n0\t1\t3\t22\t0.0\t0.0\t0.0\tNaN\t0.0\t0.0\t10.0\t1\n1\t0\t2\t178\t0.0\t30.0\t-1.0\t0.0\t0.0\t0.0\t0.0\t1\n"
                     "2\t0\t3\t16\t0.0\t0.0\t0.0\tNaN\t47.3988\t8.5455940\t10.0\t1\n")
-    base = [AKROD_BIN, "--sim", "--speedup", "0", "--gcs", f"udpout:127.0.0.1:{free_port()}"]
+    base = [AKROD_BIN, "--sim", "--speedup", "0", "--gcs", UNHEARD]
     cases = [
         (["--mission", str(fast)], 2, "--mission " + str(fast) + ": refused: item 1: control limit: level flight at 30 m/s"),
         (["--arm-at", "5"], 2, "--arm-at: no mission to start"),

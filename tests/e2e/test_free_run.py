@@ -14,7 +14,7 @@ import subprocess
 
 import pytest
 
-from conftest import AKROD_BIN, free_port
+from conftest import AKROD_BIN, UNHEARD
 from test_board import SIM_PLANT_BIN
 
 SEED, SPEEDUP, ARM_AT_S, DURATION_S = 5, 2, 15, 65
@@ -25,7 +25,7 @@ HOVER_WPL = ("QGC WPL 110\n"
 
 
 def akrod(tmp_path, name, plant, mission):
-    return [AKROD_BIN, *plant, "--gcs", f"udpout:127.0.0.1:{free_port()}", "--seed", str(SEED), "--state-dir", str(tmp_path / name),
+    return [AKROD_BIN, *plant, "--gcs", UNHEARD, "--seed", str(SEED), "--state-dir", str(tmp_path / name),
             "--mission", str(mission), "--arm-at", str(ARM_AT_S), "--duration", str(DURATION_S)]
 
 

@@ -7,7 +7,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from conftest import Daemon, download, free_port, mission_items, same_items
+from conftest import Daemon, download, mission_items, same_items
 
 mav = mavutil.mavlink
 
@@ -16,11 +16,11 @@ class LossyProxy:
     """UDP proxy between one client and the daemon's udpin port, dropping `loss` of the datagrams."""
 
     def __init__(self, daemon_port, loss=0.2, seed=3):
-        self.port = free_port()
         self.rnd = random.Random(seed)
         self.loss = loss
         self.front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.front.bind(("127.0.0.1", self.port))
+        self.front.bind(("127.0.0.1", 0))
+        self.port = self.front.getsockname()[1]
         self.back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.back.connect(("127.0.0.1", daemon_port))
         self.client = None

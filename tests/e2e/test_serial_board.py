@@ -23,7 +23,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from conftest import AKROD_BIN, Daemon, free_port, keepalive, upload, wait_for
+from conftest import AKROD_BIN, Daemon, keepalive, ready_links, ready_ports, upload, wait_for
 from test_board import HOME, SIM_PLANT_BIN, drain
 from conftest import stop_process as stop
 
@@ -117,14 +117,13 @@ def connect_gcs(gcs_port):
 
 
 def start_serial_daemon(path, state_dir):
-    gcs_port = free_port()
-    proc = subprocess.Popen([AKROD_BIN, "--board", f"serial:{path}:{BAUD}", "--gcs", f"udpin:127.0.0.1:{gcs_port}",
+    proc = subprocess.Popen([AKROD_BIN, "--board", f"serial:{path}:{BAUD}", "--gcs", "udpin:127.0.0.1:0",
                              "--speedup", "0", "--seed", str(SEED), "--state-dir", str(state_dir)],
                             stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     line = proc.stderr.readline()
     assert "board ready" in line, f"akrod did not start: {line!r} rc={proc.poll()}"
     drain(proc)
-    return proc, connect_gcs(gcs_port)
+    return proc, connect_gcs(ready_ports(ready_links(line))[0])
 
 
 # ---- flying and recording ---------------------------------------------------------------------

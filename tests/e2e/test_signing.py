@@ -63,8 +63,8 @@ def sign(m, key):
 @pytest.mark.timeout(90)
 def test_pymavlink_setup_signing_unsigned_refused_replay_restart_clear(tmp_path):
     state = tmp_path / "state"
-    port_u = free_port()
-    d = Daemon(state, extra=["--gcs", f"udpin:127.0.0.1:{port_u}"], speedup=10).start()
+    d = Daemon(state, extra=["--gcs", "udpin:127.0.0.1:0"], speedup=10).start()
+    port_u = d.link_ports[1]
     key = hashlib.sha256(b"akro test key").digest()
     try:
         m = d.connect(source_system=255)
@@ -126,9 +126,9 @@ def test_pymavlink_setup_signing_unsigned_refused_replay_restart_clear(tmp_path)
 
 @pytest.mark.timeout(90)
 def test_mavproxy_signing_setup_and_remove(tmp_path):
-    port, port_u = free_port(), free_port()
+    port = free_port()  # MAVProxy listens there
     state = tmp_path / "state"
-    d = start_akrod([AKROD_BIN, "--sim", "--gcs", f"udpout:127.0.0.1:{port}", "--gcs", f"udpin:127.0.0.1:{port_u}",
+    d = start_akrod([AKROD_BIN, "--sim", "--gcs", f"udpout:127.0.0.1:{port}", "--gcs", "udpin:127.0.0.1:0",
                      "--speedup", "10", "--state-dir", str(state)])
     c = None
     try:
@@ -136,7 +136,7 @@ def test_mavproxy_signing_setup_and_remove(tmp_path):
                                      f"--state-basedir={tmp_path / 'mp'}"], encoding="utf-8", timeout=20, cwd=str(tmp_path),
                           env=dict(os.environ, MAVLINK20="1"))
         c.expect("online system 1")
-        u = gcs_connect(port_u, source_system=250)
+        u = gcs_connect(d.ports[1], source_system=250)
         c.sendline("signing setup akro-passphrase")
         c.expect("Sent secret_key")
         c.expect("signing on", timeout=10)
@@ -169,7 +169,7 @@ def test_damaged_key_file_refuses_the_start(tmp_path):
     state = tmp_path / "state"
     state.mkdir()
     (state / "signing.key").write_text('key = "00ff"\ntimestamp = 12\n')
-    r = subprocess.run([AKROD_BIN, "--sim", "--gcs", f"udpin:127.0.0.1:{free_port()}", "--state-dir", str(state)],
+    r = subprocess.run([AKROD_BIN, "--sim", "--gcs", "udpin:127.0.0.1:0", "--state-dir", str(state)],
                        capture_output=True, text=True, timeout=20)
     assert r.returncode == 2, (r.returncode, r.stderr)
     assert "signing.key: key: not 64 hex digits (delete it to start without signing)" in r.stderr, r.stderr

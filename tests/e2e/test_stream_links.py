@@ -9,7 +9,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from conftest import Daemon, command, free_port, wait_for
+from conftest import Daemon, command, wait_for
 
 mav = mavutil.mavlink
 
@@ -47,8 +47,8 @@ def count_on_vehicle_clock(links, wall_s):
 
 @pytest.mark.timeout(60)
 def test_heartbeat_fixed_and_intervals_per_link(tmp_path):
-    port_b = free_port()
-    d = Daemon(tmp_path / "state", extra=["--gcs", f"udpin:127.0.0.1:{port_b}"], speedup=10).start()
+    d = Daemon(tmp_path / "state", extra=["--gcs", "udpin:127.0.0.1:0"], speedup=10).start()
+    port_b = d.link_ports[1]
     try:
         a = d.connect(source_system=255)
         b = d.connect(source_system=254, port=port_b)

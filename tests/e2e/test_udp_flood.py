@@ -11,7 +11,7 @@ import time
 
 from pymavlink import mavutil
 
-from conftest import AKROD_BIN, free_port, start_akrod
+from conftest import AKROD_BIN, start_akrod
 
 mav = mavutil.mavlink
 BIG_RCVBUF = 4 * 1024 * 1024  # net.core.rmem_max here; a GCS can ask for it
@@ -85,10 +85,9 @@ class Client:
 
 
 def start(speedup):
-    port = free_port()
-    proc = start_akrod([AKROD_BIN, "--sim", "--gcs", f"udpin:127.0.0.1:{port}", "--speedup", str(speedup),
+    proc = start_akrod([AKROD_BIN, "--sim", "--gcs", "udpin:127.0.0.1:0", "--speedup", str(speedup),
                         "--state-dir", tempfile.mkdtemp()])
-    return proc, port
+    return proc, proc.ports[0]
 
 
 def test_datagram_rate_follows_the_speedup_and_paused_clients_lose_in_their_own_buffer():

@@ -120,16 +120,27 @@ mod tests {
 pub const LINK_QUEUE: usize = 4096;
 
 /// Start the task(s) of one endpoint. Binding errors are returned (the daemon refuses to start).
+/// The handle's endpoint is the bound one: `udpin:127.0.0.1:0` comes back with the port the
+/// kernel chose (the ready line reports it, so a test never picks a port for akrod to bind).
 pub async fn spawn(id: LinkId, ep: Endpoint, inbound: mpsc::Sender<Inbound>) -> std::io::Result<LinkHandle> {
     let (tx, rx) = mpsc::channel::<Outbound>(LINK_QUEUE);
     let counters = Arc::new(LinkCounters::default());
     let c = counters.clone();
-    match &ep {
-        Endpoint::UdpOut(dest) => udp::spawn_out(id, dest, inbound, rx, c).await?,
-        Endpoint::UdpIn(addr) => udp::spawn_in(id, *addr, inbound, rx, c).await?,
-        Endpoint::TcpIn(addr) => tcp::spawn_in(id, *addr, inbound, rx, c).await?,
-        Endpoint::TcpOut(dest) => tcp::spawn_out(id, dest.clone(), inbound, rx, c),
-        Endpoint::Serial { path, baud } => serial::spawn(id, path, *baud, inbound, rx, c)?,
-    }
-    Ok(LinkHandle { id, endpoint: ep, tx, counters })
+    let endpoint = match ep {
+        Endpoint::UdpOut(dest) => {
+            udp::spawn_out(id, &dest, inbound, rx, c).await?;
+            Endpoint::UdpOut(dest)
+        }
+        Endpoint::UdpIn(addr) => Endpoint::UdpIn(udp::spawn_in(id, addr, inbound, rx, c).await?),
+        Endpoint::TcpIn(addr) => Endpoint::TcpIn(tcp::spawn_in(id, addr, inbound, rx, c).await?),
+        Endpoint::TcpOut(dest) => {
+            tcp::spawn_out(id, dest.clone(), inbound, rx, c);
+            Endpoint::TcpOut(dest)
+        }
+        Endpoint::Serial { path, baud } => {
+            serial::spawn(id, &path, baud, inbound, rx, c)?;
+            Endpoint::Serial { path, baud }
+        }
+    };
+    Ok(LinkHandle { id, endpoint, tx, counters })
 }

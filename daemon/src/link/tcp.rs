@@ -58,8 +58,11 @@ fn fan_out(mut rx: mpsc::Receiver<Outbound>) -> broadcast::Sender<Outbound> {
     btx
 }
 
-pub async fn spawn_in(id: LinkId, addr: SocketAddr, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>, counters: Arc<LinkCounters>) -> std::io::Result<()> {
+/// `tcpin:ADDR:PORT`: serve every client that connects. Returns the bound address (port 0: the
+/// one the kernel chose).
+pub async fn spawn_in(id: LinkId, addr: SocketAddr, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>, counters: Arc<LinkCounters>) -> std::io::Result<SocketAddr> {
     let listener = TcpListener::bind(addr).await?;
+    let bound = listener.local_addr()?;
     let btx = fan_out(rx);
     tokio::spawn(async move {
         loop {
@@ -67,7 +70,7 @@ pub async fn spawn_in(id: LinkId, addr: SocketAddr, inbound: mpsc::Sender<Inboun
             tokio::spawn(serve_stream(id, stream, inbound.clone(), btx.subscribe(), counters.clone()));
         }
     });
-    Ok(())
+    Ok(bound)
 }
 
 pub fn spawn_out(id: LinkId, dest: String, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>, counters: Arc<LinkCounters>) {

@@ -61,9 +61,11 @@ pub async fn spawn_out(id: LinkId, dest: &str, inbound: mpsc::Sender<Inbound>, r
     Ok(())
 }
 
-/// `udpin:ADDR:PORT`: serve whoever sends to the port.
-pub async fn spawn_in(id: LinkId, addr: SocketAddr, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>, counters: Arc<LinkCounters>) -> std::io::Result<()> {
+/// `udpin:ADDR:PORT`: serve whoever sends to the port. Returns the bound address (port 0: the
+/// one the kernel chose).
+pub async fn spawn_in(id: LinkId, addr: SocketAddr, inbound: mpsc::Sender<Inbound>, rx: mpsc::Receiver<Outbound>, counters: Arc<LinkCounters>) -> std::io::Result<SocketAddr> {
     let sock = UdpSocket::bind(addr).await?;
+    let bound = sock.local_addr()?;
     tokio::spawn(run(id, sock, None, inbound, rx, counters));
-    Ok(())
+    Ok(bound)
 }

@@ -227,8 +227,10 @@ class Rig:
     def __init__(self, tmp_path, client_link="udpout", speedup=SPEEDUP, extra=()):
         self.tmp = Path(tmp_path)
         self.speedup = speedup
-        self.port = free_port()
-        self.truth_port = free_port()
+        # A client that listens (akrod `udpout` to it: MAVSDK, MAVProxy) needs its port chosen
+        # first; akrod's own `udpin` ports are bound to 0 and read back from the ready line.
+        self.port = free_port() if client_link == "udpout" else 0
+        self.truth_port = 0
         self.state_dir = self.tmp / "state"
         self.args = [AKROD_BIN, "--sim", "--gcs", f"{client_link}:127.0.0.1:{self.port}", "--gcs", f"udpin:127.0.0.1:{self.truth_port}",
                      "--speedup", str(speedup), "--state-dir", str(self.state_dir)] + list(extra)
@@ -239,6 +241,7 @@ class Rig:
 
     def start(self):
         self.proc = start_akrod(self.args)
+        self.port, self.truth_port = self.proc.ports[0], self.proc.ports[1]
         self.log = self.proc.log
         try:
             self.truth = Truth(self.truth_port, self.speedup).start()
