@@ -57,8 +57,6 @@ pub struct Autopilot {
     setpoint_warning: Option<(String, u64)>,
     gcs_lost: bool,
     intended_mode: FlightMode,
-    /// The fence floor counts once the helicopter climbed above it after arming.
-    fence_active: bool,
     /// Parameter index that changed (the runner persists the store).
     pub params_dirty: bool,
     /// The mission changed (the runner persists it).
@@ -123,7 +121,6 @@ impl Autopilot {
             setpoint_warning: None,
             gcs_lost: false,
             intended_mode: FlightMode::Stabilize,
-            fence_active: false,
             params_dirty: false,
             mission_dirty: false,
             plans_dirty: false,
@@ -603,7 +600,6 @@ impl Autopilot {
                 }
                 CoreEvent::LandedChanged(_) => out.extend(self.build(now, id::EXTENDED_SYS_STATE, v).map(|msg| Reply { to: None, msg })),
                 CoreEvent::Armed => {
-                    self.fence_active = false;
                     self.last_reached = None;
                     self.mission_complete = false;
                     out.extend(text(MavSeverity::MAV_SEVERITY_INFO, "armed"));
@@ -672,23 +668,6 @@ impl Autopilot {
                 self.gcs_lost = true;
                 let _ = v.command(CoreCommand::GcsLink { connected: false });
                 out.extend(text(MavSeverity::MAV_SEVERITY_CRITICAL, "GCS link lost"));
-            }
-        }
-        // Geofence altitude floor: armed once above it, breached below it in AUTO/GUIDED.
-        let floor = self.params.values.fence_alt_min_m as f64;
-        let alt = -st.nav.pos_ned_m[2];
-        if floor > 0.0 && st.armed && st.landed == LandedState::InAir {
-            if alt > floor + 1.0 {
-                self.fence_active = true;
-            }
-            let landing_item = st
-                .mission_current
-                .and_then(|c| self.mission.items().get(c as usize))
-                .is_some_and(|it| it.command == 21 || it.command == 20);
-            if self.fence_active && alt < floor && matches!(st.mode, FlightMode::Auto | FlightMode::Guided) && !landing_item {
-                self.fence_active = false;
-                out.extend(text(MavSeverity::MAV_SEVERITY_CRITICAL, &format!("fence: altitude {alt:.1} m below floor {floor:.1} m, RTL")));
-                let _ = v.command(CoreCommand::Rtl);
             }
         }
         out.extend(self.mission.poll(now.wall_us));

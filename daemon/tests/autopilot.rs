@@ -251,25 +251,6 @@ fn gcs_link_loss_only_in_the_air_with_fake_clock() {
 }
 
 #[test]
-fn fence_floor_triggers_rtl_after_climbing_above_it() {
-    let mut params = ParamStore::new();
-    params.set("FENCE_ALT_MIN", 10.0).unwrap();
-    let mut ap = Autopilot::new(1, params);
-    let mut v = Fake::new();
-    v.st.armed = true;
-    v.st.landed = LandedState::InAir;
-    v.st.mode = FlightMode::Auto;
-    v.st.nav.pos_ned_m = [0.0, 0.0, -5.0];
-    ap.tick(now(0.0), &mut v);
-    assert!(!v.commands.iter().any(|c| matches!(c, CoreCommand::Rtl)), "climbing out: not yet armed");
-    v.st.nav.pos_ned_m = [0.0, 0.0, -20.0];
-    ap.tick(now(1.0), &mut v);
-    v.st.nav.pos_ned_m = [0.0, 0.0, -8.0];
-    ap.tick(now(2.0), &mut v);
-    assert!(v.commands.iter().any(|c| matches!(c, CoreCommand::Rtl)));
-}
-
-#[test]
 fn events_become_mission_messages_and_params_apply() {
     let mut ap = Autopilot::new(1, ParamStore::new());
     let mut v = Fake::new();

@@ -161,3 +161,27 @@ fn a_breach_in_a_pilot_mode_is_reported_not_acted_on() {
     let told = sim.events().iter().any(|(_, e)| matches!(e, akro_core::CoreEvent::StatusText { text, .. } if text.starts_with("fence breach, reported: altitude")));
     assert!(told, "{:?}", sim.events().iter().rev().take(5).collect::<Vec<_>>());
 }
+
+/// FENCE_ALT_MIN (in the core since issue 18; FENCE_ENABLE off: the floor counts on its own):
+/// not while climbing out below it, then a descent below it in GUIDED switches to RTL, once.
+#[test]
+fn the_altitude_floor_counts_once_climbed_above_and_returns_below_it() {
+    use akro_core::CoreEvent;
+    let mut sim = Sim::new(13).unwrap();
+    sim.command(CoreCommand::SetFenceConfig(FenceConfig { alt_min_m: 25.0, ..Default::default() })).unwrap();
+    sim.wait_nav_ready(60.0).unwrap();
+    sim.takeoff(10.0, 40.0).unwrap();
+    sim.run_seconds(5.0);
+    assert_eq!(sim.status().mode, FlightMode::Guided, "below the floor since the takeoff: it does not count yet");
+    goto(&mut sim, [0.0, 0.0, -40.0]);
+    assert!(sim.run_until(40.0, |s| -s.status().nav.pos_ned_m[2] > 38.0), "climb to 40 m");
+    goto(&mut sim, [0.0, 0.0, -15.0]);
+    assert!(sim.run_until(40.0, |s| s.status().mode == FlightMode::Rtl), "no RTL below the floor: {:?}", sim.truth().pos_ned_m);
+    let said = sim.events().iter().any(|(_, e)| matches!(e, CoreEvent::StatusText { text, .. } if text.contains("below floor 25.0 m, RTL")));
+    assert!(said, "the breach is announced");
+    let alt = -sim.status().nav.pos_ned_m[2];
+    println!("floor 25 m: RTL at {alt:.2} m");
+    assert!((23.0..25.0).contains(&alt), "RTL at {alt:.2} m, just below the floor");
+    // The RTL lands at home: the floor does not fight the landing.
+    assert!(sim.run_until(120.0, |s| !s.status().armed), "RTL lands: {:?}", sim.truth().pos_ned_m);
+}

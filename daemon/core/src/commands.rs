@@ -322,6 +322,7 @@ impl FlightCore {
             return Err(CommandError::new(kind, format!("PreArm: {}: {}", c.name, c.reason)));
         }
         self.armed = true;
+        self.floor_armed = false;
         self.events.push(CoreEvent::Armed);
         self.reset_loops();
         self.sticks_ref.reset(&self.nav.q_eb);

@@ -41,6 +41,35 @@ impl FlightCore {
         }
     }
 
+    /// Step 2b: the altitude floor (FENCE_ALT_MIN) of AUTO/GUIDED flight, ArduPilot's minimum
+    /// altitude fence as akro had it in the daemon: it counts once the helicopter climbed 1 m
+    /// above it after arming; below it in AUTO or GUIDED, and not on a LAND or RTL item, it
+    /// switches to RTL, once until the helicopter is above it again.
+    pub(crate) fn supervise_alt_floor(&mut self) {
+        let floor_m = self.fence.config.alt_min_m;
+        if floor_m <= 0.0 || !self.armed || self.landed != LandedState::InAir || !self.nav.valid.pos_vert {
+            return;
+        }
+        let alt_m = -self.nav.pos_ned_m.z;
+        if alt_m > floor_m + 1.0 {
+            self.floor_armed = true;
+        }
+        let landing_item = self
+            .mission_current
+            .and_then(|c| self.mission_items.as_ref()?.iter().find(|it| it.seq == c))
+            .is_some_and(|it| it.command == akro_traj::cmd::NAV_LAND || it.command == akro_traj::cmd::NAV_RETURN_TO_LAUNCH);
+        if self.floor_armed && alt_m < floor_m && matches!(self.mode, FlightMode::Auto | FlightMode::Guided) && !landing_item {
+            self.floor_armed = false;
+            self.text(severity::CRITICAL, format!("fence: altitude {alt_m:.1} m below floor {floor_m:.1} m, RTL"));
+            if let Err(e) = self.set_mode(FlightMode::Rtl) {
+                self.text(severity::ERROR, format!("fence: RTL refused ({}), landing", e.reason));
+                if let Err(e) = self.set_mode(FlightMode::Land) {
+                    self.text(severity::ERROR, format!("fence: LAND refused too: {}", e.reason));
+                }
+            }
+        }
+    }
+
     pub(crate) fn set_fence(&mut self, g: FenceGeometry) -> Result<(), CommandError> {
         g.validate().map_err(|e| CommandError::new(Refusal::Failed, format!("fence {e}")))?;
         self.fence.geometry = g;

@@ -106,6 +106,8 @@ pub struct FlightCore {
     /// Climb rate from the barometer alone (the blind descent's vertical speed).
     pub(crate) baro_climb: crate::baro_climb::BaroClimb,
     pub(crate) mission_finished_sent: bool,
+    /// The altitude floor (FENCE_ALT_MIN) counts: climbed above it since arming (`supervise_alt_floor`).
+    pub(crate) floor_armed: bool,
     /// The touchdown in progress ends the mission (MissionFinished on touchdown).
     pub(crate) landing_mission: bool,
     pub(crate) last_reached: Option<u16>,
@@ -197,6 +199,7 @@ impl FlightCore {
             crash_at_us: None,
             baro_climb: Default::default(),
             mission_finished_sent: false,
+            floor_armed: false,
             landing_mission: false,
             last_reached: None,
             in_maneuver: None,
@@ -255,6 +258,8 @@ impl FlightCore {
         }
         // 2a. Geofence on the EKF position (a new breach may switch to RTL/LAND).
         self.supervise_fence();
+        // 2b. The altitude floor of AUTO/GUIDED flight (FENCE_ALT_MIN).
+        self.supervise_alt_floor();
         // 3–5. Reference → guidance → attitude/heave control, per activity.
         let u = match self.activity {
             Activity::Ground => self.fly_ground(),

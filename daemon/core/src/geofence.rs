@@ -16,7 +16,7 @@ pub mod fence_type {
     pub const CIRCLE: u8 = 2;
     /// The uploaded polygons and circles.
     pub const POLYGON: u8 = 4;
-    /// Minimum altitude (FENCE_ALT_MIN; enforced by the daemon's altitude floor).
+    /// Minimum altitude (accepted; the floor is `FenceConfig::alt_min_m`'s own check).
     pub const ALT_MIN: u8 = 8;
 }
 
@@ -65,11 +65,14 @@ pub struct FenceConfig {
     pub radius_m: f64,
     /// Distance from a boundary that already counts as a breach [m].
     pub margin_m: f64,
+    /// FENCE_ALT_MIN: the altitude floor above home of AUTO/GUIDED flight [m] (0: off). Checked
+    /// whether or not the fence is `enabled` (`FlightCore::supervise_alt_floor`).
+    pub alt_min_m: f64,
 }
 
 impl Default for FenceConfig {
     fn default() -> Self {
-        Self { enabled: false, action: FenceAction::RtlOrLand, types: 7, alt_max_m: 100.0, radius_m: 300.0, margin_m: 2.0 }
+        Self { enabled: false, action: FenceAction::RtlOrLand, types: 7, alt_max_m: 100.0, radius_m: 300.0, margin_m: 2.0, alt_min_m: 0.0 }
     }
 }
 
@@ -84,6 +87,9 @@ impl FenceConfig {
         }
         if !(self.margin_m.is_finite() && self.margin_m >= 0.0) {
             return Err(format!("margin_m {} is negative or not finite", self.margin_m));
+        }
+        if !(self.alt_min_m.is_finite() && self.alt_min_m >= 0.0) {
+            return Err(format!("alt_min_m {} is negative or not finite", self.alt_min_m));
         }
         Ok(())
     }

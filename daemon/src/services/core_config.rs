@@ -51,7 +51,7 @@ pub fn failsafe(v: &ParamValues) -> FailsafeConfig {
 pub enum CoreGroup {
     Limits,
     Failsafe,
-    /// FENCE_* except FENCE_ALT_MIN (the daemon's own floor check).
+    /// FENCE_* (FENCE_ALT_MIN included: the core's altitude floor).
     Fence,
 }
 
@@ -60,7 +60,7 @@ pub fn group_of(name: &str) -> Option<CoreGroup> {
         Some(CoreGroup::Limits)
     } else if name.starts_with("FS_EKF_") {
         Some(CoreGroup::Failsafe)
-    } else if name.starts_with("FENCE_") && name != "FENCE_ALT_MIN" {
+    } else if name.starts_with("FENCE_") {
         Some(CoreGroup::Fence)
     } else {
         None
@@ -186,7 +186,7 @@ mod tests {
     #[test]
     fn every_core_parameter_has_a_group_and_no_restart() {
         for p in PARAMS {
-            let fence = p.name.starts_with("FENCE_") && p.name != "FENCE_ALT_MIN";
+            let fence = p.name.starts_with("FENCE_");
             let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED" || p.name == "WVANE_GAIN" || fence;
             assert_eq!(group_of(p.name).is_some(), core, "{}", p.name);
             if core {

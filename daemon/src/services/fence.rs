@@ -184,6 +184,7 @@ pub fn config(v: &ParamValues) -> FenceConfig {
         alt_max_m: v.fence_alt_max_m as f64,
         radius_m: v.fence_radius_m as f64,
         margin_m: v.fence_margin_m as f64,
+        alt_min_m: v.fence_alt_min_m as f64,
     }
 }
 

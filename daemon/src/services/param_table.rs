@@ -87,7 +87,7 @@ declare_params! {
     FS_EKF_THRESH => fs_ekf_thresh: Real = 0.8, [0.5, 1.0], "", false,
         "EKF consistency failsafe (ArduPilot FS_EKF_THRESH): when two of the velocity, horizontal position and compass innovation test ratios (EKF_STATUS_REPORT variances) reach it for FS_EKF_DELAY in navigated flight, the EKF failsafe levels and descends; arming is refused while they do. 1 = only when measurements are being rejected.";
     FENCE_ALT_MIN => fence_alt_min_m: Real = 0.0, [0.0, 200.0], "m", false,
-        "Geofence altitude floor above home while flying a mission (0 = off); a breach while airborne in AUTO/GUIDED switches to RTL.";
+        "Geofence altitude floor above home while flying a mission (0 = off): counts once climbed 1 m above it after arming; below it in AUTO/GUIDED (not on a LAND/RTL item) the flight core switches to RTL.";
     FENCE_ENABLE => fence_enable: Int = 0.0, [0.0, 1.0], "", false,
         "Geofence (ArduPilot FENCE_ENABLE): 1 checks the enabled FENCE_TYPE zones every step on the EKF position, refuses arming outside them and takes FENCE_ACTION at a new breach. MAV_CMD_DO_FENCE_ENABLE sets it too. FENCE_ALT_MIN works independently of it.";
     FENCE_ACTION => fence_action: Int = 1.0, [0.0, 2.0], "", false,
