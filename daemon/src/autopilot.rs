@@ -233,10 +233,8 @@ impl Autopilot {
                 }
                 let before = self.mission.mission_id;
                 let plans_before = (self.mission.fence_id, self.mission.rally_id);
-                let vv = std::cell::RefCell::new(&mut *v);
-                let mut accept = |items: &[decode::ItemWire]| vv.borrow_mut().load_mission(items);
-                let mut clear = || vv.borrow_mut().load_mission(&[]);
-                out.extend(self.mission.handle(now.wall_us, from, f, &mut accept, &mut clear));
+                let mut load = |items: &[decode::ItemWire]| v.load_mission(items);
+                out.extend(self.mission.handle(now.wall_us, from, f, &mut load));
                 if self.mission.mission_id != before {
                     self.mission_dirty = true;
                     self.mission_complete = false;

@@ -193,11 +193,11 @@ impl MissionServer {
     }
 
     /// Handle one mission-protocol frame from `from`. `our` = (sysid, compid) for target checks.
-    /// `accept` is called with a complete new mission (compile + load); `clear` on MISSION_CLEAR_ALL.
-    pub fn handle<A, C>(&mut self, now_us: u64, from: Peer, f: &RawFrame, accept: &mut A, clear: &mut C) -> Vec<Reply>
+    /// `accept` is called with a complete new mission (compile + load), and with no items on
+    /// MISSION_CLEAR_ALL or an upload of 0 items (clear; `Vehicle::load_mission`'s contract).
+    pub fn handle<A>(&mut self, now_us: u64, from: Peer, f: &RawFrame, accept: &mut A) -> Vec<Reply>
     where
         A: FnMut(&[ItemWire]) -> Result<(), MissionRefusal>,
-        C: FnMut() -> Result<(), MissionRefusal>,
     {
         let mut out = Vec::new();
         match f.msgid {
@@ -243,7 +243,7 @@ impl MissionServer {
             decode::ID_MISSION_CLEAR_ALL => {
                 let (mt, _, _) = decode::mission_list(f);
                 match mt {
-                    MISSION_TYPE_MISSION | MISSION_TYPE_ALL => match clear() {
+                    MISSION_TYPE_MISSION | MISSION_TYPE_ALL => match accept(&[]) {
                         Ok(()) => {
                             self.items.clear();
                             self.mission_id = self.mission_id.wrapping_add(1);
@@ -585,8 +585,7 @@ mod tests {
                     Ok(())
                 }
             };
-            let mut clr = || Ok(());
-            self.s.handle(self.now, from, &f, &mut acc, &mut clr)
+            self.s.handle(self.now, from, &f, &mut acc)
         }
         fn upload(&mut self, n: u16) -> Vec<Reply> {
             let mut r = self.send(GCS, count(n, MavMissionType::MAV_MISSION_TYPE_MISSION));

@@ -329,9 +329,9 @@ pub fn mission(data: &[u8]) {
         let Some(mut f) = gcs_frame(msgid, pl) else { continue };
         f.compid = peer.1;
         let before = s.items().to_vec();
+        // The load hook: a list (an upload) or none (a clear), refused or taken.
         let mut accepted: Option<Vec<ItemWire>> = None;
         let mut offered = false;
-        let mut cleared = false;
         let mut accept = |items: &[ItemWire]| {
             offered = true;
             if refuse {
@@ -341,24 +341,15 @@ pub fn mission(data: &[u8]) {
                 Ok(())
             }
         };
-        let mut clear = || {
-            if refuse {
-                Err(MissionRefusal { code: 1, text: "refused by the fuzz harness".into() })
-            } else {
-                cleared = true;
-                Ok(())
-            }
-        };
-        let replies = s.handle(now_us, peer, &f, &mut accept, &mut clear);
+        let replies = s.handle(now_us, peer, &f, &mut accept);
         for r in &replies {
             assert!(r.to.map_or(true, |p| peers.contains(&p)), "answered {:?}, who never spoke", r.to);
         }
         let after = s.items();
         assert!(after.len() <= cfg.max_items as usize, "{} items stored (max {})", after.len(), cfg.max_items);
         if let Some(list) = accepted {
+            // (A clear is the empty list.)
             assert!(same_items(after, &list), "the stored mission is not the accepted list:\n{after:?}\n{list:?}");
-        } else if cleared {
-            assert!(after.is_empty(), "a cleared mission kept {} items", after.len());
         } else {
             assert!(same_items(after, &before), "the mission changed without an accepted upload (offered: {offered})");
         }
