@@ -110,6 +110,21 @@ async fn one_loop_on_paused_time_heartbeats_answers_and_saves() {
         }
     }
     assert!(acked && version, "REQUEST_AUTOPILOT_CAPABILITIES answered (ack {acked}, version {version}) after {t_sent:.1} s");
+
+    // Two long refusals: each chunked text gets its own id from the shell, its chunks share it.
+    let n = got.len();
+    for _ in 0..2 {
+        gcs.send(Inbound { link: 0, frame: common::param_set("LIM_ALT_MAX", 1e9) }).await.unwrap();
+    }
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    drain(&mut out, &mut parser, t0, &mut got);
+    let chunks: Vec<(u16, u8)> = got[n..].iter().filter_map(|(_, m)| if let MavMessage::STATUSTEXT(t) = m { (t.id != 0).then_some((t.id, t.chunk_seq)) } else { None }).collect();
+    let ids: std::collections::BTreeSet<u16> = chunks.iter().map(|c| c.0).collect();
+    assert_eq!(ids.len(), 2, "two chunked texts, two ids: {chunks:?}");
+    for id in ids {
+        let seqs: Vec<u8> = chunks.iter().filter(|c| c.0 == id).map(|c| c.1).collect();
+        assert!(seqs.len() >= 2 && seqs.iter().enumerate().all(|(i, &s)| s as usize == i), "id {id}: chunks {seqs:?}");
+    }
     assert_eq!(saved_when_acknowledged, Some(true), "params.toml holds the value when PARAM_VALUE leaves");
 
     // The shutdown future ends the loop: Ok, nothing lost.

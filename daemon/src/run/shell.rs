@@ -34,6 +34,8 @@ pub(super) struct Shell {
     pub(super) signing: Signing,
     state_dir: PathBuf,
     signing_saved_at: Instant,
+    /// The id of the last chunked STATUSTEXT sent.
+    text_id: u16,
 }
 
 impl Shell {
@@ -55,6 +57,7 @@ impl Shell {
             signing,
             state_dir: state_dir.to_path_buf(),
             signing_saved_at: Instant::now(),
+            text_id: 0,
         };
         // The timestamp advanced on start is saved at once (a second restart advances again).
         sh.signing_upkeep(true);
@@ -173,9 +176,16 @@ impl Shell {
     }
 
     pub(super) fn send(&mut self, outs: Vec<Out>) {
-        for o in outs {
-            if let mavlink::dialects::common::MavMessage::STATUSTEXT(t) = &o.msg {
+        for mut o in outs {
+            if let mavlink::dialects::common::MavMessage::STATUSTEXT(t) = &mut o.msg {
                 tracing::info!(severity = t.severity as u8, "{}", crate::wire::from_char_array(&t.text));
+                // A chunked text: its own id from here (its chunks leave together, first chunk first).
+                if t.id != 0 {
+                    if t.chunk_seq == 0 {
+                        self.text_id = self.text_id.wrapping_add(1).max(1);
+                    }
+                    t.id = self.text_id;
+                }
             }
             let bytes = self.enc.encode(&o.msg);
             self.deliver_to(o.to, bytes);

@@ -15,9 +15,10 @@ pub mod telemetry;
 use crate::wire::char_array;
 use mavlink::dialects::common::{MavMessage, MavSeverity, STATUSTEXT_DATA};
 
-use std::sync::atomic::{AtomicU16, Ordering};
-
-static NEXT_TEXT_ID: AtomicU16 = AtomicU16::new(1);
+/// The `id` of a chunked text as the services make it: provisional, the same for all. The one
+/// sender of a vehicle (the shell, `Shell::send`) gives each chunked text its own id as it goes
+/// out, so that no counter is shared between vehicles (or tests) of one process.
+pub const PROVISIONAL_TEXT_ID: u16 = 1;
 
 /// A STATUSTEXT of at most 50 bytes (longer texts are cut: use [`status_texts`]).
 pub fn status_text(severity: MavSeverity, text: &str) -> MavMessage {
@@ -25,13 +26,14 @@ pub fn status_text(severity: MavSeverity, text: &str) -> MavMessage {
 }
 
 /// STATUSTEXT with MAVLink 2 chunking: a text longer than 50 bytes goes out in 50-byte chunks
-/// sharing a non-zero `id` with increasing `chunk_seq` (the last chunk is NUL-terminated).
+/// sharing a non-zero `id` ([`PROVISIONAL_TEXT_ID`]) with increasing `chunk_seq` (the last chunk
+/// is NUL-terminated).
 pub fn status_texts(severity: MavSeverity, text: &str) -> Vec<MavMessage> {
     let b = text.as_bytes();
     if b.len() <= 50 {
         return vec![status_text(severity, text)];
     }
-    let id = NEXT_TEXT_ID.fetch_add(1, Ordering::Relaxed).max(1);
+    let id = PROVISIONAL_TEXT_ID;
     let mut out = Vec::new();
     for (i, chunk) in b.chunks(50).enumerate() {
         let mut a = [0u8; 50];
