@@ -60,6 +60,15 @@ pub struct Cli {
     /// Print the parameter table as Markdown (docs/params.md) and exit.
     #[arg(long)]
     pub params_md: bool,
+    /// --sim: fly N simulated helicopters in this one process (SITL's multi-vehicle
+    /// conventions, `docs/akrod.md`): instance i has sysid SYSID+i, state dir STATE_DIR/i, home
+    /// i × --instance-spacing m east, `udpin`/`tcpin` ports +10·i; `udpout`/`tcpout` go to the
+    /// same ground station for all.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=250))]
+    pub instances: u16,
+    /// --instances: metres between two instances' homes, along east.
+    #[arg(long, default_value_t = 10.0)]
+    pub instance_spacing: f64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -114,6 +123,9 @@ pub fn check(cli: Cli) -> Result<Options, String> {
     }
     if cli.truth_csv.is_some() && cli.board.is_some() {
         return Err("--truth-csv is for --sim: with --board the plant writes the truth (sim-plant --truth-csv)".into());
+    }
+    if cli.instances > 1 {
+        crate::instances::check(&cli)?;
     }
     let home = parse_home(&cli.home)?;
     let gcs = cli.gcs.iter().map(|g| Endpoint::parse(g).map_err(|e| e.to_string())).collect::<Result<Vec<_>, _>>()?;

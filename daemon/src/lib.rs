@@ -8,6 +8,7 @@ pub mod decode;
 pub mod endpoint;
 pub mod frame_timing;
 pub mod hil_log;
+pub mod instances;
 pub mod link;
 pub mod mission_file;
 pub mod persist;

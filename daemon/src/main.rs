@@ -23,15 +23,24 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let prepared = match akrod::run::prepare(&opts) {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("akrod: {e}");
-            std::process::exit(2);
+    // Each instance (--instances; one by default) prepared: any refusal refuses the start.
+    let mut list = Vec::new();
+    for i in 0..opts.cli.instances {
+        let o = akrod::instances::instance(&opts, i).and_then(|o| akrod::run::prepare(&o).map(|p| (o, p)));
+        match o {
+            Ok(x) => list.push(x),
+            Err(e) if opts.cli.instances > 1 => {
+                eprintln!("akrod: instance {i}: {e}");
+                std::process::exit(2);
+            }
+            Err(e) => {
+                eprintln!("akrod: {e}");
+                std::process::exit(2);
+            }
         }
-    };
+    }
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().expect("tokio runtime");
-    match rt.block_on(akrod::run::run(opts, prepared)) {
+    match rt.block_on(akrod::run::run_instances(list)) {
         Ok(()) => {}
         Err(e @ akrod::run::RunError::Refused(_)) => {
             eprintln!("akrod: {e}");

@@ -193,7 +193,7 @@ def wait_for(m, type, cond=lambda msg: True, timeout=10.0):
 
 def command(m, cmd, *params, timeout=5.0):
     p = list(params) + [0.0] * (7 - len(params))
-    m.mav.command_long_send(1, 1, cmd, 0, *p)
+    m.mav.command_long_send(getattr(m, "target_system", 1) or 1, getattr(m, "target_component", 1) or 1, cmd, 0, *p)
     return wait_for(m, "COMMAND_ACK", lambda a: a.command == cmd, timeout)
 
 

@@ -79,19 +79,64 @@ impl Links {
 
 /// `akrod`: the links and the plant the options name, until SIGINT/SIGTERM or `--duration`.
 pub async fn run(opts: Options, p: Prepared) -> Result<(), RunError> {
-    let links = Links::open(&opts).await?;
-    let plant = match opts.board.clone() {
-        Some(ep) => PlantSource::board(&opts, ep, &p.vehicle).await?,
-        None => PlantSource::embedded(&opts, &p.vehicle)?,
-    };
+    run_instances(vec![(opts, p)]).await
+}
+
+/// One loop per instance (`--instances`, `crate::instances`), side by side on the runtime, all
+/// ended by the one SIGINT/SIGTERM; the first that fails ends the others (its error is the
+/// result). Every instance's links and plant are opened before any loop starts: a port that
+/// cannot be bound refuses the whole start.
+pub async fn run_instances(list: Vec<(Options, Prepared)>) -> Result<(), RunError> {
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+    let mut ready = Vec::new();
+    for (opts, p) in list {
+        let links = Links::open(&opts).await?;
+        let plant = match opts.board.clone() {
+            Some(ep) => PlantSource::board(&opts, ep, &p.vehicle).await?,
+            None => PlantSource::embedded(&opts, &p.vehicle)?,
+        };
+        ready.push((opts, p, links, plant));
+    }
+    let mut loops = tokio::task::JoinSet::new();
+    for (opts, p, links, plant) in ready {
+        let mut stop = stop_rx.clone();
+        loops.spawn(async move {
+            let shutdown = async move {
+                let _ = stop.wait_for(|s| *s).await;
+            };
+            serve(&opts, p, links, plant, shutdown).await
+        });
+    }
     let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).map_err(|e| e.to_string())?;
-    let shutdown = async move {
+    let mut ctrl_c = std::pin::pin!(tokio::signal::ctrl_c());
+    let mut stopping = false;
+    let mut result = Ok(());
+    loop {
         tokio::select! {
-            _ = tokio::signal::ctrl_c() => {}
-            _ = sigterm.recv() => {}
+            _ = &mut ctrl_c, if !stopping => stopping = true,
+            _ = sigterm.recv(), if !stopping => stopping = true,
+            r = loops.join_next() => match r {
+                None => break,
+                Some(Ok(Ok(()))) => {}
+                Some(Ok(Err(e))) => {
+                    if result.is_ok() {
+                        result = Err(e);
+                    }
+                    stopping = true;
+                }
+                Some(Err(e)) => {
+                    if result.is_ok() {
+                        result = Err(RunError::Failed(format!("a vehicle loop ended abnormally: {e}")));
+                    }
+                    stopping = true;
+                }
+            },
         }
-    };
-    serve(&opts, p, links, plant, shutdown).await
+        if stopping {
+            let _ = stop_tx.send(true);
+        }
+    }
+    result
 }
 
 /// What woke the loop.
