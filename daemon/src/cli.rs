@@ -1,6 +1,7 @@
 //! Command line (NOTES §3).
 
 use crate::endpoint::Endpoint;
+use akro_frames::GeoHome;
 use clap::Parser;
 use std::path::PathBuf;
 
@@ -25,7 +26,7 @@ pub struct Cli {
     #[arg(long, default_value = "./state")]
     pub state_dir: PathBuf,
     /// Home LAT,LON,ALT (deg, deg, m above MSL).
-    #[arg(long, default_value = "47.397742,8.545594,488", allow_hyphen_values = true)]
+    #[arg(long, default_value_t = GeoHome::DEFAULT.to_string(), allow_hyphen_values = true)]
     pub home: String,
     /// Noise seed of the embedded simulated plant (--sim).
     #[arg(long, default_value_t = 1)]
@@ -62,14 +63,7 @@ pub struct Cli {
     pub params_md: bool,
 }
 
-#[derive(Debug, Clone, PartialEq)]
-pub struct Home {
-    pub lat_deg: f64,
-    pub lon_deg: f64,
-    pub alt_msl_m: f64,
-}
-
-pub fn parse_home(s: &str) -> Result<Home, String> {
+pub fn parse_home(s: &str) -> Result<GeoHome, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
         return Err(format!("--home `{s}`: expected LAT,LON,ALT"));
@@ -78,14 +72,14 @@ pub fn parse_home(s: &str) -> Result<Home, String> {
     if !n.iter().all(|x| x.is_finite()) || n[0].abs() > 90.0 || n[1].abs() > 180.0 || n[2].abs() > 10_000.0 {
         return Err(format!("--home `{s}`: out of range (|lat| ≤ 90, |lon| ≤ 180, |alt| ≤ 10000)"));
     }
-    Ok(Home { lat_deg: n[0], lon_deg: n[1], alt_msl_m: n[2] })
+    Ok(GeoHome { lat_deg: n[0], lon_deg: n[1], alt_msl_m: n[2] })
 }
 
 /// Checked options.
 #[derive(Debug)]
 pub struct Options {
     pub cli: Cli,
-    pub home: Home,
+    pub home: GeoHome,
     pub gcs: Vec<Endpoint>,
     /// `--board`: the external plant's endpoint (None: `--sim`).
     pub board: Option<Endpoint>,
@@ -126,7 +120,7 @@ mod tests {
 
     #[test]
     fn home_and_options() {
-        assert_eq!(parse_home("47.397742,8.545594,488").unwrap(), Home { lat_deg: 47.397742, lon_deg: 8.545594, alt_msl_m: 488.0 });
+        assert_eq!(parse_home(&GeoHome::DEFAULT.to_string()).unwrap(), GeoHome::DEFAULT);
         assert!(parse_home("-33.9,151.2,10").is_ok());
         for bad in ["1,2", "a,b,c", "91,0,0", "0,181,0", "nan,0,0"] {
             assert!(parse_home(bad).is_err(), "{bad}");

@@ -15,7 +15,7 @@ use crate::sim::SimVehicle;
 use crate::tlog::Tlog;
 use crate::vehicle::Vehicle;
 use crate::wire::Encoder;
-use akro_core::{CoreCommand, CoreConfig, HomeConfig};
+use akro_core::{CoreCommand, CoreConfig};
 use mavlink::dialects::common::MavSeverity;
 use mavlink::Message;
 use std::collections::HashMap;
@@ -132,7 +132,7 @@ fn build_vehicle(opts: &Options, v: &ParamValues) -> Result<SimVehicle, String> 
     sim_plant(&mut params);
     let mut cfg = CoreConfig::default();
     cfg.dt_s = 1.0 / controllers.rate_hz;
-    cfg.home = HomeConfig { lat_deg: opts.home.lat_deg, lon_deg: opts.home.lon_deg, alt_msl_m: opts.home.alt_msl_m };
+    cfg.home = opts.home;
     cfg.failsafe = core_config::failsafe(v);
     cfg.limits = core_config::limits(v);
     // --plant-airframe: the embedded plant flies that airframe (with the SIM_* sensor noise),
@@ -652,7 +652,7 @@ async fn run_board(opts: Options, mut p: Prepared, ep: crate::endpoint::Endpoint
     sh.send(outs);
     let hil_cfg = akro_hil::BoardLinkConfig {
         own_sysid: opts.cli.sysid,
-        origin: akro_hil::GeoOrigin { lat_deg: opts.home.lat_deg, lon_deg: opts.home.lon_deg, alt_msl_m: opts.home.alt_msl_m },
+        origin: opts.home,
         ..Default::default()
     };
     let mut board = BoardDriver::new(hil_cfg).expect_period_us((v.dt_s() * 1e6).round() as u64);

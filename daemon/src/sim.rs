@@ -67,7 +67,7 @@ impl SimVehicle {
     ) -> Result<Self, SimError> {
         let sim_cfg = SimConfig {
             seed,
-            home: sim_plant::Home { lat_deg: cfg.home.lat_deg, lon_deg: cfg.home.lon_deg, alt_msl_m: cfg.home.alt_msl_m },
+            home: cfg.home,
             ..SimConfig::default()
         };
         let plant = Plant::new(plant_params, sim_cfg)?;
@@ -191,7 +191,7 @@ impl SimVehicle {
             let (lat, lon) = (it.x as f64 / 1e7, it.y as f64 / 1e7);
             let alt = match it.frame {
                 0 | 5 => it.z as f64,                       // GLOBAL(_INT): above MSL
-                _ => self.home.alt_msl_m() + it.z as f64, // RELATIVE_ALT(_INT)
+                _ => self.home.alt_msl_m + it.z as f64, // RELATIVE_ALT(_INT)
             };
             if !alt.is_finite() {
                 return Err(bad(result::INVALID, "altitude is not a number"));
@@ -201,7 +201,7 @@ impl SimVehicle {
                 let ned = self.home.try_to_ned(lat, lon, alt).map_err(|e| bad(result::for_geo(&e), &format!("position: {e}")))?;
                 pos = ned;
             } else {
-                pos[2] = self.home.alt_msl_m() - alt;
+                pos[2] = self.home.alt_msl_m - alt;
             }
             // Altitude 0 on a NAV item means "the current altitude" (ArduPilot's
             // `loc_from_cmd`), in every global frame, MSL included: the compiler reads NaN so.

@@ -3,7 +3,8 @@
 //! each. ArduPilot-style edits of them that akro cannot fly are refused naming the item, with
 //! the right MAV_MISSION_RESULT, and leave the loaded mission as it was.
 
-use akro_core::{CoreConfig, HomeConfig};
+use akro_core::CoreConfig;
+use akro_frames::GeoHome;
 use akrod::decode::ItemWire;
 use akrod::mission_file::from_wpl;
 use akrod::sim::SimVehicle;
@@ -19,7 +20,7 @@ fn load(name: &str) -> Vec<ItemWire> {
 /// A simulated vehicle on the ground at the file's home line.
 fn vehicle_at(items: &[ItemWire]) -> SimVehicle {
     let h = &items[0];
-    let home = HomeConfig { lat_deg: h.x as f64 / 1e7, lon_deg: h.y as f64 / 1e7, alt_msl_m: h.z as f64 };
+    let home = GeoHome { lat_deg: h.x as f64 / 1e7, lon_deg: h.y as f64 / 1e7, alt_msl_m: h.z as f64 };
     let cfg = CoreConfig { home, ..CoreConfig::default() };
     let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();
     SimVehicle::new(cfg, &akro_params::HeliParams::akroheli(), controllers, 1).unwrap()

@@ -37,7 +37,7 @@ impl PlantSide {
         let cfg = CoreConfig::default();
         let sim_cfg = SimConfig {
             seed: SEED,
-            home: sim_plant::Home { lat_deg: cfg.home.lat_deg, lon_deg: cfg.home.lon_deg, alt_msl_m: cfg.home.alt_msl_m },
+            home: cfg.home,
             ..SimConfig::default()
         };
         let plant = Plant::new(&akro_params::HeliParams::akroheli(), sim_cfg).unwrap();
@@ -264,7 +264,7 @@ fn frames_missing_from_a_free_running_plant_are_counted_as_gaps() {
     let cfg = CoreConfig::default();
     let sim_cfg = SimConfig {
         seed: SEED,
-        home: sim_plant::Home { lat_deg: cfg.home.lat_deg, lon_deg: cfg.home.lon_deg, alt_msl_m: cfg.home.alt_msl_m },
+        home: cfg.home,
         ..SimConfig::default()
     };
     let mut p = PlantSide {

@@ -4,7 +4,6 @@
 //! and the daemon must accept it.
 
 use akro_core::CoreConfig;
-use akro_nav::geo::GeoHome;
 use akrod::decode::ItemWire;
 use akrod::mission_file::{from_wpl, to_wpl};
 use akrod::sim::SimVehicle;
@@ -17,8 +16,7 @@ const PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/show_miss
 /// (NOTES §3), at their altitude or else the one flown before; other items in the MISSION
 /// frame (2).
 fn show_items() -> Vec<ItemWire> {
-    let h = CoreConfig::default().home;
-    let home = GeoHome::new(h.lat_deg, h.lon_deg, h.alt_msl_m).unwrap();
+    let home = CoreConfig::default().home;
     let mut alt = 0.0f32;
     akro_traj::demo::show_mission()
         .iter()

@@ -1,37 +1,17 @@
 //! Simulation configuration (what is not an airframe parameter) and the plant's error type.
 
 use crate::wind::WindConfig;
+use akro_frames::GeoHome;
 
-/// Home position: the origin of the NED frame, on flat ground (NED z = 0 is the ground).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Home {
-    pub lat_deg: f64,
-    pub lon_deg: f64,
-    /// Altitude of the ground at home above mean sea level [m].
-    pub alt_msl_m: f64,
-}
-
-impl Default for Home {
-    /// The default home of the interface contract (NOTES §3): 47.397742, 8.545594, 488 m.
-    fn default() -> Self {
-        Self { lat_deg: 47.397742, lon_deg: 8.545594, alt_msl_m: 488.0 }
-    }
-}
-
-impl Home {
-    /// Checks that the home position is finite and on the earth.
-    pub fn validate(&self) -> Result<(), PlantError> {
-        let ok = self.lat_deg.is_finite()
-            && self.lon_deg.is_finite()
-            && self.alt_msl_m.is_finite()
-            && self.lat_deg.abs() <= 89.0
-            && self.lon_deg.abs() <= 180.0
-            && (-500.0..=9000.0).contains(&self.alt_msl_m);
-        if ok {
-            Ok(())
-        } else {
-            Err(PlantError::BadConfig(format!("home {self:?} is not a finite position with |lat| <= 89 deg")))
-        }
+/// Checks that the home (the origin of the NED frame, on flat ground: NED z = 0 is the ground
+/// at `home.alt_msl_m`) is finite and inside the plant's envelope: |lat| <= 89 deg, altitude
+/// -500..9000 m MSL (the ISA air and the fixed magnetic field are for such places).
+pub fn validate_home(home: &GeoHome) -> Result<(), PlantError> {
+    let ok = home.check().is_ok() && home.lat_deg.abs() <= 89.0 && (-500.0..=9000.0).contains(&home.alt_msl_m);
+    if ok {
+        Ok(())
+    } else {
+        Err(PlantError::BadConfig(format!("home {home:?} is not a finite position with |lat| <= 89 deg")))
     }
 }
 
@@ -59,7 +39,8 @@ impl Default for ModelSwitches {
 pub struct SimConfig {
     /// Seed of every random process (sensor noise, GPS steps, turbulence).
     pub seed: u64,
-    pub home: Home,
+    /// Home (akro_frames::geo: the conversion of truth and GPS fixes to geodetic).
+    pub home: GeoHome,
     pub wind: WindConfig,
     /// Integration rate [Hz]; `None` takes `params.sim.rate_hz`. Must be an integer multiple of
     /// the IMU rate.
@@ -74,7 +55,7 @@ impl Default for SimConfig {
     fn default() -> Self {
         Self {
             seed: 1,
-            home: Home::default(),
+            home: GeoHome::DEFAULT,
             wind: WindConfig::default(),
             rate_hz: None,
             gps_rate_hz: None,

@@ -3,7 +3,6 @@
 pub mod atmosphere;
 pub mod config;
 pub mod drag;
-pub mod geo;
 pub mod ground;
 pub mod linear;
 pub mod math;
@@ -15,7 +14,7 @@ pub mod servo;
 pub mod trim;
 pub mod wind;
 
-pub use config::{Home, ModelSwitches, PlantError, SimConfig};
+pub use config::{validate_home, ModelSwitches, PlantError, SimConfig};
 pub use plant::{InitialState, Plant};
 pub use trim::{Trim, TrimError};
 pub use wind::{Turbulence, WindConfig};

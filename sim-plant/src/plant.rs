@@ -50,7 +50,7 @@ pub struct Plant {
 impl Plant {
     /// A plant at rest on the ground at `cfg.home`, servos centred, rotor without thrust.
     pub fn new(params: &HeliParams, cfg: SimConfig) -> Result<Plant, PlantError> {
-        cfg.home.validate()?;
+        crate::config::validate_home(&cfg.home)?;
         cfg.wind.validate().map_err(PlantError::BadConfig)?;
         let rate = cfg.rate_hz.unwrap_or(params.sim.rate_hz);
         let imu = params.sensors.imu_rate_hz;
@@ -134,7 +134,7 @@ impl Plant {
     pub fn truth(&self) -> TruthState {
         let x = &self.x;
         let pos = [x[0], x[1], x[2]];
-        let (lat, lon, alt) = self.cfg.home.ned_to_geodetic(pos);
+        let (lat, lon, alt) = self.cfg.home.to_geo(pos);
         TruthState {
             time_us: self.time_us(),
             pos_ned_m: pos,

@@ -2,7 +2,8 @@
 
 use akro_frames::ActuatorCmd;
 use akro_params::HeliParams;
-use sim_plant::{Home, InitialState, Plant, PlantError, SimConfig};
+use akro_frames::GeoHome;
+use sim_plant::{InitialState, Plant, PlantError, SimConfig};
 
 #[test]
 fn non_finite_actuators_are_rejected_and_state_untouched() {
@@ -35,7 +36,7 @@ fn bad_step_and_config_and_state_are_rejected() {
     }
     assert_eq!(plant.truth(), before);
     assert!(plant.step(&ActuatorCmd::default(), 0.002).is_ok());
-    let bad_home = SimConfig { home: Home { lat_deg: f64::NAN, ..Home::default() }, ..Default::default() };
+    let bad_home = SimConfig { home: GeoHome { lat_deg: f64::NAN, ..GeoHome::default() }, ..Default::default() };
     assert!(matches!(Plant::new(&p, bad_home), Err(PlantError::BadConfig(_))));
     let bad_rate = SimConfig { rate_hz: Some(333.0), ..Default::default() };
     assert!(matches!(Plant::new(&p, bad_rate), Err(PlantError::BadConfig(_))));

@@ -6,7 +6,7 @@ use akro_params::{GpsType, HeliParams};
 use sim_plant::sensors::SensorSuite;
 
 fn rest(k: u64) -> TruthState {
-    let home = sim_plant::Home::default();
+    let home = akro_frames::GeoHome::DEFAULT;
     TruthState {
         time_us: 20_000 * k,
         q_eb: [1.0, 0.0, 0.0, 0.0],
@@ -20,12 +20,12 @@ fn rest(k: u64) -> TruthState {
 
 /// (fix types seen, fixes, horizontal error RMS about zero [m]) over `secs` at rest.
 fn run(s: &mut SensorSuite, from: u64, secs: u64) -> (Vec<u8>, usize, f64) {
-    let home = sim_plant::Home::default();
+    let home = akro_frames::GeoHome::DEFAULT;
     let (mut types, mut n, mut acc) = (Vec::new(), 0, 0.0);
     for k in from..from + 50 * secs {
         let t = rest(k);
         if let Some(g) = s.sample(&t, [0.0; 3], t.accel_b_m_s2).gps {
-            let z = home.geodetic_to_ned(g.lat_e7 as f64 * 1e-7, g.lon_e7 as f64 * 1e-7, g.alt_mm as f64 * 1e-3);
+            let z = home.to_ned(g.lat_e7 as f64 * 1e-7, g.lon_e7 as f64 * 1e-7, g.alt_mm as f64 * 1e-3);
             if !types.contains(&g.fix_type) {
                 types.push(g.fix_type);
             }
@@ -39,7 +39,7 @@ fn run(s: &mut SensorSuite, from: u64, secs: u64) -> (Vec<u8>, usize, f64) {
 #[test]
 fn rtk_fixed_reports_fix_type_6_at_5_hz_with_centimetre_error_and_back() {
     let p = HeliParams::akroheli();
-    let mut s = SensorSuite::new(&p, 3, sim_plant::Home::default());
+    let mut s = SensorSuite::new(&p, 3, akro_frames::GeoHome::DEFAULT);
     let (t0, n0, e0) = run(&mut s, 1, 60);
     s.set_gps_type(GpsType::RtkFixed);
     assert_eq!(s.noise().gps_type, GpsType::RtkFixed);
@@ -55,7 +55,7 @@ fn rtk_fixed_reports_fix_type_6_at_5_hz_with_centimetre_error_and_back() {
 #[test]
 fn switching_class_and_back_before_a_fix_changes_nothing() {
     let p = HeliParams::akroheli();
-    let home = sim_plant::Home::default();
+    let home = akro_frames::GeoHome::DEFAULT;
     let mut a = SensorSuite::new(&p, 5, home);
     let mut b = SensorSuite::new(&p, 5, home);
     for k in 1..=3000u64 {

@@ -4,23 +4,23 @@
 use akro_frames::TruthState;
 use akro_params::HeliParams;
 use sim_plant::sensors::{SensorNoise, SensorSuite};
-use sim_plant::Home;
+use akro_frames::GeoHome;
 
 const DT_US: u64 = 20_000;
 
-fn truth_at(t_us: u64, home: &Home) -> TruthState {
-    let (lat, lon, alt) = home.ned_to_geodetic([0.0; 3]);
+fn truth_at(t_us: u64, home: &GeoHome) -> TruthState {
+    let (lat, lon, alt) = home.to_geo([0.0; 3]);
     TruthState { time_us: t_us, q_eb: [1.0, 0.0, 0.0, 0.0], accel_b_m_s2: [0.0, 0.0, -9.80665], lat_deg: lat, lon_deg: lon, alt_msl_m: alt, ..Default::default() }
 }
 
 /// North positions of the GPS fixes and gyro x samples between two sample indices.
-fn run(s: &mut SensorSuite, home: &Home, k0: u64, k1: u64) -> (Vec<f64>, Vec<f64>) {
+fn run(s: &mut SensorSuite, home: &GeoHome, k0: u64, k1: u64) -> (Vec<f64>, Vec<f64>) {
     let (mut north, mut gyro) = (Vec::new(), Vec::new());
     for k in k0..k1 {
         let f = s.sample(&truth_at(k * DT_US, home), [0.0; 3], [0.0, 0.0, -9.80665]);
         gyro.push(f.imu.gyro_b_rad_s[0] as f64);
         if let Some(g) = f.gps {
-            north.push(home.geodetic_to_ned(g.lat_e7 as f64 * 1e-7, g.lon_e7 as f64 * 1e-7, g.alt_mm as f64 * 1e-3)[0]);
+            north.push(home.to_ned(g.lat_e7 as f64 * 1e-7, g.lon_e7 as f64 * 1e-7, g.alt_mm as f64 * 1e-3)[0]);
         }
     }
     (north, gyro)
@@ -36,7 +36,7 @@ fn white_sigma(x: &[f64]) -> f64 {
 #[test]
 fn new_levels_apply_from_the_next_sample() {
     let p = HeliParams::akroheli();
-    let home = Home::default();
+    let home = GeoHome::default();
     let mut s = SensorSuite::new(&p, 7, home);
     let start = s.noise();
     assert_eq!(start.gps_h_noise_m, p.sensors.gps_h_noise_m);
@@ -59,7 +59,7 @@ fn new_levels_apply_from_the_next_sample() {
 #[test]
 fn same_changes_at_the_same_times_give_the_same_frames() {
     let p = HeliParams::akroheli();
-    let home = Home::default();
+    let home = GeoHome::default();
     let frames = |change_at: u64| {
         let mut s = SensorSuite::new(&p, 3, home);
         let mut out = Vec::new();
@@ -80,7 +80,7 @@ fn same_changes_at_the_same_times_give_the_same_frames() {
 #[test]
 fn bad_levels_are_refused_and_change_nothing() {
     let p = HeliParams::akroheli();
-    let mut s = SensorSuite::new(&p, 1, Home::default());
+    let mut s = SensorSuite::new(&p, 1, GeoHome::default());
     let before = s.noise();
     for bad in [f64::NAN, -0.1, f64::INFINITY] {
         let e = s.set_noise(&SensorNoise { baro_noise_m: bad, ..before }).unwrap_err();

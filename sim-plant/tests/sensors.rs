@@ -3,10 +3,10 @@
 use akro_frames::TruthState;
 use akro_params::HeliParams;
 use sim_plant::sensors::SensorSuite;
-use sim_plant::Home;
+use akro_frames::GeoHome;
 
-fn truth_at(t_us: u64, home: &Home) -> TruthState {
-    let (lat, lon, alt) = home.ned_to_geodetic([0.0; 3]);
+fn truth_at(t_us: u64, home: &GeoHome) -> TruthState {
+    let (lat, lon, alt) = home.to_geo([0.0; 3]);
     TruthState {
         time_us: t_us,
         q_eb: [1.0, 0.0, 0.0, 0.0],
@@ -23,7 +23,7 @@ const DT_US: u64 = 20_000;
 #[test]
 fn gyro_clips_at_2_12_rad_s_and_accel_at_10_g() {
     let p = HeliParams::akroheli();
-    let home = Home::default();
+    let home = GeoHome::default();
     let mut s = SensorSuite::new(&p, 3, home);
     let truth = truth_at(0, &home);
     let f = s.sample(&truth, [5.0, -3.0, 2.0], [0.0, 0.0, -200.0]);
@@ -37,7 +37,7 @@ fn gyro_clips_at_2_12_rad_s_and_accel_at_10_g() {
 #[test]
 fn gps_rate_latency_and_noise_match_params() {
     let p = HeliParams::akroheli();
-    let home = Home::default();
+    let home = GeoHome::default();
     let mut s = SensorSuite::new(&p, 11, home);
     let n_samples = 4000 * 50; // 4000 s at 50 Hz
     let mut fixes = Vec::new();
@@ -56,7 +56,7 @@ fn gps_rate_latency_and_noise_match_params() {
     assert!(fixes.windows(2).all(|w| w[1].time_us - w[0].time_us == 1_000_000));
     let ned: Vec<[f64; 3]> = fixes
         .iter()
-        .map(|g| home.geodetic_to_ned(g.lat_e7 as f64 * 1e-7, g.lon_e7 as f64 * 1e-7, g.alt_mm as f64 * 1e-3))
+        .map(|g| home.to_ned(g.lat_e7 as f64 * 1e-7, g.lon_e7 as f64 * 1e-7, g.alt_mm as f64 * 1e-3))
         .collect();
     // Consecutive differences remove the slow Gauss-Markov bias: std(Δ)/√2 = white σ.
     let std_diff = |i: usize| {
@@ -82,7 +82,7 @@ fn gps_rate_latency_and_noise_match_params() {
 #[test]
 fn gps_steps_after_aerobatics_and_recovers() {
     let p = HeliParams::akroheli();
-    let home = Home::default();
+    let home = GeoHome::default();
     let mut s = SensorSuite::new(&p, 5, home);
     let mut t = 0;
     for _ in 0..50 {
@@ -109,7 +109,7 @@ fn gps_steps_after_aerobatics_and_recovers() {
 #[test]
 fn same_seed_is_bit_identical_other_seed_differs() {
     let p = HeliParams::akroheli();
-    let home = Home::default();
+    let home = GeoHome::default();
     let run = |seed| {
         let mut s = SensorSuite::new(&p, seed, home);
         (0..300u64).map(|k| s.sample(&truth_at(k * DT_US, &home), [0.1, 0.0, 0.0], [0.0, 0.0, -9.8])).collect::<Vec<_>>()
@@ -124,7 +124,7 @@ fn same_seed_is_bit_identical_other_seed_differs() {
 #[test]
 fn imu_noise_and_mag_field_statistics() {
     let p = HeliParams::akroheli();
-    let home = Home::default();
+    let home = GeoHome::default();
     let mut s = SensorSuite::new(&p, 9, home);
     let n = 20_000;
     let (mut g, mut g2, mut mz) = (0.0, 0.0, 0.0);
@@ -155,7 +155,7 @@ fn imu_noise_and_mag_field_statistics() {
 #[test]
 fn baro_noise_and_altitude_match_params() {
     let p = HeliParams::akroheli();
-    let home = Home::default();
+    let home = GeoHome::default();
     let mut s = SensorSuite::new(&p, 21, home);
     let n = 20_000;
     let mut d2 = 0.0;

@@ -233,7 +233,7 @@ fn bad_frames_never_reach_the_servos() {
 fn wpl_mission_with_landing_finishes_on_the_ground() {
     // A QGC WPL file as MAVProxy writes it (home line, relative altitudes), flown by the same path
     // as `akro-fly`: takeoff 20 m, 100 m north at 10 m/s, one circle, back, land, disarm.
-    let home = akro_core::nav::geo::GeoHome::new(47.397742, 8.545594, 488.0).unwrap();
+    let home = akro_core::nav::geo::GeoHome::DEFAULT;
     let text = "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n\
                 1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t20\t1\n2\t0\t2\t178\t0\t10\t-1\t0\t0\t0\t0\t1\n\
                 3\t0\t3\t16\t0\t0\t0\t0\t47.398642\t8.545594\t20\t1\n4\t0\t3\t18\t1\t1\t17.7\t0\t47.398642\t8.545830\t20\t1\n\

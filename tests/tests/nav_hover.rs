@@ -6,7 +6,7 @@
 //!
 //! Also: on the ground, before takeoff, the vertical estimate must not sit below the ground.
 
-use akro_core::nav::{geo::GeoHome, Ekf, EkfConfig};
+use akro_core::nav::{Ekf, EkfConfig};
 use akro_core::CoreCommand;
 use akro_lockstep::Sim;
 use akro_params::HeliParams;
@@ -52,8 +52,7 @@ fn moving_average(v: &[f64], half: usize) -> Vec<f64> {
 /// Hover 120 s at 10 m, nose at `yaw_rad`. Returns the figures.
 fn hover(seed: u64, yaw_rad: f64) -> Figures {
     let mut sim = Sim::new(seed).unwrap();
-    let h = sim.home();
-    let home = GeoHome::new(h.lat_deg, h.lon_deg, h.alt_msl_m).unwrap();
+    let home = sim.home();
     let mut f = Figures::default();
     let mut shadow = Ekf::new(EkfConfig::from_params(&HeliParams::akroheli()), home);
 
@@ -173,37 +172,13 @@ fn hover_nav_error_is_isotropic_and_follows_the_gps_bias() {
     }
 }
 
-/// The plant's flat-earth GPS geodesy (sim-plant geo.rs) and the EKF's ECEF conversion
-/// (akro_nav::geo) agree at the home point: no scale error in either axis.
-#[test]
-fn plant_and_ekf_geodesy_agree_at_home() {
-    let plant_home = sim_plant::Home::default();
-    let home = GeoHome::new(plant_home.lat_deg, plant_home.lon_deg, plant_home.alt_msl_m).unwrap();
-    for ned in [[100.0, 0.0, 0.0], [0.0, 100.0, 0.0], [-70.0, 70.0, -30.0], [0.5, -0.5, 0.0]] {
-        let (lat, lon, alt) = plant_home.ned_to_geodetic(ned);
-        let back = home.to_ned(lat, lon, alt);
-        for k in 0..3 {
-            // The flat-earth model differs from ECEF by the curvature (d²/2R ≈ 1 mm at 100 m).
-            assert!((back[k] - ned[k]).abs() < 2e-3, "{ned:?} -> {back:?}");
-        }
-        // Scale along each axis within 3e-5 (an east-only scale error would show here; the
-        // flat-earth longitude scale at the home latitude differs by tan φ·ΔN/R ≈ 1.2e-5 at 70 m).
-        if ned[1] != 0.0 {
-            assert!((back[1] / ned[1] - 1.0).abs() < 3e-5, "{ned:?} -> {back:?}");
-        }
-        if ned[0] != 0.0 {
-            assert!((back[0] / ned[0] - 1.0).abs() < 3e-5, "{ned:?} -> {back:?}");
-        }
-    }
-}
-
 /// The plant's GPS error is isotropic over many seeds: the east excess of seeds 7–9 is their
 /// bias realisation. 200 seeds, 130 s at rest each, fixes after 30 s.
 #[test]
 fn plant_gps_error_is_isotropic_over_seeds() {
     use akro_frames::TruthState;
     let p = HeliParams::akroheli();
-    let home = sim_plant::Home::default();
+    let home = akro_frames::GeoHome::DEFAULT;
     let (mut slow, mut raw) = ([0.0f64; 2], [0.0f64; 2]);
     let seeds = 200u64;
     for seed in 0..seeds {
@@ -221,7 +196,7 @@ fn plant_gps_error_is_isotropic_over_seeds() {
             };
             if let Some(g) = s.sample(&t, [0.0; 3], t.accel_b_m_s2).gps {
                 if g.time_us > 30_000_000 {
-                    let z = home.geodetic_to_ned(g.lat_e7 as f64 * 1e-7, g.lon_e7 as f64 * 1e-7, g.alt_mm as f64 * 1e-3);
+                    let z = home.to_ned(g.lat_e7 as f64 * 1e-7, g.lon_e7 as f64 * 1e-7, g.alt_mm as f64 * 1e-3);
                     en.push(z[0]);
                     ee.push(z[1]);
                 }

@@ -4,28 +4,8 @@
 //! (`command`, `step`, `status`, `take_events`). All types here are plain data; the core never
 //! reads a clock: the [`SensorFrame`] timestamp is the time.
 
-use akro_frames::ActuatorCmd;
+use akro_frames::{ActuatorCmd, GeoHome};
 use std::fmt;
-
-/// Geodetic home point (the NED origin of navigation and missions).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HomeConfig {
-    pub lat_deg: f64,
-    pub lon_deg: f64,
-    /// Altitude above mean sea level [m] (ground level at home, NED z = 0).
-    pub alt_msl_m: f64,
-}
-
-impl Default for HomeConfig {
-    /// NOTES §3 default home (`--home 47.397742,8.545594,488`).
-    fn default() -> Self {
-        Self {
-            lat_deg: 47.397742,
-            lon_deg: 8.545594,
-            alt_msl_m: 488.0,
-        }
-    }
-}
 
 /// What the core does when the GCS link is lost while airborne (GCS failsafe).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -185,7 +165,7 @@ impl LimitsConfig {
 pub struct CoreConfig {
     /// Control period [s]: one `step` per IMU sample (0.02 s at the 50 Hz of the thesis).
     pub dt_s: f64,
-    pub home: HomeConfig,
+    pub home: GeoHome,
     pub failsafe: FailsafeConfig,
     pub limits: LimitsConfig,
 }
@@ -194,7 +174,7 @@ impl Default for CoreConfig {
     fn default() -> Self {
         Self {
             dt_s: 0.02,
-            home: HomeConfig::default(),
+            home: GeoHome::DEFAULT,
             failsafe: FailsafeConfig::default(),
             limits: LimitsConfig::default(),
         }
@@ -673,7 +653,7 @@ pub struct CoreStatus {
     pub prearm: PreArmReport,
     pub failsafe: FailsafeFlags,
     pub nav_controller: NavControllerOutput,
-    pub home: HomeConfig,
+    pub home: GeoHome,
     /// Home is "set" (HOME_POSITION may be reported): the navigation pre-arm checks have passed
     /// once (the EKF has settled), so an arm would not be refused for navigation.
     pub home_set: bool,
@@ -705,7 +685,7 @@ impl Default for CoreStatus {
             prearm: PreArmReport::default(),
             failsafe: FailsafeFlags::default(),
             nav_controller: NavControllerOutput::default(),
-            home: HomeConfig::default(),
+            home: GeoHome::DEFAULT,
             home_set: false,
             speed_setpoint_m_s: LimitsConfig::default().cruise_speed_m_s,
             ident: None,

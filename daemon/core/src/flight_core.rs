@@ -11,7 +11,7 @@ use crate::manual::{bypass, collective_from_throttle, StickReference};
 use crate::reference::{quat_array, Phase, RefSample};
 use akro_control::ControllerSet;
 use akro_frames::{ActuatorCmd, SensorFrame};
-use akro_nav::{geo::GeoHome, Ekf, EkfConfig, NavSolution, RateAid};
+use akro_nav::{Ekf, EkfConfig, NavSolution, RateAid};
 use akro_params::HeliParams;
 use akro_traj::{CompiledTrajectory, NominalControls, TrajectoryGenerator};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -159,10 +159,6 @@ pub struct FlightCore {
 impl FlightCore {
     pub fn new(cfg: CoreConfig, params: &HeliParams, controllers: ControllerSet) -> Result<Self, CoreError> {
         validate_config(&cfg)?;
-        let home = GeoHome::new(cfg.home.lat_deg, cfg.home.lon_deg, cfg.home.alt_msl_m).map_err(|e| CoreError::BadConfig {
-            key: "home",
-            reason: e.to_string(),
-        })?;
         let loops = Loops::from_set(&controllers, cfg.dt_s)?;
         let bad = |name: &str, reason: String| CoreError::BadController { name: name.into(), reason };
         let guidance = Guidance::new(GuidanceConfig::default(), loops.pos, loops.vel).map_err(|r| bad("guidance", r))?;
@@ -170,7 +166,7 @@ impl FlightCore {
             .map_err(|r| bad("attitude", r))?;
         let heave = HeaveController::new(loops.heave, params.servo.limit).map_err(|r| bad("heave", r))?;
         // A bad EKF configuration (airframe sensor values) is refused, never a panic.
-        let ekf = Ekf::try_new(EkfConfig::from_params(params), home).map_err(|e| CoreError::BadConfig { key: "ekf", reason: e.to_string() })?;
+        let ekf = Ekf::try_new(EkfConfig::from_params(params), cfg.home).map_err(|e| CoreError::BadConfig { key: "ekf", reason: e.to_string() })?;
         Ok(Self {
             hover_col: NominalControls::new(params).hover_col(false),
             sticks_ref: StickReference::new(cfg.limits.stick_max_tilt_rad, cfg.limits.stick_max_rate_rad_s, cfg.dt_s),

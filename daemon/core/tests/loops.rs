@@ -232,7 +232,7 @@ fn bad_config_is_refused_with_the_key() {
         ),
         (
             CoreConfig {
-                home: akro_core::HomeConfig {
+                home: akro_frames::GeoHome {
                     lat_deg: 91.0,
                     ..Default::default()
                 },

@@ -3,6 +3,12 @@
 //!
 //! Sensor values are `f32` in the units of MAVLink's HIL_SENSOR / HIL_GPS, so that the embedded
 //! path carries bit for bit the values a HIL link would carry. Truth is `f64` (simulation only).
+//!
+//! [`geo`]: the home point every layer shares ([`GeoHome`]) and the one WGS-84 ↔ local NED
+//! conversion (plant truth and GPS, HIL codec, navigation, missions, command line).
+
+pub mod geo;
+pub use geo::{GeoError, GeoHome};
 
 /// One inertial sample, delivered at the IMU rate; the core ticks on it.
 /// Fields as MAVLink HIL_SENSOR (body frame B: x forward, y right, z down).

@@ -17,10 +17,10 @@
 //!   failsafe trigger) once; the next accepted frame → [`BoardEvent::LinkRestored`].
 //! - Lockstep: a frame not answered within `reply_timeout_us` → [`BoardEvent::ReplyMissing`].
 
-use akro_frames::{ActuatorCmd, GpsFix, SensorFrame, TruthState};
+use akro_frames::{ActuatorCmd, GeoHome, GpsFix, SensorFrame, TruthState};
 use mavlink::dialects::common::{MavAutopilot, MavMessage, MavModeFlag, MavState, MavType, HEARTBEAT_DATA};
 
-use crate::codec::{decode_gps, decode_sensor, decode_truth, encode_actuators, ActuatorFlags, CodecError, GeoOrigin};
+use crate::codec::{decode_gps, decode_sensor, decode_truth, encode_actuators, ActuatorFlags, CodecError};
 use crate::framing::{FrameEncoder, Sender, StreamParser};
 
 /// Default system id of a plant (sim-plant `--sysid`).
@@ -45,7 +45,7 @@ pub struct BoardLinkConfig {
     /// HEARTBEAT period toward the plant [µs] (also tells a UDP plant where we are).
     pub heartbeat_period_us: u64,
     /// NED origin for decoded truth positions (the daemon's home).
-    pub origin: GeoOrigin,
+    pub origin: GeoHome,
 }
 
 impl Default for BoardLinkConfig {
@@ -58,7 +58,7 @@ impl Default for BoardLinkConfig {
             silence_timeout_us: 100_000,
             reply_timeout_us: 50_000,
             heartbeat_period_us: 1_000_000,
-            origin: GeoOrigin { lat_deg: 47.397742, lon_deg: 8.545594, alt_msl_m: 488.0 },
+            origin: GeoHome::DEFAULT,
         }
     }
 }

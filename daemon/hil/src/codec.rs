@@ -3,7 +3,7 @@
 //! converted, so a frame survives the wire bit for bit (the embedded and the HIL path fly alike).
 //! Non-finite or out-of-range values are refused with [`CodecError`], in both directions.
 
-use akro_frames::{ActuatorCmd, BaroSample, GpsFix, ImuSample, SensorFrame, TruthState};
+use akro_frames::{ActuatorCmd, BaroSample, GeoHome, GpsFix, ImuSample, SensorFrame, TruthState};
 use mavlink::dialects::common::{
     HilActuatorControlsFlags, HilSensorUpdatedFlags, MavModeFlag, HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA,
     HIL_SENSOR_DATA, HIL_STATE_QUATERNION_DATA,
@@ -11,8 +11,6 @@ use mavlink::dialects::common::{
 
 /// Standard gravity used by HIL_STATE_QUATERNION's mG accelerations.
 const G0_M_S2: f64 = 9.806_65;
-const WGS84_A_M: f64 = 6_378_137.0;
-const WGS84_E2: f64 = 6.694_379_990_14e-3;
 
 /// HIL_SENSOR `fields_updated` bits of the IMU (always set: the core ticks on every frame).
 pub const UPDATED_IMU: u32 = 0x3F;
@@ -261,25 +259,6 @@ pub fn decode_actuators(d: &HIL_ACTUATOR_CONTROLS_DATA) -> Result<ActuatorReply,
     })
 }
 
-/// The NED origin for truth positions (the plant's home).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GeoOrigin {
-    pub lat_deg: f64,
-    pub lon_deg: f64,
-    pub alt_msl_m: f64,
-}
-
-impl GeoOrigin {
-    /// (r_n + h, (r_e + h)·cos φ): metres per radian north and east (WGS-84 flat earth, as the
-    /// sim-plant does).
-    fn scale_m(&self) -> (f64, f64) {
-        let s = self.lat_deg.to_radians().sin();
-        let w = 1.0 - WGS84_E2 * s * s;
-        let (r_n, r_e) = (WGS84_A_M * (1.0 - WGS84_E2) / (w * w.sqrt()), WGS84_A_M / w.sqrt());
-        (r_n + self.alt_msl_m, (r_e + self.alt_msl_m) * self.lat_deg.to_radians().cos())
-    }
-}
-
 fn round_to<T: TryFrom<i64>>(field: &'static str, v: f64, min: f64, max: f64) -> Result<T, CodecError> {
     let r = in_range(field, v.round(), min, max)?;
     T::try_from(r as i64).map_err(|_| CodecError::OutOfRange { field, value: v, min, max })
@@ -321,7 +300,7 @@ pub fn encode_truth(t: &TruthState) -> Result<HIL_STATE_QUATERNION_DATA, CodecEr
 
 /// HIL_STATE_QUATERNION → TruthState, NED position relative to `origin`. `thrust_n` = 0 and
 /// `on_ground` = false: they are not on the wire.
-pub fn decode_truth(d: &HIL_STATE_QUATERNION_DATA, origin: &GeoOrigin) -> Result<TruthState, CodecError> {
+pub fn decode_truth(d: &HIL_STATE_QUATERNION_DATA, origin: &GeoHome) -> Result<TruthState, CodecError> {
     let q = d.attitude_quaternion;
     for (i, name) in ["q[0]", "q[1]", "q[2]", "q[3]"].iter().enumerate() {
         finite(name, q[i])?;
@@ -329,10 +308,9 @@ pub fn decode_truth(d: &HIL_STATE_QUATERNION_DATA, origin: &GeoOrigin) -> Result
     let omega = finite3(["rollspeed", "pitchspeed", "yawspeed"], [d.rollspeed, d.pitchspeed, d.yawspeed])?;
     validate_gps(d.lat, d.lon)?;
     let (lat, lon, alt) = (d.lat as f64 * 1e-7, d.lon as f64 * 1e-7, d.alt as f64 * 1e-3);
-    let (k_n, k_e) = origin.scale_m();
     Ok(TruthState {
         time_us: d.time_usec,
-        pos_ned_m: [(lat - origin.lat_deg).to_radians() * k_n, (lon - origin.lon_deg).to_radians() * k_e, origin.alt_msl_m - alt],
+        pos_ned_m: origin.to_ned(lat, lon, alt),
         vel_ned_m_s: [d.vx as f64 * 0.01, d.vy as f64 * 0.01, d.vz as f64 * 0.01],
         q_eb: q.map(|v| v as f64),
         omega_b_rad_s: omega.map(|v| v as f64),

@@ -16,7 +16,7 @@ pub mod plant_server;
 pub mod truth_csv;
 
 pub use board_link::{BoardEvent, BoardLinkConfig, BoardLinkStats, HilBoardLink, HilLinkError, Rejected};
-pub use codec::{ActuatorFlags, ActuatorReply, CodecError, GeoOrigin};
+pub use codec::{ActuatorFlags, ActuatorReply, CodecError};
 pub use framing::{encode_v1, encode_v2, FrameEncoder, ParserStats, RawFrame, Sender, StreamParser};
 pub use plant_server::{HilPlantServer, PlantAction, PlantMode, PlantServerConfig, PlantServerStats};
 pub use mavlink;

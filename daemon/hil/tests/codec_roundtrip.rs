@@ -177,9 +177,10 @@ fn actuator_values_out_of_range_or_nan_are_refused() {
 #[test]
 fn truth_round_trip_within_wire_resolution() {
     use akro_frames::TruthState;
-    use akro_hil::codec::{decode_truth, encode_truth, GeoOrigin};
-    let origin = GeoOrigin { lat_deg: 47.397742, lon_deg: 8.545594, alt_msl_m: 488.0 };
-    // 100 m north, 50 m west, 30 m up: latitude +0.000899 deg ≈ 100 m at 47° N.
+    use akro_hil::codec::{decode_truth, encode_truth};
+    let origin = akro_frames::GeoHome::DEFAULT;
+    // 100 m north, 50 m west, 30 m up, geodetic by the one conversion (akro_frames::geo).
+    let (lat_deg, lon_deg, alt_msl_m) = origin.to_geo([100.0, -50.0, -30.0]);
     let t = TruthState {
         time_us: 1_000_000,
         pos_ned_m: [100.0, -50.0, -30.0],
@@ -187,20 +188,22 @@ fn truth_round_trip_within_wire_resolution() {
         q_eb: [0.9238795, 0.0, 0.0, 0.3826834],
         omega_b_rad_s: [0.1, -0.2, 0.3],
         accel_b_m_s2: [0.0, 0.0, -9.80665],
-        lat_deg: 47.397742 + 100.0 / 111_177.0,
-        lon_deg: 8.545594 - 50.0 / 75_300.0,
-        alt_msl_m: 518.0,
+        lat_deg,
+        lon_deg,
+        alt_msl_m,
         thrust_n: 66.0,
         on_ground: false,
     };
     let d = encode_truth(&t).unwrap();
     assert_eq!(d.zacc, -1000);
     assert_eq!((d.vx, d.vy, d.vz), (321, -150, 25));
-    assert_eq!(d.alt, 518_000);
+    // 30 m above home, plus the ≈ 1 mm the tangent plane rises above the ellipsoid in 112 m.
+    assert_eq!(d.alt, 518_001);
     let back = decode_truth(&d, &origin).unwrap();
-    assert!((back.pos_ned_m[0] - 100.0).abs() < 0.1, "{:?}", back.pos_ned_m);
-    assert!((back.pos_ned_m[1] + 50.0).abs() < 0.2, "{:?}", back.pos_ned_m);
-    assert!((back.pos_ned_m[2] + 30.0).abs() < 1e-9);
+    // Within half a unit of the wire: 1e-7 deg is 11.1 mm north, 7.5 mm east at 47° N; alt 1 mm.
+    assert!((back.pos_ned_m[0] - 100.0).abs() < 5.6e-3, "{:?}", back.pos_ned_m);
+    assert!((back.pos_ned_m[1] + 50.0).abs() < 3.8e-3, "{:?}", back.pos_ned_m);
+    assert!((back.pos_ned_m[2] + 30.0).abs() < 0.5e-3, "{:?}", back.pos_ned_m);
     assert!((back.q_eb[3] - 0.3826834).abs() < 1e-7);
     assert!(encode_truth(&TruthState { q_eb: [f64::NAN, 0.0, 0.0, 0.0], ..t }).is_err());
 }
@@ -210,9 +213,9 @@ fn truth_round_trip_within_wire_resolution() {
 /// re-encode. Every i16 velocity and acceleration now survives decode → encode → decode.
 #[test]
 fn truth_at_the_i16_extremes_round_trips() {
-    use akro_hil::codec::{decode_truth, encode_truth, GeoOrigin};
+    use akro_hil::codec::{decode_truth, encode_truth};
     use akro_hil::mavlink::dialects::common::HIL_STATE_QUATERNION_DATA;
-    let origin = GeoOrigin { lat_deg: 47.397742, lon_deg: 8.545594, alt_msl_m: 488.0 };
+    let origin = akro_frames::GeoHome::DEFAULT;
     for x in [i16::MIN, i16::MAX] {
         let d = HIL_STATE_QUATERNION_DATA {
             attitude_quaternion: [1.0, 0.0, 0.0, 0.0],

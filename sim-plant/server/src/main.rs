@@ -12,7 +12,8 @@ use std::time::Duration;
 use akro_hil::{HilPlantServer, PlantMode, PlantServerConfig};
 use akro_params::HeliParams;
 use clap::Parser;
-use sim_plant::{Home, Plant, SimConfig, Turbulence, WindConfig};
+use akro_frames::GeoHome;
+use sim_plant::{Plant, SimConfig, Turbulence, WindConfig};
 
 use cli::Cli;
 use transport::Transport;
@@ -33,7 +34,7 @@ fn setup(cli: &Cli) -> Result<run::Runner, String> {
     let mut cfg = SimConfig { seed: cli.seed, ..Default::default() };
     if let Some(h) = &cli.home {
         let [lat, lon, alt] = cli::triple(h, "--home")?;
-        cfg.home = Home { lat_deg: lat, lon_deg: lon, alt_msl_m: alt };
+        cfg.home = GeoHome { lat_deg: lat, lon_deg: lon, alt_msl_m: alt };
     }
     let steady = match &cli.wind {
         Some(w) => cli::triple(w, "--wind")?,

@@ -8,7 +8,8 @@ use std::process::Command;
 use std::time::Duration;
 
 use common::*;
-use sim_plant::{Home, SimConfig, Turbulence, WindConfig};
+use akro_frames::GeoHome;
+use sim_plant::{SimConfig, Turbulence, WindConfig};
 
 #[test]
 fn home_wind_and_turbulence_options_match_the_embedded_plant() {
@@ -22,7 +23,7 @@ fn home_wind_and_turbulence_options_match_the_embedded_plant() {
     let mut d = Daemon::new(s);
     let mut r = Reference::with_config(SimConfig {
         seed: 9,
-        home: Home { lat_deg: 46.5, lon_deg: -7.25, alt_msl_m: 1000.0 },
+        home: GeoHome { lat_deg: 46.5, lon_deg: -7.25, alt_msl_m: 1000.0 },
         wind: WindConfig { steady_ned_m_s: [2.0, -1.0, 0.5], turbulence: Some(Turbulence { w20_m_s: 3.0 }) },
         ..Default::default()
     });

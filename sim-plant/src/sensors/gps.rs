@@ -10,7 +10,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::noise::{gauss, GaussMarkov};
-use crate::config::Home;
+use akro_frames::GeoHome;
 
 /// HDOP/VDOP × 100 reported with a healthy solution.
 const EPH_NOMINAL_CM: f64 = 120.0;
@@ -21,7 +21,7 @@ const AERO_REARM: f64 = 0.8;
 
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Gps {
-    home: Home,
+    home: GeoHome,
     period_us: u64,
     latency_us: u64,
     pub(super) h_noise_m: f64,
@@ -48,7 +48,7 @@ pub(crate) struct Gps {
 }
 
 impl Gps {
-    pub fn new(p: &SensorParams, rate_hz: f64, home: Home, mut rng: ChaCha8Rng) -> Self {
+    pub fn new(p: &SensorParams, rate_hz: f64, home: GeoHome, mut rng: ChaCha8Rng) -> Self {
         let bias_n = GaussMarkov::new(p.gps_h_bias_m, p.gps_bias_tau_s, &mut rng);
         let bias_e = GaussMarkov::new(p.gps_h_bias_m, p.gps_bias_tau_s, &mut rng);
         let (lo, hi) = (p.gps_aero_step_min_m.min(p.gps_aero_step_max_m), p.gps_aero_step_max_m.max(p.gps_aero_step_min_m));
@@ -145,7 +145,7 @@ impl Gps {
         let e = truth.pos_ned_m[1] + b_e + self.aero_offset_m[1] + self.h_noise_m * gauss(&mut self.rng);
         let d = truth.pos_ned_m[2] + self.v_noise_m * gauss(&mut self.rng);
         let v: [f64; 3] = std::array::from_fn(|i| truth.vel_ned_m_s[i] + self.vel_noise_m_s * gauss(&mut self.rng));
-        let (lat, lon, alt) = self.home.ned_to_geodetic([n, e, d]);
+        let (lat, lon, alt) = self.home.to_geo([n, e, d]);
         // A degraded solution reports a proportionally worse dilution of precision.
         let degrade = 1.0 + (self.aero_offset_m[0].hypot(self.aero_offset_m[1]) / self.h_noise_m.max(0.1));
         let ground_speed = v[0].hypot(v[1]);

@@ -11,7 +11,8 @@ pub(crate) mod noise;
 use akro_frames::{SensorFrame, TruthState};
 use akro_params::{GpsType, HeliParams};
 
-use crate::config::{Home, PlantError};
+use crate::config::PlantError;
+use akro_frames::GeoHome;
 use crate::math::norm;
 use noise::{rng_for, stream};
 
@@ -66,12 +67,12 @@ impl SensorNoise {
 
 impl SensorSuite {
     /// Sensors with the noise levels of `params.sensors`, GPS at `params.sensors.gps_rate_hz`.
-    pub fn new(params: &HeliParams, seed: u64, home: Home) -> Self {
+    pub fn new(params: &HeliParams, seed: u64, home: GeoHome) -> Self {
         Self::with_gps_rate(params, seed, home, params.sensors.gps_rate_hz)
     }
 
     /// As [`SensorSuite::new`] with another GPS fix rate [Hz] (clamped to 0.01 … 1000 Hz).
-    pub fn with_gps_rate(params: &HeliParams, seed: u64, home: Home, gps_rate_hz: f64) -> Self {
+    pub fn with_gps_rate(params: &HeliParams, seed: u64, home: GeoHome, gps_rate_hz: f64) -> Self {
         let p = &params.sensors;
         let gps_rate_hz = if gps_rate_hz.is_finite() { gps_rate_hz.clamp(0.01, 1000.0) } else { p.gps_rate_hz };
         Self {

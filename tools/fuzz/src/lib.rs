@@ -101,18 +101,17 @@ pub use common::{clock_at_us, SimDaemon};
 /// enough to put every parsed frame of the framer target through `Autopilot::handle`.
 pub struct FakeVehicle {
     pub status: akro_core::CoreStatus,
-    home: akro_nav::geo::GeoHome,
+    home: akro_frames::GeoHome,
 }
 
 impl Default for FakeVehicle {
     fn default() -> Self {
-        let h = akro_core::CoreConfig::default().home;
         Self {
             status: akro_core::CoreStatus {
                 nav: akro_core::NavState { att_valid: true, pos_h_valid: true, pos_v_valid: true, ..Default::default() },
                 ..Default::default()
             },
-            home: akro_nav::geo::GeoHome::new(h.lat_deg, h.lon_deg, h.alt_msl_m).expect("default home is valid"),
+            home: akro_frames::GeoHome::DEFAULT,
         }
     }
 }
@@ -206,7 +205,7 @@ pub fn hil_codec(data: &[u8]) {
     use akro_hil::framing::StreamParser;
     let Some((&ctl, stream)) = data.split_first() else { return };
     let mut p = StreamParser::new();
-    let origin = GeoOrigin { lat_deg: 47.397742, lon_deg: 8.545594, alt_msl_m: 488.0 };
+    let origin = akro_frames::GeoHome::DEFAULT;
     let chunk = 1 + (ctl as usize & 0x7F);
     let mut msgs = Vec::new();
     for c in stream.chunks(chunk) {

@@ -2,10 +2,11 @@
 //! clock, the core's servo command drives the plant over the next tick).
 
 use crate::trace::{Sample, Trace};
-use akro_core::{CommandError, ControllerSet, CoreCommand, CoreConfig, CoreError, CoreEvent, CoreStatus, FlightCore, HomeConfig};
+use akro_core::{CommandError, ControllerSet, CoreCommand, CoreConfig, CoreError, CoreEvent, CoreStatus, FlightCore};
 use akro_frames::{ActuatorCmd, SensorFrame, TruthState};
 use akro_params::HeliParams;
-use sim_plant::{Home, Plant, PlantError, SimConfig, WindConfig};
+use akro_frames::GeoHome;
+use sim_plant::{Plant, PlantError, SimConfig, WindConfig};
 
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
@@ -78,14 +79,9 @@ impl Sim {
     }
 
     pub fn with(o: SimOptions) -> Result<Self, SimError> {
-        let h = o.core.home;
         let cfg = SimConfig {
             seed: o.seed,
-            home: Home {
-                lat_deg: h.lat_deg,
-                lon_deg: h.lon_deg,
-                alt_msl_m: h.alt_msl_m,
-            },
+            home: o.core.home,
             wind: o.wind.clone(),
             ..SimConfig::default()
         };
@@ -237,7 +233,7 @@ impl Sim {
     pub fn dt_s(&self) -> f64 {
         self.dt_s
     }
-    pub fn home(&self) -> HomeConfig {
+    pub fn home(&self) -> GeoHome {
         self.core.status().home
     }
 }

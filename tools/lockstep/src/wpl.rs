@@ -30,7 +30,7 @@ pub fn parse(text: &str, home: &GeoHome) -> Result<Vec<MissionItem>, String> {
                 if x == 0.0 && y == 0.0 {
                     [f64::NAN, f64::NAN, -z]
                 } else {
-                    home.try_to_ned(x, y, z + home.alt_msl_m())
+                    home.try_to_ned(x, y, z + home.alt_msl_m)
                         .map_err(|e| format!("line {}: {e}", n + 2))?
                 }
             }
@@ -55,7 +55,7 @@ mod tests {
 
     #[test]
     fn parses_qgc_file_keeping_the_home_line() {
-        let home = GeoHome::new(47.397742, 8.545594, 488.0).unwrap();
+        let home = GeoHome::DEFAULT;
         let text = "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n\
                     1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t10\t1\n\
                     2\t0\t3\t16\t0\t0\t0\t0\t47.398642\t8.545594\t10\t1\n\

@@ -5,18 +5,17 @@ use akro_nav::{Ekf, EkfConfig, GeoHome};
 use akro_params::{HeliParams, G_M_S2};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use sim_plant::sensors::SensorSuite;
-use sim_plant::Home;
 
 const N: usize = 500;
 const DT_US: u64 = 20_000;
 
 /// 10 s of frames of a helicopter hovering still at 10 m.
 fn frames(p: &HeliParams) -> Vec<SensorFrame> {
-    let home = Home::default();
+    let home = GeoHome::default();
     let mut s = SensorSuite::new(p, 1, home);
     (1..=N as u64)
         .map(|k| {
-            let (lat, lon, alt) = home.ned_to_geodetic([0.0, 0.0, -10.0]);
+            let (lat, lon, alt) = home.to_geo([0.0, 0.0, -10.0]);
             let t = TruthState {
                 time_us: k * DT_US,
                 pos_ned_m: [0.0, 0.0, -10.0],
@@ -53,10 +52,8 @@ impl Feeder {
 
 fn bench(c: &mut Criterion) {
     let p = HeliParams::akroheli();
-    let home = Home::default();
-    let geo = GeoHome::new(home.lat_deg, home.lon_deg, home.alt_msl_m).unwrap();
     let mut feed = Feeder { frames: frames(&p), k: 0 };
-    let mut ekf = Ekf::new(EkfConfig::from_params(&p), geo);
+    let mut ekf = Ekf::new(EkfConfig::from_params(&p), GeoHome::DEFAULT);
     for _ in 0..3 * N {
         ekf.update(&feed.next(), None);
     }

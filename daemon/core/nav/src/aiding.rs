@@ -22,7 +22,7 @@ impl Ekf {
             rep.baro = Outcome::Rejected(RejectReason::NotReady);
             return;
         }
-        let h_home = self.home.alt_msl_m();
+        let h_home = self.home.alt_msl_m;
         let r = self.cfg.baro_noise_m.powi(2);
         if !self.baro_init {
             if !self.init_baro(alt, h_home, r) {

@@ -1,7 +1,7 @@
 //! Navigation layer of the flight core: GPS/INS error-state EKF (pure, deterministic, no I/O).
 //!
-//! - [`geo`]: WGS-84 ↔ local NED about the home point (also used by the daemon and the mission
-//!   compiler).
+//! - [`geo`]: WGS-84 ↔ local NED about the home point (`akro_frames::geo`, the conversion the
+//!   plant, the HIL codec and the daemon use too; re-exported here for the core's users).
 //! - [`Ekf`]: an error-state (multiplicative) EKF with 18 error states
 //!   δx = [δp_NED(3), δv_NED(3), δθ_NED(3), δb_gyro(3), δb_accel(3), δb_GPS,NE(2), δb_baro(1)],
 //!   predicted at every IMU sample (50 Hz; any rate with the real sample spacing), fusing GPS
@@ -22,7 +22,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod config;
-pub mod geo;
+pub use akro_frames::geo;
 pub mod solution;
 pub mod state;
 pub mod status;

@@ -13,7 +13,7 @@ pub fn core_and_plant() -> (FlightCore, Plant) {
     let controllers = ControllerSet::from_toml_str(ControllerSet::SHIPPED_50HZ).unwrap();
     let cfg = CoreConfig::default();
     let sim = SimConfig {
-        home: sim_plant::Home { lat_deg: cfg.home.lat_deg, lon_deg: cfg.home.lon_deg, alt_msl_m: cfg.home.alt_msl_m },
+        home: cfg.home,
         ..SimConfig::default()
     };
     (FlightCore::new(cfg, &p, controllers).unwrap(), Plant::new(&p, sim).unwrap())

@@ -8,7 +8,6 @@ use akro_nav::{Ekf, EkfConfig, GeoHome, NavSolution, RateAid};
 use akro_params::{HeliParams, G_M_S2};
 use nalgebra::{UnitQuaternion, Vector3};
 use sim_plant::sensors::SensorSuite;
-use sim_plant::Home;
 
 pub type V3 = Vector3<f64>;
 
@@ -99,7 +98,7 @@ pub struct Script {
     pub t_us: u64,
     pub dt_us: u64,
     substeps: usize,
-    home: Home,
+    home: GeoHome,
     pub omega_now: V3,
     pub f_now: V3,
     /// Time at which each segment starts [s].
@@ -131,7 +130,7 @@ impl Script {
             t_us: 0,
             dt_us: (1e6 / rate_hz).round() as u64,
             substeps: 10,
-            home: Home::default(),
+            home: GeoHome::default(),
             omega_now: V3::zeros(),
             f_now: V3::new(0.0, 0.0, -G_M_S2),
             seg_start_s: starts,
@@ -175,7 +174,7 @@ impl Script {
         let (w_end, a_end) = self.eval_current(self.tau);
         self.omega_now = w_end;
         self.f_now = self.m.q.inverse() * (a_end - g);
-        let (lat, lon, alt) = self.home.ned_to_geodetic([self.m.pos.x, self.m.pos.y, self.m.pos.z]);
+        let (lat, lon, alt) = self.home.to_geo([self.m.pos.x, self.m.pos.y, self.m.pos.z]);
         let q = self.m.q.quaternion();
         let truth = TruthState {
             time_us: self.t_us,
@@ -226,8 +225,7 @@ pub fn params() -> HeliParams {
 pub fn ekf_for(p: &HeliParams, rate_hz: f64) -> Ekf {
     let mut cfg = EkfConfig::from_params(p);
     cfg.imu_rate_hz = rate_hz;
-    let h = Home::default();
-    Ekf::new(cfg, GeoHome::new(h.lat_deg, h.lon_deg, h.alt_msl_m).unwrap())
+    Ekf::new(cfg, GeoHome::DEFAULT)
 }
 
 pub fn hover_at(alt_m: f64, yaw_rad: f64) -> Motion {
@@ -289,7 +287,7 @@ impl Run {
         let p = params();
         Self {
             script: Script::new(segs, start, rate_hz),
-            sensors: SensorSuite::new(&p, seed, Home::default()),
+            sensors: SensorSuite::new(&p, seed, GeoHome::default()),
             ekf: ekf_for(&p, rate_hz),
             aid: None,
         }

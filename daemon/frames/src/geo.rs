@@ -88,55 +88,65 @@ pub fn ecef_to_geodetic(ecef: [f64; 3]) -> (f64, f64, f64) {
     (lat.to_degrees(), lon.to_degrees(), h)
 }
 
-/// The origin of the local NED frame: the home point (lat/lon in degrees, altitude MSL in m).
+/// A geodetic point that is the origin of a local NED frame: the home (lat/lon in degrees,
+/// altitude MSL in m). The one home type of the plant, the HIL codec, navigation, the core
+/// configuration and the command line; [`GeoHome::to_ned`] / [`GeoHome::to_geo`] the one
+/// conversion (exact, through ECEF).
+///
+/// The fields are plain data; [`GeoHome::new`] / [`GeoHome::check`] refuse NaN/∞ and
+/// out-of-range values (the conversions of an unchecked home are NaN-in, NaN-out).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GeoHome {
-    lat_deg: f64,
-    lon_deg: f64,
-    alt_msl_m: f64,
-    ecef_m: [f64; 3],
-    /// Rows: north, east, down unit vectors expressed in ECEF (R_NE).
-    r_ned_ecef: [[f64; 3]; 3],
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    /// Altitude above mean sea level [m] (ground level at home, NED z = 0).
+    pub alt_msl_m: f64,
 }
 
 impl Default for GeoHome {
-    /// The product's default home (NOTES §3: 47.397742, 8.545594, 488 m).
     fn default() -> Self {
-        Self::new(47.397742, 8.545594, 488.0).expect("default home is valid")
+        Self::DEFAULT
+    }
+}
+
+/// `LAT,LON,ALT` as `--home` takes it (`47.397742,8.545594,488`).
+impl fmt::Display for GeoHome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{},{},{}", self.lat_deg, self.lon_deg, self.alt_msl_m)
     }
 }
 
 impl GeoHome {
+    /// The product's default home (NOTES §3: 47.397742, 8.545594, 488 m), the `--home` default
+    /// of akrod and sim-plant.
+    pub const DEFAULT: GeoHome = GeoHome { lat_deg: 47.397742, lon_deg: 8.545594, alt_msl_m: 488.0 };
+
     /// A home point; refuses NaN/∞ and out-of-range coordinates.
     pub fn new(lat_deg: f64, lon_deg: f64, alt_msl_m: f64) -> Result<Self, GeoError> {
-        check_geodetic(lat_deg, lon_deg, alt_msl_m)?;
-        let (sl, cl) = lat_deg.to_radians().sin_cos();
-        let (so, co) = lon_deg.to_radians().sin_cos();
-        Ok(Self {
-            lat_deg,
-            lon_deg,
-            alt_msl_m,
-            ecef_m: geodetic_to_ecef(lat_deg, lon_deg, alt_msl_m),
-            r_ned_ecef: [[-sl * co, -sl * so, cl], [-so, co, 0.0], [-cl * co, -cl * so, -sl]],
-        })
+        let h = Self { lat_deg, lon_deg, alt_msl_m };
+        h.check()?;
+        Ok(h)
     }
 
-    pub fn lat_deg(&self) -> f64 {
-        self.lat_deg
+    /// [`check_geodetic`] of this point.
+    pub fn check(&self) -> Result<(), GeoError> {
+        check_geodetic(self.lat_deg, self.lon_deg, self.alt_msl_m)
     }
-    pub fn lon_deg(&self) -> f64 {
-        self.lon_deg
-    }
-    pub fn alt_msl_m(&self) -> f64 {
-        self.alt_msl_m
+
+    /// Home in ECEF [m] and R_NE: rows are the north, east, down unit vectors expressed in ECEF.
+    fn frame(&self) -> ([f64; 3], [[f64; 3]; 3]) {
+        let (sl, cl) = self.lat_deg.to_radians().sin_cos();
+        let (so, co) = self.lon_deg.to_radians().sin_cos();
+        let ecef_m = geodetic_to_ecef(self.lat_deg, self.lon_deg, self.alt_msl_m);
+        (ecef_m, [[-sl * co, -sl * so, cl], [-so, co, 0.0], [-cl * co, -cl * so, -sl]])
     }
 
     /// Geodetic → local NED [m] about home. NaN in gives NaN out; use [`GeoHome::try_to_ned`]
     /// for untrusted input.
     pub fn to_ned(&self, lat_deg: f64, lon_deg: f64, alt_msl_m: f64) -> [f64; 3] {
+        let (ecef_m, r) = self.frame();
         let e = geodetic_to_ecef(lat_deg, lon_deg, alt_msl_m);
-        let d = [e[0] - self.ecef_m[0], e[1] - self.ecef_m[1], e[2] - self.ecef_m[2]];
-        let r = &self.r_ned_ecef;
+        let d = [e[0] - ecef_m[0], e[1] - ecef_m[1], e[2] - ecef_m[2]];
         [
             r[0][0] * d[0] + r[0][1] * d[1] + r[0][2] * d[2],
             r[1][0] * d[0] + r[1][1] * d[1] + r[1][2] * d[2],
@@ -152,9 +162,8 @@ impl GeoHome {
 
     /// Local NED [m] about home → (lat deg, lon deg, alt MSL m).
     pub fn to_geo(&self, ned_m: [f64; 3]) -> (f64, f64, f64) {
-        let r = &self.r_ned_ecef;
+        let (mut e, r) = self.frame();
         // R_NE is orthonormal: ECEF offset = R_NEᵀ · ned.
-        let mut e = self.ecef_m;
         for (i, ei) in e.iter_mut().enumerate() {
             *ei += r[0][i] * ned_m[0] + r[1][i] * ned_m[1] + r[2][i] * ned_m[2];
         }
@@ -180,18 +189,18 @@ mod tests {
     #[test]
     fn small_offsets_follow_the_radii_of_curvature() {
         let home = GeoHome::default();
-        let phi = home.lat_deg().to_radians();
+        let phi = home.lat_deg.to_radians();
         let s2 = phi.sin().powi(2);
         let m = WGS84_A_M * (1.0 - WGS84_E2) / (1.0 - WGS84_E2 * s2).powf(1.5);
         let n = WGS84_A_M / (1.0 - WGS84_E2 * s2).sqrt();
         let dlat = 1e-4; // ≈ 11 m
-        let ned = home.to_ned(home.lat_deg() + dlat, home.lon_deg(), home.alt_msl_m());
+        let ned = home.to_ned(home.lat_deg + dlat, home.lon_deg, home.alt_msl_m);
         let north_expected = (m + 488.0) * dlat.to_radians();
         assert!((ned[0] - north_expected).abs() < 1e-3, "{ned:?} vs {north_expected}");
-        let ned = home.to_ned(home.lat_deg(), home.lon_deg() + dlat, home.alt_msl_m());
+        let ned = home.to_ned(home.lat_deg, home.lon_deg + dlat, home.alt_msl_m);
         let east_expected = (n + 488.0) * phi.cos() * dlat.to_radians();
         assert!((ned[1] - east_expected).abs() < 1e-3, "{ned:?} vs {east_expected}");
-        let ned = home.to_ned(home.lat_deg(), home.lon_deg(), home.alt_msl_m() + 50.0);
+        let ned = home.to_ned(home.lat_deg, home.lon_deg, home.alt_msl_m + 50.0);
         assert!(ned[0].abs() < 1e-6 && ned[1].abs() < 1e-6 && (ned[2] + 50.0).abs() < 1e-6);
     }
 
@@ -219,5 +228,48 @@ mod tests {
         let home = GeoHome::default();
         assert_eq!(home.try_to_ned(47.0, 8.0, f64::INFINITY), Err(GeoError::NotFinite));
         assert_eq!(home.try_to_ned(47.0, 8.0, 1e7), Err(GeoError::AltitudeOutOfRange(1e7)));
+    }
+
+    /// Exact pairs worked by hand from the definition (no formula of this file): seen from a
+    /// home on the equator at longitude 0, the point on the equator at 90° E lies a north of 0,
+    /// a east and a down; the north pole lies b north and a down (a, b the semi-axes).
+    #[test]
+    fn known_point_pairs() {
+        let b = WGS84_A_M * (1.0 - WGS84_F);
+        let home = GeoHome::new(0.0, 0.0, 0.0).unwrap();
+        let ned = home.to_ned(0.0, 90.0, 0.0);
+        assert!(ned[0].abs() < 1e-6 && (ned[1] - WGS84_A_M).abs() < 1e-6 && (ned[2] - WGS84_A_M).abs() < 1e-6, "{ned:?}");
+        let ned = home.to_ned(90.0, 0.0, 0.0);
+        assert!((ned[0] - b).abs() < 1e-6 && ned[1].abs() < 1e-6 && (ned[2] - WGS84_A_M).abs() < 1e-6, "{ned:?}");
+        let (lat, lon, alt) = home.to_geo([b, 0.0, WGS84_A_M]);
+        assert!((lat - 90.0).abs() < 1e-9 && lon.abs() < 1e-9 && alt.abs() < 1e-6, "{lat} {lon} {alt}");
+    }
+
+    /// The brief's figure: NED → geodetic → NED within 1 mm anywhere within 10 km of the default
+    /// home (and the curvature a flat-earth conversion misses is there: at home altitude 10 km
+    /// north lies d²/2R ≈ 7.9 m below the tangent plane).
+    #[test]
+    fn round_trip_within_a_millimetre_at_10_km() {
+        let home = GeoHome::DEFAULT;
+        let mut worst_m: f64 = 0.0;
+        for k in 0..64 {
+            let az = k as f64 * std::f64::consts::TAU / 64.0;
+            for (r, d) in [(10_000.0, 0.0), (10_000.0, -3000.0), (7_071.0, 500.0), (1.0, -1.0)] {
+                let ned = [r * az.cos(), r * az.sin(), d];
+                let (lat, lon, alt) = home.to_geo(ned);
+                let back = home.to_ned(lat, lon, alt);
+                worst_m = (0..3).fold(worst_m, |w, i| w.max((back[i] - ned[i]).abs()));
+            }
+        }
+        assert!(worst_m < 1e-3, "round trip error {worst_m} m");
+        let ned = home.to_ned(home.lat_deg + 0.09, home.lon_deg, home.alt_msl_m);
+        assert!((ned[0] - 10_000.0).abs() < 30.0 && (ned[2] - 7.85).abs() < 0.1, "{ned:?}");
+    }
+
+    #[test]
+    fn default_home_prints_as_the_command_line_takes_it() {
+        assert_eq!(GeoHome::default(), GeoHome::DEFAULT);
+        assert_eq!(GeoHome::DEFAULT.to_string(), "47.397742,8.545594,488");
+        assert_eq!(GeoHome::DEFAULT.check(), Ok(()));
     }
 }
