@@ -169,7 +169,7 @@ fn stabilize_follows_the_sticks() {
     sim.run_seconds(4.0);
     assert!(sim.truth().pos_ned_m[2] < -1.0, "did not climb: {:?}", sim.truth().pos_ned_m);
     assert_eq!(sim.status().landed, LandedState::InAir);
-    // roll stick 0.4 → 0.2 rad bank (limit 0.5 rad), tracked by the attitude loop
+    // roll stick 0.4 → 0.2 rad bank (limit LIM_TILT_DEG 28.6° = 0.499 rad), tracked by the attitude loop
     sim.command(CoreCommand::Sticks(Sticks {
         roll: 0.4,
         pitch: 0.0,

@@ -7,18 +7,18 @@
 use akro_frames::{ActuatorCmd, GeoHome};
 use std::fmt;
 
-/// What the core does when the GCS link is lost while airborne (GCS failsafe).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// What the core does when the GCS link is lost while airborne (GCS failsafe). The
+/// discriminants are the daemon's FS_GCS_ACTION values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GcsLossAction {
     /// Keep flying the current mode (mission continues, hover holds).
-    Continue,
+    Continue = 0,
     /// Position hold at the current point.
-    #[default]
-    Hold,
+    Hold = 1,
     /// Return to launch at the current altitude, then land.
-    Rtl,
+    Rtl = 2,
     /// Land vertically here.
-    Land,
+    Land = 3,
 }
 
 /// Failsafe settings.
@@ -38,14 +38,20 @@ pub struct FailsafeConfig {
     pub ekf_variance_threshold: f64,
 }
 
+impl FailsafeConfig {
+    /// The defaults: the one declaration, also of the daemon's FS_GCS_ACTION, FS_EKF_DESCENT,
+    /// FS_EKF_DELAY and FS_EKF_THRESH defaults (param_table.rs reads them).
+    pub const DEFAULT: FailsafeConfig = FailsafeConfig {
+        gcs_loss_action: GcsLossAction::Hold,
+        ekf_fail_descent_m_s: 0.5,
+        ekf_fail_delay_s: 1.0,
+        ekf_variance_threshold: 0.8,
+    };
+}
+
 impl Default for FailsafeConfig {
     fn default() -> Self {
-        Self {
-            gcs_loss_action: GcsLossAction::Hold,
-            ekf_fail_descent_m_s: 0.5,
-            ekf_fail_delay_s: 1.0,
-            ekf_variance_threshold: 0.8,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -75,18 +81,28 @@ pub struct LimitsConfig {
     pub weathervane_gain: f64,
 }
 
+impl LimitsConfig {
+    /// Default full-stick tilt [deg]: the daemon's LIM_TILT_DEG carries it in degrees.
+    pub const DEFAULT_TILT_DEG: f64 = 28.6;
+    /// Default full-stick rate [deg/s]: the daemon's LIM_RATE_DPS carries it in deg/s.
+    pub const DEFAULT_RATE_DPS: f64 = 86.0;
+    /// The defaults: the one declaration, also of the daemon's LIM_*, WPNAV_SPEED and
+    /// WVANE_GAIN defaults (param_table.rs reads them).
+    pub const DEFAULT: LimitsConfig = LimitsConfig {
+        stick_max_tilt_rad: Self::DEFAULT_TILT_DEG.to_radians(),
+        stick_max_rate_rad_s: Self::DEFAULT_RATE_DPS.to_radians(),
+        stick_max_climb_m_s: 2.0,
+        max_alt_m: 120.0,
+        vertical_speed_m_s: 1.0,
+        cruise_speed_m_s: 5.0,
+        max_speed_m_s: 35.0,
+        weathervane_gain: 0.0,
+    };
+}
+
 impl Default for LimitsConfig {
     fn default() -> Self {
-        Self {
-            stick_max_tilt_rad: 0.5,
-            stick_max_rate_rad_s: 1.5,
-            stick_max_climb_m_s: 2.0,
-            max_alt_m: 120.0,
-            vertical_speed_m_s: 1.0,
-            cruise_speed_m_s: 5.0,
-            max_speed_m_s: 35.0,
-            weathervane_gain: 0.0,
-        }
+        Self::DEFAULT
     }
 }
 

@@ -122,20 +122,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn defaults_match_the_core_defaults() {
-        let v = ParamValues::default();
-        let l = limits(&v);
-        let d = LimitsConfig::default();
-        // LIM_TILT_DEG / LIM_RATE_DPS are the core's 0.5 rad and 1.5 rad/s rounded to 0.1 deg.
-        assert!((l.stick_max_tilt_rad - d.stick_max_tilt_rad).abs() < 1e-3);
-        assert!((l.stick_max_rate_rad_s - d.stick_max_rate_rad_s).abs() < 2e-3);
-        assert_eq!((l.stick_max_climb_m_s, l.max_alt_m, l.vertical_speed_m_s), (2.0, 120.0, 1.0));
-        assert_eq!((l.cruise_speed_m_s, l.max_speed_m_s, l.weathervane_gain), (5.0, 35.0, 0.0));
-        assert_eq!(failsafe(&v), FailsafeConfig::default());
-        assert!(l.validate().is_ok());
-    }
-
-    #[test]
     fn every_core_parameter_range_is_inside_the_core_bounds() {
         // Each LIM_* / FS_EKF_* / WPNAV_SPEED at both ends of its table range (the others at
         // their defaults) is accepted by the core: the table never allows what the core refuses.

@@ -41,6 +41,11 @@ pub struct ParamMeta {
 /// down to 0.1 so that the f32 table value converted back stays inside the core's bound.
 const LIM_RATE_MAX_DPS: f32 = ((akro_core::LimitsConfig::MAX_STICK_RATE_RAD_S.to_degrees() * 10.0).floor() / 10.0) as f32;
 
+/// The core's defaults, the one declaration of the LIM_*, WPNAV_SPEED, WVANE_GAIN and FS_*
+/// defaults below (the core reads its configuration from these parameters).
+const LIM: akro_core::LimitsConfig = akro_core::LimitsConfig::DEFAULT;
+const FS: akro_core::FailsafeConfig = akro_core::FailsafeConfig::DEFAULT;
+
 macro_rules! declare_params {
     ($( $name:ident => $field:ident : $kind:ident = $default:expr, [$min:expr, $max:expr $(; $($choice:expr),+)?], $unit:literal, $reboot:literal, $doc:literal; )*) => {
         /// Current values of every parameter (field per parameter, in the declaration's units).
@@ -76,15 +81,15 @@ macro_rules! declare_params {
 }
 
 declare_params! {
-    FS_GCS_ACTION => fs_gcs_action: Int = 1.0, [0.0, 3.0], "", false,
+    FS_GCS_ACTION => fs_gcs_action: Int = FS.gcs_loss_action as u8 as f32, [0.0, 3.0], "", false,
         "GCS link-loss failsafe while airborne: 0 continue the mission, 1 hold position, 2 RTL, 3 land.";
     FS_GCS_TIMEOUT => fs_gcs_timeout_s: Real = 5.0, [1.0, 120.0], "s", false,
         "Seconds without a GCS HEARTBEAT before the link counts as lost.";
-    FS_EKF_DELAY => fs_ekf_delay_s: Real = 1.0, [0.1, 10.0], "s", false,
+    FS_EKF_DELAY => fs_ekf_delay_s: Real = FS.ekf_fail_delay_s as f32, [0.1, 10.0], "s", false,
         "Seconds the EKF may be invalid before the EKF failsafe (level attitude, slow descent).";
-    FS_EKF_DESCENT => fs_ekf_descent_m_s: Real = 0.5, [0.1, 3.0], "m/s", false,
+    FS_EKF_DESCENT => fs_ekf_descent_m_s: Real = FS.ekf_fail_descent_m_s as f32, [0.1, 3.0], "m/s", false,
         "Descent speed of the EKF failsafe.";
-    FS_EKF_THRESH => fs_ekf_thresh: Real = 0.8, [0.5, 1.0], "", false,
+    FS_EKF_THRESH => fs_ekf_thresh: Real = FS.ekf_variance_threshold as f32, [0.5, 1.0], "", false,
         "EKF consistency failsafe (ArduPilot FS_EKF_THRESH): when two of the velocity, horizontal position and compass innovation test ratios (EKF_STATUS_REPORT variances) reach it for FS_EKF_DELAY in navigated flight, the EKF failsafe levels and descends; arming is refused while they do. 1 = only when measurements are being rejected.";
     FENCE_ALT_MIN => fence_alt_min_m: Real = 0.0, [0.0, 200.0], "m", false,
         "Geofence altitude floor above home while flying a mission (0 = off); a breach while airborne in AUTO/GUIDED switches to RTL.";
@@ -100,23 +105,23 @@ declare_params! {
         "Geofence circle about home: largest horizontal distance from home (FENCE_TYPE bit 2).";
     FENCE_MARGIN => fence_margin_m: Real = 2.0, [0.0, 10.0], "m", false,
         "Geofence margin: closer than this to a boundary already counts as a breach, so that the action starts before the boundary is crossed.";
-    LIM_TILT_DEG => lim_tilt_deg: Real = 28.6, [5.0, 60.0], "deg", false,
+    LIM_TILT_DEG => lim_tilt_deg: Real = akro_core::LimitsConfig::DEFAULT_TILT_DEG as f32, [5.0, 60.0], "deg", false,
         "STABILIZE: roll/pitch angle at full stick.";
-    LIM_RATE_DPS => lim_rate_dps: Real = 86.0, [10.0, LIM_RATE_MAX_DPS], "deg/s", false,
+    LIM_RATE_DPS => lim_rate_dps: Real = akro_core::LimitsConfig::DEFAULT_RATE_DPS as f32, [10.0, LIM_RATE_MAX_DPS], "deg/s", false,
         "STABILIZE/ACRO: rate at full stick (the core's bound 2 rad/s, rounded down to 0.1 deg/s; the gyros saturate at 121 deg/s).";
-    LIM_CLIMB => lim_climb_m_s: Real = 2.0, [0.2, 5.0], "m/s", false,
+    LIM_CLIMB => lim_climb_m_s: Real = LIM.stick_max_climb_m_s as f32, [0.2, 5.0], "m/s", false,
         "STABILIZE: climb rate at full throttle deflection.";
-    LIM_ALT_MAX => lim_alt_max_m: Real = 120.0, [5.0, 500.0], "m", false,
+    LIM_ALT_MAX => lim_alt_max_m: Real = LIM.max_alt_m as f32, [5.0, 500.0], "m", false,
         "Highest takeoff / guided altitude above home (and the highest a GUIDED command or setpoint may ask for).";
     LIM_DIST_MAX => lim_dist_max_m: Real = 2000.0, [50.0, 100000.0], "m", false,
         "Farthest a GUIDED command or setpoint (DO_REPOSITION, DO_ORBIT, NAV_LAND, SET_POSITION_TARGET_*, guided mission items) may put its target from home, horizontally: beyond it the command is DENIED with the distance (issue 17).";
-    LIM_VZ => lim_vz_m_s: Real = 1.0, [0.2, 3.0], "m/s", false,
+    LIM_VZ => lim_vz_m_s: Real = LIM.vertical_speed_m_s as f32, [0.2, 3.0], "m/s", false,
         "Takeoff and landing vertical speed.";
-    WPNAV_SPEED => wpnav_speed_m_s: Real = 5.0, [0.5, 20.0], "m/s", false,
+    WPNAV_SPEED => wpnav_speed_m_s: Real = LIM.cruise_speed_m_s as f32, [0.5, 20.0], "m/s", false,
         "Cruise speed of GUIDED repositioning and RTL (DO_CHANGE_SPEED changes it in flight; setting this parameter resets it).";
-    LIM_SPEED_MAX => lim_speed_max_m_s: Real = 35.0, [1.0, 35.0], "m/s", false,
+    LIM_SPEED_MAX => lim_speed_max_m_s: Real = LIM.max_speed_m_s as f32, [1.0, 35.0], "m/s", false,
         "Highest speed DO_CHANGE_SPEED accepts in GUIDED/RTL: an upper bound on top of the trajectory compiler's airframe limit. Whatever this says, a GUIDED/RTL leg faster than the level-flight cruise limit (25.6 m/s, akro-traj) is refused when it is compiled (35 m/s is reachable only in a dive).";
-    WVANE_GAIN => wvane_gain: Real = 0.0, [0.0, 2.0], "1/s", false,
+    WVANE_GAIN => wvane_gain: Real = LIM.weathervane_gain as f32, [0.0, 2.0], "1/s", false,
         "Weathervane in a position hold (GUIDED/LOITER hold, AUTO holds): yaw rate [rad/s] per rad of roll the position loop adds beyond 1 deg, which turns the nose into the wind (ArduPilot WVANE_ENABLE/WVANE_GAIN, PX4 WV_GAIN); at most 0.5 rad/s; turned back once the hold ends. 0 = off: the heading is held.";
     SR_POSITION => sr_position_hz: Real = 4.0, [0.0, 50.0], "Hz", false,
         "Rate of GLOBAL_POSITION_INT, LOCAL_POSITION_NED and POSITION_TARGET_LOCAL_NED (reference path, while a trajectory is flown).";
