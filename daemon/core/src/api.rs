@@ -565,25 +565,22 @@ pub struct EkfHealth {
     pub gyro_clipped: bool,
 }
 
-/// The reference the core is flying now (R*(s), thesis eq. 6.1, plus guidance state).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// The reference the core is flying now (R*(s), thesis eq. 6.1: the trajectory generator's
+/// sample, `akro_traj::Reference`) and the attitude the guidance commands for it. Reads as
+/// the reference (`r.pos_ned_m`, `r.q_eb` the nominal attitude q*, `r.s_total()` the running
+/// variable k + s).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceState {
-    pub pos_ned_m: [f64; 3],
-    pub vel_ned_m_s: [f64; 3],
-    /// Nominal attitude q* of the trajectory [w, x, y, z].
-    pub q_eb: [f64; 4],
+    pub reference: akro_traj::Reference,
     /// Attitude commanded to the attitude controller: q_ref of calcQuatRef (eq. 7.32) [w, x, y, z].
     pub q_ref: [f64; 4],
-    pub omega_b_rad_s: [f64; 3],
-    /// Nominal controls u* [δlat, δlon, δcol, δyaw].
-    pub u_nom: [f64; 4],
-    /// Running variable s along the trajectory [s] (eqs. 7.7–7.17).
-    pub s: f64,
-    /// Aerobatic fading factor f_akro ∈ [0, 1] (1 = guidance off, eq. 7.9).
-    pub f_akro: f64,
-    pub inverted: bool,
-    /// Mission item the reference belongs to (None for hover/manual references).
-    pub item_seq: Option<u16>,
+}
+
+impl std::ops::Deref for ReferenceState {
+    type Target = akro_traj::Reference;
+    fn deref(&self) -> &akro_traj::Reference {
+        &self.reference
+    }
 }
 
 /// One pre-arm check.

@@ -8,12 +8,12 @@ use crate::geometry::{euler_zyx, heading_rad, yaw_quat};
 use crate::guidance::{Guidance, GuidanceConfig, GuidanceRef};
 use crate::heave::{HeaveController, HeaveRegime};
 use crate::manual::{bypass, collective_from_throttle, StickReference};
-use crate::reference::{quat_array, Phase, RefSample};
+use crate::reference::{phase, q_nom_eb, q_xe, quat_array, Phase};
 use akro_control::ControllerSet;
 use akro_frames::{ActuatorCmd, SensorFrame};
 use akro_nav::{Ekf, EkfConfig, NavSolution, RateAid};
 use akro_params::HeliParams;
-use akro_traj::{CompiledTrajectory, NominalControls, TrajectoryGenerator};
+use akro_traj::{CompiledTrajectory, ManeuverId, MoveKind, Node, NominalControls, Reference, Tolerances, TrajectoryGenerator};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Why the core follows a trajectory generator.
@@ -138,7 +138,7 @@ pub struct FlightCore {
     pub(crate) time_us: u64,
     pub(crate) started: bool,
     pub(crate) actuators: ActuatorCmd,
-    pub(crate) reference: Option<RefSample>,
+    pub(crate) reference: Option<Reference>,
     /// q_ref commanded to the attitude loop this tick.
     pub(crate) q_ref: UnitQuaternion<f64>,
     pub(crate) nav_out: NavControllerOutput,
@@ -304,18 +304,7 @@ impl FlightCore {
             landed: self.landed,
             nav: crate::nav_view::nav_state(&self.nav),
             ekf: crate::nav_view::ekf_health(&self.ekf.status(), &self.nav),
-            reference: self.reference.map(|r| ReferenceState {
-                pos_ned_m: r.pos_ned_m,
-                vel_ned_m_s: r.vel_ned_m_s,
-                q_eb: quat_array(&r.q_nom_eb),
-                q_ref: quat_array(&self.q_ref),
-                omega_b_rad_s: r.omega_b_rad_s,
-                u_nom: r.u_nom,
-                s: r.s,
-                f_akro: r.f_akro,
-                inverted: r.inverted,
-                item_seq: r.item_seq,
-            }),
+            reference: self.reference.map(|r| ReferenceState { reference: r, q_ref: quat_array(&self.q_ref) }),
             actuators: self.actuators,
             mission_current: self.mission_current,
             mission_items: self.mission_items.as_ref().map_or(0, |m| m.len() as u16),
@@ -405,7 +394,7 @@ impl FlightCore {
         };
         let purpose = *purpose;
         // Trajectory generator: CalculateS from the estimate (7.7–7.17), R*(s).
-        let r = crate::reference::sample(&gen.step(pos.into(), vel.into()));
+        let r = gen.step(pos.into(), vel.into());
         let reached = gen.reached_items();
         let finished = gen.finished();
         // Re-anchor the path at the helicopter once a maneuver is over (7.3): while the guidance
@@ -442,33 +431,34 @@ impl FlightCore {
         }
         // Weathervane in a hold: the roll the loops added last tick turns the nose (off: gain 0).
         let holding = crate::weathervane::WeatherVane::holding(&r) && self.landed == LandedState::InAir;
-        let fb_roll = self.reference.map_or(0.0, |p| (p.q_nom_eb.inverse() * self.q_ref).euler_angles().0);
+        let fb_roll = self.reference.map_or(0.0, |p| (q_nom_eb(&p).inverse() * self.q_ref).euler_angles().0);
         self.vane.update(self.cfg.limits.weathervane_gain, holding, fb_roll, self.cfg.dt_s);
         let r = self.vane.apply(&r);
         let u = self.fly_reference(&r, None);
         // Wind estimate in steady guided flight (the attitude the loops need against the law's).
-        if r.phase == Phase::Flight && !r.aerobatic && !r.inverted && r.f_akro == 0.0 && self.landed == LandedState::InAir {
-            self.wind.update(&self.params.tilt, &r.q_nom_eb, &self.q_ref, r.vel_ned_m_s, self.cfg.dt_s);
+        if phase(&r) == Phase::Flight && !r.aerobatic && !r.inverted && r.f_akro == 0.0 && self.landed == LandedState::InAir {
+            self.wind.update(&self.params.tilt, &q_nom_eb(&r), &self.q_ref, r.vel_ned_m_s, self.cfg.dt_s);
         }
         u
     }
 
     /// Guidance + attitude + heave on one reference sample. `w_ref_override` replaces the heave
     /// loop's velocity reference (touchdown, blind descent).
-    pub(crate) fn fly_reference(&mut self, r: &RefSample, w_ref_override: Option<f64>) -> [f64; 4] {
+    pub(crate) fn fly_reference(&mut self, r: &Reference, w_ref_override: Option<f64>) -> [f64; 4] {
+        let q_nom_eb = q_nom_eb(r);
         let g = self.guidance.update(
             &GuidanceRef {
                 pos_ned_m: r.pos_ned_m,
                 vel_ned_m_s: r.vel_ned_m_s,
-                q_xe: r.q_xe,
-                q_nom_eb: r.q_nom_eb,
+                q_xe: q_xe(r),
+                q_nom_eb,
                 f_akro: r.f_akro,
             },
             self.nav.pos_ned_m.into(),
             self.nav.vel_ned_m_s.into(),
         );
         // Scheduling from the reference velocity in body axes (7.5.3), never from the estimate.
-        let vb = ned_to_body(&r.q_nom_eb, r.vel_ned_m_s);
+        let vb = ned_to_body(&q_nom_eb, r.vel_ned_m_s);
         let a = self.attitude.update(&AttitudeInput {
             q_ref: g.q_ref,
             omega_ref_b_rad_s: r.omega_b_rad_s,
@@ -491,7 +481,7 @@ impl FlightCore {
         let h = self
             .heave
             .update(w_ref_override.unwrap_or(g.w_ref_m_s), g.w_hat_m_s, r.f_akro, regime, u_col_nom);
-        if f == 0.0 && r.phase == Phase::Flight && r.u_nom[2].abs() > 0.15 && !h.saturated {
+        if f == 0.0 && phase(r) == Phase::Flight && r.u_nom[2].abs() > 0.15 && !h.saturated {
             // Learn the ratio (commanded / nominal collective) in guided flight, τ = 5 s.
             let ratio = (h.d_col / r.u_nom[2]).clamp(COL_TRIM_RATIO_MIN, COL_TRIM_RATIO_MAX);
             self.col_trim_ratio += (ratio - self.col_trim_ratio) * (self.cfg.dt_s / COL_TRIM_TAU_S);
@@ -512,7 +502,7 @@ impl FlightCore {
             yaw_rad,
             self.hover_col,
             [0.0, 0.0, TOUCHDOWN_SPEED_M_S],
-            Phase::Land,
+            MoveKind::Land,
         );
         // The ground stops the commanded descent and carries the weight, or the skids hit it:
         // that is the touchdown. The collective is cut at once so the skids cannot bounce.
@@ -713,7 +703,7 @@ impl FlightCore {
         }
     }
 
-    fn track_items(&mut self, r: &RefSample, reached: &[u16], finished: bool, purpose: Purpose, maneuver_over: bool) {
+    fn track_items(&mut self, r: &Reference, reached: &[u16], finished: bool, purpose: Purpose, maneuver_over: bool) {
         self.landing_mission = purpose == Purpose::Mission;
         if purpose == Purpose::Mission {
             for &seq in reached {
@@ -742,7 +732,7 @@ impl FlightCore {
                 self.events.push(CoreEvent::ManeuverFinished { item_seq: seq });
             }
         }
-        match r.phase {
+        match phase(r) {
             Phase::Takeoff => self.set_landed(LandedState::TakingOff),
             Phase::Land => {
                 self.set_landed(LandedState::Landing);
@@ -750,7 +740,7 @@ impl FlightCore {
                 // on the skids (the planned ground height carries the barometer's error).
                 let ground_z = self.ground_z.unwrap_or(0.0);
                 if r.pos_ned_m[2] > ground_z - 0.5 || self.land.impact(&self.land_inputs(Some(ground_z))) {
-                    let yaw = heading_rad(&r.q_nom_eb);
+                    let yaw = heading_rad(&q_nom_eb(r));
                     self.activity = Activity::Touchdown {
                         pos_ned_m: r.pos_ned_m,
                         yaw_rad: yaw,
@@ -761,7 +751,7 @@ impl FlightCore {
             Phase::Ground => {
                 if self.landed == LandedState::Landing {
                     // The trajectory reached the ground: finish on the skids.
-                    let yaw = heading_rad(&r.q_nom_eb);
+                    let yaw = heading_rad(&q_nom_eb(r));
                     self.activity = Activity::Touchdown {
                         pos_ned_m: r.pos_ned_m,
                         yaw_rad: yaw,
@@ -837,7 +827,7 @@ impl FlightCore {
         self.events.push(CoreEvent::StatusText { severity, text });
     }
 
-    fn update_nav_output(&mut self, r: &RefSample, q_ref: &UnitQuaternion<f64>, pos_err_x: [f64; 3]) {
+    fn update_nav_output(&mut self, r: &Reference, q_ref: &UnitQuaternion<f64>, pos_err_x: [f64; 3]) {
         let e = euler_zyx(q_ref);
         let p = self.nav.pos_ned_m;
         let v = Vector3::from(r.vel_ned_m_s);
@@ -850,12 +840,12 @@ impl FlightCore {
             nav_bearing_rad: if v.xy().norm() > 0.5 {
                 v.y.atan2(v.x)
             } else {
-                heading_rad(&r.q_nom_eb)
+                heading_rad(&q_nom_eb(r))
             },
             target_bearing_rad: if dn.hypot(de) > 0.5 {
                 de.atan2(dn)
             } else {
-                heading_rad(&r.q_nom_eb)
+                heading_rad(&q_nom_eb(r))
             },
             wp_dist_m: dn.hypot(de),
             alt_error_m: p.z - r.pos_ned_m[2],
@@ -888,23 +878,26 @@ fn anchor_bleed_step(offset: &Vector3<f64>, dt: f64) -> Vector3<f64> {
     h + v
 }
 
-/// A hover reference at `pos` with heading `yaw` (touchdown, blind phases).
-pub(crate) fn hover_sample(pos: [f64; 3], yaw: f64, hover_col: f64, vel: [f64; 3], phase: Phase) -> RefSample {
-    let q = yaw_quat(yaw);
-    RefSample {
+/// A hover reference at `pos` with heading `yaw` (touchdown, blind phases), of move `kind`.
+pub(crate) fn hover_sample(pos: [f64; 3], yaw: f64, hover_col: f64, vel: [f64; 3], kind: MoveKind) -> Reference {
+    let q = quat_array(&yaw_quat(yaw));
+    Reference::at(Node {
+        t_s: 0.0,
         pos_ned_m: pos,
         vel_ned_m_s: vel,
+        acc_ned_m_s2: [0.0; 3],
         q_xe: q,
-        q_nom_eb: q,
+        q_eb: q,
         omega_b_rad_s: [0.0; 3],
+        alpha_bx: [0.0; 3],
         u_nom: [0.0, 0.0, hover_col, 0.0],
+        u_x_m_s: 0.0,
         f_akro: 0.0,
-        inverted: false,
+        m: ManeuverId { id: 0, kind, tol: Tolerances::default() },
         aerobatic: false,
-        phase,
+        inverted: false,
         item_seq: None,
-        s: 0.0,
-    }
+    })
 }
 
 fn validate_config(cfg: &CoreConfig) -> Result<(), CoreError> {

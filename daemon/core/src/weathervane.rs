@@ -9,7 +9,8 @@
 //! nominal attitude, the guidance frame X and the yaw rate change. It starts at 0 with every new
 //! trajectory (they are compiled from the current heading).
 
-use crate::reference::{Phase, RefSample};
+use crate::reference::{phase, q_nom_eb, q_xe, quat_array, Phase};
+use akro_traj::Reference;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Roll the loops add beyond which the vane turns [rad] (PX4 WV_ROLL_MIN: 1°).
@@ -29,8 +30,8 @@ pub struct WeatherVane {
 
 impl WeatherVane {
     /// A hold the vane may turn: guided flight, not aerobatic or inverted, standing still.
-    pub fn holding(r: &RefSample) -> bool {
-        r.phase == Phase::Flight && !r.aerobatic && !r.inverted && r.f_akro == 0.0 && r.vel_ned_m_s[0].hypot(r.vel_ned_m_s[1]) < HOLD_SPEED_M_S
+    pub fn holding(r: &Reference) -> bool {
+        phase(r) == Phase::Flight && !r.aerobatic && !r.inverted && r.f_akro == 0.0 && r.vel_ned_m_s[0].hypot(r.vel_ned_m_s[1]) < HOLD_SPEED_M_S
     }
 
     /// One tick of `dt_s`: `feedback_roll_rad` = roll of the commanded attitude relative to the
@@ -51,17 +52,18 @@ impl WeatherVane {
     }
 
     /// `r` turned by the offset about the earth's vertical, with the vane's yaw rate added.
-    pub fn apply(&self, r: &RefSample) -> RefSample {
+    pub fn apply(&self, r: &Reference) -> Reference {
         if self.yaw_offset_rad == 0.0 && self.rate_rad_s == 0.0 {
             return *r;
         }
         let q_z = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw_offset_rad);
         let mut out = *r;
-        out.q_nom_eb = q_z * r.q_nom_eb;
-        out.q_xe = q_z * r.q_xe;
-        let w_b = out.q_nom_eb.inverse() * Vector3::new(0.0, 0.0, self.rate_rad_s);
+        let q_nom = q_z * q_nom_eb(r);
+        out.node.q_eb = quat_array(&q_nom);
+        out.node.q_xe = quat_array(&(q_z * q_xe(r)));
+        let w_b = q_nom.inverse() * Vector3::new(0.0, 0.0, self.rate_rad_s);
         for k in 0..3 {
-            out.omega_b_rad_s[k] += w_b[k];
+            out.node.omega_b_rad_s[k] += w_b[k];
         }
         out
     }

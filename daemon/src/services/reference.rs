@@ -74,15 +74,13 @@ mod tests {
 
     #[test]
     fn reference_fields_and_masks() {
-        let r = ReferenceState {
-            pos_ned_m: [10.0, -5.0, -20.0],
-            vel_ned_m_s: [3.0, 0.5, -0.25],
-            q_eb: [1.0, 0.0, 0.0, 0.0],
-            q_ref: [0.9, 0.1, -0.2, 0.3],
-            omega_b_rad_s: [0.1, -0.2, 0.3],
-            u_nom: [0.0, 0.0, 0.34, 0.0],
-            ..Default::default()
-        };
+        let p = akro_params::HeliParams::akroheli();
+        let mut reference = akro_traj::TrajectoryGenerator::hover_at([0.0; 3], 0.0, false, &p, 0.02).step([0.0; 3], [0.0; 3]);
+        reference.node.pos_ned_m = [10.0, -5.0, -20.0];
+        reference.node.vel_ned_m_s = [3.0, 0.5, -0.25];
+        reference.node.omega_b_rad_s = [0.1, -0.2, 0.3];
+        reference.node.u_nom = [0.0, 0.0, 0.34, 0.0];
+        let r = ReferenceState { reference, q_ref: [0.9, 0.1, -0.2, 0.3] };
         let st = status(Some(r));
         let Some(MavMessage::POSITION_TARGET_LOCAL_NED(p)) = position_target_local_ned(&st) else { panic!() };
         assert_eq!((p.time_boot_ms, p.x, p.y, p.z, p.vx, p.vy, p.vz), (12_345, 10.0, -5.0, -20.0, 3.0, 0.5, -0.25));

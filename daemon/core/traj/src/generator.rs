@@ -5,7 +5,7 @@
 
 use crate::builder::Builder;
 use crate::envelope::Envelope;
-use crate::node::{CompiledTrajectory, ManeuverId, MoveKind, Node, DT_NODE_S, DT_SAMPLE_S};
+use crate::node::{CompiledTrajectory, MoveKind, Node, Reference, DT_NODE_S, DT_SAMPLE_S};
 use crate::quat::{from_arr, slerp, to_arr, yaw, V3};
 use crate::spline::{eval, SmoothingSpline, WINDOW};
 use akro_params::HeliParams;
@@ -22,42 +22,6 @@ pub enum GenState {
     CalculateS,
     CalculateTrajNow,
     MaintainAll,
-}
-
-/// The reconstructed R*(s) of one 50 Hz tick, in NED (after anchoring), plus derived signals.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Reference {
-    pub pos_ned_m: [f64; 3],
-    pub vel_ned_m_s: [f64; 3],
-    pub acc_ned_m_s2: [f64; 3],
-    /// Error-frame attitude q_XE (eq. 7.6), `[w, x, y, z]`.
-    pub q_xe: [f64; 4],
-    /// Nominal body attitude, `[w, x, y, z]` (the attitude reference in aerobatics).
-    pub q_eb: [f64; 4],
-    pub omega_b_rad_s: [f64; 3],
-    /// α* = [tilt, sideslip, roll] [rad].
-    pub alpha_bx: [f64; 3],
-    /// Relative tilt angle α_BX (= alpha_bx[0]) [rad].
-    pub tilt_rad: f64,
-    /// Nominal controls [δlat, δlon, δcol, δyaw].
-    pub u_nom: [f64; 4],
-    /// Nominal speed along the path [m/s].
-    pub u_x_m_s: f64,
-    /// Fading parameter f_akro ∈ [0, 1] (eq. 7.9).
-    pub f_akro: f64,
-    pub m: ManeuverId,
-    pub aerobatic: bool,
-    pub inverted: bool,
-    pub item_seq: Option<u16>,
-    /// Node index k and running variable s ∈ [0, 1) (eq. 7.7).
-    pub node_k: usize,
-    pub s: f64,
-    pub c_pos: f64,
-    pub c_time: f64,
-    /// Nominal trajectory time of this reference [s].
-    pub t_s: f64,
-    /// True once the end of the trajectory is reached (MaintainAll).
-    pub finished: bool,
 }
 
 /// Number of spline-reconstructed scalars per node.
@@ -356,26 +320,27 @@ impl TrajectoryGenerator {
         let q_xe = to_arr(&(rot * from_arr(q_xe)));
         let q_eb = to_arr(&(rot * from_arr(q_eb)));
         let r = Reference {
-            pos_ned_m: pos.into(),
-            vel_ned_m_s: vel.into(),
-            acc_ned_m_s2: acc.into(),
-            q_xe,
-            q_eb,
-            omega_b_rad_s: if finished { [0.0; 3] } else { [sig[9], sig[10], sig[11]] },
-            alpha_bx: [sig[12], sig[13], sig[14]],
-            tilt_rad: sig[12],
-            u_nom: [sig[15], sig[16], sig[17], sig[18]],
-            u_x_m_s: if finished { 0.0 } else { sig[19] },
-            f_akro: sig[20].clamp(0.0, 1.0),
-            m: node.m,
-            aerobatic: node.aerobatic,
-            inverted: node.inverted,
-            item_seq: node.item_seq,
+            node: Node {
+                t_s,
+                pos_ned_m: pos.into(),
+                vel_ned_m_s: vel.into(),
+                acc_ned_m_s2: acc.into(),
+                q_xe,
+                q_eb,
+                omega_b_rad_s: if finished { [0.0; 3] } else { [sig[9], sig[10], sig[11]] },
+                alpha_bx: [sig[12], sig[13], sig[14]],
+                u_nom: [sig[15], sig[16], sig[17], sig[18]],
+                u_x_m_s: if finished { 0.0 } else { sig[19] },
+                f_akro: sig[20].clamp(0.0, 1.0),
+                m: node.m,
+                aerobatic: node.aerobatic,
+                inverted: node.inverted,
+                item_seq: node.item_seq,
+            },
             node_k: k,
             s,
             c_pos,
             c_time,
-            t_s,
             finished,
         };
         self.last = Some(r);

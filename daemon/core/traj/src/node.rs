@@ -118,6 +118,44 @@ pub struct Node {
     pub item_seq: Option<u16>,
 }
 
+/// The reference of one tick, R*(s): the signals of a [`Node`] reconstructed at the running
+/// variable (splines over the nodes k−2..k+3, Slerp for the attitudes, anchoring applied; its
+/// `t_s` the nominal time of this reference), plus the generator's running state. The one
+/// reference-sample type: the generator produces it, the core's loops fly it and the core's
+/// status reports it. It reads as the node it carries (`r.pos_ned_m` is `r.node.pos_ned_m`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    pub node: Node,
+    /// Node index k and running variable s ∈ [0, 1) (eq. 7.7).
+    pub node_k: usize,
+    pub s: f64,
+    /// Weights of the position and the time share of s (eqs. 7.11, 7.12).
+    pub c_pos: f64,
+    pub c_time: f64,
+    /// True once the end of the trajectory is reached (MaintainAll).
+    pub finished: bool,
+}
+
+impl std::ops::Deref for Reference {
+    type Target = Node;
+    fn deref(&self) -> &Node {
+        &self.node
+    }
+}
+
+impl Reference {
+    /// A reference standing at `node` (s = 0 at node index 0): hover and touchdown references
+    /// that no trajectory generator produces.
+    pub fn at(node: Node) -> Self {
+        Self { node, node_k: 0, s: 0.0, c_pos: 0.0, c_time: 1.0, finished: false }
+    }
+
+    /// The running variable along the whole trajectory, k + s [nodes].
+    pub fn s_total(&self) -> f64 {
+        self.node_k as f64 + self.s
+    }
+}
+
 /// A compiled mission: nodes every dT plus the item bookkeeping.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CompiledTrajectory {
