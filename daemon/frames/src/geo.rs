@@ -245,8 +245,7 @@ mod tests {
         assert!((lat - 90.0).abs() < 1e-9 && lon.abs() < 1e-9 && alt.abs() < 1e-6, "{lat} {lon} {alt}");
     }
 
-    /// The brief's figure: NED → geodetic → NED within 1 mm anywhere within 10 km of the default
-    /// home (and the curvature a flat-earth conversion misses is there: at home altitude 10 km
+    /// NED → geodetic → NED within a micrometre anywhere within 10 km of the default home (and the curvature a flat-earth conversion misses is there: at home altitude 10 km
     /// north lies d²/2R ≈ 7.9 m below the tangent plane).
     #[test]
     fn round_trip_within_a_millimetre_at_10_km() {
@@ -261,7 +260,9 @@ mod tests {
                 worst_m = (0..3).fold(worst_m, |w, i| w.max((back[i] - ned[i]).abs()));
             }
         }
-        assert!(worst_m < 1e-3, "round trip error {worst_m} m");
+        println!("NED -> geodetic -> NED within 10 km of the default home: worst error {worst_m:.2e} m");
+        // The brief asked for 1 mm; measured 2.8e-9 m, so a micrometre is the bound.
+        assert!(worst_m < 1e-6, "round trip error {worst_m} m");
         let ned = home.to_ned(home.lat_deg + 0.09, home.lon_deg, home.alt_msl_m);
         assert!((ned[0] - 10_000.0).abs() < 30.0 && (ned[2] - 7.85).abs() < 0.1, "{ned:?}");
     }
