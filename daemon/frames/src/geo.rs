@@ -245,10 +245,11 @@ mod tests {
         assert!((lat - 90.0).abs() < 1e-9 && lon.abs() < 1e-9 && alt.abs() < 1e-6, "{lat} {lon} {alt}");
     }
 
-    /// NED → geodetic → NED within a micrometre anywhere within 10 km of the default home (and the curvature a flat-earth conversion misses is there: at home altitude 10 km
-    /// north lies d²/2R ≈ 7.9 m below the tangent plane).
+    /// NED → geodetic → NED within a micrometre anywhere within 10 km of the default home (and
+    /// the curvature a flat-earth conversion misses is there: at home altitude 10 km north lies
+    /// d²/2R ≈ 7.9 m below the tangent plane).
     #[test]
-    fn round_trip_within_a_millimetre_at_10_km() {
+    fn round_trip_within_a_micrometre_at_10_km() {
         let home = GeoHome::DEFAULT;
         let mut worst_m: f64 = 0.0;
         for k in 0..64 {
