@@ -31,11 +31,11 @@ pub mod breach {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FenceAction {
     /// 0: report only (STATUSTEXT, FENCE_STATUS).
-    Report,
+    Report = 0,
     /// 1: RTL (to the nearest rally point or home); LAND if RTL is refused.
-    RtlOrLand,
+    RtlOrLand = 1,
     /// 2: land here.
-    Land,
+    Land = 2,
 }
 
 impl FenceAction {
@@ -69,11 +69,22 @@ pub struct FenceConfig {
 
 impl Default for FenceConfig {
     fn default() -> Self {
-        Self { enabled: false, action: FenceAction::RtlOrLand, types: 7, alt_max_m: 100.0, radius_m: 300.0, margin_m: 2.0 }
+        Self::DEFAULT
     }
 }
 
 impl FenceConfig {
+    /// The defaults: the one declaration, also of the daemon's FENCE_ENABLE, FENCE_ACTION,
+    /// FENCE_TYPE, FENCE_ALT_MAX, FENCE_RADIUS and FENCE_MARGIN defaults (param_table.rs reads them).
+    pub const DEFAULT: FenceConfig = FenceConfig {
+        enabled: false,
+        action: FenceAction::RtlOrLand,
+        types: fence_type::ALT_MAX | fence_type::CIRCLE | fence_type::POLYGON,
+        alt_max_m: 100.0,
+        radius_m: 300.0,
+        margin_m: 2.0,
+    };
+
     /// Every field finite and in range, else the field and why.
     pub fn validate(&self) -> Result<(), String> {
         if !(self.alt_max_m.is_finite() && self.alt_max_m > 0.0) {

@@ -41,10 +41,11 @@ pub struct ParamMeta {
 /// down to 0.1 so that the f32 table value converted back stays inside the core's bound.
 const LIM_RATE_MAX_DPS: f32 = ((akro_core::LimitsConfig::MAX_STICK_RATE_RAD_S.to_degrees() * 10.0).floor() / 10.0) as f32;
 
-/// The core's defaults, the one declaration of the LIM_*, WPNAV_SPEED, WVANE_GAIN and FS_*
-/// defaults below (the core reads its configuration from these parameters).
+/// The core's defaults, the one declaration of the LIM_*, WPNAV_SPEED, WVANE_GAIN, FS_* and
+/// FENCE_* defaults below (the core reads its configuration from these parameters).
 const LIM: akro_core::LimitsConfig = akro_core::LimitsConfig::DEFAULT;
 const FS: akro_core::FailsafeConfig = akro_core::FailsafeConfig::DEFAULT;
+const FENCE: akro_core::FenceConfig = akro_core::FenceConfig::DEFAULT;
 
 macro_rules! declare_params {
     ($( $name:ident => $field:ident : $kind:ident = $default:expr, [$min:expr, $max:expr $(; $($choice:expr),+)?], $unit:literal, $reboot:literal, $doc:literal; )*) => {
@@ -93,17 +94,17 @@ declare_params! {
         "EKF consistency failsafe (ArduPilot FS_EKF_THRESH): when two of the velocity, horizontal position and compass innovation test ratios (EKF_STATUS_REPORT variances) reach it for FS_EKF_DELAY in navigated flight, the EKF failsafe levels and descends; arming is refused while they do. 1 = only when measurements are being rejected.";
     FENCE_ALT_MIN => fence_alt_min_m: Real = 0.0, [0.0, 200.0], "m", false,
         "Geofence altitude floor above home while flying a mission (0 = off); a breach while airborne in AUTO/GUIDED switches to RTL.";
-    FENCE_ENABLE => fence_enable: Int = 0.0, [0.0, 1.0], "", false,
+    FENCE_ENABLE => fence_enable: Int = FENCE.enabled as u8 as f32, [0.0, 1.0], "", false,
         "Geofence (ArduPilot FENCE_ENABLE): 1 checks the enabled FENCE_TYPE zones every step on the EKF position, refuses arming outside them and takes FENCE_ACTION at a new breach. MAV_CMD_DO_FENCE_ENABLE sets it too. FENCE_ALT_MIN works independently of it.";
-    FENCE_ACTION => fence_action: Int = 1.0, [0.0, 2.0], "", false,
+    FENCE_ACTION => fence_action: Int = FENCE.action as u8 as f32, [0.0, 2.0], "", false,
         "What a new geofence breach does while flying in AUTO/GUIDED/LOITER/POSHOLD: 0 report only (STATUSTEXT, FENCE_STATUS), 1 RTL (to the nearest rally point or home; LAND if RTL is refused), 2 LAND. ArduPilot's 3-7 (SmartRTL, brake, guided) are refused. Pilot modes (STABILIZE/ACRO/BYPASS) are never overridden.";
-    FENCE_TYPE => fence_type: Int = 7.0, [0.0, 15.0], "", false,
+    FENCE_TYPE => fence_type: Int = FENCE.types as f32, [0.0, 15.0], "", false,
         "Geofence zones checked (bitmask, ArduPilot): 1 maximum altitude FENCE_ALT_MAX, 2 circle of FENCE_RADIUS about home, 4 the uploaded polygons and circles, 8 minimum altitude (accepted; the floor is FENCE_ALT_MIN's own check).";
-    FENCE_ALT_MAX => fence_alt_max_m: Real = 100.0, [10.0, 1000.0], "m", false,
+    FENCE_ALT_MAX => fence_alt_max_m: Real = FENCE.alt_max_m as f32, [10.0, 1000.0], "m", false,
         "Geofence maximum altitude above home (FENCE_TYPE bit 1).";
-    FENCE_RADIUS => fence_radius_m: Real = 300.0, [30.0, 10000.0], "m", false,
+    FENCE_RADIUS => fence_radius_m: Real = FENCE.radius_m as f32, [30.0, 10000.0], "m", false,
         "Geofence circle about home: largest horizontal distance from home (FENCE_TYPE bit 2).";
-    FENCE_MARGIN => fence_margin_m: Real = 2.0, [0.0, 10.0], "m", false,
+    FENCE_MARGIN => fence_margin_m: Real = FENCE.margin_m as f32, [0.0, 10.0], "m", false,
         "Geofence margin: closer than this to a boundary already counts as a breach, so that the action starts before the boundary is crossed.";
     LIM_TILT_DEG => lim_tilt_deg: Real = akro_core::LimitsConfig::DEFAULT_TILT_DEG as f32, [5.0, 60.0], "deg", false,
         "STABILIZE: roll/pitch angle at full stick.";
