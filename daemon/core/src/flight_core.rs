@@ -5,10 +5,10 @@ use crate::api::*;
 use crate::attitude::{ned_to_body, AttitudeConfig, AttitudeController, AttitudeInput};
 use crate::controllers::Loops;
 use crate::geometry::{euler_zyx, heading_rad, yaw_quat};
-use crate::guidance::{Guidance, GuidanceConfig, GuidanceRef};
+use crate::guidance::{Guidance, GuidanceConfig};
 use crate::heave::{HeaveController, HeaveRegime};
 use crate::manual::{bypass, collective_from_throttle, StickReference};
-use crate::reference::{phase, q_nom_eb, q_xe, quat_array, Phase};
+use crate::reference::{phase, q_nom_eb, quat_array, Phase};
 use akro_control::ControllerSet;
 use akro_frames::{ActuatorCmd, SensorFrame};
 use akro_nav::{Ekf, EkfConfig, NavSolution, RateAid};
@@ -446,17 +446,7 @@ impl FlightCore {
     /// loop's velocity reference (touchdown, blind descent).
     pub(crate) fn fly_reference(&mut self, r: &Reference, w_ref_override: Option<f64>) -> [f64; 4] {
         let q_nom_eb = q_nom_eb(r);
-        let g = self.guidance.update(
-            &GuidanceRef {
-                pos_ned_m: r.pos_ned_m,
-                vel_ned_m_s: r.vel_ned_m_s,
-                q_xe: q_xe(r),
-                q_nom_eb,
-                f_akro: r.f_akro,
-            },
-            self.nav.pos_ned_m.into(),
-            self.nav.vel_ned_m_s.into(),
-        );
+        let g = self.guidance.update(r, self.nav.pos_ned_m.into(), self.nav.vel_ned_m_s.into());
         // Scheduling from the reference velocity in body axes (7.5.3), never from the estimate.
         let vb = ned_to_body(&q_nom_eb, r.vel_ned_m_s);
         let a = self.attitude.update(&AttitudeInput {

@@ -4,7 +4,9 @@
 //! (7.24–7.32). Everything is faded by (1 − f_akro) around aerobatics, states included (7.3).
 
 use crate::geometry::corrected_attitude;
+use crate::reference::{q_nom_eb, q_xe};
 use akro_control::DiscreteSs;
+use akro_traj::Reference;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Output limits of the guidance loops (the H∞ loops are linear; these keep a large offset — a
@@ -26,20 +28,6 @@ impl Default for GuidanceConfig {
             max_att_corr_rad: 0.45,
         }
     }
-}
-
-/// The reference point of the guidance at this tick (from the trajectory generator).
-#[derive(Debug, Clone, Copy)]
-pub struct GuidanceRef {
-    /// s* (eq. 7.3) and v* in NED.
-    pub pos_ned_m: [f64; 3],
-    pub vel_ned_m_s: [f64; 3],
-    /// q^XE (eq. 7.23).
-    pub q_xe: UnitQuaternion<f64>,
-    /// Nominal body attitude q* = q^XE·q(α*, β*, γ*) (eq. 6.3): carries the relative attitude.
-    pub q_nom_eb: UnitQuaternion<f64>,
-    /// Fading factor f_akro ∈ [0, 1] (eq. 7.9).
-    pub f_akro: f64,
 }
 
 /// Guidance outputs for the attitude and heave controllers (and telemetry).
@@ -97,7 +85,9 @@ impl Guidance {
         })
     }
 
-    pub fn update(&mut self, r: &GuidanceRef, pos_hat_ned_m: [f64; 3], vel_hat_ned_m_s: [f64; 3]) -> GuidanceOutput {
+    /// One tick on the reference point of this tick: s* and v* (eq. 7.3) in NED, q^XE (eq. 7.23),
+    /// the nominal attitude q* = q^XE·q(α*, β*, γ*) (eq. 6.3) and f_akro (eq. 7.9).
+    pub fn update(&mut self, r: &Reference, pos_hat_ned_m: [f64; 3], vel_hat_ned_m_s: [f64; 3]) -> GuidanceOutput {
         let f = r.f_akro.clamp(0.0, 1.0);
         // Fade the controller states with the error signals (7.3): state ∝ (1 − f_akro) while the
         // guidance is faded out; it rebuilds from zero while fading back in.
@@ -111,7 +101,8 @@ impl Guidance {
         }
         self.f_akro_prev = f;
         let fade = 1.0 - f;
-        let q_ex = r.q_xe.inverse();
+        let q_xe = q_xe(r);
+        let q_ex = q_xe.inverse();
         // (7.18, 7.19): s_BX = s* − ŝ, in X axes.
         let s_bx = q_ex * (Vector3::from(r.pos_ned_m) - Vector3::from(pos_hat_ned_m));
         // (7.20, 7.21): position loops on the faded errors, corrections added to v*_X.
@@ -133,7 +124,7 @@ impl Guidance {
         let lim = self.cfg.max_att_corr_rad;
         let d_theta = clamp_commit(&mut self.vel[0], fade * (v_ref_x[0] - v_hat_x[0]), lim);
         let d_phi = clamp_commit(&mut self.vel[1], fade * (v_ref_x[1] - v_hat_x[1]), lim);
-        let q_ref = corrected_attitude(&r.q_xe, &r.q_nom_eb, d_theta, d_phi);
+        let q_ref = corrected_attitude(&q_xe, &q_nom_eb(r), d_theta, d_phi);
         GuidanceOutput {
             q_ref,
             w_ref_m_s: v_ref_x[2],
@@ -188,14 +179,10 @@ mod tests {
         )
         .unwrap()
     }
-    fn hover_ref(psi: f64, f_akro: f64) -> GuidanceRef {
-        GuidanceRef {
-            pos_ned_m: [0.0; 3],
-            vel_ned_m_s: [0.0; 3],
-            q_xe: yaw_quat(psi),
-            q_nom_eb: yaw_quat(psi),
-            f_akro,
-        }
+    fn hover_ref(psi: f64, f_akro: f64) -> Reference {
+        let mut r = crate::flight_core::hover_sample([0.0; 3], psi, 0.0, [0.0; 3], akro_traj::MoveKind::Hover);
+        r.node.f_akro = f_akro;
+        r
     }
 
     #[test]
