@@ -30,10 +30,9 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             let mut s = MissionServer::new(MissionConfig::default());
             let mut acc = |_: &[akrod::decode::ItemWire]| Ok(());
-            let mut clr = || Ok(());
-            s.handle(0, (255, 190), &count, &mut acc, &mut clr);
+            s.handle(0, (255, 190), &count, &mut acc);
             for f in &items {
-                s.handle(0, (255, 190), f, &mut acc, &mut clr);
+                s.handle(0, (255, 190), f, &mut acc);
             }
             s.items().len()
         })

@@ -6,7 +6,8 @@
 //! `tcpout`) of every instance go to the same ground station, which then sees N systems. The
 //! embedded plants are seeded SEED + i.
 
-use crate::cli::{Cli, Home, Options};
+use crate::cli::{Cli, Options};
+use akro_frames::GeoHome;
 use crate::endpoint::Endpoint;
 
 /// SITL's port step between two instances.
@@ -67,10 +68,9 @@ fn shifted(e: &Endpoint, i: u16) -> Result<Endpoint, String> {
 }
 
 /// `home` moved `east_m` metres east (on the local ellipsoid tangent plane).
-fn offset_east(home: &Home, east_m: f64) -> Home {
-    let Ok(h) = akro_nav::geo::GeoHome::new(home.lat_deg, home.lon_deg, home.alt_msl_m) else { return home.clone() };
-    let (lat_deg, lon_deg, alt_msl_m) = h.to_geo([0.0, east_m, 0.0]);
-    Home { lat_deg, lon_deg, alt_msl_m }
+fn offset_east(home: &GeoHome, east_m: f64) -> GeoHome {
+    let (lat_deg, lon_deg, alt_msl_m) = home.to_geo([0.0, east_m, 0.0]);
+    GeoHome { lat_deg, lon_deg, alt_msl_m }
 }
 
 #[cfg(test)]
@@ -95,8 +95,7 @@ mod tests {
         assert_eq!(i2.gcs[1].to_string(), "tcpin:0.0.0.0:5780");
         assert_eq!(i2.gcs[2].to_string(), "udpout:127.0.0.1:14550", "every instance talks to the same GCS");
         // 20 m east of home, same latitude and altitude.
-        let h = akro_nav::geo::GeoHome::new(o.home.lat_deg, o.home.lon_deg, o.home.alt_msl_m).unwrap();
-        let ned = h.to_ned(i2.home.lat_deg, i2.home.lon_deg, i2.home.alt_msl_m);
+        let ned = o.home.to_ned(i2.home.lat_deg, i2.home.lon_deg, i2.home.alt_msl_m);
         assert!((ned[0].abs(), (ned[1] - 20.0).abs(), ned[2].abs()) < (1e-6, 1e-6, 1e-6), "{ned:?}");
         let i0 = instance(&o, 0).unwrap();
         assert_eq!((i0.cli.sysid, i0.gcs[0].to_string(), i0.cli.state_dir.clone()), (5, "udpin:127.0.0.1:14550".to_string(), std::path::PathBuf::from("/tmp/s/0")));

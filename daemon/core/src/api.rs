@@ -4,41 +4,21 @@
 //! (`command`, `step`, `status`, `take_events`). All types here are plain data; the core never
 //! reads a clock: the [`SensorFrame`] timestamp is the time.
 
-use akro_frames::ActuatorCmd;
+use akro_frames::{ActuatorCmd, GeoHome};
 use std::fmt;
 
-/// Geodetic home point (the NED origin of navigation and missions).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HomeConfig {
-    pub lat_deg: f64,
-    pub lon_deg: f64,
-    /// Altitude above mean sea level [m] (ground level at home, NED z = 0).
-    pub alt_msl_m: f64,
-}
-
-impl Default for HomeConfig {
-    /// NOTES §3 default home (`--home 47.397742,8.545594,488`).
-    fn default() -> Self {
-        Self {
-            lat_deg: 47.397742,
-            lon_deg: 8.545594,
-            alt_msl_m: 488.0,
-        }
-    }
-}
-
-/// What the core does when the GCS link is lost while airborne (GCS failsafe).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// What the core does when the GCS link is lost while airborne (GCS failsafe). The
+/// discriminants are the daemon's FS_GCS_ACTION values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GcsLossAction {
     /// Keep flying the current mode (mission continues, hover holds).
-    Continue,
+    Continue = 0,
     /// Position hold at the current point.
-    #[default]
-    Hold,
+    Hold = 1,
     /// Return to launch at the current altitude, then land.
-    Rtl,
+    Rtl = 2,
     /// Land vertically here.
-    Land,
+    Land = 3,
 }
 
 /// Failsafe settings.
@@ -58,14 +38,20 @@ pub struct FailsafeConfig {
     pub ekf_variance_threshold: f64,
 }
 
+impl FailsafeConfig {
+    /// The defaults: the one declaration, also of the daemon's FS_GCS_ACTION, FS_EKF_DESCENT,
+    /// FS_EKF_DELAY and FS_EKF_THRESH defaults (param_table.rs reads them).
+    pub const DEFAULT: FailsafeConfig = FailsafeConfig {
+        gcs_loss_action: GcsLossAction::Hold,
+        ekf_fail_descent_m_s: 0.5,
+        ekf_fail_delay_s: 1.0,
+        ekf_variance_threshold: 0.8,
+    };
+}
+
 impl Default for FailsafeConfig {
     fn default() -> Self {
-        Self {
-            gcs_loss_action: GcsLossAction::Hold,
-            ekf_fail_descent_m_s: 0.5,
-            ekf_fail_delay_s: 1.0,
-            ekf_variance_threshold: 0.8,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -95,18 +81,28 @@ pub struct LimitsConfig {
     pub weathervane_gain: f64,
 }
 
+impl LimitsConfig {
+    /// Default full-stick tilt [deg]: the daemon's LIM_TILT_DEG carries it in degrees.
+    pub const DEFAULT_TILT_DEG: f64 = 28.6;
+    /// Default full-stick rate [deg/s]: the daemon's LIM_RATE_DPS carries it in deg/s.
+    pub const DEFAULT_RATE_DPS: f64 = 86.0;
+    /// The defaults: the one declaration, also of the daemon's LIM_*, WPNAV_SPEED and
+    /// WVANE_GAIN defaults (param_table.rs reads them).
+    pub const DEFAULT: LimitsConfig = LimitsConfig {
+        stick_max_tilt_rad: Self::DEFAULT_TILT_DEG.to_radians(),
+        stick_max_rate_rad_s: Self::DEFAULT_RATE_DPS.to_radians(),
+        stick_max_climb_m_s: 2.0,
+        max_alt_m: 120.0,
+        vertical_speed_m_s: 1.0,
+        cruise_speed_m_s: 5.0,
+        max_speed_m_s: 35.0,
+        weathervane_gain: 0.0,
+    };
+}
+
 impl Default for LimitsConfig {
     fn default() -> Self {
-        Self {
-            stick_max_tilt_rad: 0.5,
-            stick_max_rate_rad_s: 1.5,
-            stick_max_climb_m_s: 2.0,
-            max_alt_m: 120.0,
-            vertical_speed_m_s: 1.0,
-            cruise_speed_m_s: 5.0,
-            max_speed_m_s: 35.0,
-            weathervane_gain: 0.0,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -185,7 +181,7 @@ impl LimitsConfig {
 pub struct CoreConfig {
     /// Control period [s]: one `step` per IMU sample (0.02 s at the 50 Hz of the thesis).
     pub dt_s: f64,
-    pub home: HomeConfig,
+    pub home: GeoHome,
     pub failsafe: FailsafeConfig,
     pub limits: LimitsConfig,
 }
@@ -194,7 +190,7 @@ impl Default for CoreConfig {
     fn default() -> Self {
         Self {
             dt_s: 0.02,
-            home: HomeConfig::default(),
+            home: GeoHome::DEFAULT,
             failsafe: FailsafeConfig::default(),
             limits: LimitsConfig::default(),
         }
@@ -570,25 +566,22 @@ pub struct EkfHealth {
     pub gyro_clipped: bool,
 }
 
-/// The reference the core is flying now (R*(s), thesis eq. 6.1, plus guidance state).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// The reference the core is flying now (R*(s), thesis eq. 6.1: the trajectory generator's
+/// sample, `akro_traj::Reference`) and the attitude the guidance commands for it. Reads as
+/// the reference (`r.pos_ned_m`, `r.q_eb` the nominal attitude q*, `r.s_total()` the running
+/// variable k + s).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceState {
-    pub pos_ned_m: [f64; 3],
-    pub vel_ned_m_s: [f64; 3],
-    /// Nominal attitude q* of the trajectory [w, x, y, z].
-    pub q_eb: [f64; 4],
+    pub reference: akro_traj::Reference,
     /// Attitude commanded to the attitude controller: q_ref of calcQuatRef (eq. 7.32) [w, x, y, z].
     pub q_ref: [f64; 4],
-    pub omega_b_rad_s: [f64; 3],
-    /// Nominal controls u* [δlat, δlon, δcol, δyaw].
-    pub u_nom: [f64; 4],
-    /// Running variable s along the trajectory [s] (eqs. 7.7–7.17).
-    pub s: f64,
-    /// Aerobatic fading factor f_akro ∈ [0, 1] (1 = guidance off, eq. 7.9).
-    pub f_akro: f64,
-    pub inverted: bool,
-    /// Mission item the reference belongs to (None for hover/manual references).
-    pub item_seq: Option<u16>,
+}
+
+impl std::ops::Deref for ReferenceState {
+    type Target = akro_traj::Reference;
+    fn deref(&self) -> &akro_traj::Reference {
+        &self.reference
+    }
 }
 
 /// One pre-arm check.
@@ -674,7 +667,7 @@ pub struct CoreStatus {
     pub prearm: PreArmReport,
     pub failsafe: FailsafeFlags,
     pub nav_controller: NavControllerOutput,
-    pub home: HomeConfig,
+    pub home: GeoHome,
     /// Home is "set" (HOME_POSITION may be reported): the navigation pre-arm checks have passed
     /// once (the EKF has settled), so an arm would not be refused for navigation.
     pub home_set: bool,
@@ -706,7 +699,7 @@ impl Default for CoreStatus {
             prearm: PreArmReport::default(),
             failsafe: FailsafeFlags::default(),
             nav_controller: NavControllerOutput::default(),
-            home: HomeConfig::default(),
+            home: GeoHome::DEFAULT,
             home_set: false,
             speed_setpoint_m_s: LimitsConfig::default().cruise_speed_m_s,
             ident: None,

@@ -111,7 +111,7 @@ impl PlantSource {
         let link = link::spawn(PLANT_LINK, ep.clone(), tx).await.map_err(|e| RunError::Refused(format!("--board {ep}: {e}")))?;
         let cfg = akro_hil::BoardLinkConfig {
             own_sysid: opts.cli.sysid,
-            origin: akro_hil::GeoOrigin { lat_deg: opts.home.lat_deg, lon_deg: opts.home.lon_deg, alt_msl_m: opts.home.alt_msl_m },
+            origin: opts.home,
             ..Default::default()
         };
         let driver = BoardDriver::new(cfg).expect_period_us((v.dt_s() * 1e6).round() as u64);

@@ -10,7 +10,7 @@ use crate::services::param_table::ParamValues;
 use crate::services::params::ParamStore;
 use crate::sim::Helicopter;
 use crate::vehicle::Vehicle;
-use akro_core::{CoreConfig, HomeConfig};
+use akro_core::CoreConfig;
 use mavlink::dialects::common::MavSeverity;
 use std::path::PathBuf;
 
@@ -118,7 +118,7 @@ fn build_vehicle(opts: &Options, v: &ParamValues) -> Result<Helicopter, String> 
     sim_plant(&mut params);
     let mut cfg = CoreConfig::default();
     cfg.dt_s = 1.0 / controllers.rate_hz;
-    cfg.home = HomeConfig { lat_deg: opts.home.lat_deg, lon_deg: opts.home.lon_deg, alt_msl_m: opts.home.alt_msl_m };
+    cfg.home = opts.home;
     cfg.failsafe = core_config::failsafe(v);
     cfg.limits = core_config::limits(v);
     // --plant-airframe: the embedded plant flies that airframe (with the SIM_* sensor noise),
