@@ -78,7 +78,9 @@ impl Helicopter {
 
     /// A vehicle whose plant is outside the process (`--board`): fed by [`Self::step_frame`].
     pub fn new_external(cfg: CoreConfig, params: &HeliParams, controllers: akro_core::ControllerSet) -> Result<Self, SimError> {
-        let home = GeoHome::new(cfg.home.lat_deg, cfg.home.lon_deg, cfg.home.alt_msl_m).map_err(|e| SimError::Home(e.to_string()))?;
+        // The core refuses a home out of range (`FlightCore::new`): checked here first for the reason.
+        let home = cfg.home;
+        home.check().map_err(|e| SimError::Home(e.to_string()))?;
         let core = FlightCore::new(cfg, params, controllers.clone())?;
         Ok(Self {
             core,
