@@ -67,6 +67,49 @@ pub struct SimConfig {
     /// GPS fix rate [Hz]; `None` takes `params.sensors.gps_rate_hz`.
     pub gps_rate_hz: Option<f64>,
     pub switches: ModelSwitches,
+    /// Scheduled GPS faults (dropouts, position glitches) in simulated time; empty by default.
+    pub gps_faults: Vec<GpsFault>,
+}
+
+/// A GPS fault over `[start_s, start_s + duration_s)` of simulated time (the plant's clock).
+/// Not in the thesis: verification campaigns (`akro-verify --gps-glitch-rate`) place them at
+/// random times to see whether a mission survives the receiver losing or corrupting its solution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GpsFault {
+    pub start_s: f64,
+    pub duration_s: f64,
+    pub kind: GpsFaultKind,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GpsFaultKind {
+    /// No fix is delivered while the fault lasts (the receiver lost its solution); the receiver's
+    /// random streams go on as without the fault, so the fixes after it are the unfaulted run's.
+    Dropout,
+    /// Every fix computed while the fault lasts is offset by this horizontal error (north, east)
+    /// [m] (a multipath jump or a wrong solution the receiver still reports as a 3D fix).
+    Glitch { offset_ne_m: [f64; 2] },
+}
+
+impl GpsFault {
+    /// Start ≥ 0 and duration ≥ 0, finite, a glitch offset finite and below 10 km.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.start_s.is_finite() && self.start_s >= 0.0 && self.duration_s.is_finite() && self.duration_s >= 0.0) {
+            return Err(format!("GPS fault at {} s for {} s: start and duration must be finite and >= 0", self.start_s, self.duration_s));
+        }
+        if let GpsFaultKind::Glitch { offset_ne_m } = self.kind {
+            if !offset_ne_m.iter().all(|v| v.is_finite() && v.abs() < 10_000.0) {
+                return Err(format!("GPS glitch offset {offset_ne_m:?} m must be finite and below 10 km"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the fault is in force at `time_us`.
+    pub fn active_at(&self, time_us: u64) -> bool {
+        let t = time_us as f64 * 1e-6;
+        t >= self.start_s && t < self.start_s + self.duration_s
+    }
 }
 
 impl Default for SimConfig {
@@ -79,6 +122,7 @@ impl Default for SimConfig {
             rate_hz: None,
             gps_rate_hz: None,
             switches: ModelSwitches::default(),
+            gps_faults: Vec::new(),
         }
     }
 }

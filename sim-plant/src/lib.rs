@@ -15,7 +15,7 @@ pub mod servo;
 pub mod trim;
 pub mod wind;
 
-pub use config::{Home, ModelSwitches, PlantError, SimConfig};
+pub use config::{GpsFault, GpsFaultKind, Home, ModelSwitches, PlantError, SimConfig};
 pub use plant::{InitialState, Plant};
 pub use trim::{Trim, TrimError};
 pub use wind::{Turbulence, WindConfig};

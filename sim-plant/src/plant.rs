@@ -52,6 +52,9 @@ impl Plant {
     pub fn new(params: &HeliParams, cfg: SimConfig) -> Result<Plant, PlantError> {
         cfg.home.validate()?;
         cfg.wind.validate().map_err(PlantError::BadConfig)?;
+        for f in &cfg.gps_faults {
+            f.validate().map_err(PlantError::BadConfig)?;
+        }
         let rate = cfg.rate_hz.unwrap_or(params.sim.rate_hz);
         let imu = params.sensors.imu_rate_hz;
         let ratio = rate / imu;
@@ -72,7 +75,7 @@ impl Plant {
             x: [0.0; N_STATE],
             servos: Servos::new(&params.servo, h_s),
             wind: Wind::new(cfg.wind, cfg.seed),
-            sensors: SensorSuite::with_gps_rate(params, cfg.seed, cfg.home, gps_rate),
+            sensors: SensorSuite::with_gps_rate(params, cfg.seed, cfg.home, gps_rate).with_gps_faults(cfg.gps_faults.clone()),
             vi: 0.0,
             accel_b: [0.0; 3],
             touching: false,

@@ -10,7 +10,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::noise::{gauss, GaussMarkov};
-use crate::config::Home;
+use crate::config::{GpsFaultKind, Home};
 
 /// HDOP/VDOP × 100 reported with a healthy solution.
 const EPH_NOMINAL_CM: f64 = 120.0;
@@ -45,6 +45,8 @@ pub(crate) struct Gps {
     /// Fixes computed but not yet delivered: (delivery time, fix).
     pending: VecDeque<(u64, GpsFix)>,
     rng: ChaCha8Rng,
+    /// Scheduled dropouts and glitches (`SimConfig::gps_faults`).
+    pub(super) faults: Vec<crate::GpsFault>,
 }
 
 impl Gps {
@@ -72,6 +74,7 @@ impl Gps {
             next_valid_us: None,
             pending: VecDeque::new(),
             rng,
+            faults: Vec::new(),
         }
     }
 
@@ -119,7 +122,19 @@ impl Gps {
             self.pending.pop_front();
             out = Some(fix);
         }
+        // A dropout swallows the fixes due now; every draw above was made as without it.
+        if self.faults.iter().any(|f| f.kind == GpsFaultKind::Dropout && f.active_at(t)) {
+            return None;
+        }
         out
+    }
+
+    /// The horizontal offset of the glitches in force at `time_us` (north, east) [m].
+    fn glitch_m(&self, time_us: u64) -> [f64; 2] {
+        self.faults.iter().filter(|f| f.active_at(time_us)).fold([0.0; 2], |o, f| match f.kind {
+            GpsFaultKind::Glitch { offset_ne_m } => [o[0] + offset_ne_m[0], o[1] + offset_ne_m[1]],
+            GpsFaultKind::Dropout => o,
+        })
     }
 
     fn update_aero(&mut self, rate_rad_s: f64, dt_s: f64) {
@@ -141,8 +156,9 @@ impl Gps {
         let dt_s = self.period_us as f64 * 1e-6;
         let b_n = self.bias_n.step(dt_s, &mut self.rng);
         let b_e = self.bias_e.step(dt_s, &mut self.rng);
-        let n = truth.pos_ned_m[0] + b_n + self.aero_offset_m[0] + self.h_noise_m * gauss(&mut self.rng);
-        let e = truth.pos_ned_m[1] + b_e + self.aero_offset_m[1] + self.h_noise_m * gauss(&mut self.rng);
+        let g = self.glitch_m(truth.time_us);
+        let n = truth.pos_ned_m[0] + b_n + self.aero_offset_m[0] + g[0] + self.h_noise_m * gauss(&mut self.rng);
+        let e = truth.pos_ned_m[1] + b_e + self.aero_offset_m[1] + g[1] + self.h_noise_m * gauss(&mut self.rng);
         let d = truth.pos_ned_m[2] + self.v_noise_m * gauss(&mut self.rng);
         let v: [f64; 3] = std::array::from_fn(|i| truth.vel_ned_m_s[i] + self.vel_noise_m_s * gauss(&mut self.rng));
         let (lat, lon, alt) = self.home.ned_to_geodetic([n, e, d]);

@@ -84,6 +84,12 @@ impl SensorSuite {
         }
     }
 
+    /// The same sensors with scheduled GPS faults ([`crate::GpsFault`]).
+    pub fn with_gps_faults(mut self, faults: Vec<crate::GpsFault>) -> Self {
+        self.gps.faults = faults;
+        self
+    }
+
     /// `truth` at time `truth.time_us`; `mean_omega_b`, `mean_accel_b` = the interval means
     /// (pass the instantaneous values if you have nothing better). Returns the frame.
     ///
