@@ -18,7 +18,7 @@ mod trace;
 pub mod wpl;
 pub use trace::uq;
 
-pub use perturb::{perturbed_params, perturbed_params_masked};
+pub use perturb::{perturbed_params, perturbed_params_masked, perturbed_params_spread};
 pub use scenario::*;
 pub use sim::{Sim, SimError, SimOptions};
 pub use trace::{HoverFigures, Sample, Trace, TraceView};

@@ -29,6 +29,14 @@ pub fn perturbed_params(seed: u64) -> (HeliParams, usize) {
 
 /// As [`perturbed_params`], applying only the groups whose bit is set in `mask` (diagnosis).
 pub fn perturbed_params_masked(seed: u64, mask: u64) -> (HeliParams, usize) {
+    perturbed_params_spread(seed, 0.2, mask)
+}
+
+/// As [`perturbed_params_masked`] with factors in [1 − spread, 1 + spread] (`akro-verify
+/// --plant-spread`). The factor is (1 − s) + 2s·u for the same uniform draw u of each group,
+/// so at s = 0.2 (1 − 0.2 and 2·0.2 are exactly 0.8 and 0.4 in f64) the parameters are
+/// [`perturbed_params`]'s bit for bit; spread 0 gives the nominal airframe.
+pub fn perturbed_params_spread(seed: u64, spread: f64, mask: u64) -> (HeliParams, usize) {
     let mut p = HeliParams::akroheli();
     let mut x = seed.wrapping_mul(7919).wrapping_add(17);
     let groups: &[&[(&str, &str)]] = &[
@@ -79,7 +87,7 @@ pub fn perturbed_params_masked(seed: u64, mask: u64) -> (HeliParams, usize) {
             .unwrap()
     };
     for (i, g) in groups.iter().enumerate() {
-        let f = 0.8 + 0.4 * splitmix(&mut x);
+        let f = (1.0 - spread) + 2.0 * spread * splitmix(&mut x);
         if mask & (1 << i) == 0 {
             continue;
         }
@@ -88,4 +96,32 @@ pub fn perturbed_params_masked(seed: u64, mask: u64) -> (HeliParams, usize) {
         }
     }
     (p, groups.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spread_0_2_is_the_shipped_draw_bit_for_bit() {
+        // The historical formula 0.8 + 0.4·u: the same bits as (1 − 0.2) + 2·0.2·u.
+        assert_eq!(1.0 - 0.2, 0.8);
+        assert_eq!(2.0 * 0.2, 0.4);
+        for seed in [0u64, 7, 1234] {
+            let (a, n) = perturbed_params(seed);
+            let (b, _) = perturbed_params_spread(seed, 0.2, u64::MAX);
+            assert_eq!(a.values(), b.values());
+            // The first group (mass) against the historical formula itself.
+            let mut x = seed.wrapping_mul(7919).wrapping_add(17);
+            let f = 0.8 + 0.4 * splitmix(&mut x);
+            let nominal = HeliParams::akroheli().body.mass_kg;
+            assert_eq!(a.body.mass_kg, nominal * f);
+            assert_eq!(n, 26);
+        }
+        let (nominal, _) = perturbed_params_spread(5, 0.0, u64::MAX);
+        assert_eq!(nominal.values(), HeliParams::akroheli().values());
+        let (wide, _) = perturbed_params_spread(5, 0.4, u64::MAX);
+        let f = wide.body.mass_kg / HeliParams::akroheli().body.mass_kg;
+        assert!((0.6..=1.4).contains(&f), "{f}");
+    }
 }

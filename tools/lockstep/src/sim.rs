@@ -37,6 +37,8 @@ pub struct SimOptions {
     pub trace_every: usize,
     /// GPS receiver class of the plant from the start (SIM_GPS_TYPE).
     pub gps_type: akro_params::GpsType,
+    /// Scheduled GPS dropouts and glitches of the plant's receiver (`SimConfig::gps_faults`).
+    pub gps_faults: Vec<sim_plant::GpsFault>,
 }
 
 impl SimOptions {
@@ -51,7 +53,15 @@ impl SimOptions {
             controllers_toml: ControllerSet::SHIPPED_50HZ.to_string(),
             trace_every: 1,
             gps_type: akro_params::GpsType::Sbas,
+            gps_faults: Vec::new(),
         }
+    }
+
+    /// The geodetic home of the run (the core's home; the plant's NED origin), as the mission
+    /// file parsers want it.
+    pub fn geo_home(&self) -> akro_core::nav::geo::GeoHome {
+        let h = self.core.home;
+        akro_core::nav::geo::GeoHome::new(h.lat_deg, h.lon_deg, h.alt_msl_m).expect("the core's home is validated")
     }
 }
 
@@ -87,6 +97,7 @@ impl Sim {
                 alt_msl_m: h.alt_msl_m,
             },
             wind: o.wind.clone(),
+            gps_faults: o.gps_faults.clone(),
             ..SimConfig::default()
         };
         let mut plant = Plant::new(&o.plant_params, cfg).map_err(SimError::Plant)?;

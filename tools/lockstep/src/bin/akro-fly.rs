@@ -3,7 +3,6 @@
 //!
 //! Usage: akro-fly MISSION.waypoints [--out trace.csv] [--seed N] [--max-seconds T] [--every N]
 
-use akro_core::nav::geo::GeoHome;
 use akro_lockstep::{wpl, Sim, SimOptions};
 use std::process::ExitCode;
 
@@ -55,9 +54,7 @@ fn main() -> ExitCode {
     };
     let mut opts = SimOptions::new(seed);
     opts.trace_every = every.max(1);
-    let h = opts.core.home;
-    let home = GeoHome::new(h.lat_deg, h.lon_deg, h.alt_msl_m).expect("default home is valid");
-    let items = match wpl::parse(&text, &home) {
+    let items = match wpl::parse(&text, &opts.geo_home()) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("akro-fly: {file}: {e}");
