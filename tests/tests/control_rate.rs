@@ -2,24 +2,12 @@
 //! rate, dt = 1/rate, the IMU at the same rate) WHEN it takes off to 10 m and holds position for
 //! 60 s THEN it hovers within the bounds of `hover.rs` (50 Hz, the thesis rate, flown alongside).
 
-use akro_core::ControllerSet;
 use akro_lockstep::{Sim, SimOptions};
 
 /// Hover RMS (horizontal, north, east, vertical) [m] and attitude error RMS [rad].
 fn hover_at(rate_hz: u32, seed: u64) -> [f64; 5] {
     let mut o = SimOptions::new(seed);
-    o.controllers_toml = match rate_hz {
-        50 => ControllerSet::SHIPPED_50HZ,
-        100 => ControllerSet::SHIPPED_100HZ,
-        _ => ControllerSet::SHIPPED_200HZ,
-    }
-    .to_string();
-    o.core.dt_s = 1.0 / rate_hz as f64;
-    for p in [&mut o.plant_params, &mut o.core_params] {
-        p.sensors.imu_rate_hz = rate_hz as f64;
-        // The plant integrates an integer number of RK4 steps per IMU sample (≥ 500 Hz).
-        p.sim.rate_hz = rate_hz as f64 * (500.0 / rate_hz as f64).ceil();
-    }
+    o.set_control_rate(rate_hz).unwrap();
     let f = Sim::with(o).unwrap().hover_hold(10.0, 10.0, 60.0).unwrap();
     [f.rms_h_m, f.rms_n_m, f.rms_e_m, f.rms_v_m, f.att_rms_rad]
 }

@@ -57,6 +57,25 @@ impl SimOptions {
         }
     }
 
+    /// Fly at `rate_hz` (50, 100 or 200): the shipped controller file of that rate, the core's
+    /// dt = 1/rate, the IMU at the same rate and the plant integrating an integer number of RK4
+    /// steps per IMU sample (≥ 500 Hz). Other rates: an error naming the rates there are.
+    pub fn set_control_rate(&mut self, rate_hz: u32) -> Result<(), String> {
+        self.controllers_toml = match rate_hz {
+            50 => ControllerSet::SHIPPED_50HZ,
+            100 => ControllerSet::SHIPPED_100HZ,
+            200 => ControllerSet::SHIPPED_200HZ,
+            r => return Err(format!("control rate {r} Hz: the shipped controller files are for 50, 100 and 200 Hz")),
+        }
+        .to_string();
+        self.core.dt_s = 1.0 / rate_hz as f64;
+        for p in [&mut self.plant_params, &mut self.core_params] {
+            p.sensors.imu_rate_hz = rate_hz as f64;
+            p.sim.rate_hz = rate_hz as f64 * (500.0 / rate_hz as f64).ceil();
+        }
+        Ok(())
+    }
+
     /// The geodetic home of the run (the core's home; the plant's NED origin), as the mission
     /// file parsers want it.
     pub fn geo_home(&self) -> akro_core::nav::geo::GeoHome {

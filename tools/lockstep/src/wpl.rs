@@ -24,29 +24,41 @@ pub fn parse(text: &str, home: &GeoHome) -> Result<Vec<MissionItem>, String> {
         let (fr, command) = (num(2)? as u8, num(3)? as u16);
         let p = [num(4)? as f32, num(5)? as f32, num(6)? as f32, num(7)? as f32];
         let (x, y, z) = (num(8)?, num(9)?, num(10)?);
-        let pos = match fr {
-            frame::GLOBAL | frame::GLOBAL_INT => home.try_to_ned(x, y, z).map_err(|e| format!("line {}: {e}", n + 2))?,
-            frame::GLOBAL_RELATIVE_ALT | frame::GLOBAL_RELATIVE_ALT_INT => {
-                if x == 0.0 && y == 0.0 {
-                    [f64::NAN, f64::NAN, -z]
-                } else {
-                    home.try_to_ned(x, y, z + home.alt_msl_m())
-                        .map_err(|e| format!("line {}: {e}", n + 2))?
-                }
-            }
-            frame::LOCAL_NED => [x, y, z],
-            _ => [f64::NAN; 3],
-        };
-        out.push(MissionItem {
-            seq: out.len() as u16,
-            command,
-            frame: fr,
-            params: p,
-            pos_ned_m: pos,
-            autocontinue: num(11)? != 0.0,
-        });
+        let it = item(out.len() as u16, fr, command, p, [x, y, z], num(11)? != 0.0, home).map_err(|e| format!("line {}: {e}", n + 2))?;
+        out.push(it);
     }
     Ok(out)
+}
+
+/// The home position a WPL file carries on its first line (seq 0, GLOBAL frame, NAV_WAYPOINT at
+/// a non-zero latitude/longitude, as QGC and MAVProxy write it): (latitude, longitude [deg],
+/// altitude MSL [m]); None for a file without one.
+pub fn home_line(text: &str) -> Option<[f64; 3]> {
+    let l = text.lines().filter(|l| !l.trim().is_empty()).nth(1)?;
+    let f: Vec<f64> = l.split_whitespace().map(|v| v.parse().ok()).collect::<Option<_>>()?;
+    (f.len() == 12 && f[0] == 0.0 && f[2] == frame::GLOBAL as f64 && f[3] == akro_core::traj::cmd::NAV_WAYPOINT as f64 && (f[8] != 0.0 || f[9] != 0.0))
+        .then(|| [f[8], f[9], f[10]])
+}
+
+/// One mission item from its MAVLink fields (a WPL line, a QGC `.plan` SimpleItem): the
+/// position `xyz` (latitude, longitude, altitude in the GLOBAL frames; NED in LOCAL_NED) in local
+/// NED about `home`. Relative-altitude frames add the home altitude; a relative item at 0, 0 is
+/// "here" at that height; frames without a position (MISSION) get NaN.
+pub fn item(seq: u16, fr: u8, command: u16, params: [f32; 4], xyz: [f64; 3], autocontinue: bool, home: &GeoHome) -> Result<MissionItem, String> {
+    let [x, y, z] = xyz;
+    let pos = match fr {
+        frame::GLOBAL | frame::GLOBAL_INT => home.try_to_ned(x, y, z).map_err(|e| e.to_string())?,
+        frame::GLOBAL_RELATIVE_ALT | frame::GLOBAL_RELATIVE_ALT_INT => {
+            if x == 0.0 && y == 0.0 {
+                [f64::NAN, f64::NAN, -z]
+            } else {
+                home.try_to_ned(x, y, z + home.alt_msl_m()).map_err(|e| e.to_string())?
+            }
+        }
+        frame::LOCAL_NED => [x, y, z],
+        _ => [f64::NAN; 3],
+    };
+    Ok(MissionItem { seq, command, frame: fr, params, pos_ned_m: pos, autocontinue })
 }
 
 #[cfg(test)]
@@ -68,6 +80,8 @@ mod tests {
         assert!((m[1].pos_ned_m[0] - 100.1).abs() < 0.5, "{:?}", m[1].pos_ned_m);
         assert!((m[1].pos_ned_m[2] + 10.0).abs() < 0.01);
         assert!(m[2].pos_ned_m[0].is_nan() && m[2].params[1] == 8.0);
+        assert_eq!(home_line(text), Some([47.397742, 8.545594, 488.0]));
+        assert_eq!(home_line("QGC WPL 110\n0\t1\t3\t22\t0\t0\t0\t0\t0\t0\t10\t1\n"), None);
         assert!(parse("hello", &home).is_err());
         assert!(parse("QGC WPL 110\n1 2 3\n", &home).is_err());
     }
