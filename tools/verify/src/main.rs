@@ -5,7 +5,7 @@ use akro_verify::campaign::{worst, write_track_csv};
 use akro_verify::{fly, run_campaign, stats, thinned_track, Distribution, Mission, RunRecord, Span};
 use clap::Parser;
 use std::collections::BTreeSet;
-use std::io::{BufRead, IsTerminal, Write};
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -57,15 +57,21 @@ fn replay_command(mission: &str, d: &Distribution, seed: u64) -> String {
     v.join(" ")
 }
 
-/// Seeds already recorded in `path` and their records (a line that does not parse — the last
-/// one of a campaign killed mid-write — is dropped and its seed flown again).
+/// The records already in `path` (for --resume). A last line without its newline — a campaign
+/// killed mid-write — is cut off the file, so its seed is flown again and the appended lines
+/// start on a line of their own.
 fn recorded(path: &str) -> Result<Vec<RunRecord>, String> {
-    let f = match std::fs::File::open(path) {
-        Ok(f) => f,
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
         Err(e) => return Err(format!("{path}: {e}")),
     };
-    Ok(std::io::BufReader::new(f).lines().map_while(Result::ok).filter_map(|l| serde_json::from_str(&l).ok()).collect())
+    let complete = text.rfind('\n').map_or(0, |i| i + 1);
+    if complete < text.len() {
+        let f = std::fs::OpenOptions::new().write(true).open(path).map_err(|e| format!("{path}: {e}"))?;
+        f.set_len(complete as u64).map_err(|e| format!("{path}: {e}"))?;
+    }
+    Ok(text[..complete].lines().filter_map(|l| serde_json::from_str(l).ok()).collect())
 }
 
 fn python() -> String {
