@@ -37,6 +37,7 @@ py_suites=()
 [ -d tools/synth/tests ] && py_suites+=(tools/synth/tests)
 [ -d tools/flightplot/tests ] && py_suites+=(tools/flightplot/tests)
 [ -d tools/sysid/tests ] && py_suites+=(tools/sysid/tests)
+[ -d tools/verify/tests ] && py_suites+=(tools/verify/tests)
 [ -d tests/e2e ] && py_suites+=(tests/e2e)
 py_rc=0
 t0=$SECONDS

@@ -38,6 +38,10 @@ struct Cli {
     /// if --out is not given).
     #[arg(long)]
     report: Option<PathBuf>,
+    /// Write every run's track thinned to 1 Hz here as JSON lines (default with --report:
+    /// DIR/tracks.jsonl; ray_verify.py collects them from its tasks).
+    #[arg(long)]
+    tracks: Option<PathBuf>,
     #[command(flatten)]
     dist: Distribution,
 }
@@ -169,11 +173,11 @@ fn main() -> ExitCode {
         None => Box::new(std::io::sink()),
     };
     let mut tracks: Option<std::fs::File> = None;
-    if let Some(dir) = &cli.report {
-        match open(&dir.join("tracks.jsonl"), cli.resume) {
+    if let Some(path) = cli.tracks.clone().or_else(|| cli.report.as_ref().map(|d| d.join("tracks.jsonl"))) {
+        match open(&path, cli.resume) {
             Ok(f) => tracks = Some(f),
             Err(e) => {
-                eprintln!("akro-verify: {}: {e}", dir.display());
+                eprintln!("akro-verify: {}: {e}", path.display());
                 return ExitCode::FAILURE;
             }
         }
