@@ -51,26 +51,35 @@ def reference_note(flight):
     return "<em>Missing from the telemetry:</em> " + html.escape(MISSING)
 
 
-def write_report(flight, rendered, out_path):
-    rows = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>" for k, v in summary(flight))
-    figs = []
-    for stem, title, png, svg in rendered:
-        data = base64.b64encode(png.read_bytes()).decode("ascii")
-        figs.append(f'<figure id="{stem}"><img alt="{html.escape(title)}" src="data:image/png;base64,{data}">'
-                    f'<figcaption>{html.escape(title)} — <a href="{svg.name}">SVG</a>, '
-                    f'<a href="{png.name}">PNG</a></figcaption></figure>')
-    texts = "\n".join(f"<li>{t:.1f} s [{sev}] {html.escape(txt)}</li>" for t, sev, txt in flight.texts)
-    page = f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>akro flight report</title>
-<style>body{{font-family:sans-serif;max-width:1000px;margin:auto}}img{{max-width:100%}}
+def figure_html(stem, title, png, svg=None):
+    """One figure: the PNG embedded as base64, linked with its SVG (if any) and PNG files."""
+    data = base64.b64encode(png.read_bytes()).decode("ascii")
+    links = (f'<a href="{svg.name}">SVG</a>, ' if svg is not None else "") + f'<a href="{png.name}">PNG</a>'
+    return (f'<figure id="{stem}"><img alt="{html.escape(title)}" src="data:image/png;base64,{data}">'
+            f'<figcaption>{html.escape(title)} — {links}</figcaption></figure>')
+
+
+def html_page(title, body, max_width_px=1000):
+    """The report page around `body` (HTML): the flight report's style, also used by
+    tools/verify/report.py."""
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>
+<style>body{{font-family:sans-serif;max-width:{max_width_px}px;margin:auto}}img{{max-width:100%}}
 th{{text-align:left;padding-right:1em}}figure{{margin:1em 0}}figcaption{{font-size:90%;color:#444}}</style>
 </head><body>
-<h1>akro flight report</h1>
-<table>{rows}</table>
-<p>{reference_note(flight)}</p>
-{''.join(figs)}
-<h2>Status texts</h2><ul>{texts}</ul>
+<h1>{html.escape(title)}</h1>
+{body}
 </body></html>
 """
-    out_path.write_text(page, encoding="utf-8")
+
+
+def write_report(flight, rendered, out_path):
+    rows = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>" for k, v in summary(flight))
+    figs = [figure_html(stem, title, png, svg) for stem, title, png, svg in rendered]
+    texts = "\n".join(f"<li>{t:.1f} s [{sev}] {html.escape(txt)}</li>" for t, sev, txt in flight.texts)
+    body = f"""<table>{rows}</table>
+<p>{reference_note(flight)}</p>
+{''.join(figs)}
+<h2>Status texts</h2><ul>{texts}</ul>"""
+    out_path.write_text(html_page("akro flight report", body), encoding="utf-8")
     return out_path

@@ -9,7 +9,6 @@ DIR/worst.csv (the worst run's lockstep CSV, akro-fly's format), all written by
     python tools/verify/report.py --runs DIR/runs.jsonl --dir DIR [--worst-seed N] [--floor-m 15] [--title T]
 """
 import argparse
-import base64
 import html
 import json
 import sys
@@ -28,6 +27,7 @@ import numpy as np  # noqa: E402
 
 from tools.flightplot.figures import C_REF, C_TRUE  # noqa: E402
 from tools.flightplot.glyph import glyph_lines_enu  # noqa: E402
+from tools.flightplot.report import figure_html, html_page  # noqa: E402
 
 C_RUN, C_FAIL = "0.55", "tab:red"
 GLYPHS = 12
@@ -251,24 +251,14 @@ def main(argv=None):
         png = out / f"{stem}.png"
         fig.savefig(png, dpi=110)
         plt.close(fig)
-        data = base64.b64encode(png.read_bytes()).decode("ascii")
-        parts.append(f'<figure id="{stem}"><img alt="{html.escape(title)}" src="data:image/png;base64,{data}">'
-                     f'<figcaption>{html.escape(title)} — <a href="{png.name}">PNG</a></figcaption></figure>')
+        parts.append(figure_html(stem, title, png))
     rows = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>" for k, v in summary_rows(runs))
     fails = "\n".join(f"<li>seed {r['seed']}: {html.escape(r.get('reason') or '')}</li>" for r in runs if not r.get("ok"))
-    page = f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>akro verification report</title>
-<style>body{{font-family:sans-serif;max-width:1100px;margin:auto}}img{{max-width:100%}}
-th{{text-align:left;padding-right:1em}}figure{{margin:1em 0}}figcaption{{font-size:90%;color:#444}}</style>
-</head><body>
-<h1>akro verification report</h1>
-<p>{html.escape(a.title)}</p>
+    body = f"""<p>{html.escape(a.title)}</p>
 <table>{rows}</table>
 {''.join(parts)}
-<h2>Failed runs</h2><ul>{fails or '<li>none</li>'}</ul>
-</body></html>
-"""
-    (out / "index.html").write_text(page, encoding="utf-8")
+<h2>Failed runs</h2><ul>{fails or '<li>none</li>'}</ul>"""
+    (out / "index.html").write_text(html_page("akro verification report", body, 1100), encoding="utf-8")
     return 0
 
 
