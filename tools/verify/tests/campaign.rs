@@ -155,3 +155,30 @@ fn gps_faults_and_the_100_hz_controllers_reach_the_run() {
     let o = verify(&["@nope"]);
     assert!(o.status.code() == Some(2) && String::from_utf8_lossy(&o.stderr).contains("no such built-in mission"));
 }
+
+/// The seeded failure of issue 19: the demo show with its aileron roll at the 29 m/s dive entry
+/// (`@demo-show-roll29`) in light turbulence sinks below the 15 m floor on weak plants. Seed 15
+/// (±20 % plant: mass ×1.19, lift slope ×0.86, collective gain ×0.89, heave input gain ×0.89)
+/// is one: found by a 100-run campaign (4 of 100 fail, docs/verify.md), it comes within a metre
+/// of the ground in the roll, and its replay gives the campaign's record bit for bit.
+#[test]
+fn the_29_m_s_roll_fails_on_a_weak_plant_and_replays_identically() {
+    let out = tmp("roll29.jsonl");
+    let dist = ["--turbulence", "light"];
+    let o = verify(&[&["@demo-show-roll29", "--seeds", "15..16", "--out", out.to_str().unwrap()], &dist[..]].concat());
+    assert_eq!(o.status.code(), Some(1));
+    let line = lines_by_seed(&out)[&15].clone();
+    let r: RunRecord = serde_json::from_str(&line).unwrap();
+    println!("seed 15: {:?}; draw {:?}", r.reason, r.draw);
+    assert_eq!(r.fail, Some(akro_verify::FailKind::Floor), "{r:?}");
+    assert!(r.reason.as_deref().unwrap().contains("(aileron roll)"), "{:?}", r.reason);
+    assert!(r.min_agl_m.unwrap() < 5.0, "{:?}", r.min_agl_m);
+    assert!(r.draw.a0_f < 0.9 && r.draw.zdcol_f < 0.9, "a weak plant: {:?}", r.draw);
+    let rep = verify(&[&["@demo-show-roll29", "--replay", "15"], &dist[..]].concat());
+    assert_eq!(rep.status.code(), Some(1));
+    assert_eq!(String::from_utf8_lossy(&rep.stdout).trim_end(), line);
+    // The shipped show (roll entered level at 22 m/s) holds on the same plant and air.
+    let ok = verify(&[&["@demo-show", "--replay", "15"], &dist[..]].concat());
+    let good: RunRecord = serde_json::from_str(String::from_utf8_lossy(&ok.stdout).trim_end()).unwrap();
+    assert!(good.ok && good.min_agl_m.unwrap() > 25.0, "{good:?}");
+}
