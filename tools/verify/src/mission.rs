@@ -13,6 +13,9 @@ pub struct Mission {
     pub home: Option<[f64; 3]>,
     /// Fence zones the flight must stay in (a `.plan`'s geoFence); empty: no fence.
     pub fence: FenceGeometry,
+    /// Planned duration from a start on the ground at home [s] (the compiled trajectory's; None
+    /// if it does not compile: the core will refuse it with the reason).
+    pub planned_s: Option<f64>,
 }
 
 /// The built-in missions: (name, what it is).
@@ -36,7 +39,7 @@ impl Mission {
     /// Load `spec`: a built-in name, a `.plan` (by extension, or a text starting with `{`) or a
     /// WPL file (its home line, if any, is the home).
     pub fn load(spec: &str) -> Result<Self, String> {
-        let builtin = |items| Ok(Self { spec: spec.to_string(), items, home: None, fence: FenceGeometry::default() });
+        let builtin = |items| Ok(Self::new(spec, items, None, FenceGeometry::default()));
         match spec {
             "@demo-show" => return builtin(akro_core::traj::demo::show_mission()),
             "@demo-show-roll29" => return builtin(demo_show_roll_29()),
@@ -50,7 +53,7 @@ impl Mission {
         let text = std::fs::read_to_string(spec).map_err(|e| format!("{spec}: {e}"))?;
         if spec.ends_with(".plan") || text.trim_start().starts_with('{') {
             let p = crate::plan::parse(&text).map_err(|e| format!("{spec}: {e}"))?;
-            return Ok(Self { spec: spec.to_string(), items: p.items, home: Some(p.home), fence: p.fence });
+            return Ok(Self::new(spec, p.items, Some(p.home), p.fence));
         }
         let home = akro_lockstep::wpl::home_line(&text);
         let mut o = akro_lockstep::SimOptions::new(0);
@@ -60,12 +63,17 @@ impl Mission {
         let geo = akro_core::nav::geo::GeoHome::new(o.core.home.lat_deg, o.core.home.lon_deg, o.core.home.alt_msl_m)
             .map_err(|e| format!("{spec}: home line: {e}"))?;
         let items = akro_lockstep::wpl::parse(&text, &geo).map_err(|e| format!("{spec}: {e}"))?;
-        Ok(Self { spec: spec.to_string(), items, home, fence: FenceGeometry::default() })
+        Ok(Self::new(spec, items, home, FenceGeometry::default()))
     }
 
-    /// Planned duration of the mission from a start on the ground at home [s] (the compiled
-    /// trajectory's; None if it does not compile: the core will refuse it with the reason).
-    pub fn planned_duration_s(&self) -> Option<f64> {
+    fn new(spec: &str, items: Vec<MissionItem>, home: Option<[f64; 3]>, fence: FenceGeometry) -> Self {
+        let mut m = Self { spec: spec.to_string(), items, home, fence, planned_s: None };
+        m.planned_s = m.planned_duration_s();
+        m
+    }
+
+    /// Compile the mission for [`Mission::planned_s`].
+    fn planned_duration_s(&self) -> Option<f64> {
         use akro_core::traj::{compile_mission, Envelope, StartState};
         let start = StartState { pos_ned_m: [0.0; 3], yaw_rad: 0.0, on_ground: true };
         compile_mission(&self.items, 0, &start, &akro_core::params::HeliParams::akroheli(), &Envelope::default()).ok().map(|p| p.duration_s())

@@ -80,7 +80,7 @@ fn speed(v: [f64; 3]) -> f64 {
 
 /// Fly run `seed` of `mission` over `d`.
 pub fn fly(mission: &Mission, d: &Distribution, seed: u64) -> Flown {
-    let window_s = mission.planned_duration_s().unwrap_or(d.max_seconds).min(d.max_seconds);
+    let window_s = mission.planned_s.unwrap_or(d.max_seconds).min(d.max_seconds);
     let draw = d.draw(seed, window_s);
     let mut rec = RunRecord {
         seed,
