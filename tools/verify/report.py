@@ -218,7 +218,7 @@ def summary_rows(runs):
                       ("path_max_m", "path deviation max [m]"), ("duration_s", "duration from arming [s]")):
         q = quantiles([r.get(key) for r in runs])
         if q:
-            rows.append((name, "min {:.2} · p5 {:.2} · median {:.2} · p95 {:.2} · max {:.2} (n {})".format(*q)))
+            rows.append((name, "min {:.2f} · p5 {:.2f} · median {:.2f} · p95 {:.2f} · max {:.2f} (n {})".format(*q)))
     return rows
 
 

@@ -245,6 +245,15 @@ fn main() -> ExitCode {
         todo.len() as f64 / wall.max(1e-9)
     ));
     say(stats::summary(&records, d.floor_m).trim_end());
+    if let Some(w) = worst(&records) {
+        say(&format!(
+            "worst run: seed {} ({}; lowest {} m above ground): {}",
+            w.seed,
+            w.reason.as_deref().unwrap_or("good"),
+            w.min_agl_m.map_or("-".into(), |v| format!("{v:.1}")),
+            replay_command(&mission.spec, d, w.seed)
+        ));
+    }
     if let (Some(dir), Some(w)) = (&cli.report, worst(&records)) {
         // The worst run flown again (the same bits) for its full track.
         let f = fly(&mission, d, w.seed);

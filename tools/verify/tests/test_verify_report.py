@@ -28,6 +28,7 @@ def test_report_of_a_small_campaign(tmp_path, verify_bin):
     assert all(35 <= len(t["t"]) <= 60 and 9.0 < max(t["alt"]) < 13.0 for t in tracks), [(len(t["t"]), max(t["alt"])) for t in tracks]
     page = (rep / "index.html").read_text()
     assert "akro verification report" in page and "PASS: 3/3 runs good" in page
+    assert "e+0" not in page.split("<figure")[0], "figures in fixed notation"
     for stem in ("envelope_top", "envelope_height", "histograms", "worst"):
         assert (rep / f"{stem}.png").stat().st_size > 10_000, stem
         assert f'id="{stem}"' in page
