@@ -76,15 +76,8 @@ pub struct ItemWire {
     pub target_component: u8,
 }
 
-/// MAV_FRAMEs whose x/y are local metres (MISSION_ITEM_INT scales them by 1e4).
-pub fn frame_is_local(frame: u8) -> bool {
-    matches!(frame, 1 | 7 | 8 | 9 | 20 | 21)
-}
-
-/// Frames whose x/y are latitude/longitude.
-pub fn frame_is_global(frame: u8) -> bool {
-    matches!(frame, 0 | 3 | 5 | 6 | 10 | 11)
-}
+// The frame sets are the compiler's (one reading of frames: `akro_traj::from_wire`).
+pub use akro_traj::{is_global_frame as frame_is_global, is_local_frame as frame_is_local};
 
 fn float_to_int(frame: u8, v: f32) -> Option<i32> {
     let scaled = if frame_is_local(frame) { v as f64 * 1e4 } else { v as f64 * 1e7 };

@@ -183,46 +183,37 @@ impl Helicopter {
         }
     }
 
-    /// MAVLink item → compiler item (positions converted to local NED about home). Frames
-    /// without a position pass x/y/z as they are: whether the command needs one is the
-    /// compiler's rule (`akro_traj`, `Rule::UnsupportedFrame`).
+    /// MAVLink item → compiler item: the integers scaled to degrees / metres, then the one
+    /// reading of frames and positions (`akro_traj::from_wire`); a position that cannot be used
+    /// names its field (MAV_MISSION_INVALID_PARAM5_X / 6_Y / 7, as ArduPilot answers).
     pub fn to_traj_item(&self, it: &ItemWire) -> Result<MissionItem, MissionRefusal> {
-        let bad = |code: u8, why: &str| MissionRefusal { code, text: format!("item {}: {why}", it.seq) };
-        let mut pos = [f64::NAN; 3];
-        if frame_is_global(it.frame) {
-            let (lat, lon) = (it.x as f64 / 1e7, it.y as f64 / 1e7);
-            let alt = match it.frame {
-                0 | 5 => it.z as f64,                       // GLOBAL(_INT): above MSL
-                _ => self.home.alt_msl_m + it.z as f64, // RELATIVE_ALT(_INT)
-            };
-            if !alt.is_finite() {
-                return Err(bad(result::INVALID, "altitude is not a number"));
-            }
-            // lat = lon = 0 means "here" for NAV items (NOTES §3: LOITER_TIME 0,0).
-            if it.x != 0 || it.y != 0 {
-                let ned = self.home.try_to_ned(lat, lon, alt).map_err(|e| bad(result::for_geo(&e), &format!("position: {e}")))?;
-                pos = ned;
-            } else {
-                pos[2] = self.home.alt_msl_m - alt;
-            }
-            // Altitude 0 on a NAV item means "the current altitude" (ArduPilot's
-            // `loc_from_cmd`), in every global frame, MSL included: the compiler reads NaN so.
-            // Not on item 0: a QGC WPL home line sits there at altitude 0 (`akro_traj::is_home_line`).
-            if it.z == 0.0 && it.seq != 0 && ALT0_IS_CURRENT.contains(&it.command) {
-                pos[2] = f64::NAN;
-            }
+        // (Divided, not multiplied by 1e-7: the same bits as the degrees a GCS meant.)
+        let per_unit = if frame_is_global(it.frame) {
+            1e7
         } else if frame_is_local(it.frame) {
-            pos = [it.x as f64 / 1e4, it.y as f64 / 1e4, it.z as f64];
+            1e4
         } else {
-            pos = [it.x as f64, it.y as f64, it.z as f64];
-        }
-        Ok(MissionItem { seq: it.seq, command: it.command, frame: it.frame, params: it.params, pos_ned_m: pos, autocontinue: it.autocontinue != 0 })
+            1.0
+        };
+        let w = akro_traj::WireItem {
+            seq: it.seq,
+            frame: it.frame,
+            command: it.command,
+            params: it.params,
+            x: it.x as f64 / per_unit,
+            y: it.y as f64 / per_unit,
+            z: it.z as f64,
+            autocontinue: it.autocontinue != 0,
+        };
+        akro_traj::from_wire(&w, &self.home).map_err(|e| {
+            let code = match &e {
+                akro_traj::PositionError::AltitudeNotANumber => result::INVALID,
+                akro_traj::PositionError::Geo(g) => result::for_geo(g),
+            };
+            MissionRefusal { code, text: format!("item {}: {e}", it.seq) }
+        })
     }
 }
-
-/// NAV commands whose altitude 0 means "the current altitude" (ArduPilot Copter): WAYPOINT,
-/// LOITER_UNLIM, LOITER_TURNS, LOITER_TIME, LAND, SPLINE_WAYPOINT.
-const ALT0_IS_CURRENT: [u16; 6] = [16, 17, 18, 19, 21, 82];
 
 impl Vehicle for Helicopter {
     fn kind(&self) -> VehicleKind {

@@ -14,7 +14,7 @@ pub mod servo;
 pub mod trim;
 pub mod wind;
 
-pub use config::{validate_home, ModelSwitches, PlantError, SimConfig};
+pub use config::{validate_home, GpsFault, GpsFaultKind, ModelSwitches, PlantError, SimConfig};
 pub use plant::{InitialState, Plant};
 pub use trim::{Trim, TrimError};
 pub use wind::{Turbulence, WindConfig};

@@ -58,6 +58,7 @@ pub mod segments;
 mod spline;
 mod start;
 mod tilt;
+mod wire_item;
 
 pub use compiler::{compile, compile_detailed, compile_from};
 pub use controls::NominalControls;
@@ -70,3 +71,4 @@ pub use profiles::{quintic_velocity, RateProfile};
 pub use spline::SmoothingSpline;
 pub use start::{compile_mission, compile_mission_in_flight, first_flown_seq, is_home_line, raised_takeoffs, DEFAULT_TAKEOFF_ALT_M};
 pub use tilt::tilt_angle_rad;
+pub use wire_item::{from_wire, is_global_frame, is_local_frame, PositionError, WireItem};
