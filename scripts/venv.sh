@@ -13,3 +13,14 @@ if [ "$(cat "$stamp" 2>/dev/null || true)" != "$want" ]; then
     .venv/bin/pip install --quiet -r tools/requirements.txt
     echo "$want" > "$stamp"
 fi
+# Ray (tools/verify/ray_verify.py; the suite's local-pool-vs-Ray test): its own stamp, and not
+# fatal: without it that one test skips (it says so).
+rstamp=.venv/.requirements-ray.sha
+rwant=$(sha256sum tools/requirements-ray.txt | cut -d' ' -f1)
+if [ "$(cat "$rstamp" 2>/dev/null || true)" != "$rwant" ]; then
+    if .venv/bin/python -m pip install --quiet -r tools/requirements-ray.txt; then
+        echo "$rwant" > "$rstamp"
+    else
+        echo "scripts/venv.sh: ray not installed: tools/verify/tests/test_verify_ray.py will skip" >&2
+    fi
+fi
