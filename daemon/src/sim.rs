@@ -30,10 +30,6 @@ pub struct Helicopter {
     /// Per-tick records for the identification log (see `Vehicle::take_tick_log`).
     tick_log: std::collections::VecDeque<TickSample>,
     tick_log_all: bool,
-    /// `--arm-at`: sensor time [µs] of the deterministic start (None: none, or done).
-    auto_start_us: Option<u64>,
-    /// Why the deterministic start was refused (the shell stops with it).
-    auto_start_error: Option<String>,
 }
 
 /// Ticks kept when nobody drains the log (10 s at 50 Hz); older ones are dropped.
@@ -95,8 +91,6 @@ impl Helicopter {
             dt_s: cfg.dt_s,
             tick_log: std::collections::VecDeque::new(),
             tick_log_all: false,
-            auto_start_us: None,
-            auto_start_error: None,
         })
     }
 
@@ -108,7 +102,6 @@ impl Helicopter {
         self.cmd = self.core.step(&frame);
         self.last = Some(frame);
         self.record_tick(&frame);
-        self.auto_start(frame.time_us);
         Ok(())
     }
 
@@ -121,28 +114,14 @@ impl Helicopter {
         }
     }
 
-    /// `--arm-at`: at the first step at or after `at_s` of sensor time, arm and start the
-    /// mission (what a GCS sends: COMPONENT_ARM_DISARM, MISSION_START 0). Run inside the step,
-    /// so the embedded and the `--board` vehicle get the commands between the same two steps.
+    /// `--arm-at`: the core's deterministic start (`CoreCommand::StartAt`) at `at_s` of sensor time.
     pub fn set_auto_start(&mut self, at_s: f64) {
-        self.auto_start_us = Some((at_s * 1e6).round() as u64);
+        let _ = self.core.command(CoreCommand::StartAt { time_us: (at_s * 1e6).round() as u64 });
     }
 
-    /// The reason the deterministic start was refused (once).
+    /// The reason the deterministic start was refused (once): the shell stops with it.
     pub fn take_auto_start_error(&mut self) -> Option<String> {
-        self.auto_start_error.take()
-    }
-
-    fn auto_start(&mut self, now_us: u64) {
-        let Some(at) = self.auto_start_us else { return };
-        if now_us < at {
-            return;
-        }
-        self.auto_start_us = None;
-        let r = self.command(CoreCommand::Arm).and_then(|()| self.command(CoreCommand::MissionStart { first_item: 0 }));
-        if let Err(e) = r {
-            self.auto_start_error = Some(format!("--arm-at {:.3} s: refused at {:.3} s: {}", at as f64 * 1e-6, now_us as f64 * 1e-6, e.reason));
-        }
+        self.core.take_start_refusal()
     }
 
     /// One control period on a frame from an external plant; returns the command to answer it.
@@ -151,7 +130,6 @@ impl Helicopter {
         self.cmd = self.core.step(frame);
         self.last = Some(*frame);
         self.record_tick(frame);
-        self.auto_start(frame.time_us);
         self.cmd
     }
 

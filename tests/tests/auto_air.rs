@@ -126,3 +126,30 @@ fn auto_after_a_finished_mission_starts_it_again() {
     println!("second run: items {r:?} in {:.1} s", t_end - t0);
     assert_eq!(r, vec![0, 1, 2, 3, 4, 5]);
 }
+
+/// The deterministic start (`akrod --arm-at`) is the core's: `StartAt` arms and starts the
+/// mission at the first step at or after its time; before the EKF is ready it is refused, said,
+/// and kept for the daemon (which stops with it).
+#[test]
+fn start_at_arms_and_starts_the_mission_at_its_step_or_says_why_not() {
+    let mut sim = Sim::new(22).unwrap();
+    sim.command(CoreCommand::LoadMissionItems(dogleg())).unwrap();
+    sim.command(CoreCommand::StartAt { time_us: 40_000_000 }).unwrap();
+    assert!(!sim.run_until(39.9, |s| s.status().armed), "not before its time");
+    assert!(sim.run_until(1.0, |s| s.status().armed), "armed at 40 s");
+    let t_arm = sim.time_s();
+    println!("StartAt 40 s: armed at {t_arm:.3} s, mode {:?}", sim.status().mode);
+    assert!((40.0..40.03).contains(&t_arm), "armed at {t_arm:.3} s");
+    assert_eq!(sim.status().mode, FlightMode::Auto);
+    assert!(sim.core_mut().take_start_refusal().is_none());
+    assert!(sim.wait_finished(120.0).is_ok(), "the mission is flown");
+    // Too early (EKF not settled): refused once, with the reason.
+    let mut sim = Sim::new(23).unwrap();
+    sim.command(CoreCommand::LoadMissionItems(dogleg())).unwrap();
+    sim.command(CoreCommand::StartAt { time_us: 100_000 }).unwrap();
+    sim.run_seconds(1.0);
+    let why = sim.core_mut().take_start_refusal().expect("refused");
+    assert!(why.starts_with("--arm-at 0.100 s: refused at 0.1") && why.contains("PreArm"), "{why}");
+    assert!(sim.core_mut().take_start_refusal().is_none(), "once");
+    assert!(!sim.status().armed);
+}

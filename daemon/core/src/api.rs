@@ -408,6 +408,11 @@ pub enum CoreCommand {
         turns: f64,
         heading_mode: u8,
     },
+    /// The deterministic start (`akrod --arm-at`): at the first step at or after `time_us` of
+    /// sensor time, arm and start the mission from its first item (what a GCS sends), inside the
+    /// step, so that every plant gets the commands between the same two steps. A refusal is said
+    /// (STATUSTEXT CRITICAL) and kept for `FlightCore::take_start_refusal`.
+    StartAt { time_us: u64 },
 }
 
 /// Why a command was refused (maps onto MAV_RESULT).

@@ -139,7 +139,31 @@ impl FlightCore {
                 turns,
                 heading_mode,
             } => self.orbit(center_ned_m, radius_m, speed_m_s, turns, heading_mode),
+            CoreCommand::StartAt { time_us } => {
+                self.start_at_us = Some(time_us);
+                Ok(())
+            }
         }
+    }
+
+    /// End of a step: the deterministic start when its time has come (`CoreCommand::StartAt`).
+    pub(crate) fn scheduled_start(&mut self) {
+        let Some(at) = self.start_at_us else { return };
+        if self.time_us < at {
+            return;
+        }
+        self.start_at_us = None;
+        let r = self.command(CoreCommand::Arm).and_then(|()| self.command(CoreCommand::MissionStart { first_item: 0 }));
+        if let Err(e) = r {
+            let why = format!("--arm-at {:.3} s: refused at {:.3} s: {}", at as f64 * 1e-6, self.time_us as f64 * 1e-6, e.reason);
+            self.text(severity::CRITICAL, why.clone());
+            self.start_refused = Some(why);
+        }
+    }
+
+    /// Why the deterministic start was refused (once).
+    pub fn take_start_refusal(&mut self) -> Option<String> {
+        self.start_refused.take()
     }
 
     /// DO_ORBIT (see [`CoreCommand::Orbit`]): the compiler's NAV_LOITER_TURNS from here, flown

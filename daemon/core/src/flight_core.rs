@@ -106,6 +106,10 @@ pub struct FlightCore {
     /// Climb rate from the barometer alone (the blind descent's vertical speed).
     pub(crate) baro_climb: crate::baro_climb::BaroClimb,
     pub(crate) mission_finished_sent: bool,
+    /// `CoreCommand::StartAt`: sensor time [µs] of the deterministic start (None: none, or done),
+    /// and why it was refused.
+    pub(crate) start_at_us: Option<u64>,
+    pub(crate) start_refused: Option<String>,
     /// The altitude floor (FENCE_ALT_MIN) counts: climbed above it since arming (`supervise_alt_floor`).
     pub(crate) floor_armed: bool,
     /// The touchdown in progress ends the mission (MissionFinished on touchdown).
@@ -196,6 +200,8 @@ impl FlightCore {
             baro_climb: Default::default(),
             mission_finished_sent: false,
             floor_armed: false,
+            start_at_us: None,
+            start_refused: None,
             landing_mission: false,
             last_reached: None,
             in_maneuver: None,
@@ -298,6 +304,8 @@ impl FlightCore {
             d_col: clip(u[2]),
             d_yaw: clip(u[3]),
         };
+        // 7. The deterministic start, after this step's commands (as a GCS's between two steps).
+        self.scheduled_start();
         self.actuators
     }
 
