@@ -246,13 +246,14 @@ fn main() -> ExitCode {
     ));
     say(stats::summary(&records, d.floor_m).trim_end());
     if let Some(w) = worst(&records) {
-        say(&format!(
-            "worst run: seed {} ({}; lowest {} m above ground): {}",
-            w.seed,
-            w.reason.as_deref().unwrap_or("good"),
-            w.min_agl_m.map_or("-".into(), |v| format!("{v:.1}")),
-            replay_command(&mission.spec, d, w.seed)
-        ));
+        let lowest = format!("lowest {} m above ground", w.min_agl_m.map_or("-".into(), |v| format!("{v:.1}")));
+        // (A floor breach names its lowest point already.)
+        let what = match w.reason.as_deref() {
+            Some(r) if r.contains("lowest") => r.to_string(),
+            Some(r) => format!("{r}; {lowest}"),
+            None => format!("good; {lowest}"),
+        };
+        say(&format!("worst run: seed {} ({what}): {}", w.seed, replay_command(&mission.spec, d, w.seed)));
     }
     if let (Some(dir), Some(w)) = (&cli.report, worst(&records)) {
         // The worst run flown again (the same bits) for its full track.
