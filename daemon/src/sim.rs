@@ -249,9 +249,9 @@ impl Vehicle for Helicopter {
     fn last_sensors(&self) -> Option<SensorFrame> {
         self.last
     }
-    fn set_sensor_noise(&mut self, noise: &sim_plant::sensors::SensorNoise) -> Result<(), String> {
+    fn set_sim_noise(&mut self, values: &crate::services::param_table::ParamValues) -> Result<(), String> {
         match &mut self.plant {
-            Some(p) => p.set_sensor_noise(noise).map_err(|e| e.to_string()),
+            Some(p) => p.set_sensor_noise(&crate::services::sim_noise::noise(values)).map_err(|e| e.to_string()),
             None => Err("no embedded plant".into()),
         }
     }

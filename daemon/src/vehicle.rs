@@ -37,9 +37,9 @@ pub trait Vehicle {
     fn truth(&self) -> Option<TruthState>;
     /// The last sensor frame (HIGHRES_IMU, GPS_RAW_INT).
     fn last_sensors(&self) -> Option<SensorFrame>;
-    /// Change the simulated plant's sensor noise from the next frame on (SIM_* parameters; only
-    /// asked of a `VehicleKind::Simulated` vehicle).
-    fn set_sensor_noise(&mut self, _noise: &sim_plant::sensors::SensorNoise) -> Result<(), String> {
+    /// The SIM_* parameter values for the simulated plant's sensors, from the next frame on (only
+    /// asked of a `VehicleKind::Simulated` vehicle; the levels: `services::sim_noise::noise`).
+    fn set_sim_noise(&mut self, _values: &crate::services::param_table::ParamValues) -> Result<(), String> {
         Err("no simulated sensors".into())
     }
     /// Record every control tick (not only those of an identification sweep) from now on.

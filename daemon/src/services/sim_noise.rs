@@ -1,5 +1,5 @@
 //! The SIM_* parameters: the embedded plant's sensor noise (`--sim`). They apply at once to the
-//! plant's sensor models (`Vehicle::set_sensor_noise`, from the next frame on); the flight core's
+//! plant's sensor models (`Vehicle::set_sim_noise`, from the next frame on); the flight core's
 //! EKF keeps the noise tuning it was built with (the values at start), as a real estimator
 //! cannot know that the sensors got worse.
 
@@ -32,7 +32,7 @@ pub fn noise(v: &ParamValues) -> SensorNoise {
 pub fn apply<V: Vehicle>(values: &ParamValues, index: usize, v: &mut V) -> Result<(), String> {
     match PARAMS.get(index) {
         Some(p) if is_sim_noise(p.name) => match v.kind() {
-            VehicleKind::Simulated => v.set_sensor_noise(&noise(values)),
+            VehicleKind::Simulated => v.set_sim_noise(values),
             // ArduPilot has SIM_* only in SITL; here they stay in the table (one params.toml for
             // both) but a set that would change nothing is refused, not "succeeded".
             VehicleKind::Board => Err(format!("{}: simulator parameter, and this vehicle flies a board (--board): its sensors are its own", p.name)),

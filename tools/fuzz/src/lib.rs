@@ -121,7 +121,7 @@ impl Vehicle for FakeVehicle {
         VehicleKind::Simulated
     }
     /// Simulated sensors that take any level the parameter table allows.
-    fn set_sensor_noise(&mut self, _noise: &sim_plant::sensors::SensorNoise) -> Result<(), String> {
+    fn set_sim_noise(&mut self, _values: &akrod::services::param_table::ParamValues) -> Result<(), String> {
         Ok(())
     }
     fn status(&self) -> akro_core::CoreStatus {
