@@ -117,8 +117,7 @@ mod tests {
         assert!(opts(&["--instances", "2", "--instance-spacing", "nan"]).unwrap_err().contains("--instance-spacing"));
         let o = opts(&["--instances", "200", "--gcs", "udpin:127.0.0.1:65000"]).unwrap();
         assert!(instance(&o, 199).unwrap_err().contains("beyond 65535"));
-        let mut a = vec!["akrod", "--board", "tcp:127.0.0.1:4560", "--instances", "2"];
-        a.truncate(5);
+        let a = ["akrod", "--board", "tcp:127.0.0.1:4560", "--instances", "2"];
         assert!(check_cli(Cli::try_parse_from(a).unwrap()).unwrap_err().contains("--sim only"));
     }
 }

@@ -29,12 +29,9 @@ fn main() {
         let o = akrod::instances::instance(&opts, i).and_then(|o| akrod::run::prepare(&o).map(|p| (o, p)));
         match o {
             Ok(x) => list.push(x),
-            Err(e) if opts.cli.instances > 1 => {
-                eprintln!("akrod: instance {i}: {e}");
-                std::process::exit(2);
-            }
             Err(e) => {
-                eprintln!("akrod: {e}");
+                let which = if opts.cli.instances > 1 { format!("instance {i}: ") } else { String::new() };
+                eprintln!("akrod: {which}{e}");
                 std::process::exit(2);
             }
         }

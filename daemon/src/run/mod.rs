@@ -77,12 +77,8 @@ impl Links {
     }
 }
 
-/// `akrod`: the links and the plant the options name, until SIGINT/SIGTERM or `--duration`.
-pub async fn run(opts: Options, p: Prepared) -> Result<(), RunError> {
-    run_instances(vec![(opts, p)]).await
-}
-
-/// One loop per instance (`--instances`, `crate::instances`), side by side on the runtime, all
+/// `akrod`: the links and the plant the options name, until SIGINT/SIGTERM or `--duration`; one
+/// loop per instance (`--instances`, `crate::instances`), side by side on the runtime, all
 /// ended by the one SIGINT/SIGTERM; the first that fails ends the others (its error is the
 /// result). Every instance's links and plant are opened before any loop starts: a port that
 /// cannot be bound refuses the whole start.
@@ -115,22 +111,16 @@ pub async fn run_instances(list: Vec<(Options, Prepared)>) -> Result<(), RunErro
         tokio::select! {
             _ = &mut ctrl_c, if !stopping => stopping = true,
             _ = sigterm.recv(), if !stopping => stopping = true,
-            r = loops.join_next() => match r {
-                None => break,
-                Some(Ok(Ok(()))) => {}
-                Some(Ok(Err(e))) => {
+            r = loops.join_next() => {
+                let Some(ended) = r else { break };
+                let ended = ended.unwrap_or_else(|e| Err(RunError::Failed(format!("a vehicle loop ended abnormally: {e}"))));
+                if let Err(e) = ended {
                     if result.is_ok() {
                         result = Err(e);
                     }
                     stopping = true;
                 }
-                Some(Err(e)) => {
-                    if result.is_ok() {
-                        result = Err(RunError::Failed(format!("a vehicle loop ended abnormally: {e}")));
-                    }
-                    stopping = true;
-                }
-            },
+            }
         }
         if stopping {
             let _ = stop_tx.send(true);

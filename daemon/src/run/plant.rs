@@ -89,6 +89,22 @@ fn wall_us(wall0: Instant) -> u64 {
     wall0.elapsed().as_micros() as u64
 }
 
+impl Embedded {
+    /// Boot time is the embedded plant's sim time.
+    fn clock(&self, v: &Helicopter) -> Clock {
+        Clock { boot_us: v.time_us(), wall_us: wall_us(self.wall0), unix_us: unix_us() }
+    }
+}
+
+impl Board {
+    /// Boot time follows the board's sensor clock, extrapolated on wall time while it is silent
+    /// (`BoardDriver::boot_us`, monotonic: hence `&mut`).
+    fn clock(&mut self, v: &Helicopter) -> Clock {
+        let w = wall_us(self.wall0);
+        Clock { boot_us: self.driver.boot_us(v, w), wall_us: w, unix_us: unix_us() }
+    }
+}
+
 impl PlantSource {
     /// The embedded plant of `v`, starting now.
     pub fn embedded(opts: &Options, v: &Helicopter) -> Result<Self, RunError> {
@@ -138,11 +154,8 @@ impl PlantSource {
     /// wall time while it is silent).
     pub(super) fn clock(&mut self, v: &Helicopter) -> Clock {
         match self {
-            PlantSource::Embedded(e) => Clock { boot_us: v.time_us(), wall_us: wall_us(e.wall0), unix_us: unix_us() },
-            PlantSource::Board(b) => {
-                let w = wall_us(b.wall0);
-                Clock { boot_us: b.driver.boot_us(v, w), wall_us: w, unix_us: unix_us() }
-            }
+            PlantSource::Embedded(e) => e.clock(v),
+            PlantSource::Board(b) => b.clock(v),
         }
     }
 
@@ -163,7 +176,7 @@ impl PlantSource {
                         w.write(&t)?;
                     }
                     auto_start_failed(sh, v)?;
-                    let now = Clock { boot_us: v.time_us(), wall_us: wall_us(e.wall0), unix_us: unix_us() };
+                    let now = e.clock(v);
                     services_tick(sh, ap, v, now, CommCounts::default());
                     if done(v) {
                         return Ok(Advanced::Done);
@@ -207,8 +220,7 @@ impl PlantSource {
                     let idle = !b.driver.connected() && b.idle_tick_at.elapsed() >= BOARD_IDLE_TICK;
                     if o.steps > 0 || idle {
                         b.idle_tick_at = Instant::now();
-                        let w = wall_us(b.wall0);
-                        let now = Clock { boot_us: b.driver.boot_us(v, w), wall_us: w, unix_us: unix_us() };
+                        let now = b.clock(v);
                         services_tick(sh, ap, v, now, b.driver.comm_counts());
                     }
                 }

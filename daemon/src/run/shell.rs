@@ -155,7 +155,7 @@ impl Shell {
 
     /// The signing timestamp follows the clock and is saved every 30 s (and when `force`d) while
     /// signing is on.
-    pub(super) fn signing_upkeep(&mut self, force: bool) {
+    fn signing_upkeep(&mut self, force: bool) {
         if !self.signing.enabled() {
             return;
         }

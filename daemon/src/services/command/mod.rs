@@ -74,7 +74,7 @@ pub struct Answer {
 }
 
 impl Answer {
-    fn from(r: Result<(), (u8, String)>) -> Self {
+    fn of(r: Result<(), (u8, String)>) -> Self {
         let (result, reason) = match r {
             Ok(()) => (ACCEPTED, String::new()),
             Err(e) => e,
@@ -83,7 +83,7 @@ impl Answer {
     }
 
     fn replies(replies: Vec<MavMessage>) -> Self {
-        Answer { replies, ..Answer::from(Ok(())) }
+        Answer { replies, ..Answer::of(Ok(())) }
     }
 }
 
@@ -99,7 +99,7 @@ fn denied(t: impl Into<String>) -> (u8, String) {
 /// One COMMAND_LONG / COMMAND_INT for us from `from`.
 pub fn handle<H: CommandHost, V: Vehicle>(now: Clock, from: Peer, c: &CommandWire, ctx: &DoorContext, host: &mut H, v: &mut V) -> Answer {
     let Some(name) = MavCmd::from_u16(c.command) else {
-        return Answer { unknown_id: true, ..Answer::from(Err((UNSUPPORTED, String::new()))) };
+        return Answer { unknown_id: true, ..Answer::of(Err((UNSUPPORTED, String::new()))) };
     };
     // The door: every field the command uses, checked before anything acts on it; DO_REPOSITION's
     // target comes resolved from it.
@@ -107,7 +107,7 @@ pub fn handle<H: CommandHost, V: Vehicle>(now: Clock, from: Peer, c: &CommandWir
         let to_ned = |la, lo, al| v.to_ned(la, lo, al);
         match check_command(c, ctx, &to_ned) {
             Ok(t) => t,
-            Err(t) => return Answer::from(Err(denied(t))),
+            Err(t) => return Answer::of(Err(denied(t))),
         }
     };
     let p = c.params;
@@ -165,7 +165,7 @@ pub fn handle<H: CommandHost, V: Vehicle>(now: Clock, from: Peer, c: &CommandWir
             match host.set_message_interval(msgid, p[1]) {
                 Ok(IntervalChange::Set) => Ok(()),
                 Ok(IntervalChange::Clamped(us)) => {
-                    let mut a = Answer::from(Ok(()));
+                    let mut a = Answer::of(Ok(()));
                     a.notes.push(format!("message {msgid}: interval {} us clamped to {us} us (the control rate)", p[1]));
                     return a;
                 }
@@ -194,7 +194,7 @@ pub fn handle<H: CommandHost, V: Vehicle>(now: Clock, from: Peer, c: &CommandWir
         },
         _ => Err((UNSUPPORTED, String::new())),
     };
-    Answer::from(r)
+    Answer::of(r)
 }
 
 /// COMPONENT_ARM_DISARM: p1 1 arm, 0 disarm (p2 21196: even in the air).
