@@ -31,12 +31,17 @@ impl FlightCore {
         // The action first: a long reason is chunked, the first STATUSTEXT says what happens.
         self.text(severity::CRITICAL, format!("fence breach, {verb}: {}", b.text));
         if let Some(m) = taken {
-            if let Err(e) = self.set_mode(m) {
-                // RTL refused (e.g. no trajectory to compile): land here instead (FENCE_ACTION 1).
-                self.text(severity::ERROR, format!("fence: {} refused ({}), landing", m.name(), e.reason));
-                if let Err(e) = self.set_mode(FlightMode::Land) {
-                    self.text(severity::ERROR, format!("fence: LAND refused too: {}", e.reason));
-                }
+            self.fence_mode(m);
+        }
+    }
+
+    /// A fence's mode change; refused (e.g. RTL with no trajectory to compile): land here instead
+    /// (FENCE_ACTION 1).
+    fn fence_mode(&mut self, m: FlightMode) {
+        if let Err(e) = self.set_mode(m) {
+            self.text(severity::ERROR, format!("fence: {} refused ({}), landing", m.name(), e.reason));
+            if let Err(e) = self.set_mode(FlightMode::Land) {
+                self.text(severity::ERROR, format!("fence: LAND refused too: {}", e.reason));
             }
         }
     }
@@ -61,12 +66,7 @@ impl FlightCore {
         if self.floor_armed && alt_m < floor_m && matches!(self.mode, FlightMode::Auto | FlightMode::Guided) && !landing_item {
             self.floor_armed = false;
             self.text(severity::CRITICAL, format!("fence: altitude {alt_m:.1} m below floor {floor_m:.1} m, RTL"));
-            if let Err(e) = self.set_mode(FlightMode::Rtl) {
-                self.text(severity::ERROR, format!("fence: RTL refused ({}), landing", e.reason));
-                if let Err(e) = self.set_mode(FlightMode::Land) {
-                    self.text(severity::ERROR, format!("fence: LAND refused too: {}", e.reason));
-                }
-            }
+            self.fence_mode(FlightMode::Rtl);
         }
     }
 
