@@ -125,44 +125,45 @@ def stop_process(proc):
 
 
 class Daemon:
-    """akrod --sim on loopback. Its `udpin` (and `tcpin`) ports are bound to 0 on the first start
-    and read from the ready line (no port picked for akrod to bind: no race with other sockets);
-    a restart binds the same ports again, as a GCS expects. `extra` links given as
-    `udpin:127.0.0.1:0` are resolved likewise: `link_ports` holds every link's port."""
+    """akrod --sim on loopback. Its `udpin` (and `tcpin`) links, and any `--gcs` in `extra` given
+    on port 0, are bound by akrod on the first start and read back from the ready line (no port
+    picked for akrod to bind: no race with other sockets); a restart binds the same ports again,
+    as a GCS expects. `link_ports` holds every link's port, in `--gcs` order."""
 
     def __init__(self, state_dir, extra=(), speedup=10.0, tcp=False):
-        self.port = None
-        self.tcp_port = None
+        self.gcs = ["udpin:127.0.0.1:0"] + (["tcpin:127.0.0.1:0"] if tcp else [])
         self.tcp = tcp
+        self.other = []
+        rest = list(extra)
+        while rest:
+            a = rest.pop(0)
+            if a == "--gcs":
+                self.gcs.append(rest.pop(0))
+            else:
+                self.other.append(a)
         self.state_dir = Path(state_dir)
         self.speedup = speedup
-        self.extra = list(extra)
         self.link_ports = []
         self.proc = None
 
     @property
+    def port(self):
+        return self.link_ports[0] if self.link_ports else None
+
+    @property
+    def tcp_port(self):
+        return self.link_ports[1] if self.tcp and self.link_ports else None
+
+    @property
     def args(self):
-        gcs = ["--gcs", f"udpin:127.0.0.1:{self.port or 0}"]
-        if self.tcp:
-            gcs += ["--gcs", f"tcpin:127.0.0.1:{self.tcp_port or 0}"]
-        extra = list(self.extra)
-        # On a restart the extra links bound to 0 take the ports they had.
-        if self.link_ports:
-            n = len(gcs) // 2
-            k = 0
-            for i, a in enumerate(extra):
-                if i > 0 and extra[i - 1] == "--gcs":
-                    if a.endswith(":0") and self.link_ports[n + k] is not None:
-                        extra[i] = a[:-2] + f":{self.link_ports[n + k]}"
-                    k += 1
-        return [AKROD_BIN, "--sim", *gcs, "--speedup", str(self.speedup), "--state-dir", str(self.state_dir), *extra]
+        links = [x for g in self.gcs for x in ("--gcs", g)]
+        return [AKROD_BIN, "--sim", *links, "--speedup", str(self.speedup), "--state-dir", str(self.state_dir), *self.other]
 
     def start(self):
         self.proc = start_akrod(self.args)
+        # The links as bound: what a restart binds again.
+        self.gcs = self.proc.links
         self.link_ports = self.proc.ports
-        self.port = self.link_ports[0]
-        if self.tcp:
-            self.tcp_port = self.link_ports[1]
         return self
 
     def connect(self, source_system=255, port=None):
