@@ -32,33 +32,14 @@ class Commander(FleetGcs):
         super().__init__()
         self.mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
 
-    def _run(self):
-        while self.running:
-            try:
-                data, addr = self.sock.recvfrom(65536)
-            except OSError:
-                if not self.running:
-                    return
-                continue
-            now = time.monotonic()
-            self.datagrams += 1
-            if len(data) < 10 or data[0] != 0xFD:
-                continue
-            sysid, msgid = data[5], data[7] | data[8] << 8 | data[9] << 16
-            self.addr[sysid] = addr
-            if msgid == 0:
-                self.beats.setdefault(sysid, []).append(now)
-            elif msgid == 30 and len(data) >= 14:
-                c = self.clock.setdefault(sysid, [None, None])
-                boot_ms = struct.unpack_from("<I", data, 10)[0]
-                if c[0] is None:
-                    c[0] = (now, boot_ms)
-                c[1] = (now, boot_ms)
-            elif msgid == GLOBAL_POSITION_INT and len(data) >= 30:
-                self.alt_m[sysid] = struct.unpack_from("<i", data, 10 + 16)[0] / 1000.0
-            elif msgid == COMMAND_ACK and len(data) >= 13:
-                cmd, result = struct.unpack_from("<HB", data, 10)
-                self.acks[(sysid, cmd)] = result
+    def frame(self, now, sysid, msgid, data, addr):
+        super().frame(now, sysid, msgid, data, addr)
+        self.addr[sysid] = addr
+        if msgid == GLOBAL_POSITION_INT and len(data) >= 30:
+            self.alt_m[sysid] = struct.unpack_from("<i", data, 10 + 16)[0] / 1000.0
+        elif msgid == COMMAND_ACK and len(data) >= 13:
+            cmd, result = struct.unpack_from("<HB", data, 10)
+            self.acks[(sysid, cmd)] = result
 
     def command(self, sysid, cmd, *p):
         p = list(p) + [0.0] * (7 - len(p))

@@ -36,7 +36,7 @@ class FleetGcs:
     def _run(self):
         while self.running:
             try:
-                data, _ = self.sock.recvfrom(65536)
+                data, addr = self.sock.recvfrom(65536)
             except socket.timeout:
                 continue
             except OSError:
@@ -46,16 +46,18 @@ class FleetGcs:
             # MAVLink 2: 0xFD len incompat compat seq sysid compid msgid[3] payload...
             if len(data) < 10 or data[0] != 0xFD:
                 continue
-            sysid = data[5]
-            msgid = data[7] | data[8] << 8 | data[9] << 16
-            if msgid == HEARTBEAT:
-                self.beats.setdefault(sysid, []).append(now)
-            elif msgid == ATTITUDE and len(data) >= 14:
-                boot_ms = struct.unpack_from("<I", data, 10)[0]
-                c = self.clock.setdefault(sysid, [None, None])
-                if c[0] is None:
-                    c[0] = (now, boot_ms)
-                c[1] = (now, boot_ms)
+            self.frame(now, data[5], data[7] | data[8] << 8 | data[9] << 16, data, addr)
+
+    def frame(self, now, sysid, msgid, data, addr):
+        """One MAVLink 2 frame heard at `now` (a subclass reads more of them)."""
+        if msgid == HEARTBEAT:
+            self.beats.setdefault(sysid, []).append(now)
+        elif msgid == ATTITUDE and len(data) >= 14:
+            boot_ms = struct.unpack_from("<I", data, 10)[0]
+            c = self.clock.setdefault(sysid, [None, None])
+            if c[0] is None:
+                c[0] = (now, boot_ms)
+            c[1] = (now, boot_ms)
 
     def close(self):
         self.running = False
