@@ -53,16 +53,7 @@ const DEMO_SHOW: Show = Show {
     tracked: &[(5, "aileron roll"), (6, "hammerhead"), (7, "half loop"), (9, "pull-out"), (10, "loop")],
 };
 
-/// The demo show with its aileron roll at the compiler's default entry (p1 = 0: the 29 m/s dive of
-/// the thesis, 8.3.4) instead of the shipped 22 m/s level entry; everything else as shipped.
-fn demo_show_roll_29() -> Vec<MissionItem> {
-    let mut m = akro_core::traj::demo::show_mission();
-    let roll = m.iter_mut().find(|it| it.command == akro_core::traj::cmd::AILERON_ROLL).unwrap();
-    roll.params[0] = 0.0;
-    m
-}
-
-const DEMO_SHOW_ROLL_29: Show = Show { name: "demo show, roll at the default 29 m/s dive", items: demo_show_roll_29, ..DEMO_SHOW };
+const DEMO_SHOW_ROLL_29: Show = Show { name: "demo show, roll at the default 29 m/s dive", items: akro_core::traj::demo::show_mission_roll_29, ..DEMO_SHOW };
 
 /// Below this true height above ground the mission fails (the compiler's aerobatic floor is
 /// 15 m, its lowest planned point in the show is ≈ 50 m) [m].

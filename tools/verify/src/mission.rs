@@ -25,16 +25,6 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("@lockstep-show", "akro_lockstep::show_mission, the 105 m show of the closed-loop tests"),
 ];
 
-/// The demo show with its aileron roll at the compiler's default entry (p1 = 0: the 29 m/s dive
-/// of the thesis, 8.3.4), as `tests/tests/show.rs` flies it.
-pub fn demo_show_roll_29() -> Vec<MissionItem> {
-    let mut m = akro_core::traj::demo::show_mission();
-    for it in m.iter_mut().filter(|it| it.command == akro_core::traj::cmd::AILERON_ROLL) {
-        it.params[0] = 0.0;
-    }
-    m
-}
-
 impl Mission {
     /// Load `spec`: a built-in name, a `.plan` (by extension, or a text starting with `{`) or a
     /// WPL file (its home line, if any, is the home).
@@ -42,7 +32,7 @@ impl Mission {
         let builtin = |items| Ok(Self::new(spec, items, None, FenceGeometry::default()));
         match spec {
             "@demo-show" => return builtin(akro_core::traj::demo::show_mission()),
-            "@demo-show-roll29" => return builtin(demo_show_roll_29()),
+            "@demo-show-roll29" => return builtin(akro_core::traj::demo::show_mission_roll_29()),
             "@lockstep-show" => return builtin(akro_lockstep::show_mission()),
             s if s.starts_with('@') => {
                 let names: Vec<_> = BUILTIN.iter().map(|b| b.0).collect();

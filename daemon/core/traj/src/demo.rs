@@ -56,3 +56,14 @@ pub fn show_mission() -> Vec<MissionItem> {
         it(13, cmd::NAV_LOITER_TIME, [5.0, 0.0, 0.0, f32::NAN]),
     ]
 }
+
+/// The show with its aileron roll at the compiler's default entry (p1 = 0: the 29 m/s dive of
+/// the thesis, 8.3.4) instead of the shipped 22 m/s level entry; everything else as shipped (the
+/// robustness comparison of `tests/tests/show.rs` and akro-verify's `@demo-show-roll29`).
+pub fn show_mission_roll_29() -> Vec<MissionItem> {
+    let mut m = show_mission();
+    for it in m.iter_mut().filter(|it| it.command == cmd::AILERON_ROLL) {
+        it.params[0] = 0.0;
+    }
+    m
+}
