@@ -97,14 +97,17 @@ fn hover_120_s_without_gps_bias() {
 /// independent sample (conservative: the time average varies less): dim 2·seeds horizontal,
 /// dim seeds vertical. The truth RMS stays reported (and bounded by `hover_120_s`).
 ///
-/// Measured (seeds 7 / 8 / 9): control error horizontal 0.384 / 0.281 / 0.394 m, vertical
-/// 0.037 / 0.037 / 0.034 m. The horizontal control error misses the 0.15 m of the issue: with
+/// Measured (seeds 7 / 8 / 9, HOLD_VEL_GAIN 1.75): control error horizontal 0.319 / 0.255 /
+/// 0.339 m (with the thesis's velocity loops, gain 1: 0.384 / 0.281 / 0.394 m), vertical
+/// 0.037 / 0.037 / 0.034 m. The horizontal control error misses the 0.15 m of the issue. With
 /// the true state fed back the helicopter does not move at all (no wind), so all of it is the
-/// loops following the estimate, which moves by ≈ 0.15 m at each 1 Hz fix (K·innovation with
-/// the 0.8 m white noise) while the synthesised position loop crosses over at 0.32 rad/s.
-/// Asserted as a regression bound (≤ 0.45 m per seed, ≤ 0.4 m pooled; measured 0.28–0.41 m,
-/// pooled 0.383 m over seeds 1–20) until the loops or the fix rate change; the vertical bound of
-/// the issue holds (0.032–0.042 m). NEES pooled over seeds 1–20: horizontal 1.45 in
+/// loops following the estimate. The estimate's error from the GPS white noise (0.8 m at 1 Hz,
+/// filtered by the EKF to ≈ 0.3 m wandering over ≈ 10 s) has ≈ 0.07–0.1 m per axis in each
+/// band from 0.1 to 1.2 rad/s (measured spectrum, docs/akrod.md): no loop whose bandwidth the
+/// attitude loops (2.3 rad/s) allow can follow it there, so the floor is ≈ 0.17 m horizontal
+/// even for an ideal, well-damped loop at 0.7 rad/s. Asserted as a regression bound (≤ 0.4 m per
+/// seed, ≤ 0.35 m pooled; pooled 0.332 m over seeds 1–20); the vertical bound of the issue
+/// holds (0.032–0.042 m). NEES pooled over seeds 1–20: horizontal 1.45 in
 /// [1.22, 2.97], vertical 0.71 in [0.48, 1.71] (the filter is slightly pessimistic).
 #[test]
 fn hover_120_s_control_and_navigation_error_judged_apart() {
@@ -117,14 +120,14 @@ fn hover_120_s_control_and_navigation_error_judged_apart() {
              NEES horizontal {:.2} (2 expected), vertical {:.2} (1 expected) | truth RMS about the mean horizontal {:.3} m, vertical {:.3} m",
             f.ctrl_rms_h_m, f.ctrl_rms_v_m, f.nav_rms_h_m, f.nav_rms_v_m, f.nees_h, f.nees_v, f.rms_h_m, f.rms_v_m
         );
-        assert!(f.ctrl_rms_h_m <= 0.45, "seed {seed}: {f:?}");
+        assert!(f.ctrl_rms_h_m <= 0.4, "seed {seed}: {f:?}");
         assert!(f.ctrl_rms_v_m <= 0.1, "seed {seed}: {f:?}");
         nees_h += f.nees_h / seeds.len() as f64;
         nees_v += f.nees_v / seeds.len() as f64;
         ctrl_ms_h += f.ctrl_rms_h_m.powi(2) / seeds.len() as f64;
     }
     println!("control error RMS horizontal pooled over the seeds {:.3} m", ctrl_ms_h.sqrt());
-    assert!(ctrl_ms_h.sqrt() <= 0.4);
+    assert!(ctrl_ms_h.sqrt() <= 0.35);
     let n = seeds.len() as f64;
     // Wilson–Hilferty chi-square quantiles of the n-seed average (dim d per seed).
     let bounds = |d: f64| {

@@ -20,20 +20,23 @@ fn rtk_fixed_hover_120_s() {
         let off_h = f.mean_offset_m[0].hypot(f.mean_offset_m[1]);
         println!(
             "seed {seed} RTK fixed: truth RMS about the mean horizontal {:.3} m (N {:.3}, E {:.3}), vertical {:.3} m; mean offset {:.3?} m (horizontal {off_h:.3}); \
-             attitude error RMS {:.4} rad; control error RMS h {:.3} v {:.3} m; navigation error RMS h {:.3} v {:.3} m; NEES h {:.2} v {:.2}",
-            f.rms_h_m, f.rms_n_m, f.rms_e_m, f.rms_v_m, f.mean_offset_m, f.att_rms_rad, f.ctrl_rms_h_m, f.ctrl_rms_v_m, f.nav_rms_h_m, f.nav_rms_v_m, f.nees_h, f.nees_v
+             attitude error RMS {:.4} rad (control {:.4}, navigation {:.4}); control error RMS h {:.3} v {:.3} m; navigation error RMS h {:.3} v {:.3} m; NEES h {:.2} v {:.2}",
+            f.rms_h_m, f.rms_n_m, f.rms_e_m, f.rms_v_m, f.mean_offset_m, f.att_rms_rad, f.att_ctrl_rms_rad, f.att_nav_rms_rad, f.ctrl_rms_h_m, f.ctrl_rms_v_m, f.nav_rms_h_m, f.nav_rms_v_m, f.nees_h, f.nees_v
         );
-        assert!(f.rms_h_m <= RTK_HOVER_RMS_H_M, "seed {seed}: {f:?}");
+        assert!(f.rms_h_m <= 0.05, "seed {seed}: {f:?}");
         assert!(f.rms_v_m <= 0.05, "seed {seed}: {f:?}");
         assert!(off_h <= 0.05 && f.mean_offset_m[2].abs() <= 0.05, "seed {seed}: {f:?}");
+        // Attitude judged like the position: the loops' part against the issue's 0.01 rad; the
+        // whole angle (with the magnetometer's heading error) as a regression bound.
+        assert!(f.att_ctrl_rms_rad <= 0.01, "seed {seed}: {f:?}");
         assert!(f.att_rms_rad <= RTK_HOVER_ATT_RMS_RAD, "seed {seed}: {f:?}");
         // The filter knows it is on RTK: its σ matches its error (dim 2 / 1, wide per seed).
         assert!(f.nees_h > 0.2 && f.nees_h < 8.0 && f.nees_v < 6.0, "seed {seed}: {f:?}");
     }
 }
 
-/// Bounds asserted (see the measured figures in docs/akrod.md "Position hold figures").
-const RTK_HOVER_RMS_H_M: f64 = 0.075;
+/// Regression bound on the whole attitude angle, truth vs q_ref (measured 0.0057–0.0130 rad,
+/// of which the attitude control error is 0.0033–0.0037 rad; docs/akrod.md "Position hold figures").
 const RTK_HOVER_ATT_RMS_RAD: f64 = 0.015;
 
 #[test]

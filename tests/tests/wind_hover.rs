@@ -39,14 +39,15 @@ fn check(c: &Case) {
 #[test]
 fn hover_in_steady_wind_and_light_turbulence() {
     let cases = [
-        // Headwind 10 m/s, calm: RTK 0.057–0.061 m in the table.
-        Case { gps: GpsType::RtkFixed, wind_ne_m_s: [-10.0, 0.0], w20_m_s: None, vane: false, max_rms_h_m: 0.08 },
-        // Crosswind 10 m/s, calm: RTK 0.48–0.49 m.
-        Case { gps: GpsType::RtkFixed, wind_ne_m_s: [0.0, -10.0], w20_m_s: None, vane: false, max_rms_h_m: 0.62 },
-        // Headwind 5 m/s, light turbulence, default GPS: 0.83 (0.89) m.
-        Case { gps: GpsType::Sbas, wind_ne_m_s: [-5.0, 0.0], w20_m_s: Some(7.7), vane: false, max_rms_h_m: 1.12 },
-        // Crosswind 10 m/s, light turbulence, weathervane on: 0.95 (1.02) m RTK, against 6.6 (9.6) m without.
-        Case { gps: GpsType::RtkFixed, wind_ne_m_s: [0.0, -10.0], w20_m_s: Some(7.7), vane: true, max_rms_h_m: 1.3 },
+        // Headwind 10 m/s, calm: RTK 0.043–0.046 m in the table (HOLD_VEL_GAIN 1: 0.057–0.061 m).
+        Case { gps: GpsType::RtkFixed, wind_ne_m_s: [-10.0, 0.0], w20_m_s: None, vane: false, max_rms_h_m: 0.06 },
+        // Crosswind 10 m/s, calm: RTK 0.29–0.31 m (gain 1: 0.48–0.49 m).
+        Case { gps: GpsType::RtkFixed, wind_ne_m_s: [0.0, -10.0], w20_m_s: None, vane: false, max_rms_h_m: 0.4 },
+        // Headwind 5 m/s, light turbulence, default GPS: 0.57–0.75 m (gain 1: 0.83 (0.89) m).
+        Case { gps: GpsType::Sbas, wind_ne_m_s: [-5.0, 0.0], w20_m_s: Some(7.7), vane: false, max_rms_h_m: 0.95 },
+        // Crosswind 10 m/s, light turbulence, weathervane on: 0.47–0.59 m RTK (gain 1: 0.95 (1.02) m),
+        // against 5.9 (9.6) m without.
+        Case { gps: GpsType::RtkFixed, wind_ne_m_s: [0.0, -10.0], w20_m_s: Some(7.7), vane: true, max_rms_h_m: 0.75 },
     ];
     for c in &cases {
         check(c);

@@ -79,6 +79,15 @@ pub struct LimitsConfig {
     /// rate [rad/s] per rad of roll the position loop adds beyond the nominal attitude, which
     /// turns the nose into the wind; 0 = off, the heading is held. At most `MAX_WEATHERVANE_GAIN`.
     pub weathervane_gain: f64,
+    /// Gain on the velocity loops (7.22) in a position hold (the same holds as the weathervane):
+    /// 1 = the thesis loops (crossover 0.68 rad/s); the default 1.75 (chosen from the hover
+    /// figures of 1, 1.5, 1.75, 2: at 2 the default-GPS hover's attitude error passes 0.02 rad).
+    /// The position loops cross over at 0.22–0.32 rad/s, only 2–3× below the velocity loops, and
+    /// the cascade amplifies the estimate's wander at 0.3–1.2 rad/s (|S| ≈ 1.7 there, measured):
+    /// a faster velocity loop damps it. Out of the holds (trajectories, fades around aerobatics)
+    /// the synthesised loops fly unchanged. Ramped in and out over `HOLD_VEL_GAIN_RAMP_S`; at most
+    /// `MAX_HOLD_VEL_GAIN`.
+    pub hold_vel_gain: f64,
 }
 
 impl LimitsConfig {
@@ -97,6 +106,7 @@ impl LimitsConfig {
         cruise_speed_m_s: 5.0,
         max_speed_m_s: 35.0,
         weathervane_gain: 0.0,
+        hold_vel_gain: 1.75,
     };
 }
 
@@ -146,10 +156,15 @@ impl LimitsConfig {
     pub const MAX_STICK_RATE_RAD_S: f64 = 2.0;
     /// Upper bound of `weathervane_gain` [1/s].
     pub const MAX_WEATHERVANE_GAIN: f64 = 2.0;
+    /// Upper bound of `hold_vel_gain` (at 3 the hover starts to shake: attitude error RMS
+    /// 0.19 rad, measured).
+    pub const MAX_HOLD_VEL_GAIN: f64 = 2.5;
+    /// Time over which the hold gain ramps between 1 and `hold_vel_gain` [s].
+    pub const HOLD_VEL_GAIN_RAMP_S: f64 = 2.0;
 
     /// Every field with its upper bound (all must lie in (0, max]): the one declaration that
     /// `validate` and `FlightCore::new` check.
-    pub(crate) fn bounded_fields(&self) -> [(&'static str, f64, f64); 7] {
+    pub(crate) fn bounded_fields(&self) -> [(&'static str, f64, f64); 8] {
         [
             ("limits.stick_max_tilt_rad", self.stick_max_tilt_rad, 1.2),
             ("limits.stick_max_rate_rad_s", self.stick_max_rate_rad_s, Self::MAX_STICK_RATE_RAD_S),
@@ -158,6 +173,7 @@ impl LimitsConfig {
             ("limits.vertical_speed_m_s", self.vertical_speed_m_s, 3.0),
             ("limits.cruise_speed_m_s", self.cruise_speed_m_s, 35.0),
             ("limits.max_speed_m_s", self.max_speed_m_s, 35.0),
+            ("limits.hold_vel_gain", self.hold_vel_gain, Self::MAX_HOLD_VEL_GAIN),
         ]
     }
 

@@ -446,6 +446,10 @@ impl FlightCore {
         let holding = crate::weathervane::WeatherVane::holding(&r) && self.landed == LandedState::InAir;
         let fb_roll = self.reference.map_or(0.0, |p| (q_nom_eb(&p).inverse() * self.q_ref).euler_angles().0);
         self.vane.update(self.cfg.limits.weathervane_gain, holding, fb_roll, self.cfg.dt_s);
+        let lim = &self.cfg.limits;
+        let hold_gain = if holding { lim.hold_vel_gain } else { 1.0 };
+        let step = (lim.hold_vel_gain - 1.0).abs().max(1e-9) * self.cfg.dt_s / LimitsConfig::HOLD_VEL_GAIN_RAMP_S;
+        self.guidance.set_vel_gain(hold_gain, step);
         let r = self.vane.apply(&r);
         let u = self.fly_reference(&r, None);
         // Wind estimate in steady guided flight (the attitude the loops need against the law's).

@@ -53,6 +53,12 @@ pub struct Guidance {
     pos: [DiscreteSs; 3],
     vel: [DiscreteSs; 2],
     f_akro_prev: f64,
+    /// Gain on the velocity loops' error this tick, slewed toward `vel_gain_target`
+    /// (`LimitsConfig::hold_vel_gain` in a position hold, 1 elsewhere).
+    vel_gain: f64,
+    vel_gain_target: f64,
+    /// Largest change of `vel_gain` per tick.
+    vel_gain_step: f64,
 }
 
 fn clamp_commit(k: &mut DiscreteSs, e: f64, lim: f64) -> f64 {
@@ -82,7 +88,24 @@ impl Guidance {
             pos,
             vel,
             f_akro_prev: 0.0,
+            vel_gain: 1.0,
+            vel_gain_target: 1.0,
+            vel_gain_step: f64::INFINITY,
         })
+    }
+
+    /// The velocity loops' gain to reach (1 = the synthesised loops), approached by at most
+    /// `step` per tick so that the attitude command does not jump when a hold begins or ends.
+    pub fn set_vel_gain(&mut self, target: f64, step: f64) {
+        if target.is_finite() && target > 0.0 && step > 0.0 {
+            self.vel_gain_target = target;
+            self.vel_gain_step = step;
+        }
+    }
+
+    /// The velocity loops' gain of the last tick.
+    pub fn vel_gain(&self) -> f64 {
+        self.vel_gain
     }
 
     /// One tick on the reference point of this tick: s* and v* (eq. 7.3) in NED, q^XE (eq. 7.23),
@@ -122,8 +145,11 @@ impl Guidance {
         // (7.22): velocity loops in the (1X, 2X) plane.
         let v_hat_x = q_ex * Vector3::from(vel_hat_ned_m_s);
         let lim = self.cfg.max_att_corr_rad;
-        let d_theta = clamp_commit(&mut self.vel[0], fade * (v_ref_x[0] - v_hat_x[0]), lim);
-        let d_phi = clamp_commit(&mut self.vel[1], fade * (v_ref_x[1] - v_hat_x[1]), lim);
+        let dk = (self.vel_gain_target - self.vel_gain).clamp(-self.vel_gain_step, self.vel_gain_step);
+        self.vel_gain += dk;
+        let kv = self.vel_gain * fade;
+        let d_theta = clamp_commit(&mut self.vel[0], kv * (v_ref_x[0] - v_hat_x[0]), lim);
+        let d_phi = clamp_commit(&mut self.vel[1], kv * (v_ref_x[1] - v_hat_x[1]), lim);
         let q_ref = corrected_attitude(&q_xe, &q_nom_eb(r), d_theta, d_phi);
         GuidanceOutput {
             q_ref,
@@ -148,6 +174,7 @@ impl Guidance {
             k.reset();
         }
         self.f_akro_prev = 0.0;
+        self.vel_gain = 1.0;
     }
 }
 
@@ -211,6 +238,28 @@ mod tests {
         assert!((o.w_ref_m_s + 0.8).abs() < 1e-12);
         let o = g.update(&hover_ref(0.0, 0.0), [0.0, 0.0, 100.0], [0.0; 3]);
         assert_eq!(o.w_ref_m_s, -2.0, "vertical correction limit");
+    }
+
+    #[test]
+    fn velocity_gain_ramps_and_scales_the_attitude_correction() {
+        let (mut g1, mut g2) = (guidance(), guidance());
+        // 0.5 per tick from 1 to 2: two ticks to reach it, never a step.
+        g2.set_vel_gain(2.0, 0.5);
+        let r = hover_ref(0.0, 0.0);
+        let a = g1.update(&r, [0.0; 3], [0.4, 0.0, 0.0]);
+        let b = g2.update(&r, [0.0; 3], [0.4, 0.0, 0.0]);
+        assert_eq!(g2.vel_gain(), 1.5);
+        assert!((b.d_theta_rad / a.d_theta_rad - 1.5).abs() < 1e-12, "{} vs {}", b.d_theta_rad, a.d_theta_rad);
+        g2.update(&r, [0.0; 3], [0.4, 0.0, 0.0]);
+        g2.update(&r, [0.0; 3], [0.4, 0.0, 0.0]);
+        assert_eq!(g2.vel_gain(), 2.0);
+        // Refused targets change nothing; a reset returns to the synthesised loops.
+        g2.set_vel_gain(f64::NAN, 0.5);
+        g2.set_vel_gain(-1.0, 0.5);
+        g2.update(&r, [0.0; 3], [0.0; 3]);
+        assert_eq!(g2.vel_gain(), 2.0);
+        g2.reset();
+        assert_eq!(g2.vel_gain(), 1.0);
     }
 
     #[test]

@@ -33,6 +33,7 @@ pub fn limits(v: &ParamValues) -> LimitsConfig {
         cruise_speed_m_s: v.wpnav_speed_m_s as f64,
         max_speed_m_s: v.lim_speed_max_m_s as f64,
         weathervane_gain: decimal_f64(v.wvane_gain),
+        hold_vel_gain: decimal_f64(v.hold_vel_gain),
     }
 }
 
@@ -56,7 +57,7 @@ pub enum CoreGroup {
 }
 
 pub fn group_of(name: &str) -> Option<CoreGroup> {
-    if name.starts_with("LIM_") || name == "WPNAV_SPEED" || name == "WVANE_GAIN" {
+    if name.starts_with("LIM_") || name == "WPNAV_SPEED" || name == "WVANE_GAIN" || name == "HOLD_VEL_GAIN" {
         Some(CoreGroup::Limits)
     } else if name.starts_with("FS_EKF_") {
         Some(CoreGroup::Failsafe)
@@ -173,7 +174,7 @@ mod tests {
     fn every_core_parameter_has_a_group_and_no_restart() {
         for p in PARAMS {
             let fence = p.name.starts_with("FENCE_");
-            let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED" || p.name == "WVANE_GAIN" || fence;
+            let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED" || p.name == "WVANE_GAIN" || p.name == "HOLD_VEL_GAIN" || fence;
             assert_eq!(group_of(p.name).is_some(), core, "{}", p.name);
             if core {
                 assert!(!p.reboot, "{} applies at once", p.name);

@@ -124,6 +124,8 @@ declare_params! {
         "Highest speed DO_CHANGE_SPEED accepts in GUIDED/RTL: an upper bound on top of the trajectory compiler's airframe limit. Whatever this says, a GUIDED/RTL leg faster than the level-flight cruise limit (25.6 m/s, akro-traj) is refused when it is compiled (35 m/s is reachable only in a dive).";
     WVANE_GAIN => wvane_gain: Real = LIM.weathervane_gain as f32, [0.0, 2.0], "1/s", false,
         "Weathervane in a position hold (GUIDED/LOITER hold, AUTO holds): yaw rate [rad/s] per rad of roll the position loop adds beyond 1 deg, which turns the nose into the wind (ArduPilot WVANE_ENABLE/WVANE_GAIN, PX4 WV_GAIN); at most 0.5 rad/s; turned back once the hold ends. 0 = off: the heading is held.";
+    HOLD_VEL_GAIN => hold_vel_gain: Real = LIM.hold_vel_gain as f32, [1.0, akro_core::LimitsConfig::MAX_HOLD_VEL_GAIN as f32], "", false,
+        "Gain on the velocity loops in a position hold (the holds WVANE_GAIN acts in), ramped in and out over 2 s: 1 = the thesis's synthesised loops, 1.75 (default) = 1.75 times their gain, which damps the position hold (RTK hover truth RMS 0.039-0.049 m instead of 0.050-0.068 m; default-GPS control error 0.33 m instead of 0.38 m; docs/akrod.md \"Position hold figures\").";
     SR_POSITION => sr_position_hz: Real = 4.0, [0.0, 50.0], "Hz", false,
         "Rate of GLOBAL_POSITION_INT, LOCAL_POSITION_NED and POSITION_TARGET_LOCAL_NED (reference path, while a trajectory is flown).";
     SR_ATTITUDE => sr_attitude_hz: Real = 10.0, [0.0, 50.0], "Hz", false,

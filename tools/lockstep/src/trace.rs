@@ -167,6 +167,11 @@ pub struct HoverFigures {
     pub mean_offset_m: [f64; 3],
     /// RMS of the angle between true attitude and q_ref [rad].
     pub att_rms_rad: f64,
+    /// That angle in its two parts, as the position is judged: the attitude control error
+    /// (estimate vs q_ref, what the attitude loops act on) and the attitude navigation error
+    /// (truth vs estimate; in a hover mostly the magnetometer's heading) [rad].
+    pub att_ctrl_rms_rad: f64,
+    pub att_nav_rms_rad: f64,
     /// Control error: RMS of the navigation solution about the reference (estimate − setpoint),
     /// horizontal and vertical [m]: what the loops see and act on.
     pub ctrl_rms_h_m: f64,
@@ -283,6 +288,8 @@ impl<'a> TraceView<'a> {
             nav_err_rms_h_m: nav,
             mean_offset_m: [m[0] - setpoint_ned_m[0], m[1] - setpoint_ned_m[1], m[2] - setpoint_ned_m[2]],
             att_rms_rad: self.att_rms_rad(),
+            att_ctrl_rms_rad: rms(self.s.iter().map(|s| uq(s.est_q_eb).angle_to(&uq(s.q_ref)))),
+            att_nav_rms_rad: rms(self.s.iter().map(|s| uq(s.truth.q_eb).angle_to(&uq(s.est_q_eb)))),
         }
     }
 
