@@ -103,9 +103,9 @@ fn hover_120_s_without_gps_bias() {
 /// the true state fed back the helicopter does not move at all (no wind), so all of it is the
 /// loops following the estimate. The estimate's error from the GPS white noise (0.8 m at 1 Hz,
 /// filtered by the EKF to ≈ 0.3 m wandering over ≈ 10 s) has ≈ 0.07–0.1 m per axis in each
-/// band from 0.1 to 1.2 rad/s (measured spectrum, docs/akrod.md): no loop whose bandwidth the
-/// attitude loops (2.3 rad/s) allow can follow it there, so the floor is ≈ 0.17 m horizontal
-/// even for an ideal, well-damped loop at 0.7 rad/s. Asserted as a regression bound (≤ 0.4 m per
+/// band from 0.1 to 1.2 rad/s (measured spectrum, docs/akrod.md): an ideal first-order loop
+/// at 0.7 rad/s would leave 0.165 m of it, and 0.15 m needs an ideal loop at ≈ 0.9 rad/s, 40 %
+/// of the attitude loops' crossover (2.3 rad/s). Asserted as a regression bound (≤ 0.4 m per
 /// seed, ≤ 0.35 m pooled; pooled 0.332 m over seeds 1–20); the vertical bound of the issue
 /// holds (0.032–0.042 m). NEES pooled over seeds 1–20: horizontal 1.45 in
 /// [1.22, 2.97], vertical 0.71 in [0.48, 1.71] (the filter is slightly pessimistic).
