@@ -53,3 +53,31 @@ fn hover_in_steady_wind_and_light_turbulence() {
         check(c);
     }
 }
+
+/// A hold out of bank says so: GIVEN a 10 m/s crosswind in moderate turbulence with the heading
+/// held (beyond the side drag the 26° correction can hold, docs/akrod.md) WHEN the helicopter
+/// hovers THEN a WARNING "Hold: bank correction at its limit …" names WVANE_GAIN; GIVEN the same
+/// steady crosswind in calm air THEN no such warning.
+#[test]
+fn a_hold_out_of_bank_warns_once_and_a_calm_crosswind_does_not() {
+    let run = |w20: Option<f64>| {
+        let mut o = SimOptions::new(1);
+        o.wind = WindConfig { steady_ned_m_s: [0.0, -10.0, 0.0], turbulence: w20.map(|w20_m_s| Turbulence { w20_m_s }) };
+        let mut sim = Sim::with(o).unwrap();
+        let f = sim.hover_hold(10.0, 10.0, 60.0).unwrap();
+        let warnings: Vec<String> = sim
+            .events()
+            .iter()
+            .filter_map(|(_, e)| match e {
+                akro_core::CoreEvent::StatusText { severity: 4, text } if text.starts_with("Hold: bank correction") => Some(text.clone()),
+                _ => None,
+            })
+            .collect();
+        println!("W20 {w20:?}: RMS h {:.2} m, mean offset {:.1?} m, warnings {warnings:?}", f.rms_h_m, f.mean_offset_m);
+        warnings
+    };
+    let gusty = run(Some(15.4));
+    assert!(!gusty.is_empty() && gusty.len() <= 3, "{gusty:?}");
+    assert!(gusty[0].contains("WVANE_GAIN"), "{gusty:?}");
+    assert!(run(None).is_empty());
+}

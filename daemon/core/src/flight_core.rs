@@ -132,6 +132,10 @@ pub struct FlightCore {
     pub(crate) vane: crate::weathervane::WeatherVane,
     /// Wind from the attitude the loops need (WIND_COV).
     wind: crate::wind_estimate::WindEstimate,
+    /// A hold out of bank (the attitude correction at its limit): warned once per episode.
+    hold_limit: crate::hold_limit::HoldLimit,
+    /// The guidance's attitude correction was at its limit in the last `fly_reference`.
+    att_corr_saturated: bool,
     /// Guidance fading back in after a maneuver (weighted re-anchoring active).
     pub(crate) fading_out: bool,
     /// Thrust-trim ratio for the open-loop collective (COL_TRIM_*).
@@ -212,6 +216,8 @@ impl FlightCore {
             goto_target: None,
             vane: Default::default(),
             wind: Default::default(),
+            hold_limit: Default::default(),
+            att_corr_saturated: false,
             fading_out: false,
             col_trim_ratio: 1.0,
             sticks: [0.0; 4],
@@ -452,6 +458,10 @@ impl FlightCore {
         self.guidance.set_vel_gain(hold_gain, step);
         let r = self.vane.apply(&r);
         let u = self.fly_reference(&r, None);
+        let vane_on = self.cfg.limits.weathervane_gain > 0.0;
+        if let Some(t) = self.hold_limit.update(holding, self.att_corr_saturated, vane_on, self.cfg.dt_s) {
+            self.text(severity::WARNING, t);
+        }
         // Wind estimate in steady guided flight (the attitude the loops need against the law's).
         if phase(&r) == Phase::Flight && !r.aerobatic && !r.inverted && r.f_akro == 0.0 && self.landed == LandedState::InAir {
             self.wind.update(&self.params.tilt, &q_nom_eb(&r), &self.q_ref, r.vel_ned_m_s, self.cfg.dt_s);
@@ -495,6 +505,7 @@ impl FlightCore {
         }
         self.reference = Some(*r);
         self.q_ref = g.q_ref;
+        self.att_corr_saturated = g.att_corr_saturated;
         self.update_nav_output(r, &g.q_ref, g.pos_err_x_m);
         [a.cmd[0], a.cmd[1], h.d_col, a.cmd[2]]
     }

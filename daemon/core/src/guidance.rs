@@ -44,6 +44,8 @@ pub struct GuidanceOutput {
     /// ΔΘ^YX, ΔΦ^YX [rad].
     pub d_theta_rad: f64,
     pub d_phi_rad: f64,
+    /// ΔΘ or ΔΦ held at `max_att_corr_rad` this tick (the loops want more attitude than allowed).
+    pub att_corr_saturated: bool,
 }
 
 /// Position loops 1X, 2X, 3X (1 in, 1 out each) and velocity loops 1X, 2X (1 in, 1 out).
@@ -159,6 +161,7 @@ impl Guidance {
             vel_ref_x_m_s: v_ref_x,
             d_theta_rad: d_theta,
             d_phi_rad: d_phi,
+            att_corr_saturated: fade > 0.0 && (d_theta.abs() >= lim || d_phi.abs() >= lim),
         }
     }
 

@@ -39,6 +39,7 @@ pub mod geofence;
 pub mod geometry;
 pub mod guidance;
 pub mod heave;
+pub mod hold_limit;
 pub mod land_detector;
 pub mod ident;
 pub mod manual;
