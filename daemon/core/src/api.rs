@@ -79,6 +79,11 @@ pub struct LimitsConfig {
     /// rate [rad/s] per rad of roll the position loop adds beyond the nominal attitude, which
     /// turns the nose into the wind; 0 = off, the heading is held. At most `MAX_WEATHERVANE_GAIN`.
     pub weathervane_gain: f64,
+    /// Guidance through the aerobatic maneuvers (issue 16, `maneuver_tracking.rs`): false = the
+    /// thesis's open loop (8.3.4: attitude loop on the planned attitude, open-loop collective,
+    /// path re-anchored afterwards); true = the whole reference R* tracked (position and velocity
+    /// errors in the reference body frame corrected through attitude and collective).
+    pub maneuver_tracking: bool,
 }
 
 impl LimitsConfig {
@@ -97,6 +102,7 @@ impl LimitsConfig {
         cruise_speed_m_s: 5.0,
         max_speed_m_s: 35.0,
         weathervane_gain: 0.0,
+        maneuver_tracking: false,
     };
 }
 

@@ -11,6 +11,7 @@
 //! let f = sim.trace().since(t0).hover_figures(setpoint);
 //! ```
 
+pub mod maneuver;
 mod perturb;
 mod scenario;
 mod sim;
