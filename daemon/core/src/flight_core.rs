@@ -85,6 +85,8 @@ pub struct FlightCore {
     pub(crate) guidance: Guidance,
     pub(crate) attitude: AttitudeController,
     pub(crate) heave: HeaveController,
+    /// Guidance through the maneuvers (issue 16), active when `limits.maneuver_tracking`.
+    pub(crate) maneuver: crate::maneuver_tracking::ManeuverTracking,
     pub(crate) sticks_ref: StickReference,
     pub(crate) hover_col: f64,
     pub(crate) mode: FlightMode,
@@ -175,6 +177,7 @@ impl FlightCore {
         let ekf = Ekf::try_new(EkfConfig::from_params(params), cfg.home).map_err(|e| CoreError::BadConfig { key: "ekf", reason: e.to_string() })?;
         Ok(Self {
             hover_col: NominalControls::new(params).hover_col(false),
+            maneuver: crate::maneuver_tracking::ManeuverTracking::new(Default::default(), params),
             sticks_ref: StickReference::new(cfg.limits.stick_max_tilt_rad, cfg.limits.stick_max_rate_rad_s, cfg.dt_s),
             gcs_loss_action: cfg.failsafe.gcs_loss_action,
             speed_m_s: cfg.limits.cruise_speed_m_s,
@@ -459,16 +462,33 @@ impl FlightCore {
     /// loop's velocity reference (touchdown, blind descent).
     pub(crate) fn fly_reference(&mut self, r: &Reference, w_ref_override: Option<f64>) -> [f64; 4] {
         let q_nom_eb = q_nom_eb(r);
-        let g = self.guidance.update(r, self.nav.pos_ned_m.into(), self.nav.vel_ned_m_s.into());
+        let mut g = self.guidance.update(r, self.nav.pos_ned_m.into(), self.nav.vel_ned_m_s.into());
+        // Open-loop collective of the aerobatic phases, corrected by the thrust-trim ratio the
+        // heave loop needed in guided flight before (see `col_trim_ratio`), faded in with f_akro.
+        let f = r.f_akro.clamp(0.0, 1.0);
+        let mut u_col_nom = r.u_nom[2] * (1.0 + f * (self.col_trim_ratio - 1.0));
+        let mut omega_ref_b_rad_s = r.omega_b_rad_s;
+        let mut u_nom_att = [r.u_nom[0], r.u_nom[1], r.u_nom[3]];
+        // Guidance through the maneuver (issue 16), faded in with f_akro as the above fades out.
+        if self.cfg.limits.maneuver_tracking && w_ref_override.is_none() {
+            let t = self.maneuver.update(r, self.nav.pos_ned_m.into(), self.nav.vel_ned_m_s.into(), u_col_nom, self.cfg.dt_s);
+            g.q_ref *= t.dq;
+            // The planned rotation seen from the corrected body axes (a 0.3 rad pitch correction
+            // in a 2 rad/s roll is otherwise a 0.6 rad/s yaw-rate error).
+            omega_ref_b_rad_s = (t.dq.inverse() * Vector3::from(r.omega_b_rad_s) + Vector3::from(t.omega_b_rad_s)).into();
+            u_col_nom += t.d_col;
+            u_nom_att[0] += t.d_cyclic[0];
+            u_nom_att[1] += t.d_cyclic[1];
+        }
         // Scheduling from the reference velocity in body axes (7.5.3), never from the estimate.
         let vb = ned_to_body(&q_nom_eb, r.vel_ned_m_s);
         let a = self.attitude.update(&AttitudeInput {
             q_ref: g.q_ref,
-            omega_ref_b_rad_s: r.omega_b_rad_s,
+            omega_ref_b_rad_s,
             q_eb_hat: self.nav.q_eb,
             omega_b_hat_rad_s: self.nav.omega_b_rad_s.into(),
             vel_ref_b_m_s: [vb[0], vb[1]],
-            u_nom: [r.u_nom[0], r.u_nom[1], r.u_nom[3]],
+            u_nom: u_nom_att,
         });
         let regime = if r.aerobatic {
             HeaveRegime::Aerobatic
@@ -477,10 +497,6 @@ impl FlightCore {
         } else {
             HeaveRegime::Regular
         };
-        // Open-loop collective of the aerobatic phases, corrected by the thrust-trim ratio the
-        // heave loop needed in guided flight before (see `col_trim_ratio`), faded in with f_akro.
-        let f = r.f_akro.clamp(0.0, 1.0);
-        let u_col_nom = r.u_nom[2] * (1.0 + f * (self.col_trim_ratio - 1.0));
         let h = self
             .heave
             .update(w_ref_override.unwrap_or(g.w_ref_m_s), g.w_hat_m_s, r.f_akro, regime, u_col_nom);
@@ -807,6 +823,7 @@ impl FlightCore {
 
     pub(crate) fn reset_loops(&mut self) {
         self.guidance.reset();
+        self.maneuver.reset();
         self.attitude.reset();
         self.heave.reset();
         self.in_maneuver = None;

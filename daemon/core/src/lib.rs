@@ -42,6 +42,7 @@ pub mod heave;
 pub mod land_detector;
 pub mod ident;
 pub mod manual;
+pub mod maneuver_tracking;
 mod nav_view;
 pub mod reference;
 pub mod weathervane;

@@ -1,4 +1,4 @@
-//! The flight-core configuration carried by parameters: LIM_*, WPNAV_SPEED and WVANE_GAIN → `LimitsConfig`,
+//! The flight-core configuration carried by parameters: LIM_*, WPNAV_SPEED, WVANE_GAIN and AKRO_GUIDE → `LimitsConfig`,
 //! FS_GCS_ACTION and FS_EKF_* → `FailsafeConfig`. Used when the core is built and, on PARAM_SET,
 //! to apply a change at once (`CoreCommand::SetLimits` / `SetFailsafe`) or refuse it.
 
@@ -33,6 +33,7 @@ pub fn limits(v: &ParamValues) -> LimitsConfig {
         cruise_speed_m_s: v.wpnav_speed_m_s as f64,
         max_speed_m_s: v.lim_speed_max_m_s as f64,
         weathervane_gain: decimal_f64(v.wvane_gain),
+        maneuver_tracking: v.akro_guide >= 0.5,
     }
 }
 
@@ -56,7 +57,7 @@ pub enum CoreGroup {
 }
 
 pub fn group_of(name: &str) -> Option<CoreGroup> {
-    if name.starts_with("LIM_") || name == "WPNAV_SPEED" || name == "WVANE_GAIN" {
+    if name.starts_with("LIM_") || name == "WPNAV_SPEED" || name == "WVANE_GAIN" || name == "AKRO_GUIDE" {
         Some(CoreGroup::Limits)
     } else if name.starts_with("FS_EKF_") {
         Some(CoreGroup::Failsafe)
@@ -173,7 +174,7 @@ mod tests {
     fn every_core_parameter_has_a_group_and_no_restart() {
         for p in PARAMS {
             let fence = p.name.starts_with("FENCE_");
-            let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED" || p.name == "WVANE_GAIN" || fence;
+            let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED" || p.name == "WVANE_GAIN" || p.name == "AKRO_GUIDE" || fence;
             assert_eq!(group_of(p.name).is_some(), core, "{}", p.name);
             if core {
                 assert!(!p.reboot, "{} applies at once", p.name);

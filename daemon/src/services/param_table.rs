@@ -124,6 +124,8 @@ declare_params! {
         "Highest speed DO_CHANGE_SPEED accepts in GUIDED/RTL: an upper bound on top of the trajectory compiler's airframe limit. Whatever this says, a GUIDED/RTL leg faster than the level-flight cruise limit (25.6 m/s, akro-traj) is refused when it is compiled (35 m/s is reachable only in a dive).";
     WVANE_GAIN => wvane_gain: Real = LIM.weathervane_gain as f32, [0.0, 2.0], "1/s", false,
         "Weathervane in a position hold (GUIDED/LOITER hold, AUTO holds): yaw rate [rad/s] per rad of roll the position loop adds beyond 1 deg, which turns the nose into the wind (ArduPilot WVANE_ENABLE/WVANE_GAIN, PX4 WV_GAIN); at most 0.5 rad/s; turned back once the hold ends. 0 = off: the heading is held.";
+    AKRO_GUIDE => akro_guide: Int = LIM.maneuver_tracking as u8 as f32, [0.0, 1.0], "", false,
+        "Guidance through the aerobatic maneuvers (issue 16): 0 the thesis's open loop (8.3.4: the attitude loop on the planned attitude, open-loop collective, the path re-anchored afterwards); 1 the whole reference tracked (position and velocity errors in the reference body axes corrected through collective and attitude, faded in with f_akro). Applies at once; docs/akrod.md \"Maneuver tracking figures\".";
     SR_POSITION => sr_position_hz: Real = 4.0, [0.0, 50.0], "Hz", false,
         "Rate of GLOBAL_POSITION_INT, LOCAL_POSITION_NED and POSITION_TARGET_LOCAL_NED (reference path, while a trajectory is flown).";
     SR_ATTITUDE => sr_attitude_hz: Real = 10.0, [0.0, 50.0], "Hz", false,

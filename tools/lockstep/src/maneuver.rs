@@ -81,10 +81,15 @@ pub fn fly(case: &ManeuverCase, o: SimOptions) -> Result<ManeuverFigures, String
     let plan = compile(&m, &start, &o.core_params, &Envelope::default()).map_err(|e| format!("refused: {e}"))?;
     let mut sim = Sim::with(o).map_err(|e| e.to_string())?;
     let r = sim.fly_mission(m, 400.0);
+    figures(&sim, &plan, r.map(|_| ()).map_err(|e| e.to_string()))
+}
+
+/// The figures of a flown case (`fly`), from its trace and plan.
+pub fn figures(sim: &Sim, plan: &akro_core::CompiledTrajectory, r: Result<(), String>) -> Result<ManeuverFigures, String> {
     if let Some((t, e)) = sim.plant_fault() {
         return Err(format!("plant fault at {t:.1} s: {e:?}"));
     }
-    r.map_err(|e| e.to_string())?;
+    r?;
     let t_start = sim.event_time(|e| matches!(e, CoreEvent::ManeuverStarted { .. })).ok_or("no maneuver")?;
     let t_stop = sim.event_time(|e| matches!(e, CoreEvent::ManeuverFinished { .. })).ok_or("maneuver never finished")?;
     let tr = sim.trace();
@@ -130,6 +135,8 @@ pub struct Worst {
     pub max_servo_step: f64,
     pub lowest_agl_m: f64,
     pub overshoot_m: f64,
+    /// The run with the largest path deviation (index of `add` calls).
+    pub worst_path_run: usize,
 }
 
 impl Worst {
@@ -140,6 +147,9 @@ impl Worst {
         self.runs += 1;
         let Ok(f) = r else { return };
         self.completed += 1;
+        if f.path_max_m > self.path_max_m {
+            self.worst_path_run = self.runs - 1;
+        }
         self.path_rms_m = self.path_rms_m.max(f.path_rms_m);
         self.path_max_m = self.path_max_m.max(f.path_max_m);
         self.loss_beyond_plan_m = self.loss_beyond_plan_m.max(f.loss_beyond_plan_m);

@@ -84,6 +84,7 @@ fn main() -> ExitCode {
                 case.alt_m,
                 w.overshoot_m
             );
+            eprintln!("  {} AKRO_GUIDE {}: largest path deviation in run {}", case.name, tracking as u8, w.worst_path_run);
             for f in fails {
                 eprintln!("  {}: {f}", case.name);
             }
