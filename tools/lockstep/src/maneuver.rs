@@ -137,6 +137,9 @@ pub struct Worst {
     pub overshoot_m: f64,
     /// The run with the largest path deviation (index of `add` calls).
     pub worst_path_run: usize,
+    /// Runs that meet issue 16's figures in the maneuver: path deviation RMS ≤ 2 m and max ≤ 5 m,
+    /// height lost beyond plan ≤ 3 m, exit attitude error ≤ 0.1 rad, servo step ≤ 0.2.
+    pub within: usize,
 }
 
 impl Worst {
@@ -147,6 +150,9 @@ impl Worst {
         self.runs += 1;
         let Ok(f) = r else { return };
         self.completed += 1;
+        if f.path_rms_m <= 2.0 && f.path_max_m <= 5.0 && f.loss_beyond_plan_m <= 3.0 && f.exit_att_err_rad <= 0.1 && f.max_servo_step <= 0.2 {
+            self.within += 1;
+        }
         if f.path_max_m > self.path_max_m {
             self.worst_path_run = self.runs - 1;
         }

@@ -5,7 +5,8 @@
 //! Markdown table (docs/akrod.md "Maneuver tracking figures"): per maneuver and mode the worst
 //! over the runs of the path deviation from R* inside the maneuver (RMS, max), the height lost
 //! beyond the plan, the exit attitude error, the largest servo step per tick, the lowest point
-//! and the completion count.
+//! and the completion count (worst over the runs), and how many runs meet the issue's figures
+//! (path deviation RMS ≤ 2 m, max ≤ 5 m, loss ≤ 3 m, exit attitude error ≤ 0.1 rad, step ≤ 0.2).
 //!
 //! Usage: akro-maneuver-table [--runs N] [--calm] [--nominal] [--mode 0|1|both] [--only NAME]
 
@@ -56,8 +57,8 @@ fn main() -> ExitCode {
         if perturb { "±20 %" } else { "nominal" },
         if turbulence { "light turbulence (W20 7.7 m/s)" } else { "calm" }
     );
-    println!("| maneuver | AKRO_GUIDE | completed | path dev. RMS [m] | path dev. max [m] | height lost beyond plan [m] | exit att. err. [rad] | servo step max | lowest [m AGL] (entry) | overshoot past last WP [m] |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("| maneuver | AKRO_GUIDE | completed | path dev. RMS [m] | path dev. max [m] | height lost beyond plan [m] | exit att. err. [rad] | servo step max | lowest [m AGL] (entry) | overshoot past last WP [m] | runs within issue 16's figures |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for case in CASES.iter().filter(|c| only.as_ref().is_none_or(|o| c.name.contains(o.as_str()))) {
         for &tracking in &modes {
             let mut w = Worst::new();
@@ -70,7 +71,7 @@ fn main() -> ExitCode {
                 w.add(&r);
             }
             println!(
-                "| {} | {} | {}/{} | {:.2} | {:.2} | {:.1} | {:.3} | {:.3} | {:.1} ({:.0}) | {:.0} |",
+                "| {} | {} | {}/{} | {:.2} | {:.2} | {:.1} | {:.3} | {:.3} | {:.1} ({:.0}) | {:.0} | {} |",
                 case.name,
                 tracking as u8,
                 w.completed,
@@ -82,7 +83,8 @@ fn main() -> ExitCode {
                 w.max_servo_step,
                 w.lowest_agl_m,
                 case.alt_m,
-                w.overshoot_m
+                w.overshoot_m,
+                w.within
             );
             eprintln!("  {} AKRO_GUIDE {}: largest path deviation in run {}", case.name, tracking as u8, w.worst_path_run);
             for f in fails {

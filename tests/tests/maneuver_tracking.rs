@@ -1,0 +1,55 @@
+//! GIVEN a maneuver (loop, aileron roll entered level at 22 m/s, hammerhead) flown on ±20 %
+//! plants in light turbulence WHEN the reference is tracked through the maneuver (AKRO_GUIDE 1,
+//! `akro_core::maneuver_tracking`) THEN it keeps much closer to R* and loses less height beyond
+//! its plan than the thesis's open-loop maneuver (AKRO_GUIDE 0) on the same plants, with no servo
+//! step > 0.2 per tick. The short version (3 plants) of `akro-maneuver-table`'s 50-run Monte
+//! Carlo (figures in docs/akrod.md "Maneuver tracking figures").
+
+use akro_lockstep::maneuver::{fly, options, Worst, CASES};
+
+fn worst(case: usize, tracking: bool) -> Worst {
+    let mut w = Worst::new();
+    for run in 0..3 {
+        let r = fly(&CASES[case], options(run, true, true, tracking));
+        if let Err(e) = &r {
+            panic!("{} (AKRO_GUIDE {}), run {run}: {e}", CASES[case].name, tracking as u8);
+        }
+        w.add(&r);
+    }
+    w
+}
+
+fn compare(case: usize, max_path_m: f64, max_loss_m: f64) {
+    let (open, tracked) = (worst(case, false), worst(case, true));
+    let name = CASES[case].name;
+    for (mode, w) in [("open loop", &open), ("tracked", &tracked)] {
+        println!(
+            "{name} {mode}: path dev. RMS {:.2} m, max {:.2} m; height lost beyond plan {:.1} m; exit att. err. {:.3} rad; servo step {:.3}",
+            w.path_rms_m, w.path_max_m, w.loss_beyond_plan_m, w.exit_att_err_rad, w.max_servo_step
+        );
+    }
+    assert_eq!(tracked.completed, 3);
+    assert!(tracked.path_max_m <= max_path_m, "{name}: path deviation {:.2} m", tracked.path_max_m);
+    assert!(tracked.loss_beyond_plan_m <= max_loss_m, "{name}: height lost beyond plan {:.1} m", tracked.loss_beyond_plan_m);
+    // The improvement is the result: at most half the open loop's deviation, and less than 70 %
+    // of its loss (measured on these 3 plants: loop 2.1 vs 10.8 m RMS, 3.3 vs 14.5 m lost; roll
+    // 3.5 vs 8.0 m, 0.7 vs 6.3 m; hammerhead 1.5 vs 6.4 m, 3.8 vs 6.5 m).
+    assert!(tracked.path_rms_m < 0.5 * open.path_rms_m, "{name}: {:.2} vs {:.2} m", tracked.path_rms_m, open.path_rms_m);
+    assert!(tracked.loss_beyond_plan_m < 0.7 * open.loss_beyond_plan_m, "{name}: {:.1} vs {:.1} m", tracked.loss_beyond_plan_m, open.loss_beyond_plan_m);
+    assert!(tracked.max_servo_step <= 0.2 && tracked.exit_att_err_rad <= 0.2, "{name}: {tracked:?}");
+}
+
+#[test]
+fn loop_tracked_through() {
+    compare(0, 6.0, 6.0);
+}
+
+#[test]
+fn aileron_roll_22_tracked_through() {
+    compare(1, 6.0, 6.0);
+}
+
+#[test]
+fn hammerhead_tracked_through() {
+    compare(3, 6.0, 6.0);
+}
