@@ -53,3 +53,29 @@ fn aileron_roll_22_tracked_through() {
 fn hammerhead_tracked_through() {
     compare(3, 6.0, 6.0);
 }
+
+/// AKRO_GUIDE 1 → 0 is refused while a trajectory with maneuvers planned on the tracked margins
+/// is flown, and accepted once it is over; 0 → 1 is accepted at any time.
+#[test]
+fn guidance_mode_does_not_drop_to_open_loop_under_a_tracked_plan() {
+    use akro_core::{CoreCommand, CoreEvent, LimitsConfig, Refusal};
+    use akro_lockstep::{maneuver::mission, Sim};
+    let o = options(0, false, false, true);
+    let limits = o.core.limits;
+    let mut sim = Sim::with(o).unwrap();
+    sim.wait_nav_ready(120.0).unwrap();
+    sim.command(CoreCommand::LoadMissionItems(mission(&CASES[0]))).unwrap();
+    sim.command(CoreCommand::SetMode(akro_core::FlightMode::Auto)).unwrap();
+    sim.command(CoreCommand::Arm).unwrap();
+    assert!(sim.run_until(300.0, |s| s.events().iter().any(|(_, e)| matches!(e, CoreEvent::ManeuverStarted { .. }))));
+    let off = LimitsConfig { maneuver_tracking: false, ..limits };
+    let e = sim.command(CoreCommand::SetLimits(off)).unwrap_err();
+    assert_eq!(e.kind, Refusal::Denied, "{e:?}");
+    assert!(e.reason.contains("AKRO_GUIDE 0"), "{}", e.reason);
+    // Setting it again to 1 changes nothing and is accepted.
+    sim.command(CoreCommand::SetLimits(limits)).unwrap();
+    sim.wait_finished(300.0).unwrap();
+    // Finished (hovering at the last waypoint, no maneuver ahead): accepted.
+    sim.command(CoreCommand::SetLimits(off)).unwrap();
+    sim.command(CoreCommand::SetLimits(limits)).unwrap();
+}

@@ -237,6 +237,14 @@ impl FlightCore {
     /// Run-time limits (see [`CoreCommand::SetLimits`]): validated first, all or nothing.
     fn set_limits(&mut self, l: LimitsConfig) -> Result<(), CommandError> {
         l.validate()?;
+        // A trajectory with maneuvers planned on the tracked mode's smaller floor margins is not
+        // flown open loop (AKRO_GUIDE 1 → 0 waits until it is over; 0 → 1 is always safe).
+        if self.cfg.limits.maneuver_tracking && !l.maneuver_tracking && self.flying_aerobatics() {
+            return Err(CommandError::new(
+                Refusal::Denied,
+                "AKRO_GUIDE 0: the trajectory being flown has maneuvers ahead planned with the tracked margins (after them)",
+            ));
+        }
         let old = self.cfg.limits;
         self.cfg.limits = l;
         if l.stick_max_tilt_rad != old.stick_max_tilt_rad || l.stick_max_rate_rad_s != old.stick_max_rate_rad_s {
@@ -250,6 +258,11 @@ impl FlightCore {
         }
         self.speed_m_s = self.speed_m_s.min(l.max_speed_m_s);
         Ok(())
+    }
+
+    /// Whether the trajectory being flown has an aerobatic maneuver ahead (or under way).
+    fn flying_aerobatics(&self) -> bool {
+        matches!(&self.activity, Activity::Traj { gen, .. } if gen.nodes()[gen.node_index().min(gen.nodes().len())..].iter().any(|n| n.aerobatic))
     }
 
     /// Run-time failsafe settings (see [`CoreCommand::SetFailsafe`]): validated first.
@@ -674,9 +687,14 @@ impl FlightCore {
     }
 
     /// The envelope a stored mission is compiled with: the default, with the rally points for
-    /// its NAV_RETURN_TO_LAUNCH items.
+    /// its NAV_RETURN_TO_LAUNCH items and the aerobatic margins of the maneuver guidance
+    /// (AKRO_GUIDE).
     fn mission_env(&self) -> Envelope {
-        Envelope { rally_ne_m: self.rally_ned_m.iter().map(|r| [r[0], r[1]]).collect(), ..Envelope::default() }
+        Envelope {
+            rally_ne_m: self.rally_ned_m.iter().map(|r| [r[0], r[1]]).collect(),
+            maneuvers_tracked: self.cfg.limits.maneuver_tracking,
+            ..Envelope::default()
+        }
     }
 
     /// A new mission (NED items, seq == index; what [`CoreCommand::LoadMissionItems`] does, with

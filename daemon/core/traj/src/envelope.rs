@@ -35,6 +35,10 @@ pub struct Envelope {
     pub floor_agl_m: f64,
     /// Altitude floor above ground for aerobatic maneuvers [m].
     pub aerobatic_floor_agl_m: f64,
+    /// The maneuvers are flown with their reference tracked (the core's AKRO_GUIDE 1): the
+    /// margin above `aerobatic_floor_agl_m` is the one measured for that mode
+    /// (`compiler::aero::floor_margin_m`).
+    pub maneuvers_tracked: bool,
     /// Ground level (NED down) [m]; None: the home altitude if `home_ned_m` is set, else the
     /// start altitude if on the ground, else NED 0.
     pub ground_down_m: Option<f64>,
@@ -74,6 +78,7 @@ impl Default for Envelope {
             bank_rate_rad_s: 0.35,
             floor_agl_m: 3.0,
             aerobatic_floor_agl_m: 15.0,
+            maneuvers_tracked: false,
             ground_down_m: None,
             home_ned_m: None,
             rally_ne_m: Vec::new(),

@@ -161,6 +161,43 @@ fn aerobatics_keep_a_margin_for_the_flown_loss_above_the_floor() {
     assert!(lo >= 15.0 + 10.0 + 0.4 * (hi - lo) - 1.0, "lowest {lo} span {}", hi - lo);
 }
 
+/// Lowest hover altitude [m] from which `command` compiles (1 m steps), with `env`.
+fn lowest_entry_m(command: u16, env: &Envelope) -> f64 {
+    (20..200).map(f64::from).find(|&h| compile(&[item(0, command, [0.0; 4])], &hover_start(h), &params(), env).is_ok()).expect("compiles from 200 m")
+}
+
+#[test]
+fn tracked_maneuvers_keep_the_margin_measured_for_them() {
+    // AKRO_GUIDE 1 (the reference tracked through the maneuver): the margin is 1.5 × the worst
+    // loss beyond plan measured in that mode: smaller than the open loop's 10 m + 40 % of the
+    // span for the loop (45 → 37 m entry) and the hammerhead (82 → 56 m); larger for the
+    // aileron roll (its worst tracked loss, 51 % of the span, is a plant whose collective
+    // saturates before the roll: 92 → 99 m for the default 29 m/s dive entry).
+    let tracked = Envelope { maneuvers_tracked: true, ..Envelope::default() };
+    for (command, name) in [(cmd::LOOP, "loop"), (cmd::AILERON_ROLL, "aileron roll"), (cmd::HAMMERHEAD, "hammerhead")] {
+        let (open_m, tracked_m) = (lowest_entry_m(command, &Envelope::default()), lowest_entry_m(command, &tracked));
+        println!("{name} from hover: lowest entry {open_m:.0} m open loop, {tracked_m:.0} m tracked");
+        if command == cmd::AILERON_ROLL {
+            assert!(tracked_m > open_m, "{name}: {tracked_m} vs {open_m}");
+        } else {
+            assert!(tracked_m + 5.0 < open_m, "{name}: {tracked_m} vs {open_m}");
+        }
+        // Just below, the refusal names the tracked margin.
+        let e = compile(&[item(0, command, [0.0; 4])], &hover_start(tracked_m - 1.0), &params(), &tracked).unwrap_err();
+        check(&e, Some(0), Rule::BelowFloor, DENIED);
+        let margin: f64 = e.detail.split(" + ").nth(1).and_then(|m| m.split(' ').next()).and_then(|m| m.parse().ok()).unwrap_or_else(|| panic!("{e}"));
+        let expected = match command {
+            cmd::LOOP => 1.5 * 9.1,
+            cmd::HAMMERHEAD => 1.5 * 4.8,
+            _ => margin,
+        };
+        assert!((margin - expected).abs() <= 0.5, "{name}: {e}");
+    }
+    // The hammerhead from hover at 60 m: refused open loop, compiles tracked.
+    refuse(vec![item(0, cmd::HAMMERHEAD, [0.0; 4])], hover_start(60.0));
+    compile(&[item(0, cmd::HAMMERHEAD, [0.0; 4])], &hover_start(60.0), &params(), &tracked).unwrap_or_else(|e| panic!("{e}"));
+}
+
 #[test]
 fn a_refusal_below_the_aerobatic_floor_says_how_much_higher_to_enter() {
     let e = refuse(vec![item(0, cmd::HAMMERHEAD, [0.0; 4])], hover_start(55.0));

@@ -49,13 +49,39 @@ fn direction_param(it: &MissionItem, idx: usize) -> Result<f64, CompileError> {
 /// grows with the maneuver's size. Sized on the show Monte Carlo (50 runs, ±20 % plant, W20 =
 /// 7.7 m/s turbulence, `tests/tests/show.rs`): worst loss beyond plan 16.4 m in the 30 m loop,
 /// 17.8 m in the 21 m aileron roll (level entry), 21.2 m in the 58 m hammerhead; 10 m + 40 %
-/// gives 22 / 18.5 / 33 m.
+/// gives 22 / 18.5 / 33 m. (`akro-maneuver-table`, 50 runs, one maneuver between two legs:
+/// 19.6 / 16.0 / 20.6 m.)
 pub(crate) const FLOOR_MARGIN_FIXED_M: f64 = 10.0;
 pub(crate) const FLOOR_MARGIN_SPAN_FRAC: f64 = 0.4;
 
-/// The margin above the aerobatic floor for a maneuver of planned height span `span_m`.
-pub(crate) fn floor_margin_m(span_m: f64) -> f64 {
-    FLOOR_MARGIN_FIXED_M + FLOOR_MARGIN_SPAN_FRAC * span_m.max(0.0)
+/// Safety factor on the measured worst loss of the tracked maneuvers.
+pub(crate) const TRACKED_SAFETY_FACTOR: f64 = 1.5;
+
+/// Worst loss beyond plan [m] of a maneuver flown with its reference tracked (AKRO_GUIDE 1), over
+/// `akro-maneuver-table`'s 50 ±20 % plants in light turbulence (loop 9.1 m, hammerhead 4.8 m, the
+/// 21 m aileron roll entered level at 22 m/s 10.8 m: 0.51 of its span, on a plant whose collective
+/// saturates in the level flight before it; the 29 m/s roll from a dive 22.8 m, the same fraction)
+/// and the tracked show Monte Carlo (`tests/tests/show.rs` with AKRO_GUIDE 1: half loop 5.4 m,
+/// pull-out 1.5 m).
+fn tracked_loss_m(command: u16, span_m: f64) -> f64 {
+    match command {
+        cmd::LOOP => 9.1,
+        cmd::AILERON_ROLL => 0.51 * span_m,
+        cmd::HAMMERHEAD => 4.8,
+        cmd::TO_INVERTED => 5.4,
+        _ => 1.5,
+    }
+}
+
+/// The margin above the aerobatic floor for maneuver `command` of planned height span `span_m`:
+/// open loop (the thesis) 10 m + 40 % of the span; tracked, the measured worst loss times
+/// [`TRACKED_SAFETY_FACTOR`].
+pub(crate) fn floor_margin_m(command: u16, span_m: f64, tracked: bool) -> f64 {
+    if tracked {
+        TRACKED_SAFETY_FACTOR * tracked_loss_m(command, span_m.max(0.0))
+    } else {
+        FLOOR_MARGIN_FIXED_M + FLOOR_MARGIN_SPAN_FRAC * span_m.max(0.0)
+    }
 }
 
 /// Whole metres by which a maneuver whose lowest point is `agl_m` above ground must enter higher
@@ -195,7 +221,7 @@ impl<'a> Compiler<'a> {
         let zs = self.b.samples[first_sample..].iter().map(|s| s.pos.z);
         let (highest, lowest) = zs.fold((f64::MAX, f64::MIN), |(h, l), z| (h.min(z), l.max(z)));
         let agl = self.ground_z - lowest;
-        let margin = floor_margin_m(lowest - highest);
+        let margin = floor_margin_m(it.command, lowest - highest, self.env.maneuvers_tracked);
         let need = self.env.aerobatic_floor_agl_m + margin;
         if agl < need {
             // What the operator has to change first (within the first two 50-byte STATUSTEXT
