@@ -1,26 +1,29 @@
 //! Guidance through the aerobatic maneuvers (issue 16; beyond the thesis, which flies them open
 //! loop, 8.3.4, and re-anchors the path afterwards; as the Stanford autonomous helicopter did).
 //!
-//! While f_akro > 0 the thesis's guidance (7.4) is faded out; this loop is faded in with the
-//! same f_akro, so the sum of the two is one controller that never switches. It tracks the whole
-//! reference R*: the position and velocity errors s* − ŝ, v* − v̂ are resolved in the reference
-//! body axes B* (q*_EB of the sample), where a helicopter's means of acceleration do not depend
-//! on how it is oriented in the world:
-//! - along 3B* (the rotor axis), the thrust: a correction of the specific thrust converted to
-//!   collective with the rotor model's slope ∂f/∂δcol at the reference flow. In body axes the
+//! While f_akro > 0 the thesis's guidance (7.4) is faded out; this loop is faded in with f_akro
+//! (full weight from f_akro = 1/3 on, see `TrackingConfig::w_full`). It tracks the whole
+//! reference R*: from the position and velocity errors s* − ŝ, v* − v̂ (NED, where they are
+//! smooth however fast the body turns) a PD + I law gives the acceleration wanted, which is
+//! resolved in the reference body axes B* (q*_EB of the sample), where a helicopter's means of
+//! acceleration do not depend on how it is oriented in the world:
+//! - along 3B* (the rotor axis), the thrust: the collective for f* − a₃ minus the one for f*
+//!   (the rotor model, eq. 4.59, at the flow through the corrected disc). In body axes the
 //!   collective always pushes along −3B; upside down that is towards the ground, so the sign
 //!   change of inverted flight (7.57) is in the frame, not in a switch;
 //! - along 1B* and 2B*, by tilting the thrust vector: a small rotation of q* about 2B* (ΔΘ) and
 //!   1B* (ΔΦ) with ΔΘ = −a₁/f*, ΔΦ = a₂/f* for the reference specific thrust f* (negative when the
 //!   rotor pulls the other way). Near zero thrust (knife edge, the top of a hammerhead) tilting
-//!   achieves nothing: the inverse is regularised, f*/(f*² + f₀²), so the corrections fade there.
+//!   achieves nothing: the inverse is regularised, f*/(f*² + f₀²), so the corrections fade there;
+//!   they are also weighted down while the body turns fast.
 //!
-//! The rate feed-forward ω* and the nominal controls stay as planned; the corrections are limited
-//! in size (collective, attitude) and in rate (gyro range, servo steps), and the integrator of the
-//! thrust axis holds while the collective is saturated (anti-windup). Correcting position and
-//! velocity along all three axes of the plan is the energy management: a helicopter low and slow
-//! at the top of a loop gets more thrust and less pitch-back, so the exit point and speed are
-//! the planned ones.
+//! The rate feed-forward ω* and the nominal controls stay as planned; the tilt is shaped by a
+//! second-order filter (size, rate and acceleration limits: gyro range, servo steps) and its rate
+//! is fed forward as body rate and cyclic; the collective correction is limited in size and rate;
+//! the integral holds while the collective is at the servo limit (anti-windup). Correcting
+//! position and velocity along all three axes of the plan is the energy management: a helicopter
+//! low and slow at the top of a loop gets more thrust and less pitch-back, so that the exit point
+//! and speed are the planned ones.
 
 use akro_traj::{NominalControls, Reference};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -89,12 +92,10 @@ pub struct TrackingOutput {
     pub d_cyclic: [f64; 2],
     /// Collective correction.
     pub d_col: f64,
-    /// Position error s* − ŝ in reference body axes [m] (telemetry, tests).
-    pub pos_err_b_m: [f64; 3],
 }
 
 impl TrackingOutput {
-    pub const NONE: TrackingOutput = TrackingOutput { dq: UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(1.0, 0.0, 0.0, 0.0)), omega_b_rad_s: [0.0; 3], d_cyclic: [0.0; 2], d_col: 0.0, pos_err_b_m: [0.0; 3] };
+    pub const NONE: TrackingOutput = TrackingOutput { dq: UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(1.0, 0.0, 0.0, 0.0)), omega_b_rad_s: [0.0; 3], d_cyclic: [0.0; 2], d_col: 0.0 };
 }
 
 /// A correction angle shaped by a critically damped second-order filter with rate and
@@ -163,7 +164,7 @@ impl ManeuverTracking {
                 return TrackingOutput::NONE;
             }
             let acc = [self.d_phi.step(0.0, &c, dt_s), self.d_theta.step(0.0, &c, dt_s)];
-            return self.output(acc, 0.0, &vel_b, [0.0; 3]);
+            return self.output(acc, 0.0, &vel_b);
         }
         // Weight of the tracking: full from f_akro = 1/w_full on. The thesis's loops fade out as
         // (1 − f)², states and errors (7.3): weighting this one by f alone left a gap in the
@@ -203,19 +204,18 @@ impl ManeuverTracking {
         if raw.abs() < self.servo_limit && a_raw.norm() <= c.max_acc_m_s2 {
             self.int_ned += e_p * dt_s;
         }
-        self.output(acc, w * self.d_col, &vel_b, (q_be * e_p).into())
+        self.output(acc, w * self.d_col, &vel_b)
     }
 
     /// The output of this tick: the shaped corrections with their rates, and the cyclic for
     /// those rates and accelerations `acc` [roll, pitch].
-    fn output(&self, acc: [f64; 2], d_col: f64, vel_b: &Vector3<f64>, pos_err_b_m: [f64; 3]) -> TrackingOutput {
+    fn output(&self, acc: [f64; 2], d_col: f64, vel_b: &Vector3<f64>) -> TrackingOutput {
         let (p, q) = (self.d_phi.rate, self.d_theta.rate);
         TrackingOutput {
             dq: UnitQuaternion::from_euler_angles(self.d_phi.angle, self.d_theta.angle, 0.0),
             omega_b_rad_s: [p, q, 0.0],
             d_cyclic: [self.ctl.delta_lat(p, acc[0], 0.0, vel_b.x, vel_b.y), self.ctl.delta_lon(q, acc[1], 0.0, vel_b.x, vel_b.y)],
             d_col,
-            pos_err_b_m,
         }
     }
 
