@@ -61,15 +61,15 @@ pub(crate) const TRACKED_SAFETY_FACTOR: f64 = 1.5;
 /// `akro-maneuver-table`'s 50 ±20 % plants in light turbulence (loop 9.1 m, hammerhead 4.8 m, the
 /// 21 m aileron roll entered level at 22 m/s 10.8 m: 0.51 of its span, on a plant whose collective
 /// saturates in the level flight before it; the 29 m/s roll from a dive 22.8 m, the same fraction)
-/// and the tracked show Monte Carlo (`tests/tests/show.rs` with AKRO_GUIDE 1: half loop 5.4 m,
-/// pull-out 1.5 m).
+/// and the tracked show Monte Carlo (`tests/tests/show.rs` with AKRO_GUIDE 1, demo show: half
+/// loop 4.1 m, pull-out 1.9 m).
 fn tracked_loss_m(command: u16, span_m: f64) -> f64 {
     match command {
         cmd::LOOP => 9.1,
         cmd::AILERON_ROLL => 0.51 * span_m,
         cmd::HAMMERHEAD => 4.8,
-        cmd::TO_INVERTED => 5.4,
-        _ => 1.5,
+        cmd::TO_INVERTED => 4.1,
+        _ => 1.9,
     }
 }
 
