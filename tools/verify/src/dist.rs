@@ -117,6 +117,10 @@ pub struct Distribution {
     /// Simulated time a run may take from arming to the mission's end [s].
     #[arg(long, default_value_t = 900.0)]
     pub max_seconds: f64,
+    /// Maneuver guidance (the core's AKRO_GUIDE): 0 the thesis's open-loop maneuvers, 1 the
+    /// reference tracked through them (and the compiler's margins for that mode).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=1))]
+    pub akro_guide: u8,
 }
 
 impl Default for Distribution {
@@ -131,6 +135,7 @@ impl Default for Distribution {
             rate_hz: 50,
             floor_m: 15.0,
             max_seconds: 900.0,
+            akro_guide: 0,
         }
     }
 }
@@ -209,6 +214,7 @@ impl Distribution {
             ("--rate-hz", self.rate_hz.to_string()),
             ("--floor-m", self.floor_m.to_string()),
             ("--max-seconds", self.max_seconds.to_string()),
+            ("--akro-guide", self.akro_guide.to_string()),
         ]
         .into_iter()
         .flat_map(|(k, v)| [k.to_string(), v])
@@ -286,6 +292,7 @@ impl Distribution {
             .collect();
         // One trace sample per 20 ms whatever the control rate (the figures' resolution).
         o.trace_every = (self.rate_hz / 50).max(1) as usize;
+        o.core.limits.maneuver_tracking = self.akro_guide == 1;
         Ok(o)
     }
 }
@@ -347,9 +354,11 @@ mod tests {
             #[command(flatten)]
             d: Distribution,
         }
-        let d2 = Distribution { turbulence: TurbulenceLevel::Moderate, gps: GpsClass::RtkFixed, gps_glitch_rate: 1.5, rate_hz: 100, floor_m: 5.0, ..d.clone() };
+        let d2 = Distribution { turbulence: TurbulenceLevel::Moderate, gps: GpsClass::RtkFixed, gps_glitch_rate: 1.5, rate_hz: 100, floor_m: 5.0, akro_guide: 1, ..d.clone() };
         let args = std::iter::once("x".to_string()).chain(d2.to_args());
         assert_eq!(Cli::parse_from(args).d, d2);
+        assert!(d2.sim_options(1, &dr, None).unwrap().core.limits.maneuver_tracking);
+        assert!(Cli::try_parse_from(["x", "--akro-guide", "2"]).is_err());
         assert!(Distribution { rate_hz: 60, ..Default::default() }.validate().is_err());
         assert!(Distribution { plant_spread: 1.0, ..Default::default() }.validate().is_err());
     }
