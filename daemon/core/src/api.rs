@@ -88,6 +88,11 @@ pub struct LimitsConfig {
     /// the synthesised loops fly unchanged. Ramped in and out over `HOLD_VEL_GAIN_RAMP_S`; at most
     /// `MAX_HOLD_VEL_GAIN`.
     pub hold_vel_gain: f64,
+    /// Guidance through the aerobatic maneuvers (issue 16, `maneuver_tracking.rs`): false = the
+    /// thesis's open loop (8.3.4: attitude loop on the planned attitude, open-loop collective,
+    /// path re-anchored afterwards); true = the whole reference R* tracked (position and velocity
+    /// errors in the reference body frame corrected through attitude and collective).
+    pub maneuver_tracking: bool,
 }
 
 impl LimitsConfig {
@@ -107,6 +112,7 @@ impl LimitsConfig {
         max_speed_m_s: 35.0,
         weathervane_gain: 0.0,
         hold_vel_gain: 1.75,
+        maneuver_tracking: false,
     };
 }
 

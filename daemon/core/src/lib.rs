@@ -43,6 +43,7 @@ pub mod hold_limit;
 pub mod land_detector;
 pub mod ident;
 pub mod manual;
+pub mod maneuver_tracking;
 mod nav_view;
 pub mod reference;
 pub mod weathervane;
