@@ -24,7 +24,7 @@ fn status(time_us: u64) -> CoreStatus {
         armed: true,
         landed: LandedState::InAir,
         nav: NavState { att_valid: true, pos_h_valid: true, pos_v_valid: true, q_eb: [1.0, 0.0, 0.0, 0.0], pos_ned_m: [1.0, 2.0, -20.0], ..Default::default() },
-        actuators: ActuatorCmd { d_lat: 0.01, d_lon: -0.02, d_col: 0.35, d_yaw: 0.04 },
+        actuators: ActuatorCmd { d_lat: 0.01, d_lon: -0.02, d_col: 0.35, d_yaw: 0.04, motor: None },
         ..CoreStatus::default()
     }
 }

@@ -167,6 +167,20 @@ declare_params! {
         damping_ratio: "-", [0.3, 5.0], "Damping ratio of the skid spring-damper (chosen: 1, critical, no bounce).";
         friction_mu: "-", [0.0, 2.0], "Skid–ground Coulomb friction coefficient (chosen: skids on grass).";
     }
+    engine: EngineParams {
+        rotor_inertia_kg_m2: "kg m^2", [0.001, 10.0], "Rotating inertia at the main shaft: main rotor, flybar, tail rotor and engine through their gear ratios (chosen, see akroheli.toml).";
+        cd0: "-", [0.001, 0.1], "Blade profile drag coefficient Cd0 of main and tail rotor (profile power σ·Cd0/8·ρA(ΩR)³, chosen: typical 0.008–0.012).";
+        kappa_induced: "-", [1.0, 2.0], "Induced power factor κ (non-uniform inflow, tip losses; chosen: typical 1.15).";
+        tail_arm_m: "m", [0.1, 5.0], "Distance main shaft – tail rotor hub (chosen: R + R_tr + clearance).";
+        tail_gear_ratio: "-", [0.5, 20.0], "Tail rotor speed / main rotor speed (chosen: typical for this size).";
+        tail_solidity: "-", [0.01, 0.5], "Tail rotor solidity σ_tr (chosen: typical for this size).";
+        power_max_w: "W", [10.0, 100000.0], "Engine maximum shaft power (thesis ch. 2: 15 cm^3 two-stroke, 3.1 hp).";
+        gov_kp_nm_s: "N m s", [0.0, 1000.0], "Governor proportional gain: engine torque per rad/s of rotor speed error (chosen).";
+        gov_ti_s: "s", [0.01, 100.0], "Governor integral time (chosen).";
+        gov_throttle: "-", [0.05, 1.0], "Throttle at which the governor holds the nominal rotor speed; the set speed is proportional to the throttle (an ESC/governor in governor mode; ArduPilot's H_RSC_SETPOINT).";
+        rpm_rate_hz: "Hz", [0.1, 1000.0], "Rate of the rotor speed sensor readings (chosen: one per 50 Hz IMU sample at most).";
+        rpm_noise_rpm: "rpm", [0.0, 1000.0], "White noise σ of the rotor speed sensor (chosen: magnetic pickup, a few rpm).";
+    }
     sim: SimParams {
         rate_hz: "Hz", [50.0, 10000.0], "Integration rate of the simulated plant (RK4); an integer multiple of the control rate.";
     }

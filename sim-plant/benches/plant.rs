@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
             k = k.wrapping_add(1);
             // A small cyclic/collective wobble keeps every term of the model active.
             let s = ((k % 100) as f32 * 0.0628).sin();
-            let cmd = ActuatorCmd { d_lat: 0.05 * s, d_lon: -0.05 * s, d_col: trim.d_col + 0.02 * s, d_yaw: 0.05 * s };
+            let cmd = ActuatorCmd { d_lat: 0.05 * s, d_lon: -0.05 * s, d_col: trim.d_col + 0.02 * s, d_yaw: 0.05 * s, motor: None };
             black_box(plant.step(black_box(&cmd), 0.02).unwrap())
         })
     });

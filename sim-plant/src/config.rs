@@ -50,6 +50,8 @@ pub struct SimConfig {
     pub switches: ModelSwitches,
     /// Scheduled GPS faults (dropouts, position glitches) in simulated time; empty by default.
     pub gps_faults: Vec<GpsFault>,
+    /// Simulated time [s] at which the engine fails (no torque from then on); `None`: never.
+    pub engine_failure_at_s: Option<f64>,
 }
 
 /// A GPS fault over `[start_s, start_s + duration_s)` of simulated time (the plant's clock).
@@ -104,6 +106,7 @@ impl Default for SimConfig {
             gps_rate_hz: None,
             switches: ModelSwitches::default(),
             gps_faults: Vec::new(),
+            engine_failure_at_s: None,
         }
     }
 }

@@ -9,6 +9,7 @@ pub mod math;
 pub mod model;
 pub mod plant;
 pub mod rotor;
+pub mod rotor_speed;
 pub mod sensors;
 pub mod servo;
 pub mod trim;

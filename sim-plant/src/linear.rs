@@ -120,9 +120,11 @@ pub fn linearise(params: &HeliParams, trim: &Trim) -> Linearisation {
         x[..6].copy_from_slice(&xl[..6]);
         let q = q_mul(q0, q_from_rotvec([xl[6], xl[7], xl[8]]));
         x[idx::Q..idx::Q + 4].copy_from_slice(&q);
-        x[idx::OMEGA..].copy_from_slice(&xl[9..]);
+        x[idx::OMEGA..=idx::THRUST].copy_from_slice(&xl[9..]);
+        // About the trim at the nominal rotor speed, held by the ideal governor.
+        x[idx::OMEGA_MR] = trim.state[idx::OMEGA_MR];
         let mut vi = trim.inflow_m_s;
-        let (dx, _) = model.derivative(&x, u, [0.0; 3], &mut vi);
+        let (dx, _) = model.derivative(&x, u, crate::rotor_speed::Drive::Ideal, [0.0; 3], &mut vi);
         let dth = jr_inv_times([xl[6], xl[7], xl[8]], [x[10], x[11], x[12]]);
         std::array::from_fn(|i| match i {
             0..=5 => dx[i],

@@ -1,7 +1,8 @@
 //! The continuous-time plant: state vector and derivative ẋ = f(x, u, wind).
 //!
-//! State (18): position NED, velocity NED, q_EB (scalar first), body rates ω_B = (p, q, r),
-//! flapping β1s, β1c, yaw-stabiliser states x_yaw1, x_yaw2, main-rotor thrust T (along −zB).
+//! State (20): position NED, velocity NED, q_EB (scalar first), body rates ω_B = (p, q, r),
+//! flapping β1s, β1c, yaw-stabiliser states x_yaw1, x_yaw2, main-rotor thrust T (along −zB),
+//! rotor speed Ω and the governor's integrator ([`crate::rotor_speed`]).
 //!
 //! Translation (eq. 4.38 in NED): m·v̇ = R_EB·(F_rotor + F_drag) + m·g·e_z + F_ground.
 //! Attitude (eq. 4.25): q̇ = ½·q ⊗ (0, ω_B).
@@ -16,6 +17,14 @@
 //! Thrust: Ṫ = (T_qs − T)/τ with T_qs from [`crate::rotor`] (θ0 = K_col·δcol).
 //! As in the thesis (sec. 4.5.2) the thrust acts along the shaft: the small horizontal
 //! components from disc tilt are neglected.
+//!
+//! Rotor speed (not in the thesis, whose rotor is governed at Ω_nom): with n = Ω/Ω_nom the
+//! blade-element thrust takes Ω R and the ½ρ c a0 Nb Ω R² factor at Ω (T ∝ Ω² at a given
+//! inflow ratio, eq. 4.59); the flap-to-moment derivatives Lβ1s, Mβ1c (hub stiffness from the
+//! centrifugal force and the thrust offset, both ∝ Ω², sec. 4.6) scale with n²; the flapping
+//! rates Aβ1s, Bβ1c and input gains Aδlat, Bδlon (the inverse flapping time constant
+//! 1/τ_f = γΩ/16, eqs. 4.83, 4.87) with n; the tail rotor's share of the yaw model (the ṙ row of
+//! eq. 4.91, geared to the main rotor) with n². At n = 1 every factor is exactly 1.
 
 use akro_params::{HeliParams, G_M_S2};
 
@@ -24,9 +33,10 @@ use crate::drag::Drag;
 use crate::ground::Ground;
 use crate::math::{mat_t_vec, mat_vec, q_mul, q_to_dcm, Quat, V3};
 use crate::rotor::Rotor;
+use crate::rotor_speed::{Drive, RotorSpeedModel};
 use akro_model::InputGains;
 
-pub const N_STATE: usize = 18;
+pub const N_STATE: usize = 20;
 pub type State = [f64; N_STATE];
 
 /// Indices into [`State`].
@@ -40,6 +50,10 @@ pub mod idx {
     pub const XYAW1: usize = 15;
     pub const XYAW2: usize = 16;
     pub const THRUST: usize = 17;
+    /// Main rotor speed Ω [rad/s].
+    pub const OMEGA_MR: usize = 18;
+    /// Governor integrator (torque) [N m].
+    pub const GOV_I: usize = 19;
 }
 
 /// Everything the derivative needs besides the state, precomputed.
@@ -56,6 +70,7 @@ pub struct Model {
     pub yaw_a: [[f64; 3]; 3],
     pub yaw_b: [f64; 3],
     pub rotor: Rotor,
+    pub rotor_speed: RotorSpeedModel,
     pub thrust_lag_s: f64,
     pub drag: Drag,
     gains: InputGains,
@@ -72,6 +87,8 @@ pub struct Aux {
     pub thrust_qs_n: f64,
     pub inflow_m_s: f64,
     pub touching: bool,
+    /// Torques on the rotor shaft (engine, main and tail rotor).
+    pub shaft: crate::rotor_speed::ShaftBalance,
 }
 
 impl Model {
@@ -94,6 +111,7 @@ impl Model {
             yaw_a: [[y.a11, y.a12, y.a13], [y.a21, y.a22, y.a23], [y.a31, y.a32, y.a33]],
             yaw_b: [y.b1, y.b2, y.b3],
             rotor: Rotor::new(&p.rotor, rho_kg_m3),
+            rotor_speed: RotorSpeedModel::new(p, rho_kg_m3),
             thrust_lag_s: p.rotor.thrust_lag_s,
             drag: Drag::new(p),
             gains: InputGains::new(&p.roll, &p.pitch),
@@ -125,10 +143,10 @@ impl Model {
         (-ground_force_down_n * self.inv_mass / G_M_S2).clamp(0.0, 1.0)
     }
 
-    /// ẋ = f(x, u, wind). `servo` = (δlat, δlon, δcol, δyaw) positions; `vi` warm-starts the
-    /// inflow solution and receives the new one.
+    /// ẋ = f(x, u, wind). `servo` = (δlat, δlon, δcol, δyaw) positions; `drive` what turns the
+    /// rotor; `vi` warm-starts the inflow solution and receives the new one.
     #[inline]
-    pub fn derivative(&self, x: &State, servo: &[f64; 4], wind_ned: V3, vi: &mut f64) -> (State, Aux) {
+    pub fn derivative(&self, x: &State, servo: &[f64; 4], drive: Drive, wind_ned: V3, vi: &mut f64) -> (State, Aux) {
         let mut dx = [0.0; N_STATE];
         let vel: V3 = [x[3], x[4], x[5]];
         let q: Quat = [x[6], x[7], x[8], x[9]];
@@ -137,11 +155,22 @@ impl Model {
         let v_air_b = mat_t_vec(&r_eb, [vel[0] - wind_ned[0], vel[1] - wind_ned[1], vel[2] - wind_ned[2]]);
         let sw = self.switches;
         let mut aux = Aux::default();
+        // Rotor speed ratio n (exactly 1 with the ideal governor).
+        let omega_mr = match drive {
+            Drive::Ideal => self.rotor_speed.omega_nom_rad_s,
+            Drive::Engine { .. } => x[idx::OMEGA_MR].max(0.0),
+        };
+        let n = match drive {
+            Drive::Ideal => 1.0,
+            Drive::Engine { .. } => omega_mr / self.rotor_speed.omega_nom_rad_s,
+        };
+        let n2 = n * n;
+        let v_inplane = (v_air_b[0] * v_air_b[0] + v_air_b[1] * v_air_b[1]).sqrt();
 
         // Main rotor thrust with its first-order lag.
         let thrust = if sw.rotor {
-            let v_inplane = (v_air_b[0] * v_air_b[0] + v_air_b[1] * v_air_b[1]).sqrt();
-            let sol = self.rotor.solve(servo[2], v_air_b[2], v_inplane, *vi);
+            let rotor = Rotor { k_bet: self.rotor.k_bet * n, tip_speed_m_s: self.rotor.tip_speed_m_s * n, ..self.rotor };
+            let sol = rotor.solve(servo[2], v_air_b[2], v_inplane, *vi);
             *vi = sol.inflow_m_s;
             aux.thrust_qs_n = sol.thrust_n;
             aux.inflow_m_s = sol.inflow_m_s;
@@ -155,6 +184,11 @@ impl Model {
             dx[idx::THRUST] = -x[idx::THRUST] * self.inv_thrust_lag;
             0.0
         };
+        // Rotor speed: the shaft's torque balance.
+        let p_main = if sw.rotor { self.rotor_speed.main_power_w(thrust, aux.inflow_m_s, v_air_b[2], v_inplane, omega_mr) } else { 0.0 };
+        aux.shaft = self.rotor_speed.balance(drive, omega_mr, x[idx::GOV_I], p_main);
+        dx[idx::OMEGA_MR] = aux.shaft.omega_dot;
+        dx[idx::GOV_I] = aux.shaft.gov_i_dot;
         let mut f_b = [0.0, 0.0, -thrust];
         if sw.drag {
             let d = self.drag.force_b(v_air_b);
@@ -198,9 +232,9 @@ impl Model {
         let (rl, pt, a, b) = (&self.roll, &self.pitch, &self.yaw_a, &self.yaw_b);
         let d_yaw = servo[3];
         if sw.rotor {
-            acc[0] += rl[0] * p + rl[1] * b1s;
-            acc[1] += pt[0] * qr + pt[1] * b1c;
-            acc[2] += a[0][0] * r + a[0][1] * x1 + a[0][2] * x2 + b[0] * d_yaw;
+            acc[0] += rl[0] * p + n2 * rl[1] * b1s;
+            acc[1] += pt[0] * qr + n2 * pt[1] * b1c;
+            acc[2] += n2 * (a[0][0] * r + a[0][1] * x1 + a[0][2] * x2 + b[0] * d_yaw);
         }
         dx[10] = acc[0];
         dx[11] = acc[1];
@@ -209,6 +243,7 @@ impl Model {
         // unstable; only the Lβ1s/Mβ1c moments close the loop, and β overflowed in 16 s).
         if sw.rotor {
             let (a_lat, b_lon) = self.input_gains(v_air_b[0], v_air_b[1]);
+            let (a_lat, b_lon) = (n * a_lat, n * b_lon);
             // Weight on the skids: the identified flapping coefficients (Aβ1s, Bβ1c > 0, NOTES §1)
             // are valid in flight only, where the fuselage is free; against any restoring moment
             // (the skids on the ground) they make the roll and pitch axes diverge (a real root at
@@ -216,8 +251,8 @@ impl Model {
             // blended by the fraction of the weight the ground carries, so lift-off is continuous
             // and free flight is unchanged.
             let flap_sign = 1.0 - 2.0 * self.weight_on_skids(contact.force_ned_n[2]);
-            dx[idx::BETA1S] = -p + flap_sign * rl[2] * b1s + a_lat * servo[0];
-            dx[idx::BETA1C] = -qr + flap_sign * pt[2] * b1c + b_lon * servo[1];
+            dx[idx::BETA1S] = -p + flap_sign * n * rl[2] * b1s + a_lat * servo[0];
+            dx[idx::BETA1C] = -qr + flap_sign * n * pt[2] * b1c + b_lon * servo[1];
         }
         dx[idx::XYAW1] = a[1][0] * r + a[1][1] * x1 + a[1][2] * x2 + b[1] * d_yaw;
         dx[idx::XYAW2] = a[2][0] * r + a[2][1] * x1 + a[2][2] * x2 + b[2] * d_yaw;
@@ -228,14 +263,14 @@ impl Model {
     /// the RK4-weighted interval means of ω_B and specific force (delta-angle / delta-velocity
     /// over h), and the side outputs of the first stage.
     #[inline]
-    pub fn rk4(&self, x: &State, servo: &[f64; 4], wind_ned: V3, vi: &mut f64, h: f64) -> (State, V3, V3) {
-        let (k1, a1) = self.derivative(x, servo, wind_ned, vi);
+    pub fn rk4(&self, x: &State, servo: &[f64; 4], drive: Drive, wind_ned: V3, vi: &mut f64, h: f64) -> (State, V3, V3) {
+        let (k1, a1) = self.derivative(x, servo, drive, wind_ned, vi);
         let x2 = axpy(x, &k1, 0.5 * h);
-        let (k2, a2) = self.derivative(&x2, servo, wind_ned, vi);
+        let (k2, a2) = self.derivative(&x2, servo, drive, wind_ned, vi);
         let x3 = axpy(x, &k2, 0.5 * h);
-        let (k3, a3) = self.derivative(&x3, servo, wind_ned, vi);
+        let (k3, a3) = self.derivative(&x3, servo, drive, wind_ned, vi);
         let x4 = axpy(x, &k3, h);
-        let (k4, a4) = self.derivative(&x4, servo, wind_ned, vi);
+        let (k4, a4) = self.derivative(&x4, servo, drive, wind_ned, vi);
         let mut out = *x;
         for i in 0..N_STATE {
             out[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);

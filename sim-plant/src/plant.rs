@@ -7,6 +7,7 @@ use crate::atmosphere::isa;
 use crate::config::{PlantError, SimConfig};
 use crate::math::{mat_t_vec, norm, q_norm, q_normalised, q_to_dcm, sub, V3};
 use crate::model::{idx, Model, State, N_STATE};
+use crate::rotor_speed::Drive;
 use crate::sensors::SensorSuite;
 use crate::servo::Servos;
 use crate::trim::{self, Trim, TrimError};
@@ -45,6 +46,10 @@ pub struct Plant {
     vi: f64,
     accel_b: V3,
     touching: bool,
+    /// The motor channel of the last step (`None`: no motor channel, the ideal governor).
+    motor: Option<f64>,
+    /// The engine has failed (SIM_ENGINE_FAIL, `SimConfig::engine_failure_at_s`): no torque.
+    engine_failed: bool,
 }
 
 impl Plant {
@@ -79,6 +84,8 @@ impl Plant {
             vi: 0.0,
             accel_b: [0.0; 3],
             touching: false,
+            motor: None,
+            engine_failed: false,
             cfg,
         };
         plant.set_state(&InitialState::default())?;
@@ -100,12 +107,26 @@ impl Plant {
         if !(dt_s.is_finite() && (1.0..1e9).contains(&n) && (n * self.h_s - dt_s).abs() <= 1e-9 + 1e-6 * self.h_s) {
             return Err(PlantError::BadStep { dt_s, h_s: self.h_s });
         }
+        let motor = match cmd.motor {
+            Some(m) if !m.is_finite() => return Err(PlantError::BadActuator(a)),
+            m => m.map(|v| (v as f64).clamp(0.0, 1.0)),
+        };
         let cmd = a.map(|v| v as f64);
         // Last good state: restored if the integration leaves the finite numbers.
-        let saved = (self.x, self.servos.clone(), self.wind.clone(), self.vi, self.steps);
+        let saved = (self.x, self.servos.clone(), self.wind.clone(), self.vi, self.steps, self.motor, self.engine_failed);
+        self.motor = motor;
         let (mut sum_omega, mut sum_f) = ([0.0; 3], [0.0; 3]);
         for _ in 0..n as u64 {
             let servo = self.servos.update(cmd);
+            if let Some(t) = self.cfg.engine_failure_at_s {
+                self.engine_failed |= self.time_us() as f64 * 1e-6 >= t;
+            }
+            let drive = self.drive();
+            if drive == Drive::Ideal {
+                // The ideal governor: the speed is the nominal one (also after a run with the
+                // engine, whatever the speed had become).
+                self.x[idx::OMEGA_MR] = self.model.rotor_speed.omega_nom_rad_s;
+            }
             if !self.wind.is_calm() {
                 // The Dryden field is frozen in the mean wind: it passes at the speed relative to
                 // the steady wind (not to the gusty air, which would feed the gust back into its
@@ -113,10 +134,10 @@ impl Plant {
                 let speed = norm(sub([self.x[3], self.x[4], self.x[5]], self.wind.steady_ned_m_s()));
                 self.wind.step(self.h_s, -self.x[2], speed);
             }
-            let (x, om, f) = self.model.rk4(&self.x, &servo, self.wind.velocity_ned_m_s(), &mut self.vi, self.h_s);
+            let (x, om, f) = self.model.rk4(&self.x, &servo, drive, self.wind.velocity_ned_m_s(), &mut self.vi, self.h_s);
             if !(x.iter().chain(&om).chain(&f).all(|v| v.is_finite()) && self.vi.is_finite()) {
                 let time_us = self.time_us();
-                (self.x, self.servos, self.wind, self.vi, self.steps) = saved;
+                (self.x, self.servos, self.wind, self.vi, self.steps, self.motor, self.engine_failed) = saved;
                 return Err(PlantError::NonFinite { time_us });
             }
             self.x = x;
@@ -130,7 +151,9 @@ impl Plant {
         let mean_omega = sum_omega.map(|v| v / n);
         let mean_f = sum_f.map(|v| v / n);
         let truth = self.truth();
-        Ok(self.sensors.sample(&truth, mean_omega, mean_f))
+        let mut frame = self.sensors.sample(&truth, mean_omega, mean_f);
+        frame.rpm = self.sensors.sample_rpm(truth.time_us, self.x[idx::OMEGA_MR]);
+        Ok(frame)
     }
 
     /// The true state now.
@@ -151,6 +174,36 @@ impl Plant {
             thrust_n: if self.model.thrust_lag_s > 0.0 { x[idx::THRUST] } else { self.model_thrust_qs() },
             on_ground: self.touching,
         }
+    }
+
+    /// What turns the rotor now: the ideal governor without a motor channel (unless the engine
+    /// failed: then the engine model without torque), else the engine at the motor command.
+    fn drive(&self) -> Drive {
+        match (self.motor, self.engine_failed) {
+            (None, false) => Drive::Ideal,
+            (m, failed) => Drive::Engine { throttle: m.unwrap_or(self.model.rotor_speed.set_speed_throttle_nominal()), failed },
+        }
+    }
+
+    /// Main rotor speed Ω [rad/s].
+    pub fn rotor_speed_rad_s(&self) -> f64 {
+        self.x[idx::OMEGA_MR]
+    }
+
+    /// Torques on the rotor shaft now (engine, main and tail rotor) [N m].
+    pub fn shaft_balance(&self) -> crate::rotor_speed::ShaftBalance {
+        let mut vi = self.vi;
+        self.model.derivative(&self.x, &self.servos.pos, self.drive(), self.wind.velocity_ned_m_s(), &mut vi).1.shaft
+    }
+
+    /// Fail the engine (no torque from the next step on) or repair it.
+    pub fn set_engine_failed(&mut self, failed: bool) {
+        self.engine_failed = failed;
+    }
+
+    /// Whether the engine has failed.
+    pub fn engine_failed(&self) -> bool {
+        self.engine_failed
     }
 
     /// Plant clock [µs].
@@ -187,6 +240,8 @@ impl Plant {
         x[10..13].copy_from_slice(&s.omega_b_rad_s);
         let mut servo = [0.0; 4];
         let mut vi = 0.0;
+        // At rest the rotor stands; in the air it turns at the nominal speed.
+        x[idx::OMEGA_MR] = if resting { 0.0 } else { self.model.rotor_speed.omega_nom_rad_s };
         if !resting {
             let m = &self.model;
             let r_eb = q_to_dcm(q);
@@ -217,6 +272,13 @@ impl Plant {
         self.x = x;
         self.vi = vi;
         self.servos.reset(servo);
+        if !resting {
+            // The governor's integrator at the torque the rotors take: with the motor at the
+            // governed throttle the speed starts steady.
+            let mut v = self.vi;
+            let (_, aux) = self.model.derivative(&self.x, &self.servos.pos, Drive::Ideal, self.wind.velocity_ned_m_s(), &mut v);
+            self.x[idx::GOV_I] = aux.shaft.q_engine_nm;
+        }
         self.refresh_outputs();
         Ok(())
     }
@@ -275,14 +337,14 @@ impl Plant {
 
     fn model_thrust_qs(&self) -> f64 {
         let mut vi = self.vi;
-        let (_, aux) = self.model.derivative(&self.x, &self.servos.pos, self.wind.velocity_ned_m_s(), &mut vi);
+        let (_, aux) = self.model.derivative(&self.x, &self.servos.pos, self.drive(), self.wind.velocity_ned_m_s(), &mut vi);
         aux.thrust_qs_n
     }
 
     /// Specific force and contact flag at the current state.
     fn refresh_outputs(&mut self) {
         let mut vi = self.vi;
-        let (_, aux) = self.model.derivative(&self.x, &self.servos.pos, self.wind.velocity_ned_m_s(), &mut vi);
+        let (_, aux) = self.model.derivative(&self.x, &self.servos.pos, self.drive(), self.wind.velocity_ned_m_s(), &mut vi);
         self.accel_b = aux.specific_force_b;
         self.touching = aux.touching;
     }

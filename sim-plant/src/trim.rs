@@ -12,6 +12,7 @@ use crate::atmosphere::isa;
 use crate::config::ModelSwitches;
 use crate::math::{mat_vec, q_mul, q_to_dcm, Quat, V3};
 use crate::model::{idx, Model, State, N_STATE};
+use crate::rotor_speed::Drive;
 
 /// Why no trim was found.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -93,9 +94,12 @@ pub(crate) fn solve_level(model: &Model, rho: f64, speed_m_s: f64, dir_b: [f64; 
         x[idx::VEL..idx::VEL + 3].copy_from_slice(&vel);
         x[idx::Q..idx::Q + 4].copy_from_slice(&attitude(alpha));
         let servo = [0.0, 0.0, d_col, 0.0];
-        let (_, aux) = model.derivative(&x, &servo, [0.0; 3], &mut vi);
+        // Trim at the nominal rotor speed (the ideal governor).
+        x[idx::OMEGA_MR] = model.rotor_speed.omega_nom_rad_s;
+        let (_, aux) = model.derivative(&x, &servo, Drive::Ideal, [0.0; 3], &mut vi);
         x[idx::THRUST] = aux.thrust_qs_n;
-        let (dx, aux) = model.derivative(&x, &servo, [0.0; 3], &mut vi);
+        let (dx, aux) = model.derivative(&x, &servo, Drive::Ideal, [0.0; 3], &mut vi);
+        x[idx::GOV_I] = aux.shaft.q_engine_nm;
         let acc: V3 = [dx[3], dx[4], dx[5]];
         (x, aux.inflow_m_s, [acc[0] * e[0] + acc[1] * e[1], acc[2]])
     };
@@ -129,7 +133,7 @@ pub(crate) fn solve_level(model: &Model, rho: f64, speed_m_s: f64, dir_b: [f64; 
     }
     let (state, inflow, _) = eval(alpha, d_col);
     Ok(Trim {
-        cmd: ActuatorCmd { d_lat: 0.0, d_lon: 0.0, d_col: d_col as f32, d_yaw: 0.0 },
+        cmd: ActuatorCmd { d_lat: 0.0, d_lon: 0.0, d_col: d_col as f32, d_yaw: 0.0, motor: None },
         q_eb: attitude(alpha),
         thrust_n: state[idx::THRUST],
         d_col,

@@ -229,7 +229,7 @@ fn aggressive_open_loop_manoeuvres_stay_finite() {
     // Full cyclic, pedal and collective reversals: loops, rolls, inverted pushes, fast descents.
     for k in 0..1500 {
         let ph = k as f32 * 0.02;
-        let cmd = ActuatorCmd { d_lat: (ph * 0.7).sin(), d_lon: (ph * 1.3).cos(), d_col: (ph * 0.9).sin(), d_yaw: (ph * 2.1).sin() };
+        let cmd = ActuatorCmd { d_lat: (ph * 0.7).sin(), d_lon: (ph * 1.3).cos(), d_col: (ph * 0.9).sin(), d_yaw: (ph * 2.1).sin(), motor: None };
         let f = plant.step(&cmd, DT).unwrap();
         let t = plant.truth();
         if t.on_ground {

@@ -303,6 +303,7 @@ impl FlightCore {
             d_lon: clip(u[1]),
             d_col: clip(u[2]),
             d_yaw: clip(u[3]),
+            motor: None,
         };
         // 7. The deterministic start, after this step's commands (as a GCS's between two steps).
         self.scheduled_start();

@@ -64,6 +64,9 @@ pub struct SensorFrame {
     pub baro: Option<BaroSample>,
     /// A GPS fix that became available since the previous frame.
     pub gps: Option<GpsFix>,
+    /// Main rotor speed reading [rpm] (RPM sensor), when a new one is available (RAW_RPM on a
+    /// HIL link).
+    pub rpm: Option<f32>,
 }
 
 /// Servo commands, normalised to [−1, 1] (HIL_ACTUATOR_CONTROLS controls[0..3]).
@@ -77,6 +80,10 @@ pub struct ActuatorCmd {
     pub d_col: f32,
     /// Tail rotor / yaw δyaw (positive yaws right).
     pub d_yaw: f32,
+    /// Motor / engine throttle in [0, 1] to the governor (HIL_ACTUATOR_CONTROLS controls[7], the
+    /// heli motor channel; ArduPilot's RSC output). `None`: the board has no motor channel and the
+    /// plant's ideal governor holds the nominal rotor speed (the thesis model).
+    pub motor: Option<f32>,
 }
 
 impl ActuatorCmd {
@@ -84,7 +91,7 @@ impl ActuatorCmd {
         [self.d_lat, self.d_lon, self.d_col, self.d_yaw]
     }
     pub fn from_array(a: [f32; 4]) -> Self {
-        Self { d_lat: a[0], d_lon: a[1], d_col: a[2], d_yaw: a[3] }
+        Self { d_lat: a[0], d_lon: a[1], d_col: a[2], d_yaw: a[3], motor: None }
     }
 }
 

@@ -13,6 +13,8 @@
 //! - A HIL_GPS rides with the first accepted HIL_SENSOR whose time_usec ≥ the fix time that
 //!   arrives after it; a plant sends it just before that HIL_SENSOR (a fix sent after its
 //!   sensor frame goes with the next frame).
+//! - A RAW_RPM (index 0: the main rotor) rides with the next accepted HIL_SENSOR the same way
+//!   (a plant sends it just before); other indices are ignored, a bad reading is rejected.
 //! - No accepted HIL_SENSOR for more than `silence_timeout_us` → [`BoardEvent::LinkLost`] (the
 //!   failsafe trigger) once; the next accepted frame → [`BoardEvent::LinkRestored`].
 //! - Lockstep: a frame not answered within `reply_timeout_us` → [`BoardEvent::ReplyMissing`].
@@ -20,7 +22,7 @@
 use akro_frames::{ActuatorCmd, GeoHome, GpsFix, SensorFrame, TruthState};
 use mavlink::dialects::common::{MavAutopilot, MavMessage, MavModeFlag, MavState, MavType, HEARTBEAT_DATA};
 
-use crate::codec::{decode_gps, decode_sensor, decode_truth, encode_actuators, ActuatorFlags, CodecError};
+use crate::codec::{decode_gps, decode_rpm, decode_sensor, decode_truth, encode_actuators, ActuatorFlags, CodecError};
 use crate::framing::{FrameEncoder, Sender, StreamParser};
 
 /// Default system id of a plant (sim-plant `--sysid`).
@@ -132,6 +134,8 @@ pub struct HilBoardLink {
     pending_gps: Option<GpsFix>,
     /// Fix received since the last HIL_SENSOR, judged when the next one arrives.
     bundle_gps: Option<GpsFix>,
+    /// Rotor speed reading (RAW_RPM) received since the last HIL_SENSOR: it rides with the next.
+    bundle_rpm: Option<f32>,
     last_rx_us: Option<u64>,
     lost: bool,
     /// (frame time, wall time it arrived, reported missing)
@@ -153,6 +157,7 @@ impl HilBoardLink {
             last_truth_us: None,
             pending_gps: None,
             bundle_gps: None,
+            bundle_rpm: None,
             last_rx_us: None,
             lost: false,
             awaiting: None,
@@ -348,6 +353,7 @@ impl HilBoardLink {
                     if t == last {
                         self.stats.duplicates += 1;
                         self.bundle_gps = None;
+                        self.bundle_rpm = None;
                         out.push(BoardEvent::Rejected(Rejected::Duplicate { time_us: t }));
                         if let Some((rt, bytes)) = &self.last_reply {
                             if *rt == t {
@@ -360,6 +366,7 @@ impl HilBoardLink {
                     if t < last {
                         self.stats.out_of_order += 1;
                         self.bundle_gps = None;
+                        self.bundle_rpm = None;
                         out.push(BoardEvent::Rejected(Rejected::OutOfOrder { time_us: t, last_us: last }));
                         return;
                     }
@@ -376,6 +383,7 @@ impl HilBoardLink {
                     self.take_gps(fix, out);
                 }
                 let mut frame = dec.frame;
+                frame.rpm = self.bundle_rpm.take();
                 if self.pending_gps.is_some_and(|g| g.time_us <= t) {
                     frame.gps = self.pending_gps.take();
                 }
@@ -402,6 +410,19 @@ impl HilBoardLink {
                 // fix belongs to.
                 if self.bundle_gps.replace(fix).is_some() {
                     self.stats.gps_overwritten += 1;
+                }
+            }
+            MavMessage::RAW_RPM(d) => {
+                if !self.accept_sender(sender, out) {
+                    return;
+                }
+                match decode_rpm(d) {
+                    Ok(Some(rpm)) => self.bundle_rpm = Some(rpm),
+                    Ok(None) => {}
+                    Err(e) => {
+                        self.stats.invalid += 1;
+                        out.push(BoardEvent::Rejected(Rejected::Invalid(e)));
+                    }
                 }
             }
             MavMessage::HIL_STATE_QUATERNION(d) => {

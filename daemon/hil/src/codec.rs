@@ -1,4 +1,4 @@
-//! Plant-link codec: `SensorFrame` ⇄ HIL_SENSOR (+ HIL_GPS), `TruthState` ⇄ HIL_STATE_QUATERNION,
+//! Plant-link codec: `SensorFrame` ⇄ HIL_SENSOR (+ HIL_GPS, + RAW_RPM), `TruthState` ⇄ HIL_STATE_QUATERNION,
 //! `ActuatorCmd` ⇄ HIL_ACTUATOR_CONTROLS. Sensor values are f32 on both sides and copied, never
 //! converted, so a frame survives the wire bit for bit (the embedded and the HIL path fly alike).
 //! Non-finite or out-of-range values are refused with [`CodecError`], in both directions.
@@ -6,8 +6,11 @@
 use akro_frames::{ActuatorCmd, BaroSample, GeoHome, GpsFix, ImuSample, SensorFrame, TruthState};
 use mavlink::dialects::common::{
     HilActuatorControlsFlags, HilSensorUpdatedFlags, MavModeFlag, HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA,
-    HIL_SENSOR_DATA, HIL_STATE_QUATERNION_DATA,
+    HIL_SENSOR_DATA, HIL_STATE_QUATERNION_DATA, RAW_RPM_DATA,
 };
+
+/// Largest rotor speed reading a RAW_RPM may carry [rpm] (ten times the nominal 1650 rpm).
+pub const RPM_MAX: f64 = 20_000.0;
 
 /// Standard gravity used by HIL_STATE_QUATERNION's mG accelerations.
 const G0_M_S2: f64 = 9.806_65;
@@ -52,10 +55,12 @@ fn in_range(field: &'static str, value: f64, min: f64, max: f64) -> Result<f64, 
     }
 }
 
-/// One sensor frame as it goes on the wire: the HIL_GPS (if a fix came with it) is sent first.
+/// One sensor frame as it goes on the wire: the HIL_GPS (if a fix came with it) and the RAW_RPM
+/// (if a rotor speed reading came) are sent first, in that order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorMessages {
     pub gps: Option<HIL_GPS_DATA>,
+    pub rpm: Option<RAW_RPM_DATA>,
     pub sensor: HIL_SENSOR_DATA,
 }
 
@@ -107,7 +112,27 @@ pub fn encode_sensor(frame: &SensorFrame, reset: bool) -> Result<SensorMessages,
         Some(fix) => Some(encode_gps(fix)?),
         None => None,
     };
-    Ok(SensorMessages { gps, sensor })
+    let rpm = match frame.rpm {
+        Some(r) => Some(encode_rpm(r)?),
+        None => None,
+    };
+    Ok(SensorMessages { gps, rpm, sensor })
+}
+
+/// A main rotor speed reading [rpm] → RAW_RPM index 0 (the way boards report an RPM sensor in
+/// the common dialect; ArduPilot's own RPM message is in its dialect). Finite, in [0, RPM_MAX].
+pub fn encode_rpm(rpm: f32) -> Result<RAW_RPM_DATA, CodecError> {
+    in_range("RAW_RPM.frequency", finite("RAW_RPM.frequency", rpm)? as f64, 0.0, RPM_MAX)?;
+    Ok(RAW_RPM_DATA { index: 0, frequency: rpm })
+}
+
+/// RAW_RPM → the main rotor speed [rpm]: `None` for another sensor index (not the main rotor's),
+/// an error for a non-finite or out-of-range reading.
+pub fn decode_rpm(d: &RAW_RPM_DATA) -> Result<Option<f32>, CodecError> {
+    if d.index != 0 {
+        return Ok(None);
+    }
+    encode_rpm(d.frequency).map(|m| Some(m.frequency))
 }
 
 fn validate_frame(f: &SensorFrame) -> Result<(), CodecError> {
@@ -148,7 +173,7 @@ pub fn decode_sensor(d: &HIL_SENSOR_DATA) -> Result<DecodedSensor, CodecError> {
         None
     };
     Ok(DecodedSensor {
-        frame: SensorFrame { time_us: d.time_usec, imu, mag_b_gauss, baro, gps: None },
+        frame: SensorFrame { time_us: d.time_usec, imu, mag_b_gauss, baro, gps: None, rpm: None },
         reset: bits & UPDATED_RESET != 0,
     })
 }

@@ -290,7 +290,8 @@ impl HilPlantServer {
     }
 
     /// The plant stepped to `frame` (`truth` its true state): the bytes to send, in order
-    /// HIL_GPS (if a fix came), HIL_SENSOR, HIL_STATE_QUATERNION. The first frame carries the
+    /// HIL_GPS (if a fix came), RAW_RPM (if a rotor speed reading came), HIL_SENSOR,
+    /// HIL_STATE_QUATERNION. The first frame carries the
     /// RESET flag (a new plant session).
     pub fn frame_bytes(&mut self, now_us: u64, frame: &SensorFrame, truth: Option<&TruthState>) -> Result<Vec<u8>, CodecError> {
         let msgs = encode_sensor(frame, self.first_reset)?;
@@ -302,6 +303,9 @@ impl HilPlantServer {
         let mut out = Vec::with_capacity(200);
         if let Some(g) = msgs.gps {
             self.enc.encode_into(&MavMessage::HIL_GPS(g), &mut out);
+        }
+        if let Some(r) = msgs.rpm {
+            self.enc.encode_into(&MavMessage::RAW_RPM(r), &mut out);
         }
         self.enc.encode_into(&MavMessage::HIL_SENSOR(msgs.sensor), &mut out);
         if let Some(t) = truth_msg {

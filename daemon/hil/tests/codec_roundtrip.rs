@@ -2,7 +2,7 @@
 //! decode bit for bit; non-finite values are refused.
 
 use akro_frames::{ActuatorCmd, BaroSample, GpsFix, ImuSample, SensorFrame};
-use akro_hil::codec::{decode_actuators, decode_gps, decode_sensor, encode_actuators, encode_sensor, ActuatorFlags, CodecError};
+use akro_hil::codec::{decode_actuators, decode_gps, decode_rpm, decode_sensor, encode_actuators, encode_rpm, encode_sensor, ActuatorFlags, CodecError};
 use akro_hil::mavlink::dialects::common::MavMessage;
 use akro_hil::{BoardEvent, BoardLinkConfig, FrameEncoder, HilBoardLink, StreamParser};
 use proptest::prelude::*;
@@ -26,7 +26,8 @@ prop_compose! {
 
 prop_compose! {
     fn sensor_frame()(time_us in 1u64..u64::MAX / 2, accel in v3(), gyro in v3(), mag in proptest::option::of(v3()),
-                      baro in proptest::option::of(v3()), gps in proptest::option::of(gps_fix())) -> SensorFrame {
+                      baro in proptest::option::of(v3()), gps in proptest::option::of(gps_fix()),
+                      rpm in proptest::option::of(0.0f32..=20_000.0)) -> SensorFrame {
         SensorFrame {
             time_us,
             imu: ImuSample { accel_b_m_s2: accel, gyro_b_rad_s: gyro },
@@ -34,6 +35,7 @@ prop_compose! {
             baro: baro.map(|b| BaroSample { abs_pressure_hpa: b[0], pressure_alt_m: b[1], temperature_degc: b[2] }),
             // The fix is never newer than the frame it rides with.
             gps: gps.map(|g| GpsFix { time_us: g.time_us.min(time_us), ..g }),
+            rpm,
         }
     }
 }
@@ -53,6 +55,9 @@ fn wire(frame: &SensorFrame, reset: bool) -> Vec<u8> {
     if let Some(g) = m.gps {
         enc.encode_into(&MavMessage::HIL_GPS(g), &mut out);
     }
+    if let Some(r) = m.rpm {
+        enc.encode_into(&MavMessage::RAW_RPM(r), &mut out);
+    }
     enc.encode_into(&MavMessage::HIL_SENSOR(m.sensor), &mut out);
     out
 }
@@ -66,20 +71,23 @@ proptest! {
         let msgs = p.push(&wire(&frame, false));
         let mut got = None;
         let mut gps = None;
+        let mut rpm = None;
         for (_, m) in &msgs {
             match m {
                 MavMessage::HIL_GPS(g) => gps = Some(decode_gps(g).unwrap()),
+                MavMessage::RAW_RPM(r) => rpm = decode_rpm(r).unwrap(),
                 MavMessage::HIL_SENSOR(s) => got = Some(decode_sensor(s).unwrap()),
                 _ => prop_assert!(false, "unexpected message"),
             }
         }
         let got = got.unwrap();
         prop_assert!(!got.reset);
-        let back = SensorFrame { gps, ..got.frame };
+        let back = SensorFrame { gps, rpm, ..got.frame };
         prop_assert_eq!(bits(&back), bits(&frame));
         prop_assert_eq!(back.mag_b_gauss.is_some(), frame.mag_b_gauss.is_some());
         prop_assert_eq!(back.baro.is_some(), frame.baro.is_some());
         prop_assert_eq!(back.gps, frame.gps);
+        prop_assert_eq!(back.rpm.map(f32::to_bits), frame.rpm.map(f32::to_bits));
         prop_assert_eq!(back.time_us, frame.time_us);
     }
 
@@ -92,6 +100,7 @@ proptest! {
         prop_assert!(ev.contains(&BoardEvent::PlantReset));
         prop_assert_eq!(bits(&frames[0]), bits(&frame));
         prop_assert_eq!(frames[0].gps, frame.gps);
+        prop_assert_eq!(frames[0].rpm.map(f32::to_bits), frame.rpm.map(f32::to_bits));
     }
 
     #[test]
@@ -234,4 +243,27 @@ fn truth_at_the_i16_extremes_round_trips() {
         let e = encode_truth(&t).unwrap_or_else(|e| panic!("{x}: decoded truth does not re-encode: {e}"));
         assert_eq!((e.vx, e.vy, e.vz, e.xacc, e.yacc, e.zacc), (x, x, x, x, x, x));
     }
+}
+
+#[test]
+fn rpm_readings_out_of_range_are_refused_and_other_sensors_ignored() {
+    use akro_hil::mavlink::dialects::common::RAW_RPM_DATA;
+    for bad in [f32::NAN, f32::INFINITY, -1.0, 20_001.0] {
+        assert!(encode_rpm(bad).is_err(), "{bad}");
+        assert!(decode_rpm(&RAW_RPM_DATA { index: 0, frequency: bad }).is_err(), "{bad}");
+    }
+    assert_eq!(decode_rpm(&RAW_RPM_DATA { index: 0, frequency: 1650.0 }), Ok(Some(1650.0)));
+    // Another RPM sensor (a second engine, a wheel) is not the main rotor's: ignored.
+    assert_eq!(decode_rpm(&RAW_RPM_DATA { index: 1, frequency: 1650.0 }), Ok(None));
+    // A bad reading on the board link is rejected and the frame still goes through, without it.
+    let mut link = HilBoardLink::new(BoardLinkConfig::default());
+    let mut enc = FrameEncoder::new(1, 1);
+    let mut bytes = enc.encode(&MavMessage::RAW_RPM(RAW_RPM_DATA { index: 0, frequency: -5.0 }));
+    let f = SensorFrame { time_us: 20_000, ..Default::default() };
+    bytes.extend(wire(&f, true));
+    let ev = link.on_bytes(0, &bytes);
+    assert!(ev.iter().any(|e| matches!(e, BoardEvent::Rejected(_))), "{ev:?}");
+    let frames: Vec<_> = ev.iter().filter_map(|e| if let BoardEvent::Frame(f) = e { Some(*f) } else { None }).collect();
+    assert_eq!(frames.len(), 1);
+    assert_eq!(frames[0].rpm, None);
 }

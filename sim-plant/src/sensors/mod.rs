@@ -6,6 +6,7 @@ mod baro;
 mod gps;
 mod imu;
 mod mag;
+mod rpm;
 pub(crate) mod noise;
 
 use akro_frames::{SensorFrame, TruthState};
@@ -24,6 +25,7 @@ pub struct SensorSuite {
     gps: gps::Gps,
     baro: baro::Baro,
     mag: mag::Mag,
+    rpm: rpm::Rpm,
     default_dt_s: f64,
     last_time_us: Option<u64>,
 }
@@ -80,6 +82,7 @@ impl SensorSuite {
             gps: gps::Gps::new(p, gps_rate_hz, home, rng_for(seed, stream::GPS)),
             baro: baro::Baro::new(p, rng_for(seed, stream::BARO)),
             mag: mag::Mag::new(p, rng_for(seed, stream::MAG)),
+            rpm: rpm::Rpm::new(&params.engine, rng_for(seed, stream::RPM)),
             default_dt_s: 1.0 / p.imu_rate_hz,
             last_time_us: None,
         }
@@ -110,7 +113,14 @@ impl SensorSuite {
             mag_b_gauss: Some(self.mag.sample(truth.q_eb)),
             baro: Some(self.baro.sample(truth.alt_msl_m, dt_s)),
             gps: self.gps.sample(truth, rate, dt_s),
+            rpm: None,
         }
+    }
+
+    /// A rotor speed reading [rpm] when one is due at `time_us` (the plant adds it to the frame
+    /// of that instant); its own random stream, so the other sensors' noise does not change.
+    pub fn sample_rpm(&mut self, time_us: u64, omega_rad_s: f64) -> Option<f32> {
+        self.rpm.sample(time_us, omega_rad_s)
     }
 
     /// The noise levels in use (the GPS levels: those of the default receiver class, which the

@@ -12,6 +12,7 @@ pub(crate) mod stream {
     pub const BARO: u64 = 3;
     pub const MAG: u64 = 4;
     pub const WIND: u64 = 5;
+    pub const RPM: u64 = 6;
 }
 
 /// A seeded generator for one stream.

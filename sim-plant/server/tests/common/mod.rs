@@ -173,6 +173,7 @@ pub fn cmd(k: u64, trim: f32) -> ActuatorCmd {
         d_lon: cyc * (0.4 * t).sin(),
         d_col: (trim + 0.04) * (t / 3.0).min(1.0),
         d_yaw: cyc * (0.25 * t).sin(),
+        motor: None,
     }
 }
 
