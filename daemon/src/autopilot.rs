@@ -523,6 +523,8 @@ impl Autopilot {
             id::CURRENT_MODE => tm::current_mode(&st, self.intended_mode),
             // Only while the fence is enabled (ArduPilot).
             id::FENCE_STATUS if st.fence.enabled => fence::fence_status(&st.fence),
+            // Only with a current rotor speed reading.
+            id::RAW_RPM => tm::raw_rpm(&st)?,
             _ => return None,
         })
     }

@@ -86,7 +86,8 @@ impl Helicopter {
             controllers,
             params: params.clone(),
             home,
-            cmd: ActuatorCmd::default(),
+            // Before the core's first step the motor output is off.
+            cmd: ActuatorCmd::POWER_UP,
             last: None,
             dt_s: cfg.dt_s,
             tick_log: std::collections::VecDeque::new(),

@@ -178,6 +178,7 @@ declare_params! {
         gov_kp_nm_s: "N m s", [0.0, 1000.0], "Governor proportional gain: engine torque per rad/s of rotor speed error (chosen).";
         gov_ti_s: "s", [0.01, 100.0], "Governor integral time (chosen).";
         gov_throttle: "-", [0.05, 1.0], "Throttle at which the governor holds the nominal rotor speed; the set speed is proportional to the throttle (an ESC/governor in governor mode; ArduPilot's H_RSC_SETPOINT).";
+        ct_sigma_max: "-", [0.05, 0.5], "Blade loading limit C_T/σ (stall) of the rotor-speed model: |T| ≤ C_T/σ·σρA(ΩR)² (chosen: typical 0.12; 354 N = 5.4 g at the nominal speed, the thesis's ±5 g, ch. 2).";
         rpm_rate_hz: "Hz", [0.1, 1000.0], "Rate of the rotor speed sensor readings (chosen: one per 50 Hz IMU sample at most).";
         rpm_noise_rpm: "rpm", [0.0, 1000.0], "White noise σ of the rotor speed sensor (chosen: magnetic pickup, a few rpm).";
     }

@@ -23,7 +23,9 @@
 //! inflow ratio, eq. 4.59); the flap-to-moment derivatives Lβ1s, Mβ1c (hub stiffness from the
 //! centrifugal force and the thrust offset, both ∝ Ω², sec. 4.6) scale with n²; the flapping
 //! rates Aβ1s, Bβ1c and input gains Aδlat, Bδlon (the inverse flapping time constant
-//! 1/τ_f = γΩ/16, eqs. 4.83, 4.87) with n; the tail rotor's share of the yaw model (the ṙ row of
+//! 1/τ_f = γΩ/16, eqs. 4.83, 4.87) and the rotor's damping Lp, Mq with n — so the roll and pitch
+//! eigenvalues scale with n and stay stable at any speed (with Lp, Mq held, the identified
+//! Aβ1s > 0 would give a real unstable root below n = 0.58); the tail rotor's share of the yaw model (the ṙ row of
 //! eq. 4.91, geared to the main rotor) with n². At n = 1 every factor is exactly 1.
 
 use akro_params::{HeliParams, G_M_S2};
@@ -172,13 +174,22 @@ impl Model {
             let rotor = Rotor { k_bet: self.rotor.k_bet * n, tip_speed_m_s: self.rotor.tip_speed_m_s * n, ..self.rotor };
             let sol = rotor.solve(servo[2], v_air_b[2], v_inplane, *vi);
             *vi = sol.inflow_m_s;
-            aux.thrust_qs_n = sol.thrust_n;
+            // With the rotor speed modelled the blades stall at C_T/σ_max (the thesis model,
+            // the ideal governor, keeps its linear lift: every figure of it unchanged).
+            let thrust_qs = match drive {
+                Drive::Ideal => sol.thrust_n,
+                Drive::Engine { .. } => {
+                    let t_max = self.rotor_speed.thrust_max_n(omega_mr);
+                    sol.thrust_n.clamp(-t_max, t_max)
+                }
+            };
+            aux.thrust_qs_n = thrust_qs;
             aux.inflow_m_s = sol.inflow_m_s;
             if self.thrust_lag_s > 0.0 {
-                dx[idx::THRUST] = (sol.thrust_n - x[idx::THRUST]) * self.inv_thrust_lag;
+                dx[idx::THRUST] = (thrust_qs - x[idx::THRUST]) * self.inv_thrust_lag;
                 x[idx::THRUST]
             } else {
-                sol.thrust_n
+                thrust_qs
             }
         } else {
             dx[idx::THRUST] = -x[idx::THRUST] * self.inv_thrust_lag;
@@ -232,8 +243,8 @@ impl Model {
         let (rl, pt, a, b) = (&self.roll, &self.pitch, &self.yaw_a, &self.yaw_b);
         let d_yaw = servo[3];
         if sw.rotor {
-            acc[0] += rl[0] * p + n2 * rl[1] * b1s;
-            acc[1] += pt[0] * qr + n2 * pt[1] * b1c;
+            acc[0] += n * rl[0] * p + n2 * rl[1] * b1s;
+            acc[1] += n * pt[0] * qr + n2 * pt[1] * b1c;
             acc[2] += n2 * (a[0][0] * r + a[0][1] * x1 + a[0][2] * x2 + b[0] * d_yaw);
         }
         dx[10] = acc[0];

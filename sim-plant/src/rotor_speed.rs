@@ -42,6 +42,8 @@ pub struct RotorSpeedModel {
     tail_arm_m: f64,
     tail_ratio: f64,
     pub power_max_w: f64,
+    /// C_T/σ_max·σρA·R²: the stall limit of the thrust is this × Ω².
+    thrust_max_k: f64,
     gov_kp: f64,
     gov_ki: f64,
     gov_throttle: f64,
@@ -85,6 +87,7 @@ impl RotorSpeedModel {
             tail_arm_m: e.tail_arm_m,
             tail_ratio: e.tail_gear_ratio,
             power_max_w: e.power_max_w,
+            thrust_max_k: e.ct_sigma_max * r.solidity * rho_kg_m3 * r.disc_area_m2 * r.radius_m * r.radius_m,
             gov_kp: e.gov_kp_nm_s,
             gov_ki: e.gov_kp_nm_s / e.gov_ti_s,
             gov_throttle: e.gov_throttle,
@@ -110,6 +113,13 @@ impl RotorSpeedModel {
         let t_max = 1.5 * self.power_max_w / self.omega_nom_rad_s / self.tail_arm_m * n * n;
         let t_tr = (q_react_nm / self.tail_arm_m).abs().min(t_max);
         self.kappa * t_tr * (t_tr / self.tail_two_rho_a).sqrt() + self.profile_tail_k * (self.tail_ratio * omega).powi(3)
+    }
+
+    /// The blade-loading (stall) limit of the thrust at speed Ω [N]: a slowed rotor cannot give
+    /// the thrust its collective asks for (the linear lift of eq. 4.59 knows no stall).
+    #[inline]
+    pub fn thrust_max_n(&self, omega: f64) -> f64 {
+        self.thrust_max_k * omega * omega
     }
 
     /// Largest engine torque at speed Ω [N m].

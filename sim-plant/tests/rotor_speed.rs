@@ -209,3 +209,24 @@ fn ideal_governor_and_governed_engine_fly_the_same_at_nominal_speed() {
     assert!(d_gov > 1e-4 && d_gov < 0.02, "{d_gov}");
     assert!((z_ideal - z_gov).abs() < 0.2, "{z_ideal} {z_gov}");
 }
+
+#[test]
+fn a_slow_rotor_cannot_carry_the_weight_whatever_the_collective() {
+    // The blade-loading limit C_T/σ_max·σρA(ΩR)² is 5.4 g at the nominal speed and falls with
+    // Ω²: at 40 % speed even full collective gives less than the weight (the lift ∝ Ω² and the
+    // limit both).
+    let (p, mut plant, trim) = hover_plant(200.0);
+    let model = sim_plant::rotor_speed::RotorSpeedModel::new(&p, plant.air_density_kg_m3());
+    let w = p.body.mass_kg * G_M_S2;
+    let at_nominal = model.thrust_max_n(p.rotor.omega_rad_s);
+    assert!((at_nominal / w - 5.35).abs() < 0.05, "{}", at_nominal / w);
+    plant.set_engine_failed(true);
+    let cmd = ActuatorCmd { d_col: 1.0, motor: Some(0.0), ..trim };
+    while plant.rotor_speed_rad_s() > 0.4 * p.rotor.omega_rad_s {
+        plant.step(&cmd, DT).unwrap();
+    }
+    let limit = model.thrust_max_n(plant.rotor_speed_rad_s());
+    let t = plant.truth();
+    println!("full collective at {:.0} % speed: thrust {:.1} N, limit {limit:.1} N (weight {w:.1} N), sink {:.1} m/s", 100.0 * plant.rotor_speed_rad_s() / p.rotor.omega_rad_s, t.thrust_n, t.vel_ned_m_s[2]);
+    assert!(t.thrust_n <= limit * 1.01 && limit < 0.9 * w, "{} {limit}", t.thrust_n);
+}

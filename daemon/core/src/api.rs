@@ -184,6 +184,8 @@ pub struct CoreConfig {
     pub home: GeoHome,
     pub failsafe: FailsafeConfig,
     pub limits: LimitsConfig,
+    /// Rotor speed control (H_RSC_*; off by default: no motor channel).
+    pub rsc: crate::rsc::RscConfig,
 }
 
 impl Default for CoreConfig {
@@ -193,6 +195,7 @@ impl Default for CoreConfig {
             home: GeoHome::DEFAULT,
             failsafe: FailsafeConfig::default(),
             limits: LimitsConfig::default(),
+            rsc: crate::rsc::RscConfig::DEFAULT,
         }
     }
 }
@@ -378,6 +381,9 @@ pub enum CoreCommand {
     /// from the next tick: an EKF outage already running is timed against the new delay, and an
     /// active EKF failsafe descends at the new speed.
     SetFailsafe(FailsafeConfig),
+    /// Replace the rotor speed control settings (H_RSC_*). Validated (→ `Refusal::Failed` with
+    /// the reason); refused while armed (ArduPilot changes them on the ground only).
+    SetRsc(crate::rsc::RscConfig),
     /// Start the identification sweep (thesis 5.2, eqs. 5.4–5.7): Δu is added to the one channel
     /// on top of what the active mode commands (BYPASS: the pilot's sticks; otherwise the
     /// controllers' output), before the servo clip. Refused (`Denied`) when disarmed, on the
@@ -684,6 +690,8 @@ pub struct CoreStatus {
     pub fence: crate::geofence::FenceStatus,
     /// Wind estimated from the attitude the loops need (`wind_estimate`; WIND_COV).
     pub wind: crate::wind_estimate::WindEstimate,
+    /// Rotor speed control: state, run-up, RPM reading (RAW_RPM, STATUSTEXT).
+    pub rotor: crate::rsc::RotorStatus,
 }
 
 impl Default for CoreStatus {
@@ -710,6 +718,7 @@ impl Default for CoreStatus {
             ident: None,
             fence: crate::geofence::FenceStatus::default(),
             wind: Default::default(),
+            rotor: Default::default(),
         }
     }
 }

@@ -118,6 +118,7 @@ impl FlightCore {
                 self.plant_link(ok);
                 Ok(())
             }
+            CoreCommand::SetRsc(c) => self.set_rsc(c),
             CoreCommand::SetGcsLossAction(a) => {
                 self.gcs_loss_action = a;
                 Ok(())
@@ -319,6 +320,10 @@ impl FlightCore {
                         None => check("crash", true, ""),
                     }
                 },
+                match self.rsc.prearm_failure(self.time_us) {
+                    Some(why) => check("rotor", false, &why),
+                    None => check("rotor", true, ""),
+                },
                 {
                     let p = self.nav.pos_ned_m;
                     match self.fence.prearm([p.x, p.y, p.z]) {
@@ -443,6 +448,7 @@ impl FlightCore {
         if !self.armed {
             return Err(deny("disarmed: arm first"));
         }
+        self.rotor_ready_for_takeoff()?;
         self.nav_ok()?;
         let max = self.cfg.limits.max_alt_m;
         if !(alt_m.is_finite() && alt_m > 0.0 && alt_m <= max) {
@@ -627,8 +633,11 @@ impl FlightCore {
     /// AUTO: fly the stored mission from here, at its current item (ArduPilot semantics: after a
     /// LOITER/GUIDED interruption at the item it was flying, after a finished mission from the
     /// beginning). The trajectory compiled at upload is reused when it starts where we are.
-    fn start_mission(&mut self) -> Result<(), CommandError> {
+    pub(crate) fn start_mission(&mut self) -> Result<(), CommandError> {
         self.nav_ok()?;
+        if self.wait_for_runup() {
+            return Ok(());
+        }
         let Some(items) = self.mission_items.as_ref() else {
             return Err(deny("no mission loaded"));
         };

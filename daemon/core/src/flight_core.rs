@@ -160,11 +160,15 @@ pub struct FlightCore {
     pub(crate) fence: crate::geofence::Geofence,
     /// Rally points (local NED) RTL may return to instead of home.
     pub(crate) rally_ned_m: Vec<[f64; 3]>,
+    /// Rotor speed control (H_RSC_*) and an AUTO start waiting for its run-up.
+    pub(crate) rsc: crate::rsc::Rsc,
+    pub(crate) auto_after_runup: bool,
 }
 
 impl FlightCore {
     pub fn new(cfg: CoreConfig, params: &HeliParams, controllers: ControllerSet) -> Result<Self, CoreError> {
         validate_config(&cfg)?;
+        let cfg_rsc = cfg.rsc;
         let loops = Loops::from_set(&controllers, cfg.dt_s)?;
         let bad = |name: &str, reason: String| CoreError::BadController { name: name.into(), reason };
         let guidance = Guidance::new(GuidanceConfig::default(), loops.pos, loops.vel).map_err(|r| bad("guidance", r))?;
@@ -230,6 +234,8 @@ impl FlightCore {
             ident_status: None,
             fence: crate::geofence::Geofence::default(),
             rally_ned_m: Vec::new(),
+            rsc: crate::rsc::Rsc::new(cfg_rsc),
+            auto_after_runup: false,
         })
     }
 
@@ -241,6 +247,9 @@ impl FlightCore {
         }
         self.started = true;
         self.time_us = frame.time_us;
+        if let Some(rpm) = frame.rpm {
+            self.rsc.on_rpm(rpm, frame.time_us);
+        }
         // 1. Navigation: EKF predict + fusion; while the gyro clips, the reference rate aids it.
         let aid = self.reference.filter(|_| !self.rate_aid_off).map(|r| RateAid {
             omega_b_rad_s: r.omega_b_rad_s,
@@ -305,6 +314,8 @@ impl FlightCore {
             d_yaw: clip(u[3]),
             motor: None,
         };
+        // 6b. Rotor speed control: the motor output, the run-up (rsc.rs).
+        self.rotor_tick();
         // 7. The deterministic start, after this step's commands (as a GCS's between two steps).
         self.scheduled_start();
         self.actuators
@@ -331,6 +342,7 @@ impl FlightCore {
             ident: self.ident_status,
             fence: self.fence.status(),
             wind: self.wind,
+            rotor: self.rsc.status(self.time_us),
         }
     }
 
@@ -918,6 +930,9 @@ fn validate_config(cfg: &CoreConfig) -> Result<(), CoreError> {
     }
     if !(h.alt_msl_m.is_finite() && (-500.0..=9000.0).contains(&h.alt_msl_m)) {
         return bad("home.alt_msl_m", format!("{} m is outside [-500, 9000]", h.alt_msl_m));
+    }
+    if let Err(reason) = cfg.rsc.validate() {
+        return bad("rsc", reason);
     }
     let limits = cfg.limits.bounded_fields();
     let failsafe = cfg.failsafe.bounded_fields();

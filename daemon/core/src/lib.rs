@@ -44,6 +44,7 @@ pub mod ident;
 pub mod manual;
 mod nav_view;
 pub mod reference;
+pub mod rsc;
 pub mod weathervane;
 pub mod wind_estimate;
 
@@ -53,6 +54,7 @@ pub use commands::MissionLoadError;
 pub use flight_core::FlightCore;
 pub use geofence::{FenceAction, FenceCircle, FenceConfig, FenceGeometry, FencePolygon, FenceStatus};
 pub use ident::{Chirp, ChirpConfig, ChirpError, IdentChannel};
+pub use rsc::{RotorState, RotorStatus, RscConfig, RscMode};
 
 pub use akro_control::ControllerSet;
 pub use akro_traj::{CompiledTrajectory, MissionItem};

@@ -87,6 +87,9 @@ pub struct ActuatorCmd {
 }
 
 impl ActuatorCmd {
+    /// Servos centred, motor output off: what a board sends before its first control step.
+    pub const POWER_UP: ActuatorCmd = ActuatorCmd { d_lat: 0.0, d_lon: 0.0, d_col: 0.0, d_yaw: 0.0, motor: Some(0.0) };
+
     pub fn as_array(&self) -> [f32; 4] {
         [self.d_lat, self.d_lon, self.d_col, self.d_yaw]
     }

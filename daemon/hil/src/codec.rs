@@ -261,6 +261,7 @@ pub fn encode_actuators(frame_time_us: u64, cmd: &ActuatorCmd, flags: ActuatorFl
     check_cmd(a)?;
     let mut controls = [0.0f32; 16];
     controls[..4].copy_from_slice(&a);
+    controls[MOTOR_CONTROL] = encode_motor(cmd.motor)?;
     let mut mode = MavModeFlag::MAV_MODE_FLAG_HIL_ENABLED;
     if flags.armed {
         mode |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
@@ -269,14 +270,28 @@ pub fn encode_actuators(frame_time_us: u64, cmd: &ActuatorCmd, flags: ActuatorFl
     Ok(HIL_ACTUATOR_CONTROLS_DATA { time_usec: frame_time_us, flags: f, controls, mode })
 }
 
+/// The motor channel's index in HIL_ACTUATOR_CONTROLS.controls (the RSC output, H_RSC_*).
+pub const MOTOR_CONTROL: usize = 4;
+
+/// The motor output: NaN on the wire for "no motor channel" (`None`), else finite in [0, 1].
+fn encode_motor(m: Option<f32>) -> Result<f32, CodecError> {
+    match m {
+        None => Ok(f32::NAN),
+        Some(v) => Ok(in_range("controls[4] (motor)", finite("controls[4] (motor)", v)? as f64, 0.0, 1.0)? as f32),
+    }
+}
+
 /// HIL_ACTUATOR_CONTROLS → reply. controls[0..3] must be finite and within [−1, 1];
-/// controls[4..15] are not used.
+/// controls[4] is the motor output: NaN = no motor channel (the plant's ideal governor), else
+/// within [0, 1]; controls[5..15] are not used.
 pub fn decode_actuators(d: &HIL_ACTUATOR_CONTROLS_DATA) -> Result<ActuatorReply, CodecError> {
     let a = [d.controls[0], d.controls[1], d.controls[2], d.controls[3]];
     check_cmd(a)?;
+    let m = d.controls[MOTOR_CONTROL];
+    let motor = if m.is_nan() { None } else { Some(encode_motor(Some(m))?) };
     Ok(ActuatorReply {
         frame_time_us: d.time_usec,
-        cmd: ActuatorCmd::from_array(a),
+        cmd: ActuatorCmd { motor, ..ActuatorCmd::from_array(a) },
         flags: ActuatorFlags {
             armed: d.mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
             lockstep: d.flags.contains(HilActuatorControlsFlags::HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP),

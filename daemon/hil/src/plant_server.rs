@@ -126,7 +126,7 @@ impl HilPlantServer {
             current: None,
             last_frame_bytes: Vec::new(),
             ready: None,
-            last_cmd: ActuatorCmd::default(),
+            last_cmd: ActuatorCmd::POWER_UP,
             last_reply_us: None,
             fresh: false,
             armed: false,
@@ -237,9 +237,9 @@ impl HilPlantServer {
             return self.resend(now_us);
         }
         let Some((_, sent_at)) = self.current else {
-            // First frame: neutral command, no reply to wait for.
+            // First frame: neutral command, motor off (as the embedded plant), no reply to wait for.
             self.next_step_us = Some(now_us);
-            return PlantAction::Step { cmd: ActuatorCmd::default(), gap: false };
+            return PlantAction::Step { cmd: ActuatorCmd::POWER_UP, gap: false };
         };
         let wall_period = if self.cfg.speedup > 0.0 { (self.cfg.frame_period_us as f64 / self.cfg.speedup) as u64 } else { 0 };
         match self.cfg.mode {

@@ -267,3 +267,19 @@ fn rpm_readings_out_of_range_are_refused_and_other_sensors_ignored() {
     assert_eq!(frames.len(), 1);
     assert_eq!(frames[0].rpm, None);
 }
+
+#[test]
+fn the_motor_channel_rides_in_controls_4() {
+    for motor in [None, Some(0.0), Some(0.7), Some(1.0)] {
+        let cmd = ActuatorCmd { d_col: 0.3, motor, ..Default::default() };
+        let d = encode_actuators(5, &cmd, ActuatorFlags::default()).unwrap();
+        assert_eq!(d.controls[4].is_nan(), motor.is_none());
+        assert_eq!(decode_actuators(&d).unwrap().cmd, cmd);
+    }
+    for bad in [-0.1f32, 1.5, f32::INFINITY] {
+        assert!(encode_actuators(5, &ActuatorCmd { motor: Some(bad), ..Default::default() }, ActuatorFlags::default()).is_err(), "{bad}");
+        let mut d = encode_actuators(5, &ActuatorCmd::default(), ActuatorFlags::default()).unwrap();
+        d.controls[4] = bad;
+        assert!(decode_actuators(&d).is_err(), "{bad}");
+    }
+}

@@ -32,7 +32,7 @@ fn frame(t: u64) -> SensorFrame {
 fn lockstep_waits_for_the_reply_to_the_current_frame() {
     let mut s = HilPlantServer::new(PlantServerConfig { speedup: 0.0, ..Default::default() }).unwrap();
     let mut d = FrameEncoder::new(1, 1);
-    assert_eq!(next(&mut s, 0), PlantAction::Step { cmd: ActuatorCmd::default(), gap: false });
+    assert_eq!(next(&mut s, 0), PlantAction::Step { cmd: ActuatorCmd::POWER_UP, gap: false });
     let first = s.frame_bytes(0, &frame(DT), None).unwrap();
     assert!(matches!(next(&mut s, 1_000), PlantAction::Wait { .. }));
     // Replies to another frame do not release the step.

@@ -4,7 +4,7 @@
 
 use super::param_table::{ParamValues, PARAMS};
 use crate::vehicle::Vehicle;
-use akro_core::{CoreCommand, FailsafeConfig, GcsLossAction, LimitsConfig};
+use akro_core::{CoreCommand, FailsafeConfig, GcsLossAction, LimitsConfig, RscConfig, RscMode};
 
 /// An f32 parameter as the decimal it was written as (its shortest round-trip text), not its
 /// binary value widened: 0.8f32 → 0.8, where `0.8f32 as f64` is 0.800000011920929.
@@ -46,6 +46,19 @@ pub fn failsafe(v: &ParamValues) -> FailsafeConfig {
     }
 }
 
+/// The rotor speed control the H_RSC_* parameters describe (percent → 0..1).
+pub fn rsc(v: &ParamValues) -> RscConfig {
+    RscConfig {
+        mode: if v.h_rsc_mode as u8 == 2 { RscMode::Setpoint } else { RscMode::Off },
+        setpoint: v.h_rsc_setpoint as f64 / 100.0,
+        idle: v.h_rsc_idle as f64 / 100.0,
+        ramp_time_s: v.h_rsc_ramp_time_s as f64,
+        runup_time_s: v.h_rsc_runup_time_s as f64,
+        critical: v.h_rsc_critical as f64 / 100.0,
+        ..RscConfig::DEFAULT
+    }
+}
+
 /// Which core configuration a parameter belongs to (None: not the core's, or applied elsewhere).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CoreGroup {
@@ -53,6 +66,8 @@ pub enum CoreGroup {
     Failsafe,
     /// FENCE_* (FENCE_ALT_MIN included: the core's altitude floor).
     Fence,
+    /// H_RSC_*.
+    Rsc,
 }
 
 pub fn group_of(name: &str) -> Option<CoreGroup> {
@@ -62,6 +77,8 @@ pub fn group_of(name: &str) -> Option<CoreGroup> {
         Some(CoreGroup::Failsafe)
     } else if name.starts_with("FENCE_") {
         Some(CoreGroup::Fence)
+    } else if name.starts_with("H_RSC_") {
+        Some(CoreGroup::Rsc)
     } else {
         None
     }
@@ -74,6 +91,7 @@ pub fn apply<V: Vehicle>(values: &ParamValues, index: usize, v: &mut V) -> Resul
         Some(CoreGroup::Limits) => CoreCommand::SetLimits(limits(values)),
         Some(CoreGroup::Failsafe) => CoreCommand::SetFailsafe(failsafe(values)),
         Some(CoreGroup::Fence) => CoreCommand::SetFenceConfig(super::fence::config(values)),
+        Some(CoreGroup::Rsc) => CoreCommand::SetRsc(rsc(values)),
         None => return Ok(()),
     };
     v.command(cmd).map_err(|e| e.reason)
@@ -88,6 +106,7 @@ pub fn check_at_start(values: &ParamValues, index: usize) -> Result<(), String> 
         Some(CoreGroup::Limits) => limits(values).validate().map_err(|e| e.reason)?,
         Some(CoreGroup::Failsafe) => failsafe(values).validate().map_err(|e| e.reason)?,
         Some(CoreGroup::Fence) => super::fence::config(values).validate()?,
+        Some(CoreGroup::Rsc) => rsc(values).validate()?,
         None => {}
     }
     if super::sim_noise::is_sim_noise(p.name) {
@@ -132,6 +151,7 @@ mod tests {
                 let ok = match group_of(p.name) {
                     Some(CoreGroup::Limits) => limits(&v).validate(),
                     Some(CoreGroup::Fence) => super::super::fence::config(&v).validate().map_err(|e| akro_core::CommandError::new(akro_core::Refusal::Failed, e)),
+                    Some(CoreGroup::Rsc) => rsc(&v).validate().map_err(|e| akro_core::CommandError::new(akro_core::Refusal::Failed, e)),
                     _ => failsafe(&v).validate(),
                 };
                 assert!(ok.is_ok(), "{} = {x}: {:?}", p.name, ok);
@@ -172,8 +192,8 @@ mod tests {
     #[test]
     fn every_core_parameter_has_a_group_and_no_restart() {
         for p in PARAMS {
-            let fence = p.name.starts_with("FENCE_");
-            let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED" || p.name == "WVANE_GAIN" || fence;
+            let own = p.name.starts_with("FENCE_") || p.name.starts_with("H_RSC_");
+            let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED" || p.name == "WVANE_GAIN" || own;
             assert_eq!(group_of(p.name).is_some(), core, "{}", p.name);
             if core {
                 assert!(!p.reboot, "{} applies at once", p.name);

@@ -152,6 +152,18 @@ declare_params! {
         "Simulation (--sim): barometric altitude white noise sigma (0: a perfect barometer; the EKF assumes at least 0.01 m). Applies to the embedded plant from the next sensor frame; the EKF keeps the noise tuning of the value at start (restart to retune it). With --board the external plant keeps its own noise.";
     SIM_GPS_TYPE => sim_gps_type: Int = 0.0, [0.0, 2.0], "", false,
         "Simulation (--sim): GPS receiver class of the embedded plant: 0 sbas (3D fix, the SIM_GPS_NOISE / SIM_GPS_BIAS levels), 1 rtk_float (fix type 5), 2 rtk_fixed (fix type 6), each with its preset white noise, bias, latency and rate (docs/akrod.md). Applies from the next fix; the EKF takes its GPS noise from the fix type each fix reports, as with a real receiver. With --board the external plant keeps its own receiver (sim-plant --gps-type).";
+    H_RSC_MODE => h_rsc_mode: Int = 0.0, [0.0, 2.0; 0.0, 2.0], "", false,
+        "Rotor speed control (ArduPilot's H_RSC_MODE): 0 off, no motor channel (the helicopter's own governor, set by the pilot, holds the rotor speed: the thesis's AkroHeli); 2 set point: after arming the motor output (HIL_ACTUATOR_CONTROLS controls[4]) ramps from H_RSC_IDLE to H_RSC_SETPOINT over H_RSC_RAMP_TIME, takeoffs are refused (GUIDED) or wait (AUTO) until H_RSC_RUNUP_TIME has passed and the RPM sensor reads 95 % of the nominal speed; on disarm the output drops to idle. Changed disarmed only. ArduPilot's 1, 3 and 4 are not offered.";
+    H_RSC_SETPOINT => h_rsc_setpoint: Int = 70.0, [10.0, 100.0], "%", false,
+        "Rotor speed control: motor output in flight, the external governor's speed command (ArduPilot H_RSC_SETPOINT; the simulated governor holds the nominal 1650 rpm at 70 %).";
+    H_RSC_IDLE => h_rsc_idle: Int = 0.0, [0.0, 50.0], "%", false,
+        "Rotor speed control: motor output while disarmed (ArduPilot H_RSC_IDLE; must be below H_RSC_SETPOINT).";
+    H_RSC_RAMP_TIME => h_rsc_ramp_time_s: Int = 1.0, [0.0, 60.0], "s", false,
+        "Rotor speed control: time of the output ramp from idle to the set point after arming (ArduPilot H_RSC_RAMP_TIME).";
+    H_RSC_RUNUP_TIME => h_rsc_runup_time_s: Int = 10.0, [0.0, 60.0], "s", false,
+        "Rotor speed control: time the rotor needs to reach flight speed after arming; takeoffs wait for it (ArduPilot H_RSC_RUNUP_TIME; at least H_RSC_RAMP_TIME).";
+    H_RSC_CRITICAL => h_rsc_critical: Int = 50.0, [0.0, 100.0], "%", false,
+        "Rotor speed control: share of the run-up below which, the output at idle, the run-up counts as lost (ArduPilot H_RSC_CRITICAL).";
     ID_AXIS => id_axis: Int = 1.0, [1.0, 4.0], "", false,
         "Identification sweep (AKRO_IDENT, MAV_CMD_USER_1 31010): channel 1 d_lat, 2 d_lon, 3 d_col, 4 d_yaw (thesis 5.2).";
     ID_AMP => id_amp: Real = 0.05, [0.001, 0.3], "", false,

@@ -33,6 +33,7 @@ pub mod id {
     pub const HOME_POSITION: u32 = 242;
     pub const CURRENT_MODE: u32 = 436;
     pub const FENCE_STATUS: u32 = 162;
+    pub const RAW_RPM: u32 = 339;
 }
 
 /// Stream groups (MAV_DATA_STREAM numbering for REQUEST_DATA_STREAM).
@@ -54,7 +55,7 @@ pub fn group_of(msg: u32) -> Option<Group> {
     use id::*;
     Some(match msg {
         HEARTBEAT | SYSTEM_TIME | HOME_POSITION | CURRENT_MODE => Group::Fixed,
-        SYS_STATUS | GPS_RAW_INT | MISSION_CURRENT | NAV_CONTROLLER_OUTPUT | EXTENDED_SYS_STATE | FENCE_STATUS => Group::ExtStatus,
+        SYS_STATUS | GPS_RAW_INT | MISSION_CURRENT | NAV_CONTROLLER_OUTPUT | EXTENDED_SYS_STATE | FENCE_STATUS | RAW_RPM => Group::ExtStatus,
         GLOBAL_POSITION_INT | LOCAL_POSITION_NED | POSITION_TARGET_LOCAL_NED => Group::Position,
         ATTITUDE | ATTITUDE_QUATERNION | ATTITUDE_TARGET => Group::Attitude,
         VFR_HUD | WIND_COV => Group::Extra2,
@@ -88,6 +89,7 @@ pub const ALL: &[u32] = &[
     id::HOME_POSITION,
     id::CURRENT_MODE,
     id::FENCE_STATUS,
+    id::RAW_RPM,
 ];
 
 /// MAV_DATA_STREAM id → group (REQUEST_DATA_STREAM). 0 = ALL.

@@ -251,6 +251,13 @@ pub fn servo_output_raw(st: &CoreStatus) -> MavMessage {
     })
 }
 
+/// RAW_RPM index 0: the main rotor speed reading the core has (the common dialect's RPM
+/// message; ArduPilot's heli sends its own RPM message, in its dialect).
+pub fn raw_rpm(st: &CoreStatus) -> Option<MavMessage> {
+    let rpm = st.rotor.rpm?;
+    Some(MavMessage::RAW_RPM(RAW_RPM_DATA { index: 0, frequency: rpm }))
+}
+
 pub fn extended_sys_state(st: &CoreStatus) -> MavMessage {
     let landed = MavLandedState::from_u8(st.landed.mav_landed_state()).unwrap_or(MavLandedState::MAV_LANDED_STATE_UNDEFINED);
     MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA { vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED, landed_state: landed })

@@ -40,6 +40,8 @@ pub struct SimOptions {
     pub gps_type: akro_params::GpsType,
     /// Scheduled GPS dropouts and glitches of the plant's receiver (`SimConfig::gps_faults`).
     pub gps_faults: Vec<sim_plant::GpsFault>,
+    /// Simulated time [s] at which the plant's engine fails (`SimConfig::engine_failure_at_s`).
+    pub engine_failure_at_s: Option<f64>,
 }
 
 impl SimOptions {
@@ -55,6 +57,7 @@ impl SimOptions {
             trace_every: 1,
             gps_type: akro_params::GpsType::Sbas,
             gps_faults: Vec::new(),
+            engine_failure_at_s: None,
         }
     }
 
@@ -112,6 +115,7 @@ impl Sim {
             home: o.core.home,
             wind: o.wind.clone(),
             gps_faults: o.gps_faults.clone(),
+            engine_failure_at_s: o.engine_failure_at_s,
             ..SimConfig::default()
         };
         let mut plant = Plant::new(&o.plant_params, cfg).map_err(SimError::Plant)?;
@@ -119,7 +123,9 @@ impl Sim {
         let controllers = ControllerSet::from_toml_str(&o.controllers_toml).map_err(|e| SimError::Controllers(e.to_string()))?;
         let core = FlightCore::new(o.core, &o.core_params, controllers)?;
         let dt_s = o.core.dt_s;
-        let cmd = ActuatorCmd::default();
+        // Before the core's first step the motor output is off (H_RSC_MODE 0 then sends none:
+        // the plant's ideal governor turns the rotor from the next step).
+        let cmd = ActuatorCmd::POWER_UP;
         let frame = plant.step(&cmd, dt_s).map_err(SimError::Plant)?;
         Ok(Self {
             plant,

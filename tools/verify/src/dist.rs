@@ -108,6 +108,10 @@ pub struct Distribution {
     /// dropouts of 2–10 s, half glitches of 5–20 m in a random direction for 1–5 s.
     #[arg(long, default_value_t = 0.0)]
     pub gps_glitch_rate: f64,
+    /// Fail the engine once per run at a random time (uniform over the mission from 30 s after
+    /// the fault window opens): the rotor speed then decays (sim-plant's shaft model).
+    #[arg(long, default_value_t = false)]
+    pub engine_failure: bool,
     /// Control rate [Hz] (the shipped controller file of that rate).
     #[arg(long, default_value_t = 50)]
     pub rate_hz: u32,
@@ -128,6 +132,7 @@ impl Default for Distribution {
             turbulence: TurbulenceLevel::None,
             gps: GpsClass::Sbas,
             gps_glitch_rate: 0.0,
+            engine_failure: false,
             rate_hz: 50,
             floor_m: 15.0,
             max_seconds: 900.0,
@@ -152,6 +157,9 @@ pub struct Draw {
     pub a0_f: f64,
     pub zdcol_f: f64,
     pub gps_faults: Vec<FaultRecord>,
+    /// Time of the engine failure [s] (`--engine-failure`); None: the engine runs.
+    #[serde(default)]
+    pub engine_failure_s: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -212,6 +220,7 @@ impl Distribution {
         ]
         .into_iter()
         .flat_map(|(k, v)| [k.to_string(), v])
+        .chain(self.engine_failure.then(|| "--engine-failure".to_string()))
         .collect()
     }
 
@@ -242,6 +251,8 @@ impl Distribution {
                 gps_faults.push(f);
             }
         }
+        // Drawn after the faults, only when asked: the other draws stay those of the same seed.
+        let engine_failure_s = self.engine_failure.then(|| FAULT_WINDOW_START_S + 30.0 + (window_s - 30.0).max(0.0) * rng.gen::<f64>());
         let (p, _) = perturbed_params_spread(seed, self.plant_spread, u64::MAX);
         let nominal = akro_params::HeliParams::akroheli();
         let factor = |sec: &str, key: &str| {
@@ -257,6 +268,7 @@ impl Distribution {
             a0_f: factor("rotor", "a0_per_rad"),
             zdcol_f: factor("heave", "zdcol"),
             gps_faults,
+            engine_failure_s,
         }
     }
 
@@ -284,6 +296,7 @@ impl Distribution {
                 kind: f.glitch_ne_m.map_or(GpsFaultKind::Dropout, |offset_ne_m| GpsFaultKind::Glitch { offset_ne_m }),
             })
             .collect();
+        o.engine_failure_at_s = draw.engine_failure_s;
         // One trace sample per 20 ms whatever the control rate (the figures' resolution).
         o.trace_every = (self.rate_hz / 50).max(1) as usize;
         Ok(o)
@@ -350,6 +363,14 @@ mod tests {
         let d2 = Distribution { turbulence: TurbulenceLevel::Moderate, gps: GpsClass::RtkFixed, gps_glitch_rate: 1.5, rate_hz: 100, floor_m: 5.0, ..d.clone() };
         let args = std::iter::once("x".to_string()).chain(d2.to_args());
         assert_eq!(Cli::parse_from(args).d, d2);
+        let d3 = Distribution { engine_failure: true, ..d2.clone() };
+        assert_eq!(Cli::parse_from(std::iter::once("x".to_string()).chain(d3.to_args())).d, d3);
+        // The engine failure is drawn in the mission window, after the same other draws.
+        let (e, n) = (d3.draw(9, 200.0), d2.draw(9, 200.0));
+        let t = e.engine_failure_s.unwrap();
+        assert!((FAULT_WINDOW_START_S + 30.0..=FAULT_WINDOW_START_S + 200.0).contains(&t), "{t}");
+        assert_eq!((e.wind_m_s, e.gps_faults.clone(), n.engine_failure_s), (n.wind_m_s, n.gps_faults.clone(), None));
+        assert_eq!(d3.sim_options(9, &e, None).unwrap().engine_failure_at_s, Some(t));
         assert!(Distribution { rate_hz: 60, ..Default::default() }.validate().is_err());
         assert!(Distribution { plant_spread: 1.0, ..Default::default() }.validate().is_err());
     }

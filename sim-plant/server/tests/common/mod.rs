@@ -196,7 +196,7 @@ pub fn fly<S: Read + Write>(
     let mut max_alt_mm = i32::MIN;
     for k in first_k..first_k + n {
         let (f, t) = d.next();
-        let (rf, rt) = r.step(&if k == 1 { ActuatorCmd::default() } else { cmd(k - 1, trim) });
+        let (rf, rt) = r.step(&if k == 1 { ActuatorCmd::POWER_UP } else { cmd(k - 1, trim) });
         assert!(same_bits(&f, &rf), "frame {k} differs:\n hil {f:?}\n emb {rf:?}");
         assert!(same_bits(&t, &rt), "truth {k} differs:\n hil {t:?}\n emb {rt:?}");
         gps += f.gps.is_some() as u64;

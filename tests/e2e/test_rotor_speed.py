@@ -1,0 +1,80 @@
+"""Rotor speed control over MAVLink (H_RSC_*, docs/akrod.md "Rotor speed").
+
+GIVEN `akrod --sim` started with H_RSC_MODE 2 (set point to the simulated governor, from the
+state directory's params.toml) and H_RSC_RUNUP_TIME set to 4 s by PARAM_SET WHEN a GCS arms in
+GUIDED THEN RAW_RPM ramps from 0 to the nominal 1650 rpm, a NAV_TAKEOFF during the run-up is TEMPORARILY_REJECTED with a STATUSTEXT naming the seconds left, "Rotor run-up
+complete" is announced and the takeoff is then accepted; after landing the core disarms and the
+rotor spools down (RAW_RPM falls)."""
+import time
+
+from pymavlink import mavutil
+
+from conftest import Daemon, command, keepalive, wait_for
+
+mav = mavutil.mavlink
+NOMINAL_RPM = 1650.0
+
+
+def set_param(m, name, value):
+    m.mav.param_set_send(1, 1, name.encode(), float(value), mav.MAV_PARAM_TYPE_INT32)
+    pv = wait_for(m, "PARAM_VALUE", lambda p: p.param_id == name, timeout=5)
+    assert pv is not None and pv.param_value == value, (name, pv)
+
+
+def rpm(m, timeout=3.0):
+    r = wait_for(m, "RAW_RPM", timeout=timeout)
+    assert r is not None, "no RAW_RPM"
+    return r.frequency
+
+
+def test_spool_up_refuses_takeoff_until_run_up_then_spools_down(tmp_path):
+    state = tmp_path / "state"
+    state.mkdir()
+    (state / "params.toml").write_text("H_RSC_MODE = 2\n")
+    d = Daemon(state, speedup=10.0).start()
+    try:
+        m = d.connect()
+        stop = keepalive(m)
+        set_param(m, "H_RSC_RUNUP_TIME", 4)
+        assert wait_for(m, "SYS_STATUS", lambda s: s.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK, timeout=20)
+        # Disarmed with the motor output at idle (0 %): the rotor stands.
+        assert rpm(m) < 0.05 * NOMINAL_RPM
+        m.set_mode(4)
+        t_arm = time.time()
+        assert command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
+        ack = command(m, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5.0)
+        assert ack.result == mav.MAV_RESULT_TEMPORARILY_REJECTED, ack
+        txt = wait_for(m, "STATUSTEXT", lambda t: "Takeoff refused: rotor run-up" in t.text, timeout=3)
+        assert txt is not None and " s left" in txt.text, txt
+        # RPM rises over the run-up (simulated 4 s = 0.4 s at --speedup 10).
+        seen = [rpm(m)]
+        done = None
+        end = time.time() + 5
+        while time.time() < end and done is None:
+            msg = m.recv_match(type=["RAW_RPM", "STATUSTEXT"], blocking=True, timeout=1)
+            if msg is None:
+                continue
+            if msg.get_type() == "RAW_RPM":
+                seen.append(msg.frequency)
+            elif "Rotor run-up complete" in msg.text:
+                done = time.time()
+        assert done is not None, f"no run-up complete; RPM {seen[-5:]}"
+        print(f"run-up: RAW_RPM {[round(x) for x in seen]}; complete {done - t_arm:.2f} s wall after arming")
+        assert min(seen) < 0.5 * NOMINAL_RPM < max(seen), seen
+        assert abs(rpm(m) - NOMINAL_RPM) < 0.03 * NOMINAL_RPM
+        assert command(m, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5.0).result == mav.MAV_RESULT_ACCEPTED
+        assert wait_for(m, "LOCAL_POSITION_NED", lambda p: p.z < -4.7, timeout=10), "no climb to 5 m"
+        flying = rpm(m)
+        m.set_mode(9)  # LAND
+        assert wait_for(m, "HEARTBEAT", lambda h: not h.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED, timeout=15), "not disarmed after landing"
+        first = rpm(m)
+        # Telemetry queues up in the socket: wait for a reading that shows the spool-down.
+        t_disarm = time.time()
+        slow = wait_for(m, "RAW_RPM", lambda r: r.frequency < 0.6 * NOMINAL_RPM, timeout=5)
+        print(f"in flight {flying:.0f} rpm; after landing (disarmed) {first:.0f} rpm, "
+              f"{slow.frequency if slow else float('nan'):.0f} rpm {time.time() - t_disarm:.1f} s wall later")
+        assert abs(flying - NOMINAL_RPM) < 0.05 * NOMINAL_RPM
+        assert slow is not None, "the rotor does not spool down after the disarm"
+        stop.set()
+    finally:
+        d.stop()
