@@ -252,7 +252,12 @@ impl Vehicle for Helicopter {
     }
     fn set_sim_noise(&mut self, values: &crate::services::param_table::ParamValues) -> Result<(), String> {
         match &mut self.plant {
-            Some(p) => p.set_sensor_noise(&crate::services::sim_noise::noise(values)).map_err(|e| e.to_string()),
+            Some(p) => {
+                p.set_sensor_noise(&crate::services::sim_noise::noise(values)).map_err(|e| e.to_string())?;
+                // SIM_ENGINE_FAIL: from the next step.
+                p.set_engine_failed(values.sim_engine_fail != 0.0);
+                Ok(())
+            }
             None => Err("no embedded plant".into()),
         }
     }

@@ -2,9 +2,10 @@
 
 GIVEN `akrod --sim` started with H_RSC_MODE 2 (set point to the simulated governor, from the
 state directory's params.toml) and H_RSC_RUNUP_TIME set to 4 s by PARAM_SET WHEN a GCS arms in
-GUIDED THEN RAW_RPM ramps from 0 to the nominal 1650 rpm, a NAV_TAKEOFF during the run-up is TEMPORARILY_REJECTED with a STATUSTEXT naming the seconds left, "Rotor run-up
-complete" is announced and the takeoff is then accepted; after landing the core disarms and the
-rotor spools down (RAW_RPM falls)."""
+GUIDED THEN RAW_RPM ramps from 0 to the nominal 1650 rpm, a NAV_TAKEOFF during the run-up is
+TEMPORARILY_REJECTED with a STATUSTEXT naming the seconds left, "Rotor run-up complete" is
+announced and the takeoff is then accepted; after landing the core disarms and the rotor spools
+down (RAW_RPM falls)."""
 import time
 
 from pymavlink import mavutil
@@ -75,6 +76,30 @@ def test_spool_up_refuses_takeoff_until_run_up_then_spools_down(tmp_path):
               f"{slow.frequency if slow else float('nan'):.0f} rpm {time.time() - t_disarm:.1f} s wall later")
         assert abs(flying - NOMINAL_RPM) < 0.05 * NOMINAL_RPM
         assert slow is not None, "the rotor does not spool down after the disarm"
+        stop.set()
+    finally:
+        d.stop()
+
+
+def test_sim_engine_fail_in_hover_decays_the_rotor_speed(tmp_path):
+    """GIVEN the default H_RSC_MODE 0 (the takeoff is accepted at once: no run-up) and a hover at
+    10 m WHEN a GCS sets SIM_ENGINE_FAIL 1 THEN RAW_RPM falls below 85 % of nominal within
+    seconds (simulated): the baseline of an engine failure with no autorotation mode."""
+    d = Daemon(tmp_path / "state", speedup=10.0).start()
+    try:
+        m = d.connect()
+        stop = keepalive(m)
+        assert wait_for(m, "SYS_STATUS", lambda s: s.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK, timeout=20)
+        m.set_mode(4)
+        assert command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
+        assert command(m, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 10.0).result == mav.MAV_RESULT_ACCEPTED
+        assert wait_for(m, "LOCAL_POSITION_NED", lambda p: p.z < -9.5, timeout=15), "no climb to 10 m"
+        assert abs(rpm(m) - NOMINAL_RPM) < 0.02 * NOMINAL_RPM
+        set_param(m, "SIM_ENGINE_FAIL", 1)
+        t0 = time.time()
+        low = wait_for(m, "RAW_RPM", lambda r: r.frequency < 0.85 * NOMINAL_RPM, timeout=3)
+        assert low is not None, "the rotor speed does not decay after the engine failure"
+        print(f"SIM_ENGINE_FAIL 1 in hover: RAW_RPM {low.frequency:.0f} after {time.time() - t0:.2f} s wall")
         stop.set()
     finally:
         d.stop()

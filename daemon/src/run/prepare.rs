@@ -133,10 +133,16 @@ fn build_vehicle(opts: &Options, v: &ParamValues) -> Result<Helicopter, String> 
         None => params.clone(),
     };
     match &opts.board {
-        Some(_) => Helicopter::new_external(cfg, &params, controllers),
-        None => Helicopter::with_plant_airframe(cfg, &params, &plant_params, controllers, cli.seed),
+        Some(_) => Helicopter::new_external(cfg, &params, controllers).map_err(|e| e.to_string()),
+        None => {
+            let mut h = Helicopter::with_plant_airframe(cfg, &params, &plant_params, controllers, cli.seed).map_err(|e| e.to_string())?;
+            if v.sim_engine_fail != 0.0 {
+                // A stored SIM_ENGINE_FAIL 1: the engine is failed from the start.
+                crate::vehicle::Vehicle::set_sim_noise(&mut h, v)?;
+            }
+            Ok(h)
+        }
     }
-    .map_err(|e| e.to_string())
 }
 
 pub fn prepare(opts: &Options) -> Result<Prepared, String> {

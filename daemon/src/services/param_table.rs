@@ -164,6 +164,8 @@ declare_params! {
         "Rotor speed control: time the rotor needs to reach flight speed after arming; takeoffs wait for it (ArduPilot H_RSC_RUNUP_TIME; at least H_RSC_RAMP_TIME).";
     H_RSC_CRITICAL => h_rsc_critical: Int = 50.0, [0.0, 100.0], "%", false,
         "Rotor speed control: share of the run-up below which, the output at idle, the run-up counts as lost (ArduPilot H_RSC_CRITICAL).";
+    SIM_ENGINE_FAIL => sim_engine_fail: Int = 0.0, [0.0, 1.0], "", false,
+        "Simulation (--sim): 1 fails the embedded plant's engine from the next step (no engine torque: the rotor speed decays; the baseline and training case of issue 20, docs/akrod.md \"Rotor speed\"); 0 repairs it. A stored 1 fails it from the start. With --board the external plant keeps its own engine.";
     ID_AXIS => id_axis: Int = 1.0, [1.0, 4.0], "", false,
         "Identification sweep (AKRO_IDENT, MAV_CMD_USER_1 31010): channel 1 d_lat, 2 d_lon, 3 d_col, 4 d_yaw (thesis 5.2).";
     ID_AMP => id_amp: Real = 0.05, [0.001, 0.3], "", false,

@@ -10,7 +10,7 @@ use sim_plant::sensors::SensorNoise;
 
 /// True for the parameters that set the simulated sensor noise.
 pub fn is_sim_noise(name: &str) -> bool {
-    matches!(name, "SIM_GPS_NOISE" | "SIM_GPS_BIAS" | "SIM_GYRO_NOISE" | "SIM_ACC_NOISE" | "SIM_BARO_NOISE" | "SIM_GPS_TYPE")
+    matches!(name, "SIM_GPS_NOISE" | "SIM_GPS_BIAS" | "SIM_GYRO_NOISE" | "SIM_ACC_NOISE" | "SIM_BARO_NOISE" | "SIM_GPS_TYPE" | "SIM_ENGINE_FAIL")
 }
 
 /// The noise levels the parameters describe, as the decimals they were set to (0.8, not the
@@ -60,7 +60,7 @@ mod tests {
     #[test]
     fn every_sim_parameter_applies_at_once_and_the_table_allows_only_valid_levels() {
         let sims: Vec<_> = PARAMS.iter().enumerate().filter(|(_, p)| p.name.starts_with("SIM_")).collect();
-        assert_eq!(sims.len(), 6);
+        assert_eq!(sims.len(), 7);
         for (i, p) in sims {
             assert!(is_sim_noise(p.name), "{}", p.name);
             assert!(!p.reboot, "{} applies at once", p.name);
