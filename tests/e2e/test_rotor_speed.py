@@ -6,11 +6,14 @@ GUIDED THEN RAW_RPM ramps from 0 to the nominal 1650 rpm, a NAV_TAKEOFF during t
 TEMPORARILY_REJECTED with a STATUSTEXT naming the seconds left, "Rotor run-up complete" is
 announced and the takeoff is then accepted; after landing the core disarms and the rotor spools
 down (RAW_RPM falls)."""
+import sys
 import time
 
 from pymavlink import mavutil
 
-from conftest import Daemon, command, keepalive, wait_for
+from conftest import REPO, Daemon, command, keepalive, wait_for
+
+sys.path.insert(0, str(REPO))
 
 mav = mavutil.mavlink
 NOMINAL_RPM = 1650.0
@@ -79,6 +82,20 @@ def test_spool_up_refuses_takeoff_until_run_up_then_spools_down(tmp_path):
         stop.set()
     finally:
         d.stop()
+    # flightplot's rotor figure from the session's tlog (RAW_RPM, δcol, h, speeds); the whole
+    # report (`python -m tools.flightplot`) adds it when the log has RAW_RPM.
+    from tools.flightplot.figures import OPTIONAL_FIGURES, fig_rotor  # noqa: E402 (REPO on sys.path)
+    from tools.flightplot.tlog import read_tlog  # noqa: E402
+    logs = sorted((state / "logs").glob("*.tlog"))
+    assert logs, "no tlog"
+    flight = read_tlog(logs[-1])
+    assert [f[0] for f in OPTIONAL_FIGURES if f[4](flight)] == ["rotor"]
+    fig = fig_rotor(flight)
+    assert len(fig.axes) == 4
+    fig.savefig(tmp_path / "rotor.png", dpi=80)
+    assert (tmp_path / "rotor.png").stat().st_size > 10_000
+    rpm_log = flight.get("RAW_RPM")["frequency"]
+    assert rpm_log.min() < 0.1 * NOMINAL_RPM and rpm_log.max() > 0.95 * NOMINAL_RPM
 
 
 def test_sim_engine_fail_in_hover_decays_the_rotor_speed(tmp_path):

@@ -356,6 +356,27 @@ def fig_hover_scatter(flight):
     return fig
 
 
+def fig_rotor(flight):
+    """Rotor speed, collective, height and speeds (issue 20: spool-up, engine failure, and the
+    autorotation to come): RAW_RPM index 0, δcol, h, climb rate and ground speed."""
+    r = flight.get("RAW_RPM")
+    main = r["index"] == 0
+    e = flight.get("LOCAL_POSITION_NED")
+    fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
+    axes[0].plot(r["t"][main], r["frequency"][main], color=C_EST, lw=0.9, label="main rotor (RAW_RPM)")
+    axes[0].set_ylabel("rotor speed [rpm]")
+    _control(axes[1], flight, "d_col", "collective δ_col [-]")
+    axes[2].plot(e["t"], -e["z"], color=C_EST, lw=0.9, label="h estimate")
+    if flight.has_truth:
+        s = flight.get("SIM_STATE")
+        axes[2].plot(s["t"], -flight.truth_ned_m()[:, 2], color=C_TRUE, lw=0.9, ls="--", label="h truth")
+    axes[2].set_ylabel("altitude above home h [m]")
+    axes[3].plot(e["t"], -e["vz"], color=C_EST, lw=0.9, label="climb rate −v_D estimate")
+    axes[3].plot(e["t"], np.hypot(e["vx"], e["vy"]), color=C_CMD, lw=0.9, label="ground speed estimate")
+    axes[3].set_ylabel("speed [m/s]")
+    return _finish(fig, axes, flight, "Rotor speed, collective, height and speeds")
+
+
 # (file stem, title, builder, expected number of axes given has_truth)
 FIGURES = [
     ("path_3d", "Flight path, 3-D (cf. Figs. 8.23, 8.27, 8.32, 8.36)", fig_path_3d, lambda truth: 1),
@@ -370,10 +391,18 @@ FIGURES = [
 ]
 
 
+# Figures drawn only when the log has what they show: (stem, title, builder, axes, wanted).
+OPTIONAL_FIGURES = [
+    ("rotor", "Rotor speed, collective, height and speeds", fig_rotor, lambda truth: 4, lambda flight: flight.has("RAW_RPM")),
+]
+
+
 def render_all(flight, out_dir):
-    """Write every figure as PNG and SVG into out_dir; returns [(stem, title, png path, svg path)]."""
+    """Write every figure as PNG and SVG into out_dir (the optional ones when the log has their
+    data); returns [(stem, title, png path, svg path)]."""
     out = []
-    for stem, title, build, _ in FIGURES:
+    optional = [f[:4] for f in OPTIONAL_FIGURES if f[4](flight)]
+    for stem, title, build, _ in FIGURES + optional:
         fig = build(flight)
         png, svg = out_dir / f"{stem}.png", out_dir / f"{stem}.svg"
         fig.savefig(png, dpi=110)

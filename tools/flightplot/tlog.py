@@ -40,6 +40,9 @@ FIELDS = {
     # The reference path R* (akrod streams it while a trajectory is flown; older logs lack it).
     "POSITION_TARGET_LOCAL_NED": ("x", "y", "z", "vx", "vy", "vz"),
     "ATTITUDE_TARGET": ("roll", "pitch", "yaw", "body_roll_rate", "body_pitch_rate", "body_yaw_rate", "thrust"),
+    # The main rotor speed (akrod streams it when the RPM sensor reads; no time field: the last
+    # vehicle time seen, as SIM_STATE).
+    "RAW_RPM": ("index", "frequency"),
 }
 
 
