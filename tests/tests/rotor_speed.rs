@@ -127,6 +127,11 @@ fn engine_failure_in_hover_without_autorotation_baseline() {
         v_touch[2],
         v_touch[0].hypot(v_touch[1])
     );
+    // The core tells the ground station (STATUSTEXT CRITICAL) 0.5 s after the reading fell
+    // below 90 %.
+    let told = sim.event_time(|e| matches!(e, CoreEvent::StatusText { text, .. } if text.starts_with("Rotor underspeed"))).map(|t| t - t0);
+    println!("underspeed announced {told:?} s after the failure");
+    assert!(told.is_some_and(|t| t > 0.5 && t < 1.5), "{told:?}");
     assert!(t85.is_some_and(|t| t < 2.0), "the rotor decays within seconds: {t85:?}");
     assert!(done && t_touch < 30.0);
     assert!(v_touch[2] > 3.0, "without autorotation the touchdown is hard: {v_touch:?}");

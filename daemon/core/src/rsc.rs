@@ -110,6 +110,11 @@ pub const RPM_STALE_US: u64 = 1_000_000;
 const RUNUP_RPM_SHARE: f64 = 0.95;
 /// A reading above this share of the nominal speed on the ground, disarmed, is implausible.
 const PLAUSIBLE_RPM_SHARE: f64 = 1.5;
+/// Rotor speed below this share of nominal in flight, for [`UNDERSPEED_S`], is an underspeed:
+/// the engine has failed or cannot give the power (ArduPilot's governor declares its underspeed
+/// fault the same way, after 0.5 s out of its range).
+const UNDERSPEED_SHARE: f64 = 0.9;
+const UNDERSPEED_S: f64 = 0.5;
 
 /// The rotor speed controller.
 #[derive(Debug, Clone, PartialEq)]
@@ -122,11 +127,14 @@ pub struct Rsc {
     runup_complete: bool,
     /// Last RPM reading and its time.
     rpm: Option<(f32, u64)>,
+    /// Time the rotor has been under speed in flight [s] and whether that was announced.
+    underspeed_s: f64,
+    underspeed_told: bool,
 }
 
 impl Rsc {
     pub fn new(cfg: RscConfig) -> Self {
-        Self { cfg, ramp: 0.0, runup: 0.0, runup_complete: cfg.mode == RscMode::Off, rpm: None }
+        Self { cfg, ramp: 0.0, runup: 0.0, runup_complete: cfg.mode == RscMode::Off, rpm: None, underspeed_s: 0.0, underspeed_told: false }
     }
 
     pub fn config(&self) -> &RscConfig {
@@ -186,6 +194,30 @@ impl Rsc {
             self.runup_complete = false;
         }
         !was_complete && self.runup_complete
+    }
+
+    /// Underspeed watch in flight: true once when the RPM reading has stayed below 90 % of
+    /// nominal for 0.5 s with the run-up complete (an engine failure, or not enough power); it
+    /// re-arms when the speed is back. There is no autorotation mode yet: the caller announces it.
+    pub fn underspeed(&mut self, flying: bool, now_us: u64, dt_s: f64) -> Option<f32> {
+        let low = match self.rpm(now_us) {
+            Some(r) if flying && self.runup_complete && (r as f64) < UNDERSPEED_SHARE * self.cfg.nominal_rpm => Some(r),
+            _ => None,
+        };
+        match low {
+            Some(r) => {
+                self.underspeed_s += dt_s;
+                if self.underspeed_s >= UNDERSPEED_S && !self.underspeed_told {
+                    self.underspeed_told = true;
+                    return Some(r);
+                }
+            }
+            None => {
+                self.underspeed_s = 0.0;
+                self.underspeed_told = false;
+            }
+        }
+        None
     }
 
     /// The motor output 0..1 (`None` when off: no motor channel).
@@ -284,6 +316,11 @@ impl FlightCore {
         self.actuators.motor = self.rsc.output().map(|v| v as f32);
         if completed {
             self.text(severity::INFO, "Rotor run-up complete".into());
+        }
+        let flying = self.armed && self.landed != LandedState::OnGround;
+        if let Some(rpm) = self.rsc.underspeed(flying, self.time_us, self.cfg.dt_s) {
+            let share = 100.0 * rpm as f64 / self.rsc.config().nominal_rpm;
+            self.text(severity::CRITICAL, format!("Rotor underspeed: {rpm:.0} rpm ({share:.0} %): engine failure? (no autorotation mode)"));
         }
         if !self.armed || self.mode != FlightMode::Auto {
             self.auto_after_runup = false;
@@ -411,6 +448,27 @@ mod tests {
         assert!(r.prearm_failure(2_100_000).unwrap().contains("no rotor speed reading"), "stale");
         r.on_rpm(5000.0, 2_200_000);
         assert!(r.prearm_failure(2_200_000).unwrap().contains("implausible"));
+    }
+
+    #[test]
+    fn underspeed_is_told_once_after_half_a_second_in_flight() {
+        let mut r = Rsc::new(RscConfig::DEFAULT);
+        let mut told = Vec::new();
+        for k in 0..100u64 {
+            let t = k * 20_000;
+            r.on_rpm(if k < 10 { 1650.0 } else { 1400.0 }, t);
+            if let Some(rpm) = r.underspeed(true, t, DT) {
+                told.push((k, rpm));
+            }
+        }
+        // Low from tick 10; 0.5 s = 25 ticks later, once.
+        assert_eq!(told, vec![(34, 1400.0)]);
+        // On the ground it is no underspeed (a spool-down).
+        let mut g = Rsc::new(RscConfig::DEFAULT);
+        assert!((0..100u64).all(|k| {
+            g.on_rpm(100.0, k * 20_000);
+            g.underspeed(false, k * 20_000, DT).is_none()
+        }));
     }
 
     #[test]
