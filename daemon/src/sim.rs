@@ -86,7 +86,8 @@ impl Helicopter {
             controllers,
             params: params.clone(),
             home,
-            cmd: ActuatorCmd::default(),
+            // Before the core's first step the motor output is off.
+            cmd: ActuatorCmd::POWER_UP,
             last: None,
             dt_s: cfg.dt_s,
             tick_log: std::collections::VecDeque::new(),
@@ -251,7 +252,12 @@ impl Vehicle for Helicopter {
     }
     fn set_sim_noise(&mut self, values: &crate::services::param_table::ParamValues) -> Result<(), String> {
         match &mut self.plant {
-            Some(p) => p.set_sensor_noise(&crate::services::sim_noise::noise(values)).map_err(|e| e.to_string()),
+            Some(p) => {
+                p.set_sensor_noise(&crate::services::sim_noise::noise(values)).map_err(|e| e.to_string())?;
+                // SIM_ENGINE_FAIL: from the next step.
+                p.set_engine_failed(values.sim_engine_fail != 0.0);
+                Ok(())
+            }
             None => Err("no embedded plant".into()),
         }
     }

@@ -46,6 +46,7 @@ pub mod manual;
 pub mod maneuver_tracking;
 mod nav_view;
 pub mod reference;
+pub mod rsc;
 pub mod weathervane;
 pub mod wind_estimate;
 
@@ -55,6 +56,7 @@ pub use commands::MissionLoadError;
 pub use flight_core::FlightCore;
 pub use geofence::{FenceAction, FenceCircle, FenceConfig, FenceGeometry, FencePolygon, FenceStatus};
 pub use ident::{Chirp, ChirpConfig, ChirpError, IdentChannel};
+pub use rsc::{RotorState, RotorStatus, RscConfig, RscMode};
 
 pub use akro_control::ControllerSet;
 pub use akro_traj::{CompiledTrajectory, MissionItem};

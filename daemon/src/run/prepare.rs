@@ -121,6 +121,7 @@ fn build_vehicle(opts: &Options, v: &ParamValues) -> Result<Helicopter, String> 
     cfg.home = opts.home;
     cfg.failsafe = core_config::failsafe(v);
     cfg.limits = core_config::limits(v);
+    cfg.rsc = core_config::rsc(v);
     // --plant-airframe: the embedded plant flies that airframe (with the SIM_* sensor noise),
     // the core keeps the nominal one.
     let plant_params = match &cli.plant_airframe {
@@ -132,10 +133,16 @@ fn build_vehicle(opts: &Options, v: &ParamValues) -> Result<Helicopter, String> 
         None => params.clone(),
     };
     match &opts.board {
-        Some(_) => Helicopter::new_external(cfg, &params, controllers),
-        None => Helicopter::with_plant_airframe(cfg, &params, &plant_params, controllers, cli.seed),
+        Some(_) => Helicopter::new_external(cfg, &params, controllers).map_err(|e| e.to_string()),
+        None => {
+            let mut h = Helicopter::with_plant_airframe(cfg, &params, &plant_params, controllers, cli.seed).map_err(|e| e.to_string())?;
+            if v.sim_engine_fail != 0.0 {
+                // A stored SIM_ENGINE_FAIL 1: the engine is failed from the start.
+                crate::vehicle::Vehicle::set_sim_noise(&mut h, v)?;
+            }
+            Ok(h)
+        }
     }
-    .map_err(|e| e.to_string())
 }
 
 pub fn prepare(opts: &Options) -> Result<Prepared, String> {
