@@ -23,7 +23,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from conftest import AKROD_BIN, Daemon, keepalive, ready_links, ready_ports, upload, wait_for
+from conftest import AKROD_BIN, Daemon, keepalive, ready_links, ready_ports, wait_for
 from test_board import HOME, SIM_PLANT_BIN, drain
 from conftest import stop_process as stop
 
@@ -37,7 +37,7 @@ SEED = 5
 SPEEDUP = 20
 SETTLE_S = 5.0      # hover samples skipped after the loiter begins
 TOL = 0.10          # issue 8: within 10 % of the embedded run
-ARM_AT_S = 30.0     # simulated time of arming and mission start (see arm_at)
+ARM_AT_S = 30.0     # simulated time of arming and mission start (akrod --mission F --arm-at, see mission_args)
 FLOOR_M = 0.02      # absolute floor of the 10 % band: ≈ 2× the truth quantization (1e-7 deg ≈ 1.1 cm)
 M_PER_DEG_LAT = 111320.0
 M_PER_DEG_LON = 111320.0 * math.cos(math.radians(HOME[0]))
@@ -116,9 +116,9 @@ def connect_gcs(gcs_port):
     return m
 
 
-def start_serial_daemon(path, state_dir):
+def start_serial_daemon(path, state_dir, extra=()):
     proc = subprocess.Popen([AKROD_BIN, "--board", f"serial:{path}:{BAUD}", "--gcs", "udpin:127.0.0.1:0",
-                             "--speedup", "0", "--seed", str(SEED), "--state-dir", str(state_dir)],
+                             "--speedup", "0", "--seed", str(SEED), "--state-dir", str(state_dir), *extra],
                             stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     line = proc.stderr.readline()
     assert "board ready" in line, f"akrod did not start: {line!r} rc={proc.poll()}"
@@ -128,40 +128,26 @@ def start_serial_daemon(path, state_dir):
 
 # ---- flying and recording ---------------------------------------------------------------------
 
-def arm_at(m, t_arm_s, timeout_s=30.0):
-    """Arm and start the mission at the simulated time t_arm_s (pre-arm checks passed). Both runs
-    then see the seeded sensor noise at the same steps (to within the GCS latency × speedup,
-    ≈ 0.1 s), so their figures are comparable; arming "as soon as possible" lets a wall-clock
-    retry decide the noise realization, and the hover RMS then spread 0.41–0.59 m over 6 runs."""
-    end = time.time() + timeout_s
-    ready = False
-    while time.time() < end:
-        msg = m.recv_match(type=["SYS_STATUS", "GLOBAL_POSITION_INT"], blocking=True, timeout=1.0)
-        if msg is None:
-            continue
-        if msg.get_type() == "SYS_STATUS":
-            ready = bool(msg.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK)
-        elif ready and msg.time_boot_ms >= t_arm_s * 1000.0:
-            t_sent_s = msg.time_boot_ms / 1000.0
-            m.mav.command_long_send(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
-            m.mav.command_long_send(1, 1, mav.MAV_CMD_MISSION_START, 0, 0, 0, 0, 0, 0, 0, 0)
-            acks = {}
-            while len(acks) < 2 and time.time() < end:
-                a = wait_for(m, "COMMAND_ACK", timeout=max(0.01, end - time.time()))
-                if a is not None:
-                    acks[a.command] = a.result
-            assert acks.get(mav.MAV_CMD_COMPONENT_ARM_DISARM) == mav.MAV_RESULT_ACCEPTED, acks
-            assert acks.get(mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_ACCEPTED, acks
-            return t_sent_s
-    raise AssertionError(f"not ready to arm by simulated {t_arm_s} s (pre-arm ok: {ready})")
+def mission_args(path, items):
+    """The mission as a QGC WPL file for `akrod --mission FILE --arm-at ARM_AT_S`: the core arms
+    and starts it at exactly that simulated time in both runs, so they see the seeded sensor
+    noise at the same steps. A GCS arming at a simulated time it reads from telemetry lands
+    within ≈ 0.1 s of it (latency × speedup), a different noise realization each run: the show's
+    path deviation then spread 1.65–2.26 m between two embedded runs, beyond the 10 % band
+    (the upload over the serial board's GCS link is tested in test_board / test_serial_gcs)."""
+    lines = ["QGC WPL 110"]
+    for seq, (cmd, frame, p, x, y, z) in enumerate(items):
+        lat, lon = (x * 1e-7, y * 1e-7) if frame != M else (0.0, 0.0)
+        lines.append("\t".join([str(seq), "0", str(frame), str(cmd), *(repr(float(v)) for v in p), f"{lat:.7f}", f"{lon:.7f}", repr(float(z)), "1"]))
+    path.write_text("\n".join(lines) + "\n")
+    return ["--mission", str(path), "--arm-at", str(ARM_AT_S)]
 
 
-def fly(m, items, timeout_s):
-    """Upload, arm, start; record until landed and disarmed. Returns a dict with the truth samples
-    [(t_s, n_m, e_m, alt_m)], the reached items [(t_s, seq)] and the outcome."""
-    assert upload(m, items) == mav.MAV_MISSION_ACCEPTED, getattr(m, "upload_texts", None)
-    t_arm_s = arm_at(m, ARM_AT_S)
-    rec = {"truth": [], "reached": [], "landed": False, "texts": [], "max_xtrack_m": 0.0, "t_arm_s": t_arm_s}
+def fly(m, timeout_s):
+    """Record the mission the daemon arms at ARM_AT_S until landed and disarmed. Returns a dict
+    with the truth samples [(t_s, n_m, e_m, alt_m)], the reached items [(t_s, seq)] and the
+    outcome."""
+    rec = {"truth": [], "reached": [], "landed": False, "texts": [], "max_xtrack_m": 0.0, "t_arm_s": None}
     t_s = 0.0          # simulated time of the last time-stamped message (SIM_STATE has none)
     armed_seen = False
     end = time.time() + timeout_s
@@ -185,6 +171,8 @@ def fly(m, items, timeout_s):
             rec["max_xtrack_m"] = max(rec["max_xtrack_m"], abs(msg.xtrack_error))
         elif t == "HEARTBEAT" and msg.get_srcSystem() == 1:
             armed = bool(msg.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
+            if armed and not armed_seen:
+                rec["t_arm_s"] = t_s
             armed_seen |= armed
             if armed_seen and not armed:
                 ext = wait_for(m, "EXTENDED_SYS_STATE", timeout=3.0)
@@ -232,10 +220,10 @@ def fly_serial(tmp_path, items, timeout_s):
     plant = daemon = stop_ka = None
     try:
         plant = start_serial_plant(pty_plant)
-        daemon, m = start_serial_daemon(pty_daemon, tmp_path / "state_serial")
+        daemon, m = start_serial_daemon(pty_daemon, tmp_path / "state_serial", mission_args(tmp_path / "serial.waypoints", items))
         stop_ka = keepalive(m)
         t = time.time()
-        rec = fly(m, items, timeout_s)
+        rec = fly(m, timeout_s)
         rec["wall_s"] = time.time() - t
         rec["alive"] = daemon.poll() is None and plant.poll() is None and socat.poll() is None
         return rec
@@ -248,13 +236,13 @@ def fly_serial(tmp_path, items, timeout_s):
 
 
 def fly_embedded(tmp_path, items, timeout_s):
-    d = Daemon(tmp_path / "state_sim", extra=["--seed", str(SEED)], speedup=SPEEDUP).start()
+    d = Daemon(tmp_path / "state_sim", extra=["--seed", str(SEED), *mission_args(tmp_path / "embedded.waypoints", items)], speedup=SPEEDUP).start()
     stop_ka = None
     try:
         m = d.connect()
         stop_ka = keepalive(m)
         t = time.time()
-        rec = fly(m, items, timeout_s)
+        rec = fly(m, timeout_s)
         rec["wall_s"] = time.time() - t
         rec["alive"] = d.alive()
         return rec
