@@ -12,7 +12,7 @@ use akrod::vehicle::{Vehicle, VehicleKind};
 use akrod::wire::{encode_v2, FrameParser};
 use mavlink::dialects::common::*;
 
-mod common;
+use super::common;
 use common::{clock_at as now, cmd, frame};
 
 struct Fake {

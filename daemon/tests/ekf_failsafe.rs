@@ -8,7 +8,7 @@ use akrod::vehicle::Vehicle;
 use akrod::wire::from_char_array;
 use mavlink::dialects::common::*;
 
-mod common;
+use super::common;
 use common::{cmd, hovering, param_set, SimDaemon};
 
 fn texts(outs: &[Out]) -> Vec<String> {

@@ -14,7 +14,7 @@ use akrod::services::params::ParamStore;
 use akrod::vehicle::{TickSample, Vehicle, VehicleKind};
 use mavlink::dialects::common::*;
 
-mod common;
+use super::common;
 use common::{clock_at as now, cmd, param_set};
 
 fn status(time_us: u64) -> CoreStatus {

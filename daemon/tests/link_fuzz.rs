@@ -13,7 +13,7 @@ use akrod::wire::{from_char_array, RawFrame};
 use mavlink::dialects::common::*;
 use num_traits::FromPrimitive;
 
-mod common;
+use super::common;
 use common::{cmd, frame, hovering, SimDaemon};
 
 /// SplitMix64: a tiny deterministic generator (the test must replay from its seed alone).

@@ -8,7 +8,7 @@ use akrod::vehicle::Vehicle;
 use akrod::wire::from_char_array;
 use mavlink::dialects::common::*;
 
-mod common;
+use super::common;
 use common::{cmd, param_set, SimDaemon};
 
 fn param_values(out: &[Out]) -> Vec<(String, f32)> {

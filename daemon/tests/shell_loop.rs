@@ -5,7 +5,7 @@
 //! the loop with the state saved. No sockets, no real waiting. (That a PARAM_VALUE leaves only
 //! after the value is durable is the kill -9 test's: tests/e2e/test_state_dir.py.)
 
-mod common;
+use super::common;
 
 use akrod::cli::{check, Cli, Options};
 use akrod::endpoint::Endpoint;

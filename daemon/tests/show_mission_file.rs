@@ -1,6 +1,6 @@
 //! `tests/data/show_mission.waypoints`: the show mission of `akro_traj::demo::show_mission` as a
 //! QGC WPL file (what `akrod --mission` and the e2e tests fly). The file must be what this test
-//! generates from the demo (regenerate: `AKRO_BLESS=1 cargo test -p akrod --test show_mission_file`),
+//! generates from the demo (regenerate: `AKRO_BLESS=1 cargo test -p akrod --test integration -- show_mission_file`),
 //! and the daemon must accept it.
 
 use akro_core::CoreConfig;
@@ -62,14 +62,14 @@ fn the_file_is_the_demo_and_the_daemon_accepts_it() {
     // Item by item, not text: the coordinates go through libm (geodesy), whose last bit may differ
     // on another machine and move a rounded 1e-7° by one unit (1 cm).
     let want = show_items();
-    assert_eq!(items.len(), want.len(), "stale: AKRO_BLESS=1 cargo test -p akrod --test show_mission_file");
+    assert_eq!(items.len(), want.len(), "stale: AKRO_BLESS=1 cargo test -p akrod --test integration -- show_mission_file");
     for (a, b) in items.iter().zip(&want) {
         let same = (a.seq, a.frame, a.command, a.autocontinue) == (b.seq, b.frame, b.command, b.autocontinue)
             && a.params.iter().zip(&b.params).all(|(p, q)| p == q || (p.is_nan() && q.is_nan()))
             && (a.x - b.x).abs() <= 1
             && (a.y - b.y).abs() <= 1
             && (a.z - b.z).abs() <= 1e-3;
-        assert!(same, "stale item {}: {a:?} vs {b:?} (AKRO_BLESS=1 cargo test -p akrod --test show_mission_file)", a.seq);
+        assert!(same, "stale item {}: {a:?} vs {b:?} (AKRO_BLESS=1 cargo test -p akrod --test integration -- show_mission_file)", a.seq);
     }
     assert_eq!(items.len(), akro_traj::demo::show_mission().len());
     let controllers = akro_core::ControllerSet::from_toml_str(akro_core::ControllerSet::SHIPPED_50HZ).unwrap();

@@ -9,7 +9,7 @@ use akrod::vehicle::Vehicle;
 use akrod::wire::from_char_array;
 use mavlink::dialects::common::*;
 
-mod common;
+use super::common;
 use common::{param_set, SimDaemon};
 
 impl SimDaemon {

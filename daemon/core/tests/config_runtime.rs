@@ -11,7 +11,7 @@ use akro_frames::ActuatorCmd;
 use akro_params::HeliParams;
 use sim_plant::Plant;
 
-mod common;
+use super::common;
 use common::DT_S;
 
 /// The core closed around the simulated plant (no wind, seed 1).

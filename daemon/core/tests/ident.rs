@@ -10,7 +10,7 @@ use akro_core::{
 use akro_frames::ActuatorCmd;
 use sim_plant::Plant;
 
-mod common;
+use super::common;
 use common::DT_S;
 
 struct Rig {

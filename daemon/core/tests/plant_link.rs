@@ -6,7 +6,7 @@ use akro_core::{CoreCommand, CoreEvent, FailsafeKind, FlightCore, FlightMode, La
 use akro_frames::ActuatorCmd;
 use sim_plant::Plant;
 
-mod common;
+use super::common;
 use common::DT_S;
 
 struct Rig {

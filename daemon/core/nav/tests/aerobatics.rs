@@ -1,6 +1,6 @@
 //! Acceptance: loop, aileron roll and hammerhead at thesis rates (gyro clipping included), with
 //! the plant's GPS stepping 5–10 m after the aerobatics; with and without the commanded-rate aid.
-mod common;
+use super::common;
 use common::*;
 
 struct Figures {

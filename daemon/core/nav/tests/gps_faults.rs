@@ -1,5 +1,5 @@
 //! GPS loss (dead reckoning, recovery), glitches (rejected) and a long outage (invalid, reset).
-mod common;
+use super::common;
 use akro_nav::EkfMode;
 use common::*;
 

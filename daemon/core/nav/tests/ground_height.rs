@@ -3,7 +3,7 @@
 //! referenced to the home altitude) at once instead of sitting up to metres below the ground
 //! while the GPS fixes average out; and a barometer that is NOT referenced (a 20 m offset) is
 //! recognised at its first sample and its offset taken from the GPS height (no gate storm).
-mod common;
+use super::common;
 use common::*;
 
 /// Vertical errors (estimate − truth, NED z: > 0 is below the ground) at 2 s (1 s of baro

@@ -5,7 +5,7 @@
 //! expected floor of the RMS ratio EKF/GPS is √(0.7²/(0.7² + 0.8²)) = 0.66. Over one 10-minute
 //! run (5 correlation times) the realised bias varies a lot, so the "30 % below the raw GPS"
 //! criterion is asserted on the error pooled over 8 seeds, and each seed is reported.
-mod common;
+use super::common;
 use common::*;
 
 struct HoverFigures {

@@ -1,5 +1,5 @@
 //! GPS latency compensation (fusion at the delayed horizon) and ground alignment.
-mod common;
+use super::common;
 use akro_nav::{Ekf, EkfConfig, GeoHome};
 use common::*;
 

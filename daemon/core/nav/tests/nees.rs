@@ -1,7 +1,7 @@
 //! Consistency: normalised estimation error squared of position, velocity and attitude over
 //! 50 Monte Carlo seeds (hover with sway, the plant's SensorSuite), against the two-sided 95 %
 //! chi-square bounds of the seed average.
-mod common;
+use super::common;
 use common::*;
 use akro_nav::state::{ATT, POS, VEL};
 use nalgebra::{SMatrix, SVector};

@@ -1,5 +1,5 @@
 //! Bad inputs, other IMU rates, in-air alignment, reset, time faults, determinism.
-mod common;
+use super::common;
 use akro_frames::{BaroSample, GpsFix};
 use akro_nav::{EkfMode, Outcome, RejectReason};
 use common::*;

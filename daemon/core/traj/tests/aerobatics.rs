@@ -1,7 +1,7 @@
 //! Aerobatic maneuvers: entry speeds, attitude sequence, rate margin, geometry, fading and a
 //! steady exit.
 
-mod common;
+use super::common;
 use akro_traj::builder::Sample;
 use akro_traj::*;
 use common::*;

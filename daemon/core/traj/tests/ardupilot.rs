@@ -1,7 +1,7 @@
 //! ArduPilot mission semantics (issue 13 class 4) and waypoints as the MAVLink spec says
 //! (class 7), measured on the compiled trajectory.
 
-mod common;
+use super::common;
 use akro_traj::*;
 use common::*;
 

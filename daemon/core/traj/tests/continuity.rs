@@ -1,7 +1,7 @@
 //! Closing state of every segment: the nominal controls u* are continuous at segment joins of
 //! the show mission (no jump > 0.05 per 50 Hz tick), and the collective keeps its margin.
 
-mod common;
+use super::common;
 use akro_traj::*;
 use common::*;
 

@@ -1,7 +1,7 @@
 //! The trajectory generator FSM (Fig. 7.2): CalculateS with c_pos/c_time (eqs. 7.7–7.17),
 //! anchoring (eqs. 7.1–7.6), re-anchoring (7.3) and bad inputs.
 
-mod common;
+use super::common;
 use akro_traj::*;
 use common::*;
 

@@ -1,7 +1,7 @@
 //! Golden tests against the thesis figures: acceleration of Fig. 6.6, 40° curve of Fig. 6.5,
 //! pirouette rates of Fig. 6.4.
 
-mod common;
+use super::common;
 use akro_traj::builder::Builder;
 use akro_traj::segments::{accel, curve, straight};
 use akro_traj::*;

@@ -1,6 +1,6 @@
 //! End-to-end compilation of regular missions and their replay.
 
-mod common;
+use super::common;
 use akro_traj::*;
 use common::*;
 use nalgebra::Vector3;

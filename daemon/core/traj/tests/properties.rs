@@ -1,7 +1,7 @@
 //! Property test: random valid missions compile, end in hover (or on the ground after a
 //! landing) and never leave the envelope.
 
-mod common;
+use super::common;
 use akro_traj::*;
 use common::*;
 use proptest::prelude::*;

@@ -1,6 +1,6 @@
 //! Invalid missions are refused with their specific rule, item and MAV_MISSION_RESULT code.
 
-mod common;
+use super::common;
 use akro_traj::*;
 use common::*;
 

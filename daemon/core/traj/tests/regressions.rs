@@ -1,6 +1,6 @@
 //! Regression tests of the requests from core (briefs/requests/traj.md items 2 and 3).
 
-mod common;
+use super::common;
 use akro_traj::*;
 use common::*;
 

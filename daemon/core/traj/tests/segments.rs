@@ -1,7 +1,7 @@
 //! Continuity at joins, attitude vs integrated rates, and the 50 Hz reconstruction error from
 //! the 0.2 s nodes, for every segment type (regular and aerobatic missions).
 
-mod common;
+use super::common;
 use akro_traj::builder::Sample;
 use akro_traj::*;
 use common::*;
