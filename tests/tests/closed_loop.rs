@@ -5,6 +5,7 @@
 mod aerobatics;
 mod ardupilot_missions;
 mod auto_air;
+mod autorotation;
 mod circles;
 mod control_rate;
 mod geofence;

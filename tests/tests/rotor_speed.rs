@@ -86,9 +86,11 @@ fn auto_mission_started_during_the_run_up_waits_for_it() {
 
 #[test]
 fn engine_failure_in_hover_without_autorotation_baseline() {
-    // The baseline for the autorotation work: the core knows nothing of the engine; its heave
-    // loop keeps asking for hover thrust, which the slowing rotor cannot give.
-    let mut sim = Sim::new(5).unwrap();
+    // The baseline for the autorotation work (AROT_ENABLE 0): the core does nothing about the
+    // engine; its heave loop keeps asking for hover thrust, which the slowing rotor cannot give.
+    let mut o = SimOptions::new(5);
+    o.core.autorotation.enabled = false;
+    let mut sim = Sim::with(o).unwrap();
     sim.hover_hold(30.0, 5.0, 1.0).unwrap();
     let t0 = sim.time_s();
     sim.plant_mut().set_engine_failed(true);

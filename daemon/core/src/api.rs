@@ -208,6 +208,8 @@ pub struct CoreConfig {
     pub limits: LimitsConfig,
     /// Rotor speed control (H_RSC_*; off by default: no motor channel).
     pub rsc: crate::rsc::RscConfig,
+    /// Autorotation (AROT_*; on by default).
+    pub autorotation: crate::autorotation::AutorotationConfig,
 }
 
 impl Default for CoreConfig {
@@ -218,6 +220,7 @@ impl Default for CoreConfig {
             failsafe: FailsafeConfig::default(),
             limits: LimitsConfig::default(),
             rsc: crate::rsc::RscConfig::DEFAULT,
+            autorotation: crate::autorotation::AutorotationConfig::DEFAULT,
         }
     }
 }
@@ -243,12 +246,15 @@ pub enum FlightMode {
     Land = 9,
     /// Position hold (same behaviour as Loiter here).
     PosHold = 16,
+    /// Autorotation (ArduCopter heli's AUTOROTATE, 26): entered by itself on an engine failure
+    /// in flight, or selected in flight for training (the engine idled, H_RSC_MODE 2).
+    Autorotate = 26,
     /// Manual bypass: sticks straight to the servos (safety-pilot switch, identification flights).
     Bypass = 100,
 }
 
 impl FlightMode {
-    pub const ALL: [FlightMode; 9] = [
+    pub const ALL: [FlightMode; 10] = [
         FlightMode::Stabilize,
         FlightMode::Acro,
         FlightMode::Auto,
@@ -257,6 +263,7 @@ impl FlightMode {
         FlightMode::Rtl,
         FlightMode::Land,
         FlightMode::PosHold,
+        FlightMode::Autorotate,
         FlightMode::Bypass,
     ];
 
@@ -281,6 +288,7 @@ impl FlightMode {
             FlightMode::Rtl => "RTL",
             FlightMode::Land => "LAND",
             FlightMode::PosHold => "POSHOLD",
+            FlightMode::Autorotate => "AUTOROTATE",
             FlightMode::Bypass => "BYPASS",
         }
     }
@@ -289,7 +297,13 @@ impl FlightMode {
     pub fn needs_position(self) -> bool {
         matches!(
             self,
-            FlightMode::Auto | FlightMode::Guided | FlightMode::Loiter | FlightMode::Rtl | FlightMode::Land | FlightMode::PosHold
+            FlightMode::Auto
+                | FlightMode::Guided
+                | FlightMode::Loiter
+                | FlightMode::Rtl
+                | FlightMode::Land
+                | FlightMode::PosHold
+                | FlightMode::Autorotate
         )
     }
 }
@@ -406,6 +420,8 @@ pub enum CoreCommand {
     /// Replace the rotor speed control settings (H_RSC_*). Validated (→ `Refusal::Failed` with
     /// the reason); refused while armed (ArduPilot changes them on the ground only).
     SetRsc(crate::rsc::RscConfig),
+    /// AROT_* (any time; an autorotation under way keeps the settings it started with).
+    SetAutorotation(crate::autorotation::AutorotationConfig),
     /// Start the identification sweep (thesis 5.2, eqs. 5.4–5.7): Δu is added to the one channel
     /// on top of what the active mode commands (BYPASS: the pilot's sticks; otherwise the
     /// controllers' output), before the servo clip. Refused (`Denied`) when disarmed, on the
@@ -714,6 +730,8 @@ pub struct CoreStatus {
     pub wind: crate::wind_estimate::WindEstimate,
     /// Rotor speed control: state, run-up, RPM reading (RAW_RPM, STATUSTEXT).
     pub rotor: crate::rsc::RotorStatus,
+    /// The autorotation's phase while one is flown.
+    pub autorotation: Option<crate::autorotation::ArPhase>,
 }
 
 impl Default for CoreStatus {
@@ -741,6 +759,7 @@ impl Default for CoreStatus {
             fence: crate::geofence::FenceStatus::default(),
             wind: Default::default(),
             rotor: Default::default(),
+            autorotation: None,
         }
     }
 }

@@ -48,6 +48,9 @@ pub enum MissionLoadError {
 
 impl FlightCore {
     pub fn command(&mut self, c: CoreCommand) -> Result<(), CommandError> {
+        if let Some(e) = self.autorotation_refuses(&c) {
+            return Err(e);
+        }
         match c {
             CoreCommand::Arm => self.arm(),
             CoreCommand::Disarm => {
@@ -119,6 +122,11 @@ impl FlightCore {
                 Ok(())
             }
             CoreCommand::SetRsc(c) => self.set_rsc(c),
+            CoreCommand::SetAutorotation(c) => {
+                c.validate().map_err(failed)?;
+                self.cfg.autorotation = c;
+                Ok(())
+            }
             CoreCommand::SetGcsLossAction(a) => {
                 self.gcs_loss_action = a;
                 Ok(())
@@ -294,7 +302,7 @@ impl FlightCore {
             reason: if ok { String::new() } else { reason.into() },
         };
         let mode_ok = match self.mode {
-            FlightMode::Rtl | FlightMode::Land => false,
+            FlightMode::Rtl | FlightMode::Land | FlightMode::Autorotate => false,
             FlightMode::Auto => self.mission.is_some(),
             _ => true,
         };
@@ -321,7 +329,7 @@ impl FlightCore {
                     if self.mode == FlightMode::Auto {
                         "AUTO without a mission"
                     } else {
-                        "cannot arm in RTL/LAND"
+                        "cannot arm in RTL/LAND/AUTOROTATE"
                     },
                 ),
                 check("failsafe", !self.failsafe.ekf, "EKF failsafe active"),
@@ -419,6 +427,10 @@ impl FlightCore {
         if m == FlightMode::Auto && self.mission.is_none() {
             return Err(deny("no mission loaded"));
         }
+        if m == FlightMode::Autorotate {
+            return self.start_training_autorotation();
+        }
+        self.bail_out(m);
         if !self.armed {
             // Disarmed: only remember the mode.
             self.set_mode_event(m);
@@ -452,6 +464,7 @@ impl FlightCore {
                     self.start_land()?;
                 }
             }
+            FlightMode::Autorotate => unreachable!("handled above"),
         }
         self.set_mode_event(m);
         Ok(())
@@ -855,8 +868,9 @@ impl FlightCore {
             GcsLossAction::Rtl => (FlightMode::Rtl, "returning to launch"),
             GcsLossAction::Land => (FlightMode::Land, "landing"),
         };
-        // Pilot modes keep the pilot in charge (the safety pilot has the sticks).
-        if matches!(self.mode, FlightMode::Stabilize | FlightMode::Acro | FlightMode::Bypass) {
+        // Pilot modes keep the pilot in charge (the safety pilot has the sticks); an
+        // autorotation has no power for another mode.
+        if matches!(self.mode, FlightMode::Stabilize | FlightMode::Acro | FlightMode::Bypass | FlightMode::Autorotate) {
             return;
         }
         self.text(severity::CRITICAL, format!("GCS link lost: {what}"));

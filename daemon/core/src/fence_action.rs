@@ -17,7 +17,8 @@ impl FlightCore {
         }
         let Some(b) = self.fence.update(self.time_us, [p.x, p.y, p.z], self.armed) else { return };
         let in_air = self.landed != LandedState::OnGround;
-        let pilot = matches!(self.mode, FlightMode::Stabilize | FlightMode::Acro | FlightMode::Bypass);
+        // An autorotation has no power for a fence action: it lands where it can.
+        let pilot = matches!(self.mode, FlightMode::Stabilize | FlightMode::Acro | FlightMode::Bypass | FlightMode::Autorotate);
         let action = self.fence.config.action;
         let (taken, verb) = if !in_air || pilot || action == FenceAction::Report {
             (None, "reported")

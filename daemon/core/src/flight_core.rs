@@ -41,6 +41,8 @@ pub(crate) enum Activity {
     Bypass,
     /// EKF failsafe: attitude level, heading held, slow descent.
     BlindDescent { yaw_rad: f64 },
+    /// Engine out (or training): entry, glide, flare, touchdown (`autorotation`).
+    Autorotation(Box<crate::autorotation::Autorotation>),
 }
 
 /// Time constant and speed limit of the bleed-off of the re-anchoring shift [s], [m/s]:
@@ -169,6 +171,9 @@ pub struct FlightCore {
     /// Rotor speed control (H_RSC_*) and an AUTO start waiting for its run-up.
     pub(crate) rsc: crate::rsc::Rsc,
     pub(crate) auto_after_runup: bool,
+    /// Engine failure detection from the RPM reading, and this tick's reading [rpm].
+    pub(crate) engine_out: crate::autorotation::EngineOutDetector,
+    pub(crate) rpm_this_tick: Option<f64>,
 }
 
 impl FlightCore {
@@ -245,6 +250,8 @@ impl FlightCore {
             rally_ned_m: Vec::new(),
             rsc: crate::rsc::Rsc::new(cfg_rsc),
             auto_after_runup: false,
+            engine_out: Default::default(),
+            rpm_this_tick: None,
         })
     }
 
@@ -259,6 +266,7 @@ impl FlightCore {
         if let Some(rpm) = frame.rpm {
             self.rsc.on_rpm(rpm, frame.time_us);
         }
+        self.rpm_this_tick = frame.rpm.map(f64::from);
         // 1. Navigation: EKF predict + fusion; while the gyro clips, the reference rate aids it.
         let aid = self.reference.filter(|_| !self.rate_aid_off).map(|r| RateAid {
             omega_b_rad_s: r.omega_b_rad_s,
@@ -280,6 +288,8 @@ impl FlightCore {
         self.supervise_fence();
         // 2b. The altitude floor of AUTO/GUIDED flight (FENCE_ALT_MIN).
         self.supervise_alt_floor();
+        // 2c. Engine failure in flight: autorotation (AROT_ENABLE).
+        self.supervise_engine();
         // 3–5. Reference → guidance → attitude/heave control, per activity.
         let u = match self.activity {
             Activity::Ground => self.fly_ground(),
@@ -298,6 +308,7 @@ impl FlightCore {
                 bypass(self.sticks)
             }
             Activity::BlindDescent { .. } => self.fly_blind_descent(),
+            Activity::Autorotation(_) => self.fly_autorotation(),
         };
         // 5a. Crash check (ArduPilot's): far off the attitude reference while at rest.
         let u = if self.crash_detected() { [0.0; 4] } else { u };
@@ -352,6 +363,10 @@ impl FlightCore {
             fence: self.fence.status(),
             wind: self.wind,
             rotor: self.rsc.status(self.time_us),
+            autorotation: match &self.activity {
+                Activity::Autorotation(a) => Some(a.phase()),
+                _ => None,
+            },
         }
     }
 
@@ -700,7 +715,10 @@ impl FlightCore {
 
     /// The crash check of this step; a crash disarms (collective cut) and locks arming.
     fn crash_detected(&mut self) -> bool {
-        let controlled = matches!(self.activity, Activity::Traj { .. } | Activity::Touchdown { .. } | Activity::BlindDescent { .. });
+        let controlled = matches!(
+            self.activity,
+            Activity::Traj { .. } | Activity::Touchdown { .. } | Activity::BlindDescent { .. } | Activity::Autorotation(_)
+        );
         let checking = self.armed && controlled && self.in_maneuver.is_none() && self.landed != LandedState::OnGround;
         let g = akro_params::G_M_S2;
         if !self.crash.update(checking, &self.q_ref, &self.nav.q_eb, &self.nav.accel_b_m_s2, g, self.cfg.dt_s) {
@@ -843,7 +861,7 @@ impl FlightCore {
         // LAND and RTL cannot be armed in: once they have put the helicopter on its skids, the
         // vehicle waits in LOITER (position hold, armable), as PX4 returns to Hold, so that a
         // ground station can arm and take off again without a mode change of its own.
-        if matches!(self.mode, FlightMode::Land | FlightMode::Rtl) {
+        if matches!(self.mode, FlightMode::Land | FlightMode::Rtl | FlightMode::Autorotate) {
             self.set_mode_event(FlightMode::Loiter);
         }
         self.reset_loops();

@@ -89,6 +89,12 @@ impl LandDetector {
         Self { window_s: CAUTIOUS_WINDOW_S, force_tau_s: 1.0, impact_counts: false, still_m_s: 0.3, ..Self::default() }
     }
 
+    /// For the end of an autorotation: the supported evidence only (the flare's cushion pulls
+    /// the 1.3 g of a skid impact near the ground, in the air).
+    pub fn supported_only() -> Self {
+        Self { impact_counts: false, ..Self::default() }
+    }
+
     /// One step of `dt_s`; `Some` once the evidence says the skids carry the helicopter.
     pub fn update(&mut self, i: &LandInputs, dt_s: f64) -> Option<Touchdown> {
         let f = i.specific_force_up_m_s2;

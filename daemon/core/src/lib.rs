@@ -29,6 +29,8 @@
 
 pub mod api;
 pub mod attitude;
+pub mod autorotation;
+mod autorotation_action;
 pub mod baro_climb;
 mod commands;
 pub mod controllers;
@@ -51,6 +53,7 @@ pub mod weathervane;
 pub mod wind_estimate;
 
 pub use api::*;
+pub use autorotation::{ArPhase, AutorotationConfig};
 pub use controllers::WIRING;
 pub use commands::MissionLoadError;
 pub use flight_core::FlightCore;

@@ -198,7 +198,8 @@ impl Rsc {
 
     /// Underspeed watch in flight: true once when the RPM reading has stayed below 90 % of
     /// nominal for 0.5 s with the run-up complete (an engine failure, or not enough power); it
-    /// re-arms when the speed is back. There is no autorotation mode yet: the caller announces it.
+    /// re-arms when the speed is back. The caller announces it (the autorotation has its own,
+    /// faster watch: `autorotation::EngineOutDetector`).
     pub fn underspeed(&mut self, flying: bool, now_us: u64, dt_s: f64) -> Option<f32> {
         let low = match self.rpm(now_us) {
             Some(r) if flying && self.runup_complete && (r as f64) < UNDERSPEED_SHARE * self.cfg.nominal_rpm => Some(r),
@@ -312,7 +313,10 @@ impl Rsc {
 impl FlightCore {
     /// Step 6b of `step`: after the servo commands of this tick.
     pub(crate) fn rotor_tick(&mut self) {
-        let completed = self.rsc.update(self.armed, self.time_us, self.cfg.dt_s);
+        // An autorotation cuts the interlock: the output at idle (the engine failed, or idled
+        // for training; ArduPilot's autorotation idles the throttle the same way).
+        let interlock = self.armed && !self.autorotating();
+        let completed = self.rsc.update(interlock, self.time_us, self.cfg.dt_s);
         self.actuators.motor = self.rsc.output().map(|v| v as f32);
         if completed {
             self.text(severity::INFO, "Rotor run-up complete".into());
@@ -320,7 +324,8 @@ impl FlightCore {
         let flying = self.armed && self.landed != LandedState::OnGround;
         if let Some(rpm) = self.rsc.underspeed(flying, self.time_us, self.cfg.dt_s) {
             let share = 100.0 * rpm as f64 / self.rsc.config().nominal_rpm;
-            self.text(severity::CRITICAL, format!("Rotor underspeed: {rpm:.0} rpm ({share:.0} %): engine failure? (no autorotation mode)"));
+            let then = if self.autorotating() { "autorotating" } else if self.cfg.autorotation.enabled { "no autorotation in this mode" } else { "AROT_ENABLE 0: no autorotation" };
+            self.text(severity::CRITICAL, format!("Rotor underspeed: {rpm:.0} rpm ({share:.0} %): engine failure? ({then})"));
         }
         if !self.armed || self.mode != FlightMode::Auto {
             self.auto_after_runup = false;

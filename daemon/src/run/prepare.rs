@@ -122,6 +122,7 @@ fn build_vehicle(opts: &Options, v: &ParamValues) -> Result<Helicopter, String> 
     cfg.failsafe = core_config::failsafe(v);
     cfg.limits = core_config::limits(v);
     cfg.rsc = core_config::rsc(v);
+    cfg.autorotation = core_config::autorotation(v);
     // --plant-airframe: the embedded plant flies that airframe (with the SIM_* sensor noise),
     // the core keeps the nominal one.
     let plant_params = match &cli.plant_airframe {

@@ -4,7 +4,7 @@
 
 use super::param_table::{ParamValues, PARAMS};
 use crate::vehicle::Vehicle;
-use akro_core::{CoreCommand, FailsafeConfig, GcsLossAction, LimitsConfig, RscConfig, RscMode};
+use akro_core::{AutorotationConfig, CoreCommand, FailsafeConfig, GcsLossAction, LimitsConfig, RscConfig, RscMode};
 
 /// An f32 parameter as the decimal it was written as (its shortest round-trip text), not its
 /// binary value widened: 0.8f32 → 0.8, where `0.8f32 as f64` is 0.800000011920929.
@@ -61,6 +61,15 @@ pub fn rsc(v: &ParamValues) -> RscConfig {
     }
 }
 
+/// The autorotation the AROT_* parameters describe (cm/s → m/s).
+pub fn autorotation(v: &ParamValues) -> AutorotationConfig {
+    AutorotationConfig {
+        enabled: v.arot_enable >= 0.5,
+        head_speed_rpm: v.arot_hs_set_pt_rpm as f64,
+        glide_speed_m_s: v.arot_targ_sp_cm_s as f64 / 100.0,
+    }
+}
+
 /// Which core configuration a parameter belongs to (None: not the core's, or applied elsewhere).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CoreGroup {
@@ -70,6 +79,8 @@ pub enum CoreGroup {
     Fence,
     /// H_RSC_*.
     Rsc,
+    /// AROT_*.
+    Autorotation,
 }
 
 pub fn group_of(name: &str) -> Option<CoreGroup> {
@@ -81,6 +92,8 @@ pub fn group_of(name: &str) -> Option<CoreGroup> {
         Some(CoreGroup::Fence)
     } else if name.starts_with("H_RSC_") {
         Some(CoreGroup::Rsc)
+    } else if name.starts_with("AROT_") {
+        Some(CoreGroup::Autorotation)
     } else {
         None
     }
@@ -94,6 +107,7 @@ pub fn apply<V: Vehicle>(values: &ParamValues, index: usize, v: &mut V) -> Resul
         Some(CoreGroup::Failsafe) => CoreCommand::SetFailsafe(failsafe(values)),
         Some(CoreGroup::Fence) => CoreCommand::SetFenceConfig(super::fence::config(values)),
         Some(CoreGroup::Rsc) => CoreCommand::SetRsc(rsc(values)),
+        Some(CoreGroup::Autorotation) => CoreCommand::SetAutorotation(autorotation(values)),
         None => return Ok(()),
     };
     v.command(cmd).map_err(|e| e.reason)
@@ -109,6 +123,7 @@ pub fn check_at_start(values: &ParamValues, index: usize) -> Result<(), String> 
         Some(CoreGroup::Failsafe) => failsafe(values).validate().map_err(|e| e.reason)?,
         Some(CoreGroup::Fence) => super::fence::config(values).validate()?,
         Some(CoreGroup::Rsc) => rsc(values).validate()?,
+        Some(CoreGroup::Autorotation) => autorotation(values).validate()?,
         None => {}
     }
     if super::sim_noise::is_sim_noise(p.name) {

@@ -14,7 +14,7 @@ pub fn heartbeat(st: &CoreStatus) -> MavMessage {
     }
     match st.mode {
         FlightMode::Auto => base |= MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED | MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED,
-        FlightMode::Guided | FlightMode::Loiter | FlightMode::PosHold | FlightMode::Rtl | FlightMode::Land => {
+        FlightMode::Guided | FlightMode::Loiter | FlightMode::PosHold | FlightMode::Rtl | FlightMode::Land | FlightMode::Autorotate => {
             base |= MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED
         }
         FlightMode::Stabilize => base |= MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED | MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,

@@ -1,0 +1,699 @@
+//! Autonomous autorotation after an engine failure (issue 20), and on purpose for training.
+//!
+//! Not in the thesis (its rotor is governed, sec. 2.2.2). The phases are the ones a pilot flies
+//! and ArduPilot's heli autorotation mode names (AC_Autorotation: entry, glide; its AROT_*
+//! parameters where they fit), with the flare and the touchdown that ArduPilot leaves to the
+//! pilot done here too:
+//! - **Entry**: the collective goes down at once (the rotor must not lose more speed), the
+//!   attitude levels with the horizontal speed held.
+//! - **Glide**: the collective holds the rotor speed (AROT_HS_SET_PT) — in the windmill state the
+//!   rotor takes its power from the air coming up through it, and more collective loads it
+//!   more; the pitch holds the glide ground speed (AROT_TARG_SP) towards the landing site: the
+//!   nearest of home and the rally points within gliding reach, or straight ahead when none is.
+//!   Over the site (or once it is behind) it glides on straight: no circling, a turn costs the
+//!   height the flare needs.
+//! - **Flare**: from an energy-based height (the sink rate arrested at [`FLARE_DECEL_M_S2`] plus
+//!   the lag) the collective tracks a sink rate falling with the height to the touchdown rate
+//!   (the heave loop, 7.6, now with the rotor's stored energy behind it), the pitch brings the
+//!   ground speed down with the height.
+//! - **Touchdown**: level, no ground speed, a slow sink until the ground carries the weight
+//!   (the land detector's supported evidence only: the cushion's own load factor is a 1.3 g the
+//!   impact evidence would mistake for the skids), then disarm.
+//!
+//! Height above ground: the estimate's height over home's ground (no range finder on the
+//! AkroHeli); the site is taken at that height.
+//!
+//! Pure: stepped with the core's dt on the navigation solution and the RPM reading.
+
+use crate::manual::wrap_pi;
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
+
+/// AROT_* settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutorotationConfig {
+    /// AROT_ENABLE: an engine failure in flight starts the autorotation (akro's default 1;
+    /// ArduPilot's is 0).
+    pub enabled: bool,
+    /// AROT_HS_SET_PT [rpm]: rotor speed held in the glide.
+    pub head_speed_rpm: f64,
+    /// AROT_TARG_SP / 100 [m/s]: ground speed of the glide.
+    pub glide_speed_m_s: f64,
+}
+
+impl AutorotationConfig {
+    /// Enabled; 1500 rpm (91 % of the nominal 1650: the profile power falls with Ω³, the sink
+    /// with it, and 85 % is still well clear); 11 m/s (ArduPilot's AROT_TARG_SP default, near
+    /// this helicopter's speed of least power).
+    pub const DEFAULT: AutorotationConfig = AutorotationConfig { enabled: true, head_speed_rpm: 1500.0, glide_speed_m_s: 11.0 };
+    pub const HEAD_SPEED_RANGE_RPM: (f64, f64) = (1300.0, 1800.0);
+    pub const GLIDE_SPEED_RANGE_M_S: (f64, f64) = (6.0, 20.0);
+
+    pub fn validate(&self) -> Result<(), String> {
+        let (h0, h1) = Self::HEAD_SPEED_RANGE_RPM;
+        if !(self.head_speed_rpm.is_finite() && (h0..=h1).contains(&self.head_speed_rpm)) {
+            return Err(format!("AROT_HS_SET_PT {} rpm is outside [{h0}, {h1}]", self.head_speed_rpm));
+        }
+        let (v0, v1) = Self::GLIDE_SPEED_RANGE_M_S;
+        if !(self.glide_speed_m_s.is_finite() && (v0..=v1).contains(&self.glide_speed_m_s)) {
+            return Err(format!("AROT_TARG_SP {} cm/s is outside [{}, {}]", 100.0 * self.glide_speed_m_s, 100.0 * v0, 100.0 * v1));
+        }
+        Ok(())
+    }
+}
+
+impl Default for AutorotationConfig {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Rotor speed share below which, for [`ENGINE_OUT_S`], the engine counts as failed (in a
+/// maneuver [`ENGINE_OUT_SHARE_MANEUVER`]: a governor may droop in a pull-up).
+pub const ENGINE_OUT_SHARE: f64 = 0.93;
+pub const ENGINE_OUT_SHARE_MANEUVER: f64 = 0.8;
+pub const ENGINE_OUT_S: f64 = 0.15;
+
+/// A site this close counts as reached: the glide goes on straight [m].
+const SITE_PASSED_M: f64 = 10.0;
+/// Glide ratio assumed for the reach before one is measured (11 m/s over ≈ 7.5 m/s of sink,
+/// with margin).
+const GLIDE_RATIO_ASSUMED: f64 = 1.2;
+/// Height the flare and the touchdown need, for the reach [m].
+const RESERVE_HEIGHT_M: f64 = 15.0;
+/// Entry: it ends when the rotor is back above this share of its speed, at the latest after
+/// [`ENTRY_MAX_S`] (and not before [`ENTRY_MIN_S`]); the sink reference's slew [m/s²] (the thrust
+/// stays ≈ 0.7 of the weight while the descent builds up: without thrust there is no flow
+/// through the disc to drive the rotor, without descent none either).
+const ENTRY_END_SHARE: f64 = 0.88;
+const ENTRY_MIN_S: f64 = 0.6;
+const ENTRY_MAX_S: f64 = 6.0;
+const SINK_REF_SLEW_M_S2: f64 = 3.0;
+/// Sink rate the glide starts from [m/s] (the steady glide's is found by the speed loop).
+const GLIDE_SINK_GUESS_M_S: f64 = 8.0;
+/// Most sink the rotor speed loop asks for [m/s]: the steady glide at 11 m/s and 91 % sinks
+/// ≈ 9 m/s (profile ≈ 410 W, induced ≈ 80 W, fuselage ≈ 80 W over the 66 N weight); more only
+/// costs the height the flare needs (an entry that asked for 13 m/s flared 10 m higher).
+const SINK_REF_MAX_M_S: f64 = 10.5;
+/// Rotor speed loop, outer: sink rate per unit of speed share error [m/s] and its integral
+/// [m/s²]. The rotor speeds up with the power the descent gives it, W·(w − w_eq): at this
+/// helicopter's J·Ω² ≈ 3300 J, 1 m/s of extra sink is ≈ 2 %/s of speed, so 25 m/s per unit is
+/// a 0.5 rad/s loop.
+const HS_W_KP: f64 = 15.0;
+const HS_W_KI: f64 = 5.0;
+/// Sink loop, inner (collective per m/s of sink error, and its integral [1/s]), at the nominal
+/// speed (thrust per collective falls with Ω²: the gains rise with 1/n²). The thrust gain of
+/// 40 m/s² per unit (NOTES §1) makes 0.08 a ≈ 3 rad/s loop.
+const SINK_KP: f64 = 0.2;
+const SINK_KI: f64 = 0.4;
+/// Ground speed loop: gain [1/s], integral [1/s²], acceleration bound [m/s²], the ground speed
+/// reference's slew [m/s²] (ArduPilot's AROT_AS_ACC_MAX is 0.6 m/s² for its larger helicopters).
+const VEL_KP: f64 = 0.6;
+const VEL_KI: f64 = 0.08;
+const VEL_I_MAX_M_S2: f64 = 2.5;
+const GLIDE_ACC_MAX_M_S2: f64 = 3.5;
+const GLIDE_VREF_SLEW_M_S2: f64 = 3.0;
+/// Heading slew [rad/s] and the ground speed above which the nose follows the track [m/s].
+const YAW_SLEW_RAD_S: f64 = 0.6;
+const YAW_FOLLOW_MIN_M_S: f64 = 3.0;
+/// Flare: deceleration of the sink [m/s²], the lag allowed for [s], the touchdown height [m]
+/// and sink rate [m/s], the floor of the flare height [m]; the pitch-up's acceleration bound
+/// and speed gain.
+pub const FLARE_DECEL_M_S2: f64 = 2.5;
+const FLARE_LAG_S: f64 = 0.8;
+pub const TOUCHDOWN_HEIGHT_M: f64 = 2.0;
+pub const TOUCHDOWN_SINK_M_S: f64 = 0.7;
+const FLARE_MIN_HEIGHT_M: f64 = 5.0;
+const FLARE_ACC_MAX_M_S2: f64 = 5.0;
+const FLARE_VEL_KP: f64 = 1.5;
+/// The ground speed is down to zero this far above the touchdown height [m].
+const FLARE_STOP_ABOVE_M: f64 = 1.0;
+/// Touchdown phase: acceleration bound [m/s²].
+const TOUCHDOWN_ACC_MAX_M_S2: f64 = 2.5;
+/// Sink-rate low-pass for the flare height [s].
+const SINK_TAU_S: f64 = 0.5;
+/// RPM reading low-pass [s] (10 Hz pickup, 5 rpm noise).
+const RPM_TAU_S: f64 = 0.15;
+
+/// Why the autorotation was started.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ArCause {
+    /// The rotor speed fell: the engine has failed.
+    EngineOut,
+    /// Mode AUTOROTATE selected in flight (training): the core idles the engine.
+    Training,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ArPhase {
+    Entry,
+    Glide,
+    Flare,
+    Touchdown,
+}
+
+impl ArPhase {
+    pub fn name(self) -> &'static str {
+        match self {
+            ArPhase::Entry => "entry",
+            ArPhase::Glide => "glide",
+            ArPhase::Flare => "flare",
+            ArPhase::Touchdown => "touchdown",
+        }
+    }
+}
+
+/// Where the glide goes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ArSite {
+    /// Home (index 0 of the sites) or rally point i (index i + 1), at north/east [m].
+    Home([f64; 2]),
+    Rally(usize, [f64; 2]),
+    /// Nothing in reach: straight ahead along this unit vector (north, east).
+    Ahead([f64; 2]),
+}
+
+impl ArSite {
+    pub fn target_ne_m(&self) -> Option<[f64; 2]> {
+        match *self {
+            ArSite::Home(p) | ArSite::Rally(_, p) => Some(p),
+            ArSite::Ahead(_) => None,
+        }
+    }
+}
+
+/// One tick's navigation and rotor readings.
+#[derive(Debug, Clone, Copy)]
+pub struct ArInputs {
+    pub pos_ned_m: Vector3<f64>,
+    pub vel_ned_m_s: Vector3<f64>,
+    pub q_eb: UnitQuaternion<f64>,
+    /// Estimated height above the landing ground [m].
+    pub height_agl_m: f64,
+    /// A new RPM reading this tick [rpm], if one came.
+    pub rpm: Option<f64>,
+    /// The collective commanded last tick.
+    pub col_prev: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArOutput {
+    pub q_ref: UnitQuaternion<f64>,
+    pub omega_ref_b_rad_s: [f64; 3],
+    /// Collective [servo units].
+    pub collective: f64,
+}
+
+/// The autorotation controller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Autorotation {
+    cfg: AutorotationConfig,
+    dt_s: f64,
+    nominal_rpm: f64,
+    servo_limit: f64,
+    pub cause: ArCause,
+    pub site: ArSite,
+    phase: ArPhase,
+    t_phase_s: f64,
+    /// Filtered rotor speed share (None until a reading came).
+    n: Option<f64>,
+    /// Sink loop integrator (the collective's trim) and the output.
+    col_i: f64,
+    col: f64,
+    /// Rotor speed loop integrator [m/s] and the slewed sink reference [m/s].
+    w_i: f64,
+    w_ref: f64,
+    /// The flare's sink reference [m/s].
+    w_ref_flare: f64,
+    /// Ground speed reference (slewed) [m/s] and the velocity loop's integrator [m/s²].
+    v_ref_m_s: f64,
+    v_int: Vector2<f64>,
+    yaw_rad: f64,
+    /// Direction of the glide once over or past the site (north, east), and the last one.
+    final_dir: Option<Vector2<f64>>,
+    glide_dir: Vector2<f64>,
+    /// Filtered sink rate [m/s] and the flare's entry values.
+    sink_m_s: f64,
+    flare_height_m: f64,
+    flare_speed_m_s: f64,
+    flare_dir: Vector2<f64>,
+    /// Phase changes for the STATUSTEXT (taken by the core).
+    events: Vec<String>,
+    /// Figures for the report: lowest rotor speed share in the entry, lowest and highest in
+    /// the glide.
+    pub entry_n_min: f64,
+    pub glide_n_min: f64,
+    pub glide_n_max: f64,
+}
+
+impl Autorotation {
+    /// Start at the current state; `sites` are home (first) and the rally points (north, east).
+    pub fn start(cfg: AutorotationConfig, cause: ArCause, dt_s: f64, nominal_rpm: f64, servo_limit: f64, i: &ArInputs, sites: &[[f64; 2]]) -> Self {
+        let p = i.pos_ned_m.xy();
+        let v = i.vel_ned_m_s.xy();
+        let yaw = crate::geometry::heading_rad(&i.q_eb);
+        let reach = reach_m(i.height_agl_m);
+        let d = |s: &[f64; 2]| (Vector2::new(s[0], s[1]) - p).norm();
+        let best = sites.iter().enumerate().filter(|(_, s)| d(s) <= reach).min_by(|a, b| d(a.1).total_cmp(&d(b.1)));
+        let ahead = if v.norm() > 2.0 { v.normalize() } else { Vector2::new(yaw.cos(), yaw.sin()) };
+        let site = match best {
+            Some((0, s)) => ArSite::Home(*s),
+            Some((k, s)) => ArSite::Rally(k - 1, *s),
+            None => ArSite::Ahead([ahead.x, ahead.y]),
+        };
+        let what = match cause {
+            ArCause::EngineOut => "engine out",
+            ArCause::Training => "training (engine idle)",
+        };
+        let to = match site {
+            ArSite::Home(s) => format!("gliding to home {:.0} m away (reach {reach:.0} m)", d(&s)),
+            ArSite::Rally(k, s) => format!("gliding to rally point {} {:.0} m away (reach {reach:.0} m)", k + 1, d(&s)),
+            ArSite::Ahead(_) => {
+                let nearest = sites.iter().map(d).fold(f64::INFINITY, f64::min);
+                format!("no landing site in reach (nearest {nearest:.0} m, reach {reach:.0} m): straight ahead")
+            }
+        };
+        Self {
+            cfg,
+            dt_s,
+            nominal_rpm,
+            servo_limit,
+            cause,
+            site,
+            phase: ArPhase::Entry,
+            t_phase_s: 0.0,
+            n: None,
+            col_i: i.col_prev,
+            col: i.col_prev,
+            w_i: GLIDE_SINK_GUESS_M_S.max(i.vel_ned_m_s.z),
+            w_ref: i.vel_ned_m_s.z,
+            w_ref_flare: 0.0,
+            v_ref_m_s: v.norm(),
+            v_int: Vector2::zeros(),
+            yaw_rad: yaw,
+            final_dir: None,
+            glide_dir: ahead,
+            sink_m_s: i.vel_ned_m_s.z.max(0.0),
+            flare_height_m: FLARE_MIN_HEIGHT_M,
+            flare_speed_m_s: 0.0,
+            flare_dir: ahead,
+            events: vec![format!("Autorotation: {what}, {to}")],
+            entry_n_min: f64::INFINITY,
+            glide_n_min: f64::INFINITY,
+            glide_n_max: 0.0,
+        }
+    }
+
+    pub fn phase(&self) -> ArPhase {
+        self.phase
+    }
+
+    /// The filtered rotor speed share (None before the first reading).
+    pub fn speed_share(&self) -> Option<f64> {
+        self.n
+    }
+
+    pub fn take_events(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.events)
+    }
+
+    fn enter(&mut self, p: ArPhase, why: String) {
+        self.phase = p;
+        self.t_phase_s = 0.0;
+        self.events.push(why);
+    }
+
+    pub fn update(&mut self, i: &ArInputs) -> ArOutput {
+        let dt = self.dt_s;
+        self.t_phase_s += dt;
+        if let Some(rpm) = i.rpm.filter(|r| r.is_finite()) {
+            let share = rpm / self.nominal_rpm;
+            self.n = Some(match self.n {
+                Some(n) => n + (share - n) * (dt / RPM_TAU_S).min(1.0),
+                None => share,
+            });
+        }
+        self.sink_m_s += (i.vel_ned_m_s.z - self.sink_m_s) * (dt / SINK_TAU_S).min(1.0);
+        let h = i.height_agl_m;
+        // Phase changes.
+        match self.phase {
+            ArPhase::Entry
+                if self.t_phase_s >= ENTRY_MAX_S || (self.t_phase_s >= ENTRY_MIN_S && self.n.is_none_or(|n| n >= ENTRY_END_SHARE)) =>
+            {
+                let n = self.n.map_or(String::new(), |n| format!(", rotor {:.0} % (lowest {:.0} %)", 100.0 * n, 100.0 * self.entry_n_min));
+                self.enter(ArPhase::Glide, format!("Autorotation: glide after {:.1} s{n}", self.t_phase_s))
+            }
+            ArPhase::Entry | ArPhase::Glide => {
+                let h_flare = flare_height_m(self.sink_m_s);
+                if h <= h_flare {
+                    self.flare_height_m = h.max(TOUCHDOWN_HEIGHT_M + 0.5);
+                    let v = i.vel_ned_m_s.xy();
+                    self.flare_speed_m_s = v.norm();
+                    self.flare_dir = if v.norm() > 0.5 { v.normalize() } else { self.flare_dir };
+                    let n = self.n.map_or(String::new(), |n| format!(", rotor {:.0} %", 100.0 * n));
+                    self.enter(ArPhase::Flare, format!("Autorotation: flare at {h:.1} m, sink {:.1} m/s, speed {:.1} m/s{n}", self.sink_m_s, v.norm()));
+                }
+            }
+            ArPhase::Flare if h <= TOUCHDOWN_HEIGHT_M => {
+                self.enter(ArPhase::Touchdown, format!("Autorotation: touchdown phase, sink {:.1} m/s, speed {:.1} m/s", i.vel_ned_m_s.z, i.vel_ned_m_s.xy().norm()))
+            }
+            _ => {}
+        }
+        if self.phase == ArPhase::Entry {
+            self.entry_n_min = self.entry_n_min.min(self.n.unwrap_or(1.0));
+        }
+        if self.phase == ArPhase::Glide {
+            if let Some(n) = self.n {
+                self.glide_n_min = self.glide_n_min.min(n);
+                self.glide_n_max = self.glide_n_max.max(n);
+            }
+        }
+        match self.phase {
+            ArPhase::Entry | ArPhase::Glide => self.glide(i),
+            ArPhase::Flare => self.flare(i),
+            ArPhase::Touchdown => self.touchdown(i),
+        }
+    }
+
+    /// The sink rate that holds the rotor speed (PI on the speed share; no reading: the
+    /// integrator held), slewed.
+    fn head_speed_sink(&mut self) -> f64 {
+        let target = self.cfg.head_speed_rpm / self.nominal_rpm;
+        let raw = match self.n {
+            Some(n) => {
+                let e = target - n;
+                self.w_i = (self.w_i + HS_W_KI * e * self.dt_s).clamp(0.0, SINK_REF_MAX_M_S);
+                self.w_i + HS_W_KP * e
+            }
+            None => self.w_i,
+        };
+        let s = SINK_REF_SLEW_M_S2 * self.dt_s;
+        self.w_ref += (raw.clamp(0.0, SINK_REF_MAX_M_S) - self.w_ref).clamp(-s, s);
+        self.w_ref
+    }
+
+    /// Collective tracking a sink rate (PI, gains × 1/n²), within 90 % of the servo range.
+    fn sink_collective(&mut self, w_ref: f64, w: f64) -> f64 {
+        let lim = 0.9 * self.servo_limit;
+        let n = self.n.unwrap_or(1.0).clamp(0.5, 1.2);
+        let g = 1.0 / (n * n);
+        // Sinking slower than wanted (e > 0): less collective.
+        let e = w_ref - w;
+        let raw = self.col_i - SINK_KP * g * e;
+        let winding = (raw >= lim && e < 0.0) || (raw <= -lim && e > 0.0);
+        if !winding {
+            self.col_i = (self.col_i - SINK_KI * g * e * self.dt_s).clamp(-lim, lim);
+        }
+        self.col = raw.clamp(-lim, lim);
+        self.col
+    }
+
+    fn glide(&mut self, i: &ArInputs) -> ArOutput {
+        let dt = self.dt_s;
+        let w_ref = self.head_speed_sink();
+        let col = self.sink_collective(w_ref, i.vel_ned_m_s.z);
+        let p = i.pos_ned_m.xy();
+        let dir = self.glide_direction(p);
+        self.glide_dir = dir;
+        let v_target = self.cfg.glide_speed_m_s;
+        let s = GLIDE_VREF_SLEW_M_S2 * dt;
+        self.v_ref_m_s += (v_target - self.v_ref_m_s).clamp(-s, s);
+        let v_ref = dir * self.v_ref_m_s;
+        let acc = self.velocity_loop(v_ref, i.vel_ned_m_s.xy(), VEL_KP, GLIDE_ACC_MAX_M_S2, true);
+        let yaw_target = if self.v_ref_m_s > YAW_FOLLOW_MIN_M_S { dir.y.atan2(dir.x) } else { self.yaw_rad };
+        let yaw_rate = self.slew_yaw(yaw_target);
+        ArOutput { q_ref: thrust_attitude(acc, 0.0, self.yaw_rad), omega_ref_b_rad_s: [0.0, 0.0, yaw_rate], collective: col }
+    }
+
+    fn flare(&mut self, i: &ArInputs) -> ArOutput {
+        let h = i.height_agl_m;
+        let x = ((h - TOUCHDOWN_HEIGHT_M) / (self.flare_height_m - TOUCHDOWN_HEIGHT_M)).clamp(0.0, 1.0);
+        let h_stop = TOUCHDOWN_HEIGHT_M + FLARE_STOP_ABOVE_M;
+        let x_speed = ((h - h_stop) / (self.flare_height_m - h_stop).max(0.5)).clamp(0.0, 1.0);
+        // Sink: a constant deceleration down to the touchdown rate at the touchdown height.
+        let w_ref = (TOUCHDOWN_SINK_M_S + (2.0 * FLARE_DECEL_M_S2 * (h - TOUCHDOWN_HEIGHT_M).max(0.0)).sqrt()).min(self.sink_m_s.max(TOUCHDOWN_SINK_M_S));
+        self.w_ref_flare = w_ref;
+        // Ground speed: down with the height, to zero at the touchdown height.
+        let v_ref = self.flare_dir * (self.flare_speed_m_s * x_speed);
+        let acc = self.velocity_loop(v_ref, i.vel_ned_m_s.xy(), FLARE_VEL_KP, FLARE_ACC_MAX_M_S2, false);
+        let yaw_rate = self.slew_yaw(self.yaw_rad);
+        let col = self.sink_collective(w_ref, i.vel_ned_m_s.z);
+        ArOutput {
+            q_ref: thrust_attitude(acc, FLARE_DECEL_M_S2 * x, self.yaw_rad),
+            omega_ref_b_rad_s: [0.0, 0.0, yaw_rate],
+            collective: col,
+        }
+    }
+
+    fn touchdown(&mut self, i: &ArInputs) -> ArOutput {
+        let acc = self.velocity_loop(Vector2::zeros(), i.vel_ned_m_s.xy(), FLARE_VEL_KP, TOUCHDOWN_ACC_MAX_M_S2, false);
+        let yaw_rate = self.slew_yaw(self.yaw_rad);
+        let col = self.sink_collective(TOUCHDOWN_SINK_M_S, i.vel_ned_m_s.z);
+        ArOutput {
+            q_ref: thrust_attitude(acc, 0.0, self.yaw_rad),
+            omega_ref_b_rad_s: [0.0, 0.0, yaw_rate],
+            collective: col,
+        }
+    }
+
+    /// Horizontal acceleration from the ground velocity error (P + I), bounded.
+    fn velocity_loop(&mut self, v_ref: Vector2<f64>, v: Vector2<f64>, kp: f64, acc_max: f64, integrate: bool) -> Vector2<f64> {
+        let e = v_ref - v;
+        if integrate {
+            self.v_int += e * (VEL_KI * self.dt_s);
+            let m = self.v_int.norm();
+            if m > VEL_I_MAX_M_S2 {
+                self.v_int *= VEL_I_MAX_M_S2 / m;
+            }
+        }
+        let a = e * kp + self.v_int;
+        let m = a.norm();
+        if m > acc_max {
+            a * (acc_max / m)
+        } else {
+            a
+        }
+    }
+
+    fn slew_yaw(&mut self, target: f64) -> f64 {
+        let s = YAW_SLEW_RAD_S * self.dt_s;
+        let d = wrap_pi(target - self.yaw_rad).clamp(-s, s);
+        self.yaw_rad = wrap_pi(self.yaw_rad + d);
+        d / self.dt_s
+    }
+
+    /// Unit ground direction of the glide: towards the site while it is ahead, then straight
+    /// on (no circling: a turn costs height the flare needs; with the site below, behind or
+    /// passed, the glide lands beyond it); straight ahead when there is no site.
+    fn glide_direction(&mut self, p: Vector2<f64>) -> Vector2<f64> {
+        let target = match self.site {
+            ArSite::Ahead(d) => return Vector2::new(d[0], d[1]),
+            s => s.target_ne_m().map(|t| Vector2::new(t[0], t[1])).unwrap_or(p),
+        };
+        if let Some(d) = self.final_dir {
+            return d;
+        }
+        let d = target - p;
+        let r = d.norm();
+        let heading = Vector2::new(self.yaw_rad.cos(), self.yaw_rad.sin());
+        let track = if self.v_ref_m_s > YAW_FOLLOW_MIN_M_S { self.glide_dir } else { heading };
+        if r < SITE_PASSED_M || (self.v_ref_m_s > YAW_FOLLOW_MIN_M_S && d.dot(&track) <= 0.0) {
+            // Over the site or past it: straight on from here.
+            self.final_dir = Some(track);
+            if r < SITE_PASSED_M {
+                self.events.push(format!("Autorotation: over the site ({r:.0} m), gliding on"));
+            }
+            return track;
+        }
+        d / r
+    }
+}
+
+/// Detects the engine failure from the RPM reading: the rotor below [`ENGINE_OUT_SHARE`] of its
+/// nominal speed for [`ENGINE_OUT_S`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EngineOutDetector {
+    low_s: f64,
+}
+
+impl EngineOutDetector {
+    /// `share`: the latest reading over the nominal speed (None: no current reading);
+    /// `flying`: armed and in the air with the run-up complete. True once it is out.
+    pub fn update(&mut self, share: Option<f64>, flying: bool, in_maneuver: bool, dt_s: f64) -> bool {
+        let limit = if in_maneuver { ENGINE_OUT_SHARE_MANEUVER } else { ENGINE_OUT_SHARE };
+        match share {
+            Some(n) if flying && n < limit => self.low_s += dt_s,
+            _ => self.low_s = 0.0,
+        }
+        self.low_s >= ENGINE_OUT_S
+    }
+
+    pub fn reset(&mut self) {
+        self.low_s = 0.0;
+    }
+}
+
+/// How far the glide reaches from height `h` [m].
+pub fn reach_m(h_agl_m: f64) -> f64 {
+    (h_agl_m - RESERVE_HEIGHT_M).max(0.0) * GLIDE_RATIO_ASSUMED
+}
+
+/// Height at which the flare starts for a sink rate [m/s]: the sink arrested at
+/// [`FLARE_DECEL_M_S2`] down to the touchdown rate, the lag, the touchdown height.
+pub fn flare_height_m(sink_m_s: f64) -> f64 {
+    let w = sink_m_s.max(0.0);
+    let brake = (w * w - TOUCHDOWN_SINK_M_S * TOUCHDOWN_SINK_M_S).max(0.0) / (2.0 * FLARE_DECEL_M_S2);
+    (brake + w * FLARE_LAG_S + TOUCHDOWN_HEIGHT_M).max(FLARE_MIN_HEIGHT_M)
+}
+
+/// The attitude whose thrust (along −z_B) gives the horizontal acceleration `acc_ne` and
+/// `acc_up` upwards against gravity, nose at `yaw`.
+pub fn thrust_attitude(acc_ne_m_s2: Vector2<f64>, acc_up_m_s2: f64, yaw_rad: f64) -> UnitQuaternion<f64> {
+    let g = akro_params::G_M_S2;
+    // Specific force wanted (NED): a − g⃗ = (a_n, a_e, −(g + a_up)); z_B points against it.
+    let z_b = Vector3::new(-acc_ne_m_s2.x, -acc_ne_m_s2.y, g + acc_up_m_s2).normalize();
+    let x_c = Vector3::new(yaw_rad.cos(), yaw_rad.sin(), 0.0);
+    let y_b = z_b.cross(&x_c).normalize();
+    let x_b = y_b.cross(&z_b);
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x_b, y_b, z_b])))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DT: f64 = 0.02;
+
+    fn inputs(h: f64, vel: [f64; 3]) -> ArInputs {
+        ArInputs {
+            pos_ned_m: Vector3::new(0.0, 0.0, -h),
+            vel_ned_m_s: Vector3::from(vel),
+            q_eb: UnitQuaternion::identity(),
+            height_agl_m: h,
+            rpm: Some(1500.0),
+            col_prev: 0.3,
+        }
+    }
+
+    #[test]
+    fn thrust_attitude_tilts_towards_the_acceleration() {
+        // Forward acceleration g·tan(10°), north, nose north: pitch −10° (nose down).
+        let a = akro_params::G_M_S2 * 10f64.to_radians().tan();
+        let (r, p, y) = thrust_attitude(Vector2::new(a, 0.0), 0.0, 0.0).euler_angles();
+        assert!(r.abs() < 1e-12 && (p + 10f64.to_radians()).abs() < 1e-12 && y.abs() < 1e-12, "{r} {p} {y}");
+        // East acceleration, nose north: roll right.
+        let (r, _, _) = thrust_attitude(Vector2::new(0.0, a), 0.0, 0.0).euler_angles();
+        assert!((r - 10f64.to_radians()).abs() < 1e-9, "{r}");
+        // Level, heading kept.
+        let (_, _, y) = thrust_attitude(Vector2::zeros(), 2.0, 1.0).euler_angles();
+        assert!((y - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn flare_height_grows_with_the_sink() {
+        assert_eq!(flare_height_m(0.0), FLARE_MIN_HEIGHT_M);
+        let h8 = flare_height_m(8.0);
+        // 8²−0.7² over 2·2.5 + 8·0.8 + 2.0.
+        assert!((h8 - ((64.0 - 0.49) / 5.0 + 6.4 + 2.0)).abs() < 1e-12, "{h8}");
+        assert!(flare_height_m(10.0) > h8);
+    }
+
+    #[test]
+    fn picks_the_nearest_site_in_reach_else_straight_ahead() {
+        let cfg = AutorotationConfig::DEFAULT;
+        let i = inputs(60.0, [10.0, 0.0, 0.0]);
+        // Reach (60 − 15)·1.2 = 54 m: home at 40 m, a rally point at 20 m.
+        let ar = Autorotation::start(cfg, ArCause::EngineOut, DT, 1650.0, 1.0, &i, &[[40.0, 0.0], [0.0, 20.0]]);
+        assert_eq!(ar.site, ArSite::Rally(0, [0.0, 20.0]));
+        let ar = Autorotation::start(cfg, ArCause::EngineOut, DT, 1650.0, 1.0, &i, &[[200.0, 0.0]]);
+        assert_eq!(ar.site, ArSite::Ahead([1.0, 0.0]));
+        let mut ar = ar;
+        let e = ar.take_events();
+        assert!(e[0].contains("no landing site in reach (nearest 200 m, reach 54 m): straight ahead"), "{e:?}");
+    }
+
+    #[test]
+    fn entry_lowers_the_collective_and_builds_the_sink_gradually() {
+        let mut ar = Autorotation::start(AutorotationConfig::DEFAULT, ArCause::EngineOut, DT, 1650.0, 1.0, &inputs(100.0, [0.0; 3]), &[[0.0, 0.0]]);
+        let mut i = inputs(100.0, [0.0; 3]);
+        i.rpm = Some(1300.0);
+        let mut w_prev = 0.0;
+        for _ in 0..25 {
+            ar.update(&i);
+            assert!(ar.w_ref - w_prev <= SINK_REF_SLEW_M_S2 * DT + 1e-12);
+            w_prev = ar.w_ref;
+            i.rpm = None;
+        }
+        assert!(ar.col < 0.3 - 0.05, "{}", ar.col);
+        assert_eq!(ar.phase(), ArPhase::Entry);
+        // The rotor back above 88 %: the glide.
+        for _ in 0..10 {
+            i.rpm = Some(1500.0);
+            ar.update(&i);
+        }
+        assert_eq!(ar.phase(), ArPhase::Glide);
+    }
+
+    #[test]
+    fn glide_collective_rises_when_the_rotor_is_fast() {
+        let mut ar = Autorotation::start(AutorotationConfig::DEFAULT, ArCause::EngineOut, DT, 1650.0, 1.0, &inputs(100.0, [11.0, 0.0, 7.0]), &[[0.0, 0.0]]);
+        let mut i = inputs(100.0, [11.0, 0.0, 7.0]);
+        for _ in 0..100 {
+            ar.update(&i);
+        }
+        i.rpm = Some(1700.0);
+        let c0 = ar.update(&i).collective;
+        for _ in 0..50 {
+            i.rpm = Some(1700.0);
+            ar.update(&i);
+        }
+        let c1 = ar.update(&i).collective;
+        assert!(c1 > c0, "a fast rotor takes more collective: {c0} → {c1}");
+    }
+
+    #[test]
+    fn flare_and_touchdown_phases_follow_the_height() {
+        let mut ar = Autorotation::start(AutorotationConfig::DEFAULT, ArCause::EngineOut, DT, 1650.0, 1.0, &inputs(100.0, [11.0, 0.0, 7.0]), &[[0.0, 0.0]]);
+        let mut i = inputs(100.0, [11.0, 0.0, 7.0]);
+        for _ in 0..200 {
+            ar.update(&i);
+        }
+        assert_eq!(ar.phase(), ArPhase::Glide);
+        i.height_agl_m = flare_height_m(7.0) - 0.1;
+        ar.update(&i);
+        assert_eq!(ar.phase(), ArPhase::Flare);
+        assert!(ar.w_ref_flare <= 7.0 + 1e-9);
+        // Half-way down the flare the pitch is up (slowing the flight north).
+        i.height_agl_m = 0.5 * (flare_height_m(7.0) + TOUCHDOWN_HEIGHT_M);
+        let o = ar.update(&i);
+        let (_, pitch, _) = o.q_ref.euler_angles();
+        assert!(pitch > 0.0, "{pitch}");
+        i.height_agl_m = TOUCHDOWN_HEIGHT_M - 0.1;
+        ar.update(&i);
+        assert_eq!(ar.phase(), ArPhase::Touchdown);
+        let ev = ar.take_events();
+        assert!(ev.iter().any(|e| e.starts_with("Autorotation: flare at")), "{ev:?}");
+    }
+
+    #[test]
+    fn engine_out_needs_the_low_speed_to_last() {
+        let mut d = EngineOutDetector::default();
+        assert!(!d.update(Some(0.85), true, false, 0.1));
+        assert!(!d.update(Some(0.95), true, false, 0.1));
+        assert!(!d.update(Some(0.85), true, false, 0.1));
+        assert!(d.update(Some(0.85), true, false, 0.1));
+        d.reset();
+        // On the ground or in a maneuver above 80 %: no.
+        assert!(!d.update(Some(0.5), false, false, 1.0));
+        assert!(!d.update(Some(0.85), true, true, 1.0));
+        assert!(d.update(Some(0.75), true, true, 1.0));
+    }
+
+    #[test]
+    fn config_ranges() {
+        assert!(AutorotationConfig::DEFAULT.validate().is_ok());
+        let bad = AutorotationConfig { head_speed_rpm: 900.0, ..AutorotationConfig::DEFAULT };
+        assert!(bad.validate().unwrap_err().contains("AROT_HS_SET_PT"));
+        let bad = AutorotationConfig { glide_speed_m_s: f64::NAN, ..AutorotationConfig::DEFAULT };
+        assert!(bad.validate().unwrap_err().contains("AROT_TARG_SP"));
+    }
+}
