@@ -18,14 +18,18 @@ pub struct ManeuverCase {
 }
 
 /// The maneuvers of the table: loop, aileron roll entered level at 22 m/s and at the thesis's
-/// 29 m/s (a dive), hammerhead both ways. The legs are high enough for the open-loop mode's
-/// losses (the figures are about tracking, not about the compiler's floor).
-pub const CASES: [ManeuverCase; 5] = [
+/// 29 m/s (a dive), hammerhead both ways, flip in place both ways, funnel (10 m, 45°, one turn).
+/// The legs are high enough for the open-loop mode's losses (the figures are about tracking,
+/// not about the compiler's floor).
+pub const CASES: [ManeuverCase; 8] = [
     ManeuverCase { name: "loop", item: || items::loop_(2, 0.0), alt_m: 80.0 },
     ManeuverCase { name: "aileron roll 22 m/s", item: || items::aileron_roll(2, 22.0, 1.0), alt_m: 80.0 },
     ManeuverCase { name: "aileron roll 29 m/s", item: || items::aileron_roll(2, 29.0, -1.0), alt_m: 100.0 },
     ManeuverCase { name: "hammerhead right", item: || items::hammerhead(2, 0.0, 1.0), alt_m: 100.0 },
     ManeuverCase { name: "hammerhead left", item: || items::hammerhead(2, 0.0, -1.0), alt_m: 100.0 },
+    ManeuverCase { name: "flip back", item: || items::flip(2, 1.0), alt_m: 60.0 },
+    ManeuverCase { name: "flip front", item: || items::flip(2, -1.0), alt_m: 60.0 },
+    ManeuverCase { name: "funnel 10 m 45°", item: || items::funnel(2, 0.0, 0.0, 0.0, 0.0), alt_m: 60.0 },
 ];
 
 /// Figures of one flight of one maneuver.

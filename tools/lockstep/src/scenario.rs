@@ -162,6 +162,14 @@ pub mod items {
     pub fn pirouette(seq: u16, turns: f32, max_rate_deg_s: f32) -> MissionItem {
         item(seq, cmd::PIROUETTE, [turns, max_rate_deg_s, 0.0, 0.0], NO_POS)
     }
+    /// Flip in place: `dir` +1 back flip, −1 front flip.
+    pub fn flip(seq: u16, dir: f32) -> MissionItem {
+        item(seq, cmd::FLIP, [dir, 0.0, 0.0, 0.0], NO_POS)
+    }
+    /// Funnel about the point `radius_m` ahead of the nose (0: defaults 10 m, 45°, 1 turn, +1).
+    pub fn funnel(seq: u16, radius_m: f32, bank_deg: f32, turns: f32, dir: f32) -> MissionItem {
+        item(seq, cmd::FUNNEL, [radius_m, bank_deg, turns, dir], NO_POS)
+    }
 }
 
 /// Altitude of the show mission [m]: the loop → aileron roll → hammerhead sequence is planned

@@ -80,6 +80,8 @@ impl Mission {
             cmd::TO_INVERTED => "half loop".into(),
             cmd::TO_REGULAR => "pull-out".into(),
             cmd::PIROUETTE => "pirouette".into(),
+            cmd::FLIP => "flip".into(),
+            cmd::FUNNEL => "funnel".into(),
             cmd::NAV_TAKEOFF => "takeoff".into(),
             cmd::NAV_WAYPOINT => "waypoint".into(),
             cmd::NAV_LOITER_TURNS => "circle".into(),

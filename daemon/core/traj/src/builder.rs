@@ -90,7 +90,46 @@ pub fn gravity() -> V3 {
 /// airframe; ≈ 360 000 samples).
 pub const MAX_SAMPLES: usize = 2 * 3600 * 50;
 
+/// What a trial synthesis is rewound to (see [`Builder::checkpoint`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Checkpoint {
+    len: usize,
+    move_id: u32,
+    kind: MoveKind,
+    tol: Tolerances,
+    item: Option<u16>,
+    inverted: bool,
+    f_akro: f64,
+    chi: f64,
+    beta: f64,
+    theta_xr: f64,
+}
+
 impl<'a> Builder<'a> {
+    /// The state now, for [`Self::rewind`]: segments sized by trial (the flip's run-up speed)
+    /// are synthesised, measured and rewound.
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            len: self.samples.len(),
+            move_id: self.move_id,
+            kind: self.kind,
+            tol: self.tol,
+            item: self.item,
+            inverted: self.inverted,
+            f_akro: self.f_akro,
+            chi: self.chi,
+            beta: self.beta,
+            theta_xr: self.theta_xr,
+        }
+    }
+
+    /// Drops everything synthesised since `c` was taken.
+    pub fn rewind(&mut self, c: &Checkpoint) {
+        self.samples.truncate(c.len);
+        (self.move_id, self.kind, self.tol, self.item, self.inverted) = (c.move_id, c.kind, c.tol, c.item, c.inverted);
+        (self.f_akro, self.chi, self.beta, self.theta_xr) = (c.f_akro, c.chi, c.beta, c.theta_xr);
+    }
+
     pub fn new(params: &'a HeliParams, env: &'a Envelope, pos: V3, yaw_rad: f64, kind: MoveKind) -> Self {
         let mut b = Self {
             params,

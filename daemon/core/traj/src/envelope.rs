@@ -14,6 +14,9 @@ pub struct Envelope {
     pub max_back_speed_m_s: f64,
     /// Bank-angle limit in curves [rad].
     pub max_bank_rad: f64,
+    /// Bank-angle limit of the FUNNEL maneuver (31007) [rad]: a nose-in circle flown with the
+    /// aerobatic collective, above the curves' limit.
+    pub funnel_max_bank_rad: f64,
     /// Largest nominal body rate [rad/s]: the 2.12 rad/s gyro range with margin.
     pub max_rate_rad_s: f64,
     /// Horizontal acceleration limit of the 5th-order law (eqs. 6.18–6.21) [m/s²].
@@ -66,6 +69,7 @@ impl Default for Envelope {
             max_side_speed_m_s: 10.0,
             max_back_speed_m_s: 10.0,
             max_bank_rad: 45f64.to_radians(),
+            funnel_max_bank_rad: 60f64.to_radians(),
             max_rate_rad_s: 0.85 * 2.12,
             max_accel_m_s2: 3.0,
             cruise_speed_m_s: 8.0,
@@ -98,6 +102,7 @@ impl Envelope {
             ("max_side_speed_m_s", self.max_side_speed_m_s),
             ("max_back_speed_m_s", self.max_back_speed_m_s),
             ("max_bank_rad", self.max_bank_rad),
+            ("funnel_max_bank_rad", self.funnel_max_bank_rad),
             ("max_rate_rad_s", self.max_rate_rad_s),
             ("max_accel_m_s2", self.max_accel_m_s2),
             ("cruise_speed_m_s", self.cruise_speed_m_s),
@@ -118,8 +123,10 @@ impl Envelope {
                 return Err(format!("envelope {name} = {v} must be finite and > 0"));
             }
         }
-        if self.max_bank_rad >= std::f64::consts::FRAC_PI_2 {
-            return Err(format!("envelope max_bank_rad = {} must be < π/2", self.max_bank_rad));
+        for (name, v) in [("max_bank_rad", self.max_bank_rad), ("funnel_max_bank_rad", self.funnel_max_bank_rad)] {
+            if v >= std::f64::consts::FRAC_PI_2 {
+                return Err(format!("envelope {name} = {v} must be < π/2"));
+            }
         }
         for (name, v) in [("floor_agl_m", self.floor_agl_m), ("aerobatic_floor_agl_m", self.aerobatic_floor_agl_m)] {
             if !v.is_finite() {

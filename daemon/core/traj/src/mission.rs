@@ -70,6 +70,8 @@ pub mod cmd {
     pub const TO_INVERTED: u16 = 31003;
     pub const TO_REGULAR: u16 = 31004;
     pub const PIROUETTE: u16 = 31005;
+    pub const FLIP: u16 = 31006;
+    pub const FUNNEL: u16 = 31007;
 }
 
 /// MAV_FRAME numbers.

@@ -42,6 +42,11 @@ pub enum MoveKind {
     ToInverted,
     /// Pull-out from inverted hover/flight.
     PullOut,
+    /// Flip in place: 360° about the pitch axis from hover back to hover.
+    Flip,
+    /// Funnel: the full-bank turns of a nose-in circle, tail up (the fades and the speed
+    /// changes before and after it are regular nose circles).
+    Funnel,
     /// Levelling after an aerobatic maneuver.
     Recovery,
 }
@@ -59,7 +64,7 @@ impl MoveKind {
     /// Moves during which the guidance loop is open (f_akro = 1).
     pub fn is_aerobatic(self) -> bool {
         use MoveKind::*;
-        matches!(self, Loop | AileronRoll | Hammerhead | ToInverted | PullOut)
+        matches!(self, Loop | AileronRoll | Hammerhead | ToInverted | PullOut | Flip | Funnel)
     }
 }
 

@@ -9,6 +9,7 @@ mod ardupilot;
 mod continuity;
 mod generator;
 mod golden;
+mod in_place;
 mod missions;
 mod properties;
 mod refusals;

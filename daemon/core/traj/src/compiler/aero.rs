@@ -1,4 +1,4 @@
-//! Aerobatic mission items (NOTES §3, cmds 31000–31004): speed gain, fade-in of f_akro, the
+//! Aerobatic mission items (NOTES §3, cmds 31000–31004; 31006–31007 in `in_place.rs`): speed gain, fade-in of f_akro, the
 //! maneuver, recovery with fade-out (eq. 7.9), with the compatibility rules of Fig. 6.1.
 
 use super::{err, Compiler, Flight, SAME_POINT_M};
@@ -32,7 +32,7 @@ fn count_param(it: &MissionItem, idx: usize, max: f64) -> Result<u32, CompileErr
     Ok(v as u32)
 }
 
-fn direction_param(it: &MissionItem, idx: usize) -> Result<f64, CompileError> {
+pub(super) fn direction_param(it: &MissionItem, idx: usize) -> Result<f64, CompileError> {
     let v = Compiler::finite_param(it, idx)?;
     if v == 0.0 || v == 1.0 {
         Ok(1.0)
@@ -69,6 +69,8 @@ fn tracked_loss_m(command: u16, span_m: f64) -> f64 {
         cmd::AILERON_ROLL => 0.51 * span_m,
         cmd::HAMMERHEAD => 4.8,
         cmd::TO_INVERTED => 4.1,
+        cmd::FLIP => 2.0,
+        cmd::FUNNEL => 2.0,
         _ => 1.9,
     }
 }
@@ -216,8 +218,16 @@ impl<'a> Compiler<'a> {
         let u_cap = 0.97 * self.level_speed_limit_m_s();
         let u = aero::recovery_capped(&mut self.b, self.env.recovery_s, self.env.fade_s, 4.0, u_cap);
         self.flight = if u > 0.0 { Flight::Moving } else { Flight::Hover };
-        // The maneuver must stay above the aerobatic floor, with the margin of [`floor_margin_m`]
-        // for the height a flown maneuver loses beyond its plan.
+        self.check_maneuver_floor(it, first_sample)?;
+        self.mark(it.seq);
+        self.b.item = None;
+        Ok(())
+    }
+
+    /// The maneuver of item `it` (its samples from `first_sample` on) must stay above the
+    /// aerobatic floor, with the margin of [`floor_margin_m`] for the height a flown maneuver
+    /// loses beyond its plan.
+    pub(super) fn check_maneuver_floor(&self, it: &MissionItem, first_sample: usize) -> Result<(), CompileError> {
         let zs = self.b.samples[first_sample..].iter().map(|s| s.pos.z);
         let (highest, lowest) = zs.fold((f64::MAX, f64::MIN), |(h, l), z| (h.min(z), l.max(z)));
         let agl = self.ground_z - lowest;
@@ -236,8 +246,6 @@ impl<'a> Compiler<'a> {
                 ),
             ));
         }
-        self.mark(it.seq);
-        self.b.item = None;
         Ok(())
     }
 }

@@ -15,6 +15,7 @@ use akro_params::HeliParams;
 use std::f64::consts::{PI, TAU};
 
 mod aero;
+mod in_place;
 mod jumps;
 mod roi;
 
@@ -116,7 +117,7 @@ fn position_use(command: u16) -> PositionUse {
     match command {
         cmd::NAV_WAYPOINT | cmd::NAV_TAKEOFF | cmd::NAV_SPLINE_WAYPOINT | cmd::DO_SET_ROI_LOCATION => PositionUse::Required,
         // DO_SET_ROI p1 0 (none) has no position, 3 (location) one.
-        cmd::NAV_LAND | cmd::NAV_LOITER_TIME | cmd::NAV_LOITER_TURNS | cmd::NAV_LOITER_UNLIM | cmd::DO_SET_HOME | cmd::DO_SET_ROI => PositionUse::Optional,
+        cmd::NAV_LAND | cmd::NAV_LOITER_TIME | cmd::NAV_LOITER_TURNS | cmd::NAV_LOITER_UNLIM | cmd::DO_SET_HOME | cmd::DO_SET_ROI | cmd::FUNNEL => PositionUse::Optional,
         _ => PositionUse::Ignored,
     }
 }
@@ -281,6 +282,8 @@ impl<'a> Compiler<'a> {
                     | cmd::TO_INVERTED
                     | cmd::TO_REGULAR
                     | cmd::PIROUETTE
+                    | cmd::FLIP
+                    | cmd::FUNNEL
             );
         if !known {
             return Err(err(it.seq, Rule::UnknownCommand, format!("MAV_CMD {} is not supported", it.command)));
@@ -328,6 +331,8 @@ impl<'a> Compiler<'a> {
             cmd::NAV_RETURN_TO_LAUNCH => self.rtl(it),
             cmd::CONDITION_YAW => self.condition_yaw(it),
             cmd::PIROUETTE => self.pirouette_item(it),
+            cmd::FLIP => self.in_place(it, Self::flip_item),
+            cmd::FUNNEL => self.in_place(it, Self::funnel_item),
             _ => self.aerobatic(it),
         }
     }
@@ -1411,6 +1416,17 @@ impl<'a> Compiler<'a> {
         self.airborne(it.seq)?;
         self.flush()?;
         self.aerobatic_item(it)
+    }
+
+    /// A maneuver flown from hover (FLIP, FUNNEL): airborne and upright; the legs before it are
+    /// flown and a maneuver that left with speed is stopped first (as before a waypoint with a
+    /// heading after a maneuver).
+    fn in_place(&mut self, it: &MissionItem, fly: fn(&mut Self, &MissionItem) -> Result<(), CompileError>) -> Result<(), CompileError> {
+        self.airborne(it.seq)?;
+        self.regular_only(it.seq, if it.command == cmd::FLIP { "FLIP" } else { "FUNNEL" })?;
+        self.flush()?;
+        self.stop();
+        fly(self, it)
     }
 
     /// Final envelope check over every node (a safety net behind the per-item checks): body

@@ -63,6 +63,11 @@ pub enum ThrustLaw {
     /// Thrust f0·c·(1.5 − 0.5 c²): +f0 upright, −f0 after half a turn, zero at the vertical
     /// (pull-out from inverted hover, f0 < 0 there).
     CosSupport { f0: f64 },
+    /// Thrust f0·c·(1 + k·s²) (c, s: cosine and sine of the rotation angle so far): the
+    /// weight upright (c = 1) and inverted (pushing, c = −1), and more than the weight's share
+    /// between them, so that the vertical impulse lost at the two knife edges of a flip is
+    /// made up (k sized by [`flip`]); zero at knife edge.
+    FlipSupport { f0: f64, k: f64 },
 }
 
 /// Integration state.
@@ -100,6 +105,10 @@ fn thrust(bounds: (f64, f64), law: &ThrustLaw, st: &St, drag: &V3, w: &V3, x: f6
         ThrustLaw::CosSupport { f0 } => {
             let c = angle.cos();
             f0 * c * (1.5 - 0.5 * c * c)
+        }
+        ThrustLaw::FlipSupport { f0, k } => {
+            let (s, c) = angle.sin_cos();
+            f0 * c * (1.0 + k * s * s)
         }
     };
     f.clamp(bounds.0, bounds.1)
@@ -295,6 +304,85 @@ pub fn pull_out(b: &mut Builder, r: &AeroRates) {
         fly_phase(b, Some(ph), ThrustLaw::PathFollow { w_start: w0, w_end: -w0 }, Until::ProfileDone { extra_s: 0.0 });
     }
     b.inverted = false;
+}
+
+/// Pitch acceleration of the flip [rad/s²] (as the pull-out from inverted hover).
+const FLIP_ACCEL_RAD_S2: f64 = 3.0;
+/// Largest support factor k of the flip's collective law tried (f ≤ 2.2 f0 at k = 8, below the
+/// collective range in hover).
+const FLIP_K_MAX: f64 = 8.0;
+
+/// Flip in place from hover: 2π about the pitch axis (`dir` +1 nose up: back flip, −1 front
+/// flip) at the rate limit, with the [`ThrustLaw::FlipSupport`] collective whose factor k is
+/// chosen (bisection) so that the flip ends with no vertical speed: the height lost at the knife
+/// edges is made up between them and the path stays compact (the thrust leaning back and forth
+/// moves it a few metres along the nose, see the tests). Returns k.
+pub fn flip(b: &mut Builder, dir: f64, r: &AeroRates) -> f64 {
+    begin(b, MoveKind::Flip);
+    let ph = RatePhase::new(1, dir * std::f64::consts::TAU, r.p_roll, FLIP_ACCEL_RAD_S2);
+    let cp = b.checkpoint();
+    let v_down0 = b.last().vel.z;
+    let fly = |b: &mut Builder, k: f64| {
+        b.rewind(&cp);
+        fly_phase(b, Some(ph), ThrustLaw::FlipSupport { f0: G_M_S2, k }, Until::ProfileDone { extra_s: 0.0 });
+        b.last().vel.z - v_down0
+    };
+    // The end's sink rate falls as k grows (more support between the knife edges).
+    let (mut lo, mut hi) = (0.0, FLIP_K_MAX);
+    for _ in 0..30 {
+        let mid = 0.5 * (lo + hi);
+        if fly(b, mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let k = 0.5 * (lo + hi);
+    fly(b, k);
+    k
+}
+
+/// Largest run-up speed of a flip in place [m/s]: below the recovery's 3 m/s hover threshold.
+const FLIP_RUN_UP_MAX_M_S: f64 = 2.5;
+
+/// Flip in place from hover, back to hover at the same place: the thrust leaning back and forth
+/// moves a flip along its nose (≈ 10 m backwards for a back flip from hover: the velocity it
+/// builds up before each knife edge has one sign), so the flip starts from a slow run-up the
+/// other way (guided, f_akro 0), speed `v0` sized (secant on the synthesised end point) so that
+/// run-up, fade-in, flip and recovery to hover end where the item began. Returns the run-up
+/// speed (+ along the nose) and the end point's distance from the start [m].
+pub fn flip_in_place(b: &mut Builder, dir: f64, r: &AeroRates, fade_s: f64, recovery_s: f64) -> (f64, f64) {
+    let cp = b.checkpoint();
+    let p0 = b.pos();
+    let psi = b.heading();
+    let nose = V3::new(psi.cos(), psi.sin(), 0.0);
+    let fly = |b: &mut Builder, v0: f64| {
+        b.rewind(&cp);
+        if v0.abs() > 0.05 {
+            // Backwards: the track behind the nose (sideslip π), the heading kept.
+            let back = if v0 < 0.0 { std::f64::consts::PI } else { 0.0 };
+            b.chi = psi + back;
+            b.beta = back;
+            crate::segments::accel::change_speed(b, v0.abs(), 0.0, MoveKind::Accelerate);
+        }
+        fade_in(b, fade_s);
+        flip(b, dir, r);
+        recovery(b, recovery_s, fade_s, 4.0);
+        (b.pos() - p0).dot(&nose)
+    };
+    // The end point moves almost linearly with the run-up speed.
+    let (mut v_a, mut d_a) = (0.0, fly(b, 0.0));
+    let (mut v_b, mut d_b) = (1.0, fly(b, 1.0));
+    for _ in 0..3 {
+        if (d_b - d_a).abs() < 1e-9 {
+            break;
+        }
+        let v = (v_b - d_b * (v_b - v_a) / (d_b - d_a)).clamp(-FLIP_RUN_UP_MAX_M_S, FLIP_RUN_UP_MAX_M_S);
+        (v_a, d_a) = (v_b, d_b);
+        (v_b, d_b) = (v, fly(b, v));
+    }
+    let end = b.pos() - p0;
+    (v_b, (end.x * end.x + end.y * end.y).sqrt())
 }
 
 /// Recovery into steady level flight along the current horizontal track (or hover if slow),

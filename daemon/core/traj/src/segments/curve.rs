@@ -151,23 +151,54 @@ pub fn circle(b: &mut Builder, center: V3, dir: f64, angle_rad: f64, u_c: f64, m
     let arc = |uc: f64| -> f64 { (1..=n).map(|i| 0.5 * (speed(i - 1, uc).0 + speed(i, uc).0) * DT_SAMPLE_S).sum() };
     let uc = u * len / arc(u).max(1e-9);
     b.begin(mode.kind(), Tolerances { pos_m: 5.0, vel_m_s: 2.0, min_speed_m_s: 0.0 });
-    let th0 = (p0.y - center.y).atan2(p0.x - center.x);
-    let chi0 = th0 + dir * std::f64::consts::FRAC_PI_2;
-    // Keep χ unwrapped relative to the builder's track.
-    let chi0 = b.chi + crate::segments::wrap_pi(chi0 - b.chi);
-    let beta0 = b.beta;
-    let mut th = th0;
+    let mut arc = Arc::start(b, center, dir, mode);
     let mut prev_u = 0.0;
     for i in 1..=n {
         let (ui, udi) = speed(i, uc);
-        th += dir * 0.5 * (prev_u + ui) * DT_SAMPLE_S / r;
+        arc.push(b, prev_u, ui, udi);
         prev_u = ui;
-        let chi = chi0 + (th - th0);
+    }
+    uc
+}
+
+/// A circle being flown from the builder's position: its centre, radius, sense and the angles at
+/// its start (shared by [`circle`] and [`funnel`]).
+struct Arc {
+    center: V3,
+    r: f64,
+    dir: f64,
+    z: f64,
+    th0: f64,
+    th: f64,
+    chi0: f64,
+    beta0: f64,
+    mode: CircleMode,
+}
+
+impl Arc {
+    fn start(b: &Builder, center: V3, dir: f64, mode: CircleMode) -> Self {
+        let p0 = b.pos();
+        let r = ((p0.x - center.x).powi(2) + (p0.y - center.y).powi(2)).sqrt();
+        let th0 = (p0.y - center.y).atan2(p0.x - center.x);
+        let chi0 = th0 + dir * std::f64::consts::FRAC_PI_2;
+        // Keep χ unwrapped relative to the builder's track.
+        let chi0 = b.chi + crate::segments::wrap_pi(chi0 - b.chi);
+        Self { center, r, dir, z: p0.z, th0, th: th0, chi0, beta0: b.beta, mode }
+    }
+
+    /// Appends the next sample at speed `ui` (the previous sample's `prev_u`, trapezoidal arc)
+    /// and acceleration along the path `udi`: bank Φ = atan(u²/(r g)) (eq. 6.16), pitch of X
+    /// from u̇ (eq. 6.21).
+    fn push(&mut self, b: &mut Builder, prev_u: f64, ui: f64, udi: f64) {
+        let (r, dir) = (self.r, self.dir);
+        self.th += dir * 0.5 * (prev_u + ui) * DT_SAMPLE_S / r;
+        let th = self.th;
+        let chi = self.chi0 + (th - self.th0);
         let dirv = V3::new(chi.cos(), chi.sin(), 0.0);
         let inward = V3::new(-th.cos(), -th.sin(), 0.0);
-        let beta = match mode {
-            CircleMode::ConstHeading => beta0 + (chi - chi0),
-            _ => beta0,
+        let beta = match self.mode {
+            CircleMode::ConstHeading => self.beta0 + (chi - self.chi0),
+            _ => self.beta0,
         };
         let reg = Regular {
             vel: dirv * ui,
@@ -178,8 +209,52 @@ pub fn circle(b: &mut Builder, center: V3, dir: f64, angle_rad: f64, u_c: f64, m
             beta,
             u_x: ui,
         };
-        let pos = V3::new(center.x + r * th.cos(), center.y + r * th.sin(), p0.z);
+        let pos = V3::new(self.center.x + r * th.cos(), self.center.y + r * th.sin(), self.z);
         b.push_regular_at(pos, &reg);
     }
-    uc
+}
+
+/// Samples of one part of a [`funnel`]: move kind and tolerances, count, and per sample the
+/// speed and acceleration along the path and f_akro.
+fn funnel_part(b: &mut Builder, arc: &mut Arc, prev_u: &mut f64, kind: MoveKind, n: usize, law: impl Fn(usize) -> (f64, f64, f64)) {
+    let tol = if kind == MoveKind::Funnel { Tolerances { pos_m: 10.0, vel_m_s: 5.0, min_speed_m_s: 0.0 } } else { Tolerances { pos_m: 5.0, vel_m_s: 2.0, min_speed_m_s: 0.0 } };
+    b.begin(kind, tol);
+    for i in 1..=n {
+        let (ui, udi, f) = law(i);
+        b.f_akro = f;
+        arc.push(b, *prev_u, ui, udi);
+        *prev_u = ui;
+    }
+}
+
+/// Funnel (tail up): a nose-in circle about `center` turning `dir` (+1 clockwise) from hover
+/// at a point of it, with the nose on the centre. Accelerates along the circle to the speed
+/// `u_m_s` of its bank (5th-order law, guided), fades f_akro in over `fade_s` at that speed,
+/// flies `turns` full turns at constant bank as the aerobatic [`MoveKind::Funnel`] (the speed
+/// adjusted by < 1 sample so that they are whole), fades out over `fade_s` and decelerates
+/// along the circle to hover. Returns the speed of the turns.
+pub fn funnel(b: &mut Builder, center: V3, dir: f64, turns: f64, u_m_s: f64, fade_s: f64) -> f64 {
+    let mut arc = Arc::start(b, center, dir, CircleMode::NoseIn);
+    let n_turns = Builder::n_samples(std::f64::consts::TAU * turns * arc.r / u_m_s);
+    // Trapezoidal arc: at constant speed exactly u·dt per sample.
+    let u = std::f64::consts::TAU * turns * arc.r / (n_turns as f64 * DT_SAMPLE_S);
+    let t_a = quintic_duration(0.0, u, b.env.max_accel_m_s2, crate::segments::accel::MAX_JERK_M_S3, DT_SAMPLE_S);
+    let n_a = Builder::n_samples(t_a);
+    let t_a = n_a as f64 * DT_SAMPLE_S;
+    let n_f = Builder::n_samples(fade_s);
+    let mut prev_u = 0.0;
+    b.f_akro = 0.0;
+    funnel_part(b, &mut arc, &mut prev_u, MoveKind::NoseCircle, n_a, |i| {
+        let (v, a) = quintic_velocity(0.0, u, t_a, i as f64 * DT_SAMPLE_S);
+        (v, a, 0.0)
+    });
+    funnel_part(b, &mut arc, &mut prev_u, MoveKind::FadeIn, n_f, |i| (u, 0.0, i as f64 / n_f as f64));
+    funnel_part(b, &mut arc, &mut prev_u, MoveKind::Funnel, n_turns, |_| (u, 0.0, 1.0));
+    funnel_part(b, &mut arc, &mut prev_u, MoveKind::Recovery, n_f, |i| (u, 0.0, 1.0 - i as f64 / n_f as f64));
+    funnel_part(b, &mut arc, &mut prev_u, MoveKind::NoseCircle, n_a, |i| {
+        let (v, a) = quintic_velocity(u, 0.0, t_a, i as f64 * DT_SAMPLE_S);
+        (v, a, 0.0)
+    });
+    b.f_akro = 0.0;
+    u
 }
