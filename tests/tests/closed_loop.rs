@@ -9,6 +9,7 @@ mod circles;
 mod control_rate;
 mod geofence;
 mod hover;
+mod in_place;
 mod inverted;
 mod landing;
 mod maneuver_tracking;

@@ -162,6 +162,24 @@ fn flip_and_funnel_after_a_leg_start_from_hover() {
     assert!(s.iter().any(|x| x.0.m.kind == MoveKind::Flip) && s.iter().any(|x| x.0.m.kind == MoveKind::Funnel));
 }
 
+/// Lowest hover altitude [m] from which `command` compiles (1 m steps), with `env`.
+fn lowest_entry_m(command: u16, env: &Envelope) -> f64 {
+    (10..200).map(f64::from).find(|&h| compile(&[item(0, command, [0.0; 4])], &hover_start(h), &params(), env).is_ok()).expect("compiles from 200 m")
+}
+
+#[test]
+fn flip_and_funnel_keep_the_margins_measured_for_them() {
+    // 15 m floor + 1.5 × the worst loss beyond plan of `akro-maneuver-table` (50 plants): open
+    // loop flip 12.7 m, funnel 11.3 m (more than 10 m + 40 % of their ≈ 1 m and 0 m spans);
+    // tracked flip 6.2 m, funnel 3.0 m.
+    let tracked = Envelope { maneuvers_tracked: true, ..Envelope::default() };
+    for (command, open_want, tracked_want) in [(cmd::FLIP, 35.0, 25.0), (cmd::FUNNEL, 32.0, 20.0)] {
+        let (open_m, tracked_m) = (lowest_entry_m(command, &Envelope::default()), lowest_entry_m(command, &tracked));
+        println!("MAV_CMD {command} from hover: lowest entry {open_m:.0} m open loop, {tracked_m:.0} m tracked");
+        assert_eq!((open_m, tracked_m), (open_want, tracked_want), "MAV_CMD {command}");
+    }
+}
+
 #[test]
 fn flip_and_funnel_refusals() {
     // Too low: the text tells how much higher.

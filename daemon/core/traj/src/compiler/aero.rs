@@ -54,7 +54,8 @@ pub(super) fn direction_param(it: &MissionItem, idx: usize) -> Result<f64, Compi
 pub(crate) const FLOOR_MARGIN_FIXED_M: f64 = 10.0;
 pub(crate) const FLOOR_MARGIN_SPAN_FRAC: f64 = 0.4;
 
-/// Safety factor on the measured worst loss of the tracked maneuvers.
+/// Safety factor on the measured worst loss of a maneuver (tracked; FLIP and FUNNEL also open
+/// loop).
 pub(crate) const TRACKED_SAFETY_FACTOR: f64 = 1.5;
 
 /// Worst loss beyond plan [m] of a maneuver flown with its reference tracked (AKRO_GUIDE 1), over
@@ -69,20 +70,35 @@ fn tracked_loss_m(command: u16, span_m: f64) -> f64 {
         cmd::AILERON_ROLL => 0.51 * span_m,
         cmd::HAMMERHEAD => 4.8,
         cmd::TO_INVERTED => 4.1,
-        cmd::FLIP => 2.0,
-        cmd::FUNNEL => 2.0,
+        // `akro-maneuver-table`: back flip 3.8 m, front flip 6.2 m, funnel (10 m, 45°) 3.0 m.
+        cmd::FLIP => 6.2,
+        cmd::FUNNEL => 3.0,
         _ => 1.9,
     }
 }
 
+/// Worst loss beyond plan [m] of FLIP and FUNNEL flown open loop (AKRO_GUIDE 0), over
+/// `akro-maneuver-table`'s 50 plants: back flip 12.3 m, front flip 12.7 m, funnel 11.3 m. The
+/// 10 m + 40 % of the span was sized on the maneuvers from forward flight and is too small for
+/// these (a flip's span is ≈ 1 m, and it hangs on the open-loop collective for 4.4 s).
+fn open_loop_loss_m(command: u16) -> Option<f64> {
+    match command {
+        cmd::FLIP => Some(12.7),
+        cmd::FUNNEL => Some(11.3),
+        _ => None,
+    }
+}
+
 /// The margin above the aerobatic floor for maneuver `command` of planned height span `span_m`:
-/// open loop (the thesis) 10 m + 40 % of the span; tracked, the measured worst loss times
-/// [`TRACKED_SAFETY_FACTOR`].
+/// open loop (the thesis) 10 m + 40 % of the span, at least the measured worst open-loop loss
+/// times [`TRACKED_SAFETY_FACTOR`] where there is one (FLIP, FUNNEL); tracked, the measured worst
+/// loss times [`TRACKED_SAFETY_FACTOR`].
 pub(crate) fn floor_margin_m(command: u16, span_m: f64, tracked: bool) -> f64 {
     if tracked {
         TRACKED_SAFETY_FACTOR * tracked_loss_m(command, span_m.max(0.0))
     } else {
-        FLOOR_MARGIN_FIXED_M + FLOOR_MARGIN_SPAN_FRAC * span_m.max(0.0)
+        let by_span = FLOOR_MARGIN_FIXED_M + FLOOR_MARGIN_SPAN_FRAC * span_m.max(0.0);
+        open_loop_loss_m(command).map_or(by_span, |l| by_span.max(TRACKED_SAFETY_FACTOR * l))
     }
 }
 
