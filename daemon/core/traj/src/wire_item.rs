@@ -61,8 +61,9 @@ pub fn is_local_frame(frame: u8) -> bool {
 }
 
 /// NAV commands whose altitude 0 means "the current altitude" (ArduPilot Copter): WAYPOINT,
-/// LOITER_UNLIM, LOITER_TURNS, LOITER_TIME, LAND, SPLINE_WAYPOINT.
-const ALT0_IS_CURRENT: [u16; 6] = [cmd::NAV_WAYPOINT, cmd::NAV_LOITER_UNLIM, cmd::NAV_LOITER_TURNS, cmd::NAV_LOITER_TIME, cmd::NAV_LAND, cmd::NAV_SPLINE_WAYPOINT];
+/// LOITER_UNLIM, LOITER_TURNS, LOITER_TIME, LAND, SPLINE_WAYPOINT; and akro's FUNNEL (a circle
+/// like LOITER_TURNS).
+const ALT0_IS_CURRENT: [u16; 7] = [cmd::NAV_WAYPOINT, cmd::NAV_LOITER_UNLIM, cmd::NAV_LOITER_TURNS, cmd::NAV_LOITER_TIME, cmd::NAV_LAND, cmd::NAV_SPLINE_WAYPOINT, cmd::FUNNEL];
 
 /// The compiler's item for `it` about `home`.
 pub fn from_wire(it: &WireItem, home: &GeoHome) -> Result<MissionItem, PositionError> {

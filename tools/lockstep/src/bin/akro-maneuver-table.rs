@@ -1,5 +1,5 @@
 //! akro-maneuver-table: each aerobatic maneuver (loop, aileron roll entered at 22 and 29 m/s,
-//! hammerhead both ways) flown over N runs of ±20 % plants (`perturbed_params`) in light
+//! hammerhead both ways, flip in place both ways, funnel) flown over N runs of ±20 % plants (`perturbed_params`) in light
 //! turbulence (Dryden W20 = 7.7 m/s), with the thesis's open-loop maneuvers (AKRO_GUIDE 0) and
 //! with the reference tracked through the maneuver (AKRO_GUIDE 1), side by side. Prints one
 //! Markdown table (docs/akrod.md "Maneuver tracking figures"): per maneuver and mode the worst

@@ -49,8 +49,8 @@ impl<'a> Compiler<'a> {
 
     /// FUNNEL: p1 radius m (0: 10), p2 bank deg (0: 45; the speed follows, u = √(r g tan Φ)),
     /// p3 turns (0: 1), p4 direction (+1 clockwise seen from above, also 0; −1
-    /// counter-clockwise); x/y the centre (NaN or 0/0: r ahead of the nose, no transit), z its
-    /// altitude (NaN/0: here).
+    /// counter-clockwise); x/y the centre (NaN, i.e. latitude = longitude = 0 or no position
+    /// frame: r ahead of the nose, no transit), z its altitude (NaN: here).
     pub(super) fn funnel_item(&mut self, it: &MissionItem) -> Result<(), CompileError> {
         let p = |i: usize, default: f64| Self::finite_param(it, i).map(|v| if v == 0.0 { default } else { v });
         let r = p(0, FUNNEL_RADIUS_DEFAULT_M)?;
@@ -90,7 +90,6 @@ impl<'a> Compiler<'a> {
             return Err(err(it.seq, Rule::RateLimit, format!("funnel yaw rate {:.2} rad/s > {rate_max:.2} rad/s: radius ≥ {r_min:.1} m or bank ≤ {bank_ok:.0}°", u / r)));
         }
         let (xy, z) = Self::optional_xy(it)?;
-        let xy = xy.filter(|&(x, y)| x != 0.0 || y != 0.0);
         let first_sample = self.b.samples.len();
         let cur = self.b.pos();
         let psi = self.b.heading();
