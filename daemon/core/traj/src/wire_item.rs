@@ -119,6 +119,8 @@ mod tests {
         let home_line = from_wire(&wire(0, 0, cmd::NAV_WAYPOINT, home.lat_deg, home.lon_deg, 0.0), &home).unwrap();
         assert!((home_line.pos_ned_m[2] - home.alt_msl_m).abs() < 1e-6, "{:?}", home_line.pos_ned_m);
         assert_eq!(from_wire(&wire(1, 3, cmd::NAV_TAKEOFF, 0.0, 0.0, 0.0), &home).unwrap().pos_ned_m[2], 0.0);
+        // A FUNNEL reads its centre as NAV_LOITER_TURNS: 0/0 at altitude 0, here at this altitude.
+        assert!(from_wire(&wire(2, 6, cmd::FUNNEL, 0.0, 0.0, 0.0), &home).unwrap().pos_ned_m.iter().all(|v| v.is_nan()));
         // Local frames are metres; a frame without a position passes its fields on.
         assert_eq!(from_wire(&wire(4, 1, cmd::NAV_WAYPOINT, 5.0, -3.0, -20.0), &home).unwrap().pos_ned_m, [5.0, -3.0, -20.0]);
         assert_eq!(from_wire(&wire(5, 2, 178, 1.0, 2.0, 3.0), &home).unwrap().pos_ned_m, [1.0, 2.0, 3.0]);
