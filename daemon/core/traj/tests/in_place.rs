@@ -196,6 +196,9 @@ fn flip_and_funnel_refusals() {
     let e = refuse(vec![item(0, cmd::FUNNEL, [1.0, 0.0, 0.0, 0.0])], 60.0);
     assert_eq!(e.rule, Rule::InvalidParam(1), "{e}");
     assert!(e.detail.contains("radius 1 m not in [3, 50]"), "{e}");
+    let e = refuse(vec![item(0, cmd::FUNNEL, [0.0, 1e-6, 0.0, 0.0])], 60.0);
+    assert_eq!(e.rule, Rule::InvalidParam(2), "{e}");
+    assert!(e.detail.contains("< 15° (a nose-in NAV_LOITER_TURNS)"), "{e}");
     let e = refuse(vec![item(0, cmd::FUNNEL, [0.0, 0.0, -1.0, 0.0])], 60.0);
     assert_eq!(e.rule, Rule::InvalidParam(3), "{e}");
     let e = refuse(vec![item(0, cmd::FUNNEL, [0.0, 0.0, 0.0, 3.0])], 60.0);
@@ -216,6 +219,15 @@ fn flip_and_funnel_refusals() {
     // From inverted flight: TO_REGULAR first.
     let e = refuse(vec![item(0, cmd::TO_INVERTED, [0.0; 4]), item(1, cmd::FLIP, [0.0; 4])], 150.0);
     assert_eq!((e.item, e.rule), (Some(1), Rule::Compatibility), "{e}");
+    // Under a region of interest (the nose on it) neither can be flown.
+    for command in [cmd::FLIP, cmd::FUNNEL] {
+        let mut roi = item(0, cmd::DO_SET_ROI_LOCATION, [0.0; 4]);
+        roi.frame = frame::GLOBAL_RELATIVE_ALT_INT;
+        roi.pos_ned_m = [100.0, 100.0, -60.0];
+        let e = refuse(vec![roi, item(1, command, [0.0; 4])], 60.0);
+        assert_eq!(e.rule, Rule::Compatibility, "{e}");
+        assert!(e.detail.contains("DO_SET_ROI_NONE first"), "{e}");
+    }
     // On the ground: a takeoff first.
     let e = compile(&[item(0, cmd::FUNNEL, [0.0; 4])], &ground_start(), &params(), &Envelope::default()).unwrap_err();
     assert_eq!(e.rule, Rule::NotAirborne, "{e}");

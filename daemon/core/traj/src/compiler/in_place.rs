@@ -21,6 +21,9 @@ pub const FUNNEL_RADIUS_MAX_M: f64 = 50.0;
 /// FUNNEL bank where param2 is 0 [deg]: 45° at the default 10 m radius is 9.9 m/s, just within
 /// the sideways limit.
 pub const FUNNEL_BANK_DEFAULT_DEG: f64 = 45.0;
+/// Least FUNNEL bank [deg]: below it the item is a plain nose-in circle (NAV_LOITER_TURNS), and
+/// a bank near 0 would be a circle at walking pace lasting days.
+pub const FUNNEL_BANK_MIN_DEG: f64 = 15.0;
 /// Most FUNNEL turns in one item.
 const FUNNEL_TURNS_MAX: f64 = 10.0;
 /// Fraction of the rate limit the funnel's yaw rate u/r may use: the body turns at u/r about
@@ -47,7 +50,8 @@ impl<'a> Compiler<'a> {
         Ok(())
     }
 
-    /// FUNNEL: p1 radius m (0: 10), p2 bank deg (0: 45; the speed follows, u = √(r g tan Φ)),
+    /// FUNNEL: p1 radius m (0: 10), p2 bank deg (0: 45; 15…60, the speed follows,
+    /// u = √(r g tan Φ)),
     /// p3 turns (0: 1), p4 direction (+1 clockwise seen from above, also 0; −1
     /// counter-clockwise); x/y the centre (NaN, i.e. latitude = longitude = 0 or no position
     /// frame: r ahead of the nose, no transit), z its altitude (NaN: here).
@@ -59,8 +63,8 @@ impl<'a> Compiler<'a> {
         }
         let bank_deg = p(1, FUNNEL_BANK_DEFAULT_DEG)?;
         let bank_max_deg = self.env.funnel_max_bank_rad.to_degrees();
-        if bank_deg < 0.0 {
-            return Err(err(it.seq, Rule::InvalidParam(2), format!("bank {bank_deg}° < 0")));
+        if bank_deg < FUNNEL_BANK_MIN_DEG {
+            return Err(err(it.seq, Rule::InvalidParam(2), format!("bank {bank_deg}° < {FUNNEL_BANK_MIN_DEG}° (a nose-in NAV_LOITER_TURNS)")));
         }
         if bank_deg > bank_max_deg + 1e-9 {
             return Err(err(it.seq, Rule::BankLimit, format!("funnel bank {bank_deg}° > {bank_max_deg:.0}°")));

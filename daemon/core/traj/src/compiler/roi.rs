@@ -52,7 +52,8 @@ pub(super) fn apply(b: &mut Builder, spans: &[(usize, Option<V3>)]) -> Result<()
             continue;
         }
         let s = b.samples[k];
-        if s.omega.is_some() {
+        // (The funnel's samples are regular ones: its kind tells it is a maneuver.)
+        if s.omega.is_some() || s.m.kind.is_aerobatic() {
             return Err(CompileError::new(s.item, Rule::Compatibility, "an aerobatic maneuver while a region of interest is set: DO_SET_ROI_NONE first"));
         }
         let target = match roi {
