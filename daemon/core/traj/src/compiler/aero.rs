@@ -1,4 +1,4 @@
-//! Aerobatic mission items (NOTES §3, cmds 31000–31004): speed gain, fade-in of f_akro, the
+//! Aerobatic mission items (NOTES §3, cmds 31000–31004; 31006–31007 in `in_place.rs`): speed gain, fade-in of f_akro, the
 //! maneuver, recovery with fade-out (eq. 7.9), with the compatibility rules of Fig. 6.1.
 
 use super::{err, Compiler, Flight, SAME_POINT_M};
@@ -32,7 +32,7 @@ fn count_param(it: &MissionItem, idx: usize, max: f64) -> Result<u32, CompileErr
     Ok(v as u32)
 }
 
-fn direction_param(it: &MissionItem, idx: usize) -> Result<f64, CompileError> {
+pub(super) fn direction_param(it: &MissionItem, idx: usize) -> Result<f64, CompileError> {
     let v = Compiler::finite_param(it, idx)?;
     if v == 0.0 || v == 1.0 {
         Ok(1.0)
@@ -54,7 +54,8 @@ fn direction_param(it: &MissionItem, idx: usize) -> Result<f64, CompileError> {
 pub(crate) const FLOOR_MARGIN_FIXED_M: f64 = 10.0;
 pub(crate) const FLOOR_MARGIN_SPAN_FRAC: f64 = 0.4;
 
-/// Safety factor on the measured worst loss of the tracked maneuvers.
+/// Safety factor on the measured worst loss of a maneuver (tracked; FLIP and FUNNEL also open
+/// loop).
 pub(crate) const TRACKED_SAFETY_FACTOR: f64 = 1.5;
 
 /// Worst loss beyond plan [m] of a maneuver flown with its reference tracked (AKRO_GUIDE 1), over
@@ -69,18 +70,35 @@ fn tracked_loss_m(command: u16, span_m: f64) -> f64 {
         cmd::AILERON_ROLL => 0.51 * span_m,
         cmd::HAMMERHEAD => 4.8,
         cmd::TO_INVERTED => 4.1,
+        // `akro-maneuver-table`: back flip 3.8 m, front flip 6.2 m, funnel (10 m, 45°) 3.0 m.
+        cmd::FLIP => 6.2,
+        cmd::FUNNEL => 3.0,
         _ => 1.9,
     }
 }
 
+/// Worst loss beyond plan [m] of FLIP and FUNNEL flown open loop (AKRO_GUIDE 0), over
+/// `akro-maneuver-table`'s 50 plants: back flip 12.3 m, front flip 12.7 m, funnel 11.3 m. The
+/// 10 m + 40 % of the span was sized on the maneuvers from forward flight and is too small for
+/// these (a flip's span is ≈ 1 m, and it hangs on the open-loop collective for 4.4 s).
+fn open_loop_loss_m(command: u16) -> Option<f64> {
+    match command {
+        cmd::FLIP => Some(12.7),
+        cmd::FUNNEL => Some(11.3),
+        _ => None,
+    }
+}
+
 /// The margin above the aerobatic floor for maneuver `command` of planned height span `span_m`:
-/// open loop (the thesis) 10 m + 40 % of the span; tracked, the measured worst loss times
-/// [`TRACKED_SAFETY_FACTOR`].
+/// open loop (the thesis) 10 m + 40 % of the span, at least the measured worst open-loop loss
+/// times [`TRACKED_SAFETY_FACTOR`] where there is one (FLIP, FUNNEL); tracked, the measured worst
+/// loss times [`TRACKED_SAFETY_FACTOR`].
 pub(crate) fn floor_margin_m(command: u16, span_m: f64, tracked: bool) -> f64 {
     if tracked {
         TRACKED_SAFETY_FACTOR * tracked_loss_m(command, span_m.max(0.0))
     } else {
-        FLOOR_MARGIN_FIXED_M + FLOOR_MARGIN_SPAN_FRAC * span_m.max(0.0)
+        let by_span = FLOOR_MARGIN_FIXED_M + FLOOR_MARGIN_SPAN_FRAC * span_m.max(0.0);
+        open_loop_loss_m(command).map_or(by_span, |l| by_span.max(TRACKED_SAFETY_FACTOR * l))
     }
 }
 
@@ -216,8 +234,16 @@ impl<'a> Compiler<'a> {
         let u_cap = 0.97 * self.level_speed_limit_m_s();
         let u = aero::recovery_capped(&mut self.b, self.env.recovery_s, self.env.fade_s, 4.0, u_cap);
         self.flight = if u > 0.0 { Flight::Moving } else { Flight::Hover };
-        // The maneuver must stay above the aerobatic floor, with the margin of [`floor_margin_m`]
-        // for the height a flown maneuver loses beyond its plan.
+        self.check_maneuver_floor(it, first_sample)?;
+        self.mark(it.seq);
+        self.b.item = None;
+        Ok(())
+    }
+
+    /// The maneuver of item `it` (its samples from `first_sample` on) must stay above the
+    /// aerobatic floor, with the margin of [`floor_margin_m`] for the height a flown maneuver
+    /// loses beyond its plan.
+    pub(super) fn check_maneuver_floor(&self, it: &MissionItem, first_sample: usize) -> Result<(), CompileError> {
         let zs = self.b.samples[first_sample..].iter().map(|s| s.pos.z);
         let (highest, lowest) = zs.fold((f64::MAX, f64::MIN), |(h, l), z| (h.min(z), l.max(z)));
         let agl = self.ground_z - lowest;
@@ -236,8 +262,6 @@ impl<'a> Compiler<'a> {
                 ),
             ));
         }
-        self.mark(it.seq);
-        self.b.item = None;
         Ok(())
     }
 }
