@@ -216,7 +216,7 @@ fn streams_interval_request_message_and_sim_state_rate() {
     let att = count(&mut ap, &mut v, 20.0, 2.0, &|m| matches!(m, MavMessage::ATTITUDE(_)));
     assert_eq!(att, 100);
     // REQUEST_MESSAGE HOME_POSITION (refused until home is set: the EKF has settled) and
-    // AVAILABLE_MODES (all 9).
+    // AVAILABLE_MODES (all 10).
     let out = ap.handle(now(22.0), &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, [242.0, 0., 0., 0., 0., 0., 0.]), &mut v);
     assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_FAILED);
     assert!(!out.iter().any(|o| matches!(&o.msg, MavMessage::HOME_POSITION(_))));
@@ -226,7 +226,7 @@ fn streams_interval_request_message_and_sim_state_rate() {
     assert!(out.iter().any(|o| matches!(&o.msg, MavMessage::HOME_POSITION(h) if h.latitude == 473977420)));
     assert_eq!(count(&mut ap, &mut v, 24.0, 2.0, &|m| matches!(m, MavMessage::HOME_POSITION(_))), 2, "1 Hz once set");
     let out = ap.handle(now(26.0), &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, [435.0, 0., 0., 0., 0., 0., 0.]), &mut v);
-    assert_eq!(out.iter().filter(|o| matches!(&o.msg, MavMessage::AVAILABLE_MODES(_))).count(), 9);
+    assert_eq!(out.iter().filter(|o| matches!(&o.msg, MavMessage::AVAILABLE_MODES(_))).count(), 10);
     let out = ap.handle(now(26.0), &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, [9999.0, 0., 0., 0., 0., 0., 0.]), &mut v);
     assert_eq!(acks(&out)[0].1, MavResult::MAV_RESULT_UNSUPPORTED);
 }

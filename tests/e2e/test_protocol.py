@@ -21,10 +21,10 @@ def test_identity_heartbeat_and_modes(daemon):
     ack = command(m, mav.MAV_CMD_REQUEST_MESSAGE, 435, 0)
     assert ack.result == mav.MAV_RESULT_ACCEPTED
     names = set()
-    for _ in range(9):
+    for _ in range(10):
         am = wait_for(m, "AVAILABLE_MODES", timeout=3)
         names.add(am.mode_name)
-    assert {"STABILIZE", "AUTO", "GUIDED", "LOITER", "RTL", "LAND", "POSHOLD", "ACRO", "BYPASS"} <= names
+    assert {"STABILIZE", "AUTO", "GUIDED", "LOITER", "RTL", "LAND", "POSHOLD", "AUTOROTATE", "ACRO", "BYPASS"} <= names
     # Unknown command → UNSUPPORTED.
     assert command(m, 31999).result == mav.MAV_RESULT_UNSUPPORTED
     # Autopilot capabilities.
