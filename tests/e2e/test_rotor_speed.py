@@ -101,7 +101,7 @@ def test_spool_up_refuses_takeoff_until_run_up_then_spools_down(tmp_path):
 def test_sim_engine_fail_in_hover_decays_the_rotor_speed(tmp_path):
     """GIVEN the default H_RSC_MODE 0 (the takeoff is accepted at once: no run-up) and a hover at
     10 m WHEN a GCS sets SIM_ENGINE_FAIL 1 THEN RAW_RPM falls below 85 % of nominal within
-    seconds (simulated): the baseline of an engine failure with no autorotation mode."""
+    seconds (simulated); the autorotation that follows is `test_autorotation.py`'s."""
     d = Daemon(tmp_path / "state", speedup=10.0).start()
     try:
         m = d.connect()

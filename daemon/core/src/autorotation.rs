@@ -5,7 +5,7 @@
 //! parameters where they fit), with the flare and the touchdown that ArduPilot leaves to the
 //! pilot done here too:
 //! - **Entry**: the collective goes down at once (the rotor must not lose more speed), the
-//!   attitude levels with the horizontal speed held.
+//!   nose goes down for the glide speed; until the rotor is back above 88 %.
 //! - **Glide**: the collective holds the rotor speed (AROT_HS_SET_PT) — in the windmill state the
 //!   rotor takes its power from the air coming up through it, and more collective loads it
 //!   more; the pitch holds the glide ground speed (AROT_TARG_SP) towards the landing site: the
@@ -80,13 +80,13 @@ const SITE_PASSED_M: f64 = 10.0;
 const GLIDE_RATIO_ASSUMED: f64 = 1.2;
 /// Height the flare and the touchdown need, for the reach [m].
 const RESERVE_HEIGHT_M: f64 = 15.0;
-/// Entry: it ends when the rotor is back above this share of its speed, at the latest after
-/// [`ENTRY_MAX_S`] (and not before [`ENTRY_MIN_S`]); the sink reference's slew [m/s²] (the thrust
+/// Entry: it ends when the rotor is back above this share of its speed (and not before
+/// [`ENTRY_MIN_S`]; the flare may come first: the same law flies both, the phase says whether
+/// the rotor has recovered); the sink reference's slew [m/s²] (the thrust
 /// stays ≈ 0.7 of the weight while the descent builds up: without thrust there is no flow
 /// through the disc to drive the rotor, without descent none either).
 const ENTRY_END_SHARE: f64 = 0.88;
 const ENTRY_MIN_S: f64 = 0.6;
-const ENTRY_MAX_S: f64 = 6.0;
 const SINK_REF_SLEW_M_S2: f64 = 3.0;
 /// Sink rate the glide starts from [m/s] (the steady glide's is found by the speed loop).
 const GLIDE_SINK_GUESS_M_S: f64 = 8.0;
@@ -119,9 +119,13 @@ const YAW_FOLLOW_MIN_M_S: f64 = 3.0;
 /// and sink rate [m/s], the floor of the flare height [m]; the pitch-up's acceleration bound
 /// and speed gain.
 pub const FLARE_DECEL_M_S2: f64 = 2.5;
-const FLARE_LAG_S: f64 = 0.8;
-pub const TOUCHDOWN_HEIGHT_M: f64 = 2.0;
-pub const TOUCHDOWN_SINK_M_S: f64 = 0.7;
+const FLARE_LAG_S: f64 = 1.0;
+pub const TOUCHDOWN_HEIGHT_M: f64 = 1.0;
+pub const TOUCHDOWN_SINK_M_S: f64 = 0.5;
+/// The sink profile reaches the touchdown rate this high [m] (the skids' height over the
+/// estimate's ground, with margin): below the touchdown height the profile goes on, so the
+/// rotor's energy is spent on the last metre, not on a slow hover-like descent.
+const PROFILE_FLOOR_M: f64 = 1.0;
 const FLARE_MIN_HEIGHT_M: f64 = 5.0;
 const FLARE_ACC_MAX_M_S2: f64 = 5.0;
 const FLARE_VEL_KP: f64 = 1.5;
@@ -337,7 +341,7 @@ impl Autorotation {
         // Phase changes.
         match self.phase {
             ArPhase::Entry
-                if self.t_phase_s >= ENTRY_MAX_S || (self.t_phase_s >= ENTRY_MIN_S && self.n.is_none_or(|n| n >= ENTRY_END_SHARE)) =>
+                if self.t_phase_s >= ENTRY_MIN_S && self.n.is_none_or(|n| n >= ENTRY_END_SHARE) =>
             {
                 let n = self.n.map_or(String::new(), |n| format!(", rotor {:.0} % (lowest {:.0} %)", 100.0 * n, 100.0 * self.entry_n_min));
                 self.enter(ArPhase::Glide, format!("Autorotation: glide after {:.1} s{n}", self.t_phase_s))
@@ -430,7 +434,7 @@ impl Autorotation {
         let h_stop = TOUCHDOWN_HEIGHT_M + FLARE_STOP_ABOVE_M;
         let x_speed = ((h - h_stop) / (self.flare_height_m - h_stop).max(0.5)).clamp(0.0, 1.0);
         // Sink: a constant deceleration down to the touchdown rate at the touchdown height.
-        let w_ref = (TOUCHDOWN_SINK_M_S + (2.0 * FLARE_DECEL_M_S2 * (h - TOUCHDOWN_HEIGHT_M).max(0.0)).sqrt()).min(self.sink_m_s.max(TOUCHDOWN_SINK_M_S));
+        let w_ref = sink_profile_m_s(h).min(self.sink_m_s.max(TOUCHDOWN_SINK_M_S));
         self.w_ref_flare = w_ref;
         // Ground speed: down with the height, to zero at the touchdown height.
         let v_ref = self.flare_dir * (self.flare_speed_m_s * x_speed);
@@ -447,7 +451,9 @@ impl Autorotation {
     fn touchdown(&mut self, i: &ArInputs) -> ArOutput {
         let acc = self.velocity_loop(Vector2::zeros(), i.vel_ned_m_s.xy(), FLARE_VEL_KP, TOUCHDOWN_ACC_MAX_M_S2, false);
         let yaw_rate = self.slew_yaw(self.yaw_rad);
-        let col = self.sink_collective(TOUCHDOWN_SINK_M_S, i.vel_ned_m_s.z);
+        let w_ref = sink_profile_m_s(i.height_agl_m).min(self.w_ref_flare.max(TOUCHDOWN_SINK_M_S));
+        self.w_ref_flare = w_ref;
+        let col = self.sink_collective(w_ref, i.vel_ned_m_s.z);
         ArOutput {
             q_ref: thrust_attitude(acc, 0.0, self.yaw_rad),
             omega_ref_b_rad_s: [0.0, 0.0, yaw_rate],
@@ -532,6 +538,12 @@ impl EngineOutDetector {
     }
 }
 
+/// The flare's sink reference at height `h` [m/s]: a constant deceleration down to the
+/// touchdown rate at [`PROFILE_FLOOR_M`].
+pub fn sink_profile_m_s(h_agl_m: f64) -> f64 {
+    TOUCHDOWN_SINK_M_S + (2.0 * FLARE_DECEL_M_S2 * (h_agl_m - PROFILE_FLOOR_M).max(0.0)).sqrt()
+}
+
 /// How far the glide reaches from height `h` [m].
 pub fn reach_m(h_agl_m: f64) -> f64 {
     (h_agl_m - RESERVE_HEIGHT_M).max(0.0) * GLIDE_RATIO_ASSUMED
@@ -542,7 +554,7 @@ pub fn reach_m(h_agl_m: f64) -> f64 {
 pub fn flare_height_m(sink_m_s: f64) -> f64 {
     let w = sink_m_s.max(0.0);
     let brake = (w * w - TOUCHDOWN_SINK_M_S * TOUCHDOWN_SINK_M_S).max(0.0) / (2.0 * FLARE_DECEL_M_S2);
-    (brake + w * FLARE_LAG_S + TOUCHDOWN_HEIGHT_M).max(FLARE_MIN_HEIGHT_M)
+    (brake + w * FLARE_LAG_S + PROFILE_FLOOR_M).max(FLARE_MIN_HEIGHT_M)
 }
 
 /// The attitude whose thrust (along −z_B) gives the horizontal acceleration `acc_ne` and
@@ -592,8 +604,8 @@ mod tests {
     fn flare_height_grows_with_the_sink() {
         assert_eq!(flare_height_m(0.0), FLARE_MIN_HEIGHT_M);
         let h8 = flare_height_m(8.0);
-        // 8²−0.7² over 2·2.5 + 8·0.8 + 2.0.
-        assert!((h8 - ((64.0 - 0.49) / 5.0 + 6.4 + 2.0)).abs() < 1e-12, "{h8}");
+        // 8²−0.5² over 2·2.5 + 8·1.0 + 1.0.
+        assert!((h8 - ((64.0 - 0.25) / 5.0 + 8.0 + 1.0)).abs() < 1e-12, "{h8}");
         assert!(flare_height_m(10.0) > h8);
     }
 

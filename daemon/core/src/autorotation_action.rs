@@ -10,6 +10,12 @@ use crate::rsc::RscMode;
 use nalgebra::Vector3;
 
 impl FlightCore {
+    /// The site the autorotation under way (or the last one) glides to, north/east [m]; None
+    /// when it glides straight ahead or none was flown.
+    pub fn autorotation_site_ne_m(&self) -> Option<[f64; 2]> {
+        self.ar_site.and_then(|s| s.target_ne_m())
+    }
+
     pub(crate) fn autorotating(&self) -> bool {
         matches!(self.activity, Activity::Autorotation(_))
     }
@@ -86,6 +92,7 @@ impl FlightCore {
         self.ident_abort("autorotation");
         self.reset_loops();
         self.fading_out = false;
+        self.ar_site = Some(ar.site);
         self.activity = Activity::Autorotation(Box::new(ar));
         self.land = crate::land_detector::LandDetector::supported_only();
         self.set_mode_event(FlightMode::Autorotate);

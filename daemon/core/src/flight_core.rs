@@ -174,6 +174,8 @@ pub struct FlightCore {
     /// Engine failure detection from the RPM reading, and this tick's reading [rpm].
     pub(crate) engine_out: crate::autorotation::EngineOutDetector,
     pub(crate) rpm_this_tick: Option<f64>,
+    /// Where the last autorotation glided to.
+    pub(crate) ar_site: Option<crate::autorotation::ArSite>,
 }
 
 impl FlightCore {
@@ -252,6 +254,7 @@ impl FlightCore {
             auto_after_runup: false,
             engine_out: Default::default(),
             rpm_this_tick: None,
+            ar_site: None,
         })
     }
 

@@ -11,6 +11,7 @@
 //! let f = sim.trace().since(t0).hover_figures(setpoint);
 //! ```
 
+pub mod autorotation;
 pub mod maneuver;
 mod perturb;
 mod scenario;
