@@ -42,10 +42,17 @@ def test_engine_failure_in_hover_autorotates_and_lands(tmp_path):
         pv = set_param(m, "SIM_ENGINE_FAIL", 1)
         assert pv is not None and pv.param_value == 1
         t0 = time.time()
-        hb = wait_for(m, "HEARTBEAT", lambda h: h.custom_mode == AUTOROTATE and h.get_srcSystem() == 1, timeout=3)
-        assert hb is not None, "no AUTOROTATE after the engine failure"
-        t_mode = time.time() - t0
-        txt = wait_for(m, "STATUSTEXT", lambda t: t.text.startswith("Autorotation: engine out"), timeout=3)
+        # The STATUSTEXT and the HEARTBEAT may come in either order.
+        t_mode, txt = None, None
+        while time.time() < t0 + 3 and (t_mode is None or txt is None):
+            msg = m.recv_match(type=["HEARTBEAT", "STATUSTEXT"], blocking=True, timeout=0.5)
+            if msg is None:
+                continue
+            if msg.get_type() == "HEARTBEAT" and msg.get_srcSystem() == 1 and msg.custom_mode == AUTOROTATE:
+                t_mode = t_mode or time.time() - t0
+            elif msg.get_type() == "STATUSTEXT" and msg.text.startswith("Autorotation: engine out"):
+                txt = msg
+        assert t_mode is not None, "no AUTOROTATE after the engine failure"
         assert txt is not None and txt.severity == mav.MAV_SEVERITY_CRITICAL, txt
         # A powered mode is refused while the engine is out.
         ack = command(m, mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 5)
