@@ -92,9 +92,15 @@ pub fn engine_failure_now(sim: &mut Sim) -> Result<ArFigures, SimError> {
 
 /// Engine failure in a GUIDED hover 100 m above home, 5 s after reaching it.
 pub fn hover_case(o: SimOptions) -> Result<ArFigures, SimError> {
+    hover_at_case(o, 100.0)
+}
+
+/// Engine failure in a GUIDED hover `alt_m` above home, 5 s after reaching it (below ≈ 40 m
+/// there is no height for the glide speed: how low a failure is survivable).
+pub fn hover_at_case(o: SimOptions, alt_m: f64) -> Result<ArFigures, SimError> {
     let mut sim = Sim::with(o)?;
     sim.wait_nav_ready(60.0)?;
-    sim.takeoff(100.0, 90.0)?;
+    sim.takeoff(alt_m, 90.0)?;
     sim.run_seconds(5.0);
     engine_failure_now(&mut sim)
 }

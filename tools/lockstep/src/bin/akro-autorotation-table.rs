@@ -1,5 +1,6 @@
 //! akro-autorotation-table: issue 20's acceptance campaign. An engine failure in a 100 m AGL
-//! hover and in a 10 m/s cruise at 60 m AGL (`akro_lockstep::autorotation`), each over N runs of
+//! hover and in a 10 m/s cruise at 60 m AGL (`akro_lockstep::autorotation`), and in hovers at
+//! 40, 20, 10 and 5 m AGL (below the height a glide needs), each over N runs of
 //! ±20 % plants (`perturbed_params(run)`) in light turbulence (Dryden W20 = 7.7 m/s), seeds
 //! 1000 + run. Prints one Markdown table (docs/akrod.md "Autorotation"): per case the worst and
 //! the median over the runs, and how many runs meet the issue's figures (touchdown ≤ 1.0 m/s
@@ -8,7 +9,7 @@
 //! Usage: akro-autorotation-table [--runs N] [--calm] [--nominal] [--each] (--each: every run's
 //! figures on stderr)
 
-use akro_lockstep::autorotation::{cruise_case, hover_case, ArFigures};
+use akro_lockstep::autorotation::{cruise_case, hover_at_case, hover_case, ArFigures};
 use akro_lockstep::{perturbed_params, SimOptions};
 use sim_plant::{Turbulence, WindConfig};
 use std::process::ExitCode;
@@ -35,8 +36,15 @@ fn main() -> ExitCode {
     }
     println!("| case | runs down and disarmed | within the issue's figures | touchdown vertical worst / median [m/s] | horizontal worst / median [m/s] | tilt worst [deg] | rotor in the glide lowest / highest [%] | rotor lowest at all [%] | detected worst [s] | flare height median [m] | landing error median / worst [m] |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    let cases: [(&str, fn(SimOptions) -> Result<ArFigures, akro_lockstep::SimError>); 2] =
-        [("hover 100 m AGL", hover_case), ("cruise 10 m/s, 60 m AGL", cruise_case)];
+    // Below the height a glide needs: how low a failure is survivable.
+    let cases: [(&str, fn(SimOptions) -> Result<ArFigures, akro_lockstep::SimError>); 6] = [
+        ("hover 100 m AGL", hover_case),
+        ("cruise 10 m/s, 60 m AGL", cruise_case),
+        ("hover 40 m AGL", |o| hover_at_case(o, 40.0)),
+        ("hover 20 m AGL", |o| hover_at_case(o, 20.0)),
+        ("hover 10 m AGL", |o| hover_at_case(o, 10.0)),
+        ("hover 5 m AGL", |o| hover_at_case(o, 5.0)),
+    ];
     for (name, case) in cases {
         let mut f: Vec<ArFigures> = Vec::new();
         let mut failed = Vec::new();
