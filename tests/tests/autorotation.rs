@@ -55,8 +55,8 @@ fn engine_failure_on_perturbed_plants_in_turbulence() {
         let f = hover_case(o).unwrap();
         println!("perturbed run {run}: {f:?}");
         assert!(f.disarmed && f.touchdown_tilt_deg < 15.0, "run {run}: {f:?}");
-        // The campaign's worst over 50 runs is 1.15 m/s vertical, 1.26 m/s horizontal.
-        assert!(f.touchdown_vz_m_s < 1.25 && f.touchdown_vh_m_s < 2.0, "run {run}: {f:?}");
+        // The campaign's worst over 50 runs is 0.97 m/s vertical, 1.46 m/s horizontal.
+        assert!(f.touchdown_vz_m_s < 1.0 && f.touchdown_vh_m_s < 2.0, "run {run}: {f:?}");
     }
 }
 

@@ -86,6 +86,10 @@ const RESERVE_HEIGHT_M: f64 = 15.0;
 /// stays ≈ 0.7 of the weight while the descent builds up: without thrust there is no flow
 /// through the disc to drive the rotor, without descent none either).
 const ENTRY_END_SHARE: f64 = 0.88;
+/// …and the descent has built up to this share of the glide's (from cruise the rotor decays
+/// slowly enough to read 88 % after the first 0.6 s, and goes on falling until the descent
+/// drives it: that is still the entry).
+const ENTRY_END_SINK_FRACTION: f64 = 0.75;
 const ENTRY_MIN_S: f64 = 0.6;
 const SINK_REF_SLEW_M_S2: f64 = 3.0;
 /// Sink rate the glide starts from [m/s] (the steady glide's is found by the speed loop).
@@ -131,6 +135,8 @@ const FLARE_ACC_MAX_M_S2: f64 = 5.0;
 const FLARE_VEL_KP: f64 = 1.5;
 /// The ground speed is down to zero this far above the touchdown height [m].
 const FLARE_STOP_ABOVE_M: f64 = 1.0;
+/// Touchdown phase: the sink loop's gains × this.
+const TOUCHDOWN_GAIN: f64 = 1.5;
 /// Touchdown phase: acceleration bound [m/s²].
 const TOUCHDOWN_ACC_MAX_M_S2: f64 = 2.5;
 /// Sink-rate low-pass for the flare height [s].
@@ -341,7 +347,9 @@ impl Autorotation {
         // Phase changes.
         match self.phase {
             ArPhase::Entry
-                if self.t_phase_s >= ENTRY_MIN_S && self.n.is_none_or(|n| n >= ENTRY_END_SHARE) =>
+                if self.t_phase_s >= ENTRY_MIN_S
+                    && self.n.is_none_or(|n| n >= ENTRY_END_SHARE)
+                    && self.sink_m_s >= ENTRY_END_SINK_FRACTION * GLIDE_SINK_GUESS_M_S =>
             {
                 let n = self.n.map_or(String::new(), |n| format!(", rotor {:.0} % (lowest {:.0} %)", 100.0 * n, 100.0 * self.entry_n_min));
                 self.enter(ArPhase::Glide, format!("Autorotation: glide after {:.1} s{n}", self.t_phase_s))
@@ -397,9 +405,10 @@ impl Autorotation {
 
     /// Collective tracking a sink rate (PI, gains × 1/n²), within 90 % of the servo range.
     fn sink_collective(&mut self, w_ref: f64, w: f64) -> f64 {
-        let lim = 0.9 * self.servo_limit;
+        // The last metre may use the whole collective range, and answers gusts faster.
+        let (lim, boost) = if self.phase == ArPhase::Touchdown { (self.servo_limit, TOUCHDOWN_GAIN) } else { (0.9 * self.servo_limit, 1.0) };
         let n = self.n.unwrap_or(1.0).clamp(0.5, 1.2);
-        let g = 1.0 / (n * n);
+        let g = boost / (n * n);
         // Sinking slower than wanted (e > 0): less collective.
         let e = w_ref - w;
         let raw = self.col_i - SINK_KP * g * e;

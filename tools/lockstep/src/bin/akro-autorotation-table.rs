@@ -34,8 +34,8 @@ fn main() -> ExitCode {
         }
         i += 1;
     }
-    println!("| case | runs down and disarmed | within the issue's figures | touchdown vertical worst / median [m/s] | horizontal worst / median [m/s] | tilt worst [deg] | rotor in the glide lowest / highest [%] | rotor lowest at all [%] | detected worst [s] | flare height median [m] | landing error median / worst [m] |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| case | runs down and disarmed | within the issue's figures | touchdown vertical worst / median [m/s] | horizontal worst / median [m/s] | tilt worst [deg] | rotor in the glide lowest / highest [%] | rotor lowest before the flare (entry, glide) [%] | rotor lowest to the disarm [%] | detected worst [s] | flare height median [m] | landing error median / worst [m] |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     // Below the height a glide needs: how low a failure is survivable.
     let cases: [(&str, fn(SimOptions) -> Result<ArFigures, akro_lockstep::SimError>); 6] = [
         ("hover 100 m AGL", hover_case),
@@ -84,10 +84,11 @@ fn main() -> ExitCode {
         let median = |v: &[f64]| if v.is_empty() { f64::NAN } else { v[v.len() / 2] };
         let (vz, vh, tilt) = (col(|x| x.touchdown_vz_m_s), col(|x| x.touchdown_vh_m_s), col(|x| x.touchdown_tilt_deg));
         let (gmin, gmax, nmin) = (col(|x| x.glide_n_min), col(|x| x.glide_n_max), col(|x| x.n_min));
+        let pre = col(|x| if x.glide_n_min.is_nan() { x.entry_n_min } else { x.entry_n_min.min(x.glide_n_min) });
         let (det, flare, err) = (col(|x| x.detected_after_s), col(|x| x.flare_height_m), col(|x| x.landing_error_m));
         let down = f.iter().filter(|x| x.disarmed).count();
         println!(
-            "| {name} | {down}/{runs} | {}/{runs} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} | {:.1} / {:.1} | {:.1} | {:.2} | {:.1} | {:.0} / {:.0} |",
+            "| {name} | {down}/{runs} | {}/{runs} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} | {:.1} / {:.1} | {:.1} | {:.1} | {:.2} | {:.1} | {:.0} / {:.0} |",
             f.iter().filter(|x| ok(x)).count(),
             worst(&vz),
             median(&vz),
@@ -96,6 +97,7 @@ fn main() -> ExitCode {
             worst(&tilt),
             100.0 * least(&gmin),
             100.0 * worst(&gmax),
+            100.0 * least(&pre),
             100.0 * least(&nmin),
             worst(&det),
             median(&flare),
