@@ -646,8 +646,14 @@ mod tests {
         }
         assert!(ar.col < 0.3 - 0.05, "{}", ar.col);
         assert_eq!(ar.phase(), ArPhase::Entry);
-        // The rotor back above 88 %: the glide.
+        // The rotor back above 88 % but no descent yet: still the entry; with it, the glide.
         for _ in 0..10 {
+            i.rpm = Some(1500.0);
+            ar.update(&i);
+        }
+        assert_eq!(ar.phase(), ArPhase::Entry);
+        i.vel_ned_m_s = Vector3::new(0.0, 0.0, 7.0);
+        for _ in 0..50 {
             i.rpm = Some(1500.0);
             ar.update(&i);
         }
