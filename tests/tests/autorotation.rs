@@ -82,3 +82,23 @@ fn without_autorotation_the_same_failure_lands_hard() {
     assert!(v_air[2] > 5.0, "{v_air:?}");
     assert!(sim.event_time(|e| matches!(e, CoreEvent::ModeChanged(FlightMode::Autorotate))).is_none());
 }
+
+#[test]
+fn an_rpm_sensor_that_drops_to_zero_is_a_sensor_fault_not_an_engine_failure() {
+    // GIVEN a 30 m hover WHEN the RPM pickup reads 0 from one reading to the next (the engine
+    // runs) THEN no autorotation: a STATUSTEXT names the sensor fault, the hover goes on.
+    let mut sim = Sim::new(5).unwrap();
+    sim.hover_hold(30.0, 5.0, 1.0).unwrap();
+    let t0 = sim.time_s();
+    while sim.time_s() < t0 + 10.0 {
+        if let Some(r) = sim.next_frame_mut().rpm.as_mut() {
+            *r = 0.0;
+        }
+        sim.tick();
+    }
+    let told = sim.event_time(|e| matches!(e, CoreEvent::StatusText { text, .. } if text.starts_with("RPM sensor: reading fell to 0 rpm")));
+    assert!(told.is_some_and(|t| t - t0 < 0.5), "{told:?}");
+    assert!(sim.event_time(|e| matches!(e, CoreEvent::ModeChanged(FlightMode::Autorotate))).is_none());
+    let t = sim.truth();
+    assert!((t.pos_ned_m[2] + 30.0).abs() < 1.5 && sim.status().mode == FlightMode::Guided, "{:?} {:?}", t.pos_ned_m, sim.status().mode);
+}

@@ -524,26 +524,55 @@ impl Autorotation {
 }
 
 /// Detects the engine failure from the RPM reading: the rotor below [`ENGINE_OUT_SHARE`] of its
-/// nominal speed for [`ENGINE_OUT_S`].
+/// nominal speed for [`ENGINE_OUT_S`]. A reading that falls faster than a rotor can
+/// ([`MAX_DECAY_PER_S`]: a pickup come loose, a wire cut, reads 0 at once) is a sensor fault,
+/// not an engine failure: it is not counted until the reading is back above the limit (an
+/// autorotation with the engine running would put a healthy helicopter down).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EngineOutDetector {
     low_s: f64,
+    /// The last reading that differed from the one before, and the time since [s].
+    last: Option<f64>,
+    since_s: f64,
+    /// A physically impossible drop was seen; cleared when the reading is back.
+    pub implausible: bool,
 }
+
+/// Fastest plausible decay of the speed share [1/s] (the torque of the whole thrust range on
+/// this rotor's inertia: an engine failure at full collective loses ≈ 20 %/s), plus one
+/// reading's noise margin.
+pub const MAX_DECAY_PER_S: f64 = 0.5;
+const DECAY_MARGIN: f64 = 0.05;
 
 impl EngineOutDetector {
     /// `share`: the latest reading over the nominal speed (None: no current reading);
     /// `flying`: armed and in the air with the run-up complete. True once it is out.
     pub fn update(&mut self, share: Option<f64>, flying: bool, in_maneuver: bool, dt_s: f64) -> bool {
         let limit = if in_maneuver { ENGINE_OUT_SHARE_MANEUVER } else { ENGINE_OUT_SHARE };
+        self.since_s += dt_s;
+        if let Some(n) = share {
+            if self.last != Some(n) {
+                if let Some(prev) = self.last {
+                    if prev - n > MAX_DECAY_PER_S * self.since_s + DECAY_MARGIN {
+                        self.implausible = true;
+                    }
+                }
+                if n >= limit {
+                    self.implausible = false;
+                }
+                self.last = Some(n);
+                self.since_s = 0.0;
+            }
+        }
         match share {
-            Some(n) if flying && n < limit => self.low_s += dt_s,
+            Some(n) if flying && n < limit && !self.implausible => self.low_s += dt_s,
             _ => self.low_s = 0.0,
         }
         self.low_s >= ENGINE_OUT_S
     }
 
     pub fn reset(&mut self) {
-        self.low_s = 0.0;
+        *self = Self::default();
     }
 }
 
@@ -713,6 +742,27 @@ mod tests {
         assert!(!d.update(Some(0.5), false, false, 1.0));
         assert!(!d.update(Some(0.85), true, true, 1.0));
         assert!(d.update(Some(0.75), true, true, 1.0));
+    }
+
+    #[test]
+    fn a_reading_that_drops_faster_than_a_rotor_can_is_a_sensor_fault() {
+        let mut d = EngineOutDetector::default();
+        // 100 % → 0 from one 0.1 s reading to the next: the pickup, not the engine.
+        assert!(!d.update(Some(1.0), true, false, 0.1));
+        for _ in 0..20 {
+            assert!(!d.update(Some(0.0), true, false, 0.02));
+        }
+        assert!(d.implausible);
+        // Back above the limit: trusted again; a real decay (3 %/0.1 s) is detected.
+        assert!(!d.update(Some(0.99), true, false, 0.1));
+        assert!(!d.implausible);
+        let mut n = 0.99;
+        let mut out = false;
+        for _ in 0..10 {
+            n -= 0.03;
+            out |= d.update(Some(n), true, false, 0.1);
+        }
+        assert!(out && !d.implausible);
     }
 
     #[test]

@@ -56,7 +56,12 @@ impl FlightCore {
     pub(crate) fn supervise_engine(&mut self) {
         let flying = self.armed && self.landed != LandedState::OnGround && self.rsc.runup_complete();
         let share = self.rsc.rpm(self.time_us).map(|r| r as f64 / self.rsc.config().nominal_rpm);
+        let was = self.engine_out.implausible;
         let out = self.engine_out.update(share, flying, self.in_maneuver.is_some(), self.cfg.dt_s);
+        if self.engine_out.implausible && !was && flying {
+            let r = self.rsc.rpm(self.time_us).unwrap_or(f32::NAN);
+            self.text(severity::CRITICAL, format!("RPM sensor: reading fell to {r:.0} rpm faster than a rotor can: sensor fault, not an engine failure (ignored until it reads again)"));
+        }
         if !out || self.autorotating() || !self.cfg.autorotation.enabled || self.mode == FlightMode::Bypass {
             return;
         }
