@@ -102,3 +102,85 @@ fn an_rpm_sensor_that_drops_to_zero_is_a_sensor_fault_not_an_engine_failure() {
     let t = sim.truth();
     assert!((t.pos_ned_m[2] + 30.0).abs() < 1.5 && sim.status().mode == FlightMode::Guided, "{:?} {:?}", t.pos_ned_m, sim.status().mode);
 }
+
+/// H_RSC_MODE 2 (the core's motor output to the plant's governor), a 100 m hover after the run-up.
+fn hover_with_motor_channel(seed: u64) -> Sim {
+    let mut o = SimOptions::new(seed);
+    o.core.rsc = akro_core::RscConfig { mode: akro_core::RscMode::Setpoint, runup_time_s: 6.0, ..akro_core::RscConfig::DEFAULT };
+    let mut sim = Sim::with(o).unwrap();
+    sim.wait_nav_ready(60.0).unwrap();
+    sim.command(akro_core::CoreCommand::SetMode(FlightMode::Guided)).unwrap();
+    sim.command(akro_core::CoreCommand::Arm).unwrap();
+    assert!(sim.run_until(10.0, |s| s.status().rotor.runup_complete));
+    sim.command(akro_core::CoreCommand::Takeoff { alt_m: 100.0 }).unwrap();
+    assert!(sim.run_until(90.0, |s| (s.status().nav.pos_ned_m[2] + 100.0).abs() < 0.5 && s.status().nav.vel_ned_m_s[2].abs() < 0.2));
+    sim.run_seconds(5.0);
+    sim
+}
+
+#[test]
+fn training_autorotation_idles_the_engine_and_lands() {
+    // GIVEN H_RSC_MODE 2 and a 100 m hover WHEN AUTOROTATE is selected (training) THEN the motor
+    // output goes to idle, the rotor is held by the descent, and the helicopter lands and disarms
+    // as after an engine failure (the plant's engine is healthy throughout).
+    let mut sim = hover_with_motor_channel(5);
+    sim.command(akro_core::CoreCommand::SetMode(FlightMode::Autorotate)).unwrap();
+    sim.run_seconds(1.0);
+    let idle = sim.last_cmd().motor;
+    assert_eq!(idle, Some(0.0), "motor output at H_RSC_IDLE");
+    let mut air = sim.truth();
+    assert!(sim.run_until(60.0, |s| {
+        if !s.truth().on_ground {
+            air = s.truth();
+        }
+        s.truth().on_ground && !s.status().armed
+    }));
+    let vh = air.vel_ned_m_s[0].hypot(air.vel_ned_m_s[1]);
+    println!("training autorotation: touchdown {:.2} m/s vertical, {vh:.2} m/s horizontal", air.vel_ned_m_s[2]);
+    assert!(air.vel_ned_m_s[2] < 1.0 && vh < 2.0, "{:?}", air.vel_ned_m_s);
+    assert_eq!(sim.status().mode, FlightMode::Loiter);
+}
+
+#[test]
+fn training_autorotation_bail_out_brings_the_power_back() {
+    // GIVEN a training autorotation WHEN LOITER is selected 4 s into it (≈ 30 m lower) THEN the
+    // motor output ramps back, the rotor returns to its speed and the helicopter holds a hover.
+    let mut sim = hover_with_motor_channel(6);
+    sim.command(akro_core::CoreCommand::SetMode(FlightMode::Autorotate)).unwrap();
+    sim.run_seconds(4.0);
+    let h_bail = -sim.truth().pos_ned_m[2];
+    sim.command(akro_core::CoreCommand::SetMode(FlightMode::Loiter)).unwrap();
+    let mut h_min = h_bail;
+    sim.run_until(20.0, |s| {
+        h_min = h_min.min(-s.truth().pos_ned_m[2]);
+        false
+    });
+    let om = sim.plant().rotor_speed_rad_s() / 172.8;
+    let vz = sim.truth().vel_ned_m_s[2];
+    println!("bail-out at {h_bail:.1} m: lowest {h_min:.1} m, 20 s later rotor {:.1} %, vz {vz:.2} m/s", 100.0 * om);
+    assert!(sim.status().armed && sim.status().mode == FlightMode::Loiter);
+    assert!(h_min > 10.0, "the bail-out holds height: lowest {h_min:.1} m");
+    assert!((om - 1.0).abs() < 0.03 && vz.abs() < 0.5, "{om} {vz}");
+}
+
+#[test]
+fn with_the_engine_out_powered_modes_are_refused() {
+    let mut sim = Sim::new(5).unwrap();
+    sim.hover_hold(60.0, 2.0, 1.0).unwrap();
+    sim.plant_mut().set_engine_failed(true);
+    assert!(sim.run_until(2.0, |s| s.status().mode == FlightMode::Autorotate));
+    for c in [
+        akro_core::CoreCommand::SetMode(FlightMode::Loiter),
+        akro_core::CoreCommand::Rtl,
+        akro_core::CoreCommand::Land,
+        akro_core::CoreCommand::Takeoff { alt_m: 50.0 },
+        akro_core::CoreCommand::Disarm,
+    ] {
+        let e = sim.command(c.clone()).unwrap_err();
+        assert_eq!(e.kind, akro_core::Refusal::Denied, "{c:?}: {e:?}");
+    }
+    // The GCS link lost (FS_GCS_ACTION hold by default) changes nothing either.
+    sim.command(akro_core::CoreCommand::GcsLink { connected: false }).unwrap();
+    sim.run_seconds(0.5);
+    assert_eq!(sim.status().mode, FlightMode::Autorotate);
+}
