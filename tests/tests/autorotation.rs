@@ -105,6 +105,10 @@ fn an_rpm_sensor_that_drops_to_zero_is_a_sensor_fault_not_an_engine_failure() {
 
 /// H_RSC_MODE 2 (the core's motor output to the plant's governor), a 100 m hover after the run-up.
 fn hover_with_motor_channel(seed: u64) -> Sim {
+    hover_with_motor_channel_at(seed, 100.0)
+}
+
+fn hover_with_motor_channel_at(seed: u64, alt_m: f64) -> Sim {
     let mut o = SimOptions::new(seed);
     o.core.rsc = akro_core::RscConfig { mode: akro_core::RscMode::Setpoint, runup_time_s: 6.0, ..akro_core::RscConfig::DEFAULT };
     let mut sim = Sim::with(o).unwrap();
@@ -112,8 +116,8 @@ fn hover_with_motor_channel(seed: u64) -> Sim {
     sim.command(akro_core::CoreCommand::SetMode(FlightMode::Guided)).unwrap();
     sim.command(akro_core::CoreCommand::Arm).unwrap();
     assert!(sim.run_until(10.0, |s| s.status().rotor.runup_complete));
-    sim.command(akro_core::CoreCommand::Takeoff { alt_m: 100.0 }).unwrap();
-    assert!(sim.run_until(90.0, |s| (s.status().nav.pos_ned_m[2] + 100.0).abs() < 0.5 && s.status().nav.vel_ned_m_s[2].abs() < 0.2));
+    sim.command(akro_core::CoreCommand::Takeoff { alt_m }).unwrap();
+    assert!(sim.run_until(90.0, |s| (s.status().nav.pos_ned_m[2] + alt_m).abs() < 0.5 && s.status().nav.vel_ned_m_s[2].abs() < 0.2));
     sim.run_seconds(5.0);
     sim
 }
@@ -126,6 +130,7 @@ fn training_autorotation_idles_the_engine_and_lands() {
     let mut sim = hover_with_motor_channel(5);
     sim.command(akro_core::CoreCommand::SetMode(FlightMode::Autorotate)).unwrap();
     sim.run_seconds(1.0);
+    assert_eq!(sim.status().mode, FlightMode::Autorotate);
     let idle = sim.last_cmd().motor;
     assert_eq!(idle, Some(0.0), "motor output at H_RSC_IDLE");
     let mut air = sim.truth();
@@ -183,4 +188,14 @@ fn with_the_engine_out_powered_modes_are_refused() {
     sim.command(akro_core::CoreCommand::GcsLink { connected: false }).unwrap();
     sim.run_seconds(0.5);
     assert_eq!(sim.status().mode, FlightMode::Autorotate);
+}
+
+#[test]
+fn training_autorotation_is_refused_below_60_m() {
+    let mut sim = hover_with_motor_channel_at(7, 30.0);
+    let e = sim.command(akro_core::CoreCommand::SetMode(FlightMode::Autorotate)).unwrap_err();
+    assert_eq!(e.kind, akro_core::Refusal::Denied);
+    assert!(e.reason.contains("training needs at least 60 m above home (here 30 m)"), "{}", e.reason);
+    sim.run_seconds(1.0);
+    assert_eq!(sim.status().mode, FlightMode::Guided);
 }

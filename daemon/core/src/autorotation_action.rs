@@ -9,6 +9,9 @@ use crate::attitude::AttitudeInput;
 use crate::rsc::RscMode;
 use nalgebra::Vector3;
 
+/// Lowest height above home a training autorotation is started from [m].
+pub const TRAINING_MIN_HEIGHT_M: f64 = 60.0;
+
 impl FlightCore {
     /// The site the autorotation under way (or the last one) glides to, north/east [m]; None
     /// when it glides straight ahead or none was flown.
@@ -83,6 +86,13 @@ impl FlightCore {
         }
         if self.in_maneuver.is_some() {
             return deny("not in a maneuver");
+        }
+        // A practice autorotation must be one the helicopter survives: the entry and the flare
+        // need ≈ 45 m from a hover, and below 40 m a tenth of the campaign's runs touch down
+        // faster than 1 m/s (docs/akrod.md "Autorotation").
+        let h = self.ground_z.unwrap_or(0.0) - self.nav.pos_ned_m.z;
+        if !(self.nav.valid.pos_vert && h >= TRAINING_MIN_HEIGHT_M) {
+            return deny(&format!("training needs at least {TRAINING_MIN_HEIGHT_M:.0} m above home (here {h:.0} m)"));
         }
         self.start_autorotation(ArCause::Training);
         Ok(())
