@@ -209,7 +209,7 @@ mod tests {
     #[test]
     fn every_core_parameter_has_a_group_and_no_restart() {
         for p in PARAMS {
-            let own = p.name.starts_with("FENCE_") || p.name.starts_with("H_RSC_");
+            let own = p.name.starts_with("FENCE_") || p.name.starts_with("H_RSC_") || p.name.starts_with("AROT_");
             let core = p.name.starts_with("LIM_") || p.name.starts_with("FS_EKF_") || p.name == "WPNAV_SPEED" || p.name == "WVANE_GAIN" || p.name == "HOLD_VEL_GAIN" || p.name == "AKRO_GUIDE" || own;
             assert_eq!(group_of(p.name).is_some(), core, "{}", p.name);
             if core {
