@@ -270,6 +270,16 @@ fn show_plan(show: &Show) -> akro_core::CompiledTrajectory {
     compile(&(show.items)(), &start, &akro_core::params::HeliParams::akroheli(), &Envelope::default()).unwrap()
 }
 
+/// The lockstep show compiles bit for bit as before the compiler's speed-ups of issue 16
+/// (`CompiledTrajectory::fingerprint`; the demo shows are pinned in akro-traj's
+/// `fingerprints`). A change of the trajectory on purpose updates the pinned value.
+#[test]
+fn compiled_show_unchanged() {
+    let got = show_plan(&LOCKSTEP_SHOW).fingerprint();
+    println!("lockstep show fingerprint {got:#018x}");
+    assert_eq!(got, 0xa43c1973b94edd35, "compiled lockstep show changed: fingerprint {got:#018x}");
+}
+
 /// The 4-minute demo show of issue 6 (`akro_traj::demo`, 102 m, the aileron roll entered level at
 /// 22 m/s, the others at their compiler-planned entry speed: hammerhead 19, half loop 20, loop
 /// 18) flies closed-loop, within 7 m of its plan (the footprint is the plan's), and ends in hover

@@ -181,4 +181,37 @@ impl CompiledTrajectory {
     pub fn duration_s(&self) -> f64 {
         self.nodes.last().map_or(0.0, |n| n.t_s)
     }
+
+    /// 64-bit FNV-1a over the bits of every field (floats by `to_bits`, so −0.0, 0.0 and NaN
+    /// payloads differ): equal fingerprints mean a bit-identical trajectory. Tests pin the
+    /// compiled demo and lockstep shows with it, so that a speed-up of the compiler provably
+    /// changes no result.
+    pub fn fingerprint(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut put = |x: u64| {
+            for b in x.to_le_bytes() {
+                h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
+        let mut f = |put: &mut dyn FnMut(u64), xs: &[f64]| xs.iter().for_each(|x| put(x.to_bits()));
+        put(self.nodes.len() as u64);
+        for n in &self.nodes {
+            f(&mut put, &[n.t_s, n.u_x_m_s, n.f_akro, n.m.tol.pos_m, n.m.tol.vel_m_s, n.m.tol.min_speed_m_s]);
+            for xs in [&n.pos_ned_m[..], &n.vel_ned_m_s, &n.acc_ned_m_s2, &n.q_xe, &n.q_eb, &n.omega_b_rad_s, &n.alpha_bx, &n.u_nom] {
+                f(&mut put, xs);
+            }
+            put(n.m.id as u64);
+            put(n.m.kind as u64);
+            put(n.aerobatic as u64 | (n.inverted as u64) << 1);
+            put(n.item_seq.map_or(u64::MAX, |s| s as u64));
+        }
+        f(&mut put, &[self.dt_node_s, self.start_yaw_rad]);
+        f(&mut put, &self.start_pos_ned_m);
+        put(self.ends_on_ground as u64);
+        for &(seq, k) in &self.item_end_node {
+            put(seq as u64);
+            put(k as u64);
+        }
+        h
+    }
 }

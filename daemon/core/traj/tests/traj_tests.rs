@@ -7,6 +7,7 @@ mod common;
 mod aerobatics;
 mod ardupilot;
 mod continuity;
+mod fingerprints;
 mod generator;
 mod golden;
 mod in_place;
