@@ -81,6 +81,16 @@ pub fn drag_acc_ned(p: &HeliParams, q_eb: &Uq, vel: &V3) -> V3 {
     q_eb.transform_vector(&(V3::new(d[0], d[1], d[2]) / p.body.mass_kg))
 }
 
+/// The limit of control channel `ch` for the nominal controls: the servo limit, for the
+/// collective (channel 2) [`COL_MARGIN`] of it.
+fn control_limit(ctl: &NominalControls, ch: usize) -> f64 {
+    if ch == 2 {
+        COL_MARGIN * ctl.limit()
+    } else {
+        ctl.limit()
+    }
+}
+
 /// Gravity in NED [m/s²].
 pub fn gravity() -> V3 {
     V3::new(0.0, 0.0, G_M_S2)
@@ -312,6 +322,58 @@ impl<'a> Builder<'a> {
     pub fn finish_checked(mut self) -> (Vec<Node>, Option<(usize, usize, f64)>) {
         self.pad_to_node();
         let n = self.samples.len();
+        let rates = self.rates();
+        let ctl = NominalControls::new(self.params);
+        let mut nodes = Vec::with_capacity(n / SAMPLES_PER_NODE + 1);
+        let mut worst: Option<(usize, usize, f64)> = None;
+        for i in (0..n).step_by(SAMPLES_PER_NODE) {
+            let s = &self.samples[i];
+            let raw = self.raw_controls(&ctl, &rates, i);
+            for (ch, u) in raw.iter().enumerate() {
+                let over = u.abs() - control_limit(&ctl, ch);
+                if over > 1e-9 && worst.is_none_or(|w: (usize, usize, f64)| over > w.2.abs() - control_limit(&ctl, w.1)) {
+                    worst = Some((nodes.len(), ch, *u));
+                }
+            }
+            nodes.push(Node {
+                t_s: s.t,
+                pos_ned_m: s.pos.into(),
+                vel_ned_m_s: s.vel.into(),
+                acc_ned_m_s2: s.acc.into(),
+                q_xe: to_arr(&s.q_xe),
+                q_eb: to_arr(&s.q_eb),
+                omega_b_rad_s: rates.0[i].into(),
+                alpha_bx: s.alpha_bx,
+                u_nom: raw.map(|u| u.clamp(-ctl.limit(), ctl.limit())),
+                u_x_m_s: s.u_x,
+                f_akro: s.f_akro,
+                m: s.m,
+                aerobatic: s.m.kind.is_aerobatic(),
+                inverted: s.inverted,
+                item_seq: s.item,
+            });
+        }
+        (nodes, worst)
+    }
+
+    /// Whether every nominal control keeps its margin: the same as
+    /// `self.finish_checked().1.is_none()` without building the nodes, and stopping at the first
+    /// node beyond (the trial syntheses of the compiler — cruise speed limit, curve and climb
+    /// margins — mostly fail; issue 16).
+    pub fn within_margin(mut self) -> bool {
+        self.pad_to_node();
+        let rates = self.rates();
+        let ctl = NominalControls::new(self.params);
+        // `!(over > 1e-9)`, not `over <= 1e-9`: a NaN is no excess in `finish_checked` either.
+        (0..self.samples.len())
+            .step_by(SAMPLES_PER_NODE)
+            .all(|i| self.raw_controls(&ctl, &rates, i).iter().enumerate().all(|(ch, u)| !(u.abs() - control_limit(&ctl, ch) > 1e-9)))
+    }
+
+    /// Nominal rates ω with their first and second derivatives (central differences, one-sided
+    /// at the ends) at every sample.
+    fn rates(&self) -> (Vec<V3>, Vec<V3>, Vec<V3>) {
+        let n = self.samples.len();
         let dt = DT_SAMPLE_S;
         let w = nominal_rates(&self.samples);
         let deriv = |x: &[V3], i: usize| -> V3 {
@@ -327,56 +389,22 @@ impl<'a> Builder<'a> {
         };
         let wd: Vec<V3> = (0..n).map(|i| deriv(&w, i)).collect();
         let wdd: Vec<V3> = (0..n).map(|i| deriv(&wd, i)).collect();
-        let ctl = NominalControls::new(self.params);
-        let g = gravity();
-        let mut nodes = Vec::with_capacity(n / SAMPLES_PER_NODE + 1);
-        let mut worst: Option<(usize, usize, f64)> = None;
-        for i in (0..n).step_by(SAMPLES_PER_NODE) {
-            let s = &self.samples[i];
-            let vel_b = s.q_eb.inverse_transform_vector(&s.vel);
-            let f_t = match s.f_thrust {
-                Some(f) => f,
-                None => {
-                    let f_vec = s.acc - g - drag_acc_ned(self.params, &s.q_eb, &s.vel);
-                    -s.q_eb.transform_vector(&V3::z()).dot(&f_vec)
-                }
-            };
-            let input = ControlInput {
-                omega: w[i].into(),
-                omega_dot: wd[i].into(),
-                omega_ddot: wdd[i].into(),
-                vel_b: vel_b.into(),
-                f_thrust_m_s2: f_t,
-            };
-            nodes.push(Node {
-                t_s: s.t,
-                pos_ned_m: s.pos.into(),
-                vel_ned_m_s: s.vel.into(),
-                acc_ned_m_s2: s.acc.into(),
-                q_xe: to_arr(&s.q_xe),
-                q_eb: to_arr(&s.q_eb),
-                omega_b_rad_s: w[i].into(),
-                alpha_bx: s.alpha_bx,
-                u_nom: {
-                    let raw = ctl.compute_raw(&input);
-                    let lim = |ch: usize| if ch == 2 { COL_MARGIN * ctl.limit() } else { ctl.limit() };
-                    for (ch, u) in raw.iter().enumerate() {
-                        let over = u.abs() - lim(ch);
-                        if over > 1e-9 && worst.is_none_or(|w: (usize, usize, f64)| over > w.2.abs() - lim(w.1)) {
-                            worst = Some((nodes.len(), ch, *u));
-                        }
-                    }
-                    raw.map(|u| u.clamp(-ctl.limit(), ctl.limit()))
-                },
-                u_x_m_s: s.u_x,
-                f_akro: s.f_akro,
-                m: s.m,
-                aerobatic: s.m.kind.is_aerobatic(),
-                inverted: s.inverted,
-                item_seq: s.item,
-            });
-        }
-        (nodes, worst)
+        (w, wd, wdd)
+    }
+
+    /// The unclamped nominal controls (6.3.7) at sample `i`.
+    fn raw_controls(&self, ctl: &NominalControls, (w, wd, wdd): &(Vec<V3>, Vec<V3>, Vec<V3>), i: usize) -> [f64; 4] {
+        let s = &self.samples[i];
+        let vel_b = s.q_eb.inverse_transform_vector(&s.vel);
+        let f_t = match s.f_thrust {
+            Some(f) => f,
+            None => {
+                let f_vec = s.acc - gravity() - drag_acc_ned(self.params, &s.q_eb, &s.vel);
+                -s.q_eb.transform_vector(&V3::z()).dot(&f_vec)
+            }
+        };
+        let input = ControlInput { omega: w[i].into(), omega_dot: wd[i].into(), omega_ddot: wdd[i].into(), vel_b: vel_b.into(), f_thrust_m_s2: f_t };
+        ctl.compute_raw(&input)
     }
 
     /// The 50 Hz samples with their nominal rates (for tests of the synthesis).

@@ -193,7 +193,7 @@ impl CompiledTrajectory {
                 h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
             }
         };
-        let mut f = |put: &mut dyn FnMut(u64), xs: &[f64]| xs.iter().for_each(|x| put(x.to_bits()));
+        let f = |put: &mut dyn FnMut(u64), xs: &[f64]| xs.iter().for_each(|x| put(x.to_bits()));
         put(self.nodes.len() as u64);
         for n in &self.nodes {
             f(&mut put, &[n.t_s, n.u_x_m_s, n.f_akro, n.m.tol.pos_m, n.m.tol.vel_m_s, n.m.tol.min_speed_m_s]);

@@ -126,6 +126,67 @@ fn err(seq: u16, rule: Rule, detail: impl Into<String>) -> CompileError {
     CompileError::new(Some(seq), rule, detail)
 }
 
+/// Highest cruise speed [m/s]: the acceleration to it from hover (5th-order law at the
+/// envelope's limits with the X-frame pitch of eq. 6.21, eqs. 6.18–6.21) and level flight at
+/// it keep the nominal collective within ±[`COL_MARGIN`]; found by synthesising that speed
+/// change (the acceleration needs more thrust and tilt than steady flight). A pure function of
+/// the airframe and the envelope, kept for the last few of them: every DO_CHANGE_SPEED checks
+/// against it, and its 21 trial syntheses were 60 % of the demo show's compile (two of them,
+/// issue 16).
+pub fn cruise_speed_limit_m_s(params: &HeliParams, env: &Envelope) -> f64 {
+    use std::sync::Mutex;
+    /// (the parameters and envelope as `Debug` text: every field, floats written exactly, −0.0
+    /// apart from 0.0; limit), the newest last.
+    static KNOWN: Mutex<Vec<(String, f64)>> = Mutex::new(Vec::new());
+    const KEEP: usize = 8;
+    let key = format!("{params:?}|{env:?}");
+    // A NaN's payload is not in the text: such inputs are computed every time.
+    let cacheable = !key.contains("NaN");
+    if cacheable {
+        if let Some(&(_, v)) = KNOWN.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|(k, _)| *k == key) {
+            return v;
+        }
+    }
+    let v = cruise_speed_limit_uncached_m_s(params, env);
+    if cacheable {
+        let mut known = KNOWN.lock().unwrap_or_else(|e| e.into_inner());
+        if known.len() >= KEEP {
+            known.remove(0);
+        }
+        known.push((key, v));
+    }
+    v
+}
+
+/// [`cruise_speed_limit_m_s`] computed (bisection on the trial acceleration).
+pub fn cruise_speed_limit_uncached_m_s(params: &HeliParams, env: &Envelope) -> f64 {
+    let ok = |v: f64| {
+        let mut b = Builder::new(params, env, V3::new(0.0, 0.0, -100.0), 0.0, MoveKind::Hover);
+        accel::change_speed(&mut b, v, 0.0, MoveKind::Accelerate);
+        b.hold_samples(SAMPLES_PER_NODE);
+        b.within_margin()
+    };
+    let (mut lo, mut hi) = (0.0, level_speed_limit_m_s(params));
+    if ok(hi) {
+        return hi;
+    }
+    for _ in 0..20 {
+        let mid = 0.5 * (lo + hi);
+        if ok(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// Highest regular level-flight speed whose nominal collective stays within
+/// ±[`COL_MARGIN`] in steady flight (akro-model: 26.7 m/s for the AkroHeli).
+fn level_speed_limit_m_s(params: &HeliParams) -> f64 {
+    akro_model::HeliModel::at_params_altitude(params).level_speed_limit_m_s(COL_MARGIN * params.servo.limit).unwrap_or(0.0)
+}
+
 /// Compiles a mission into nodes every dT = 0.2 s (eq. 6.1), or refuses it with the item,
 /// the rule and the limit.
 pub fn compile(items: &[MissionItem], start: &StartState, params: &HeliParams, env: &Envelope) -> Result<CompiledTrajectory, CompileError> {
@@ -337,36 +398,14 @@ impl<'a> Compiler<'a> {
         }
     }
 
-    /// Highest regular level-flight speed whose nominal collective stays within
-    /// ±[`COL_MARGIN`] in steady flight (akro-model: 26.7 m/s for the AkroHeli).
+    /// [`level_speed_limit_m_s`] of the airframe.
     pub(super) fn level_speed_limit_m_s(&self) -> f64 {
-        akro_model::HeliModel::at_params_altitude(self.b.params).level_speed_limit_m_s(COL_MARGIN * self.b.params.servo.limit).unwrap_or(0.0)
+        level_speed_limit_m_s(self.b.params)
     }
 
-    /// Highest cruise speed [m/s]: the acceleration to it from hover (5th-order law at the
-    /// envelope's limits with the X-frame pitch of eq. 6.21, eqs. 6.18–6.21) and level flight at
-    /// it keep the nominal collective within ±[`COL_MARGIN`]; found by synthesising that speed
-    /// change (the acceleration needs more thrust and tilt than steady flight).
+    /// Highest cruise speed [m/s] ([`cruise_speed_limit_m_s`]).
     pub(super) fn cruise_speed_limit_m_s(&self) -> f64 {
-        let ok = |v: f64| {
-            let mut b = Builder::new(self.b.params, self.env, V3::new(0.0, 0.0, -100.0), 0.0, MoveKind::Hover);
-            accel::change_speed(&mut b, v, 0.0, MoveKind::Accelerate);
-            b.hold_samples(SAMPLES_PER_NODE);
-            b.finish_checked().1.is_none()
-        };
-        let (mut lo, mut hi) = (0.0, self.level_speed_limit_m_s());
-        if ok(hi) {
-            return hi;
-        }
-        for _ in 0..20 {
-            let mid = 0.5 * (lo + hi);
-            if ok(mid) {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        lo
+        cruise_speed_limit_m_s(self.b.params, self.env)
     }
 
     fn airborne(&self, seq: u16) -> Result<(), CompileError> {
@@ -569,7 +608,7 @@ impl<'a> Compiler<'a> {
         straight::straight(&mut b, MoveKind::Straight, u);
         curve::curve(&mut b, dchi, self.corner_bank(u));
         straight::straight(&mut b, MoveKind::Straight, u);
-        b.finish_checked().1.is_none()
+        b.within_margin()
     }
 
     /// Whether a climb by `dh_up` at `u` m/s (from level flight at `u`) keeps every nominal
@@ -580,7 +619,7 @@ impl<'a> Compiler<'a> {
         straight::straight(&mut b, MoveKind::Straight, u);
         climb::climb_along_track(&mut b, dh_up, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2);
         straight::straight(&mut b, MoveKind::Straight, u);
-        b.finish_checked().1.is_none()
+        b.within_margin()
     }
 
     /// Decelerates to hover along the current track (after aerobatics).
