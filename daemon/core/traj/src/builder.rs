@@ -8,6 +8,7 @@ use crate::quat::{body_delta, to_arr, yaw, Uq, V3};
 use akro_model::tilt::steady_tilt_rad;
 use akro_model::Drag;
 use akro_params::{HeliParams, G_M_S2};
+use std::cell::Cell;
 
 /// Samples per node (dT/dt).
 pub const SAMPLES_PER_NODE: usize = 10;
@@ -67,7 +68,16 @@ pub struct Builder<'a> {
     pub beta: f64,
     /// θ_XR of the last regular sample (non-zero in steady dives, see [`Self::steady`]).
     pub theta_xr: f64,
+    /// The last [`Self::attitude`] with the bits of what it depends on (φ_XR, θ_XR, χ, β, u_X,
+    /// inverted, the airframe): holds, hover, straight legs and loiters repeat one attitude for every sample,
+    /// and its trigonometry was a third of a compile (issue 16).
+    last_attitude: Cell<Option<([u64; 7], Attitude)>>,
+    /// Positions only ([`Self::path_only`]).
+    path_only: bool,
 }
+
+/// X-frame and body attitude with [α, β, γ] (see [`Builder::attitude`]).
+type Attitude = (Uq, Uq, [f64; 3]);
 
 /// Fraction of the servo range the nominal collective may use: the margin left to the heave
 /// feedback (checked by the compiler over every node).
@@ -154,10 +164,21 @@ impl<'a> Builder<'a> {
             chi: yaw_rad,
             beta: 0.0,
             theta_xr: 0.0,
+            last_attitude: Cell::new(None),
+            path_only: false,
         };
         let r = Regular { vel: V3::zeros(), acc: V3::zeros(), chi: yaw_rad, theta_xr: 0.0, phi_xr: 0.0, beta: 0.0, u_x: 0.0 };
         let s = b.make_regular(0.0, pos, &r);
         b.samples.push(s);
+        b
+    }
+
+    /// As [`Self::new`] for the path alone (the compiler's fly-by geometry: where a curve ends):
+    /// regular samples get no attitude (identity, [α, β, γ] = 0), the positions are the same bit
+    /// for bit (they integrate the velocities only). Not for [`Self::finish`].
+    pub fn path_only(params: &'a HeliParams, env: &'a Envelope, pos: V3, yaw_rad: f64, kind: MoveKind) -> Self {
+        let mut b = Self::new(params, env, pos, yaw_rad, kind);
+        b.path_only = true;
         b
     }
 
@@ -200,7 +221,22 @@ impl<'a> Builder<'a> {
 
     /// Body attitude from X and α* (eq. 6.3), the tilt applied about 2X so that the thrust leans
     /// along the track for every sideslip (equal to q_β q_α of eq. 6.4 at β = 0 and β = π).
-    pub fn attitude(&self, r: &Regular) -> (Uq, Uq, [f64; 3]) {
+    pub fn attitude(&self, r: &Regular) -> Attitude {
+        let key = [r.phi_xr, r.theta_xr, r.chi, r.beta, r.u_x].map(f64::to_bits);
+        // The airframe by address: `params` is a pub field, and what it points to cannot change
+        // while borrowed.
+        let key = [key[0], key[1], key[2], key[3], key[4], self.inverted as u64, self.params as *const HeliParams as u64];
+        if let Some((k, a)) = self.last_attitude.get() {
+            if k == key {
+                return a;
+            }
+        }
+        let a = self.attitude_uncached(r);
+        self.last_attitude.set(Some((key, a)));
+        a
+    }
+
+    fn attitude_uncached(&self, r: &Regular) -> Attitude {
         let q_xe = Uq::from_euler_angles(r.phi_xr, r.theta_xr, r.chi);
         // Tilt of steady flight with the plant's drag: eq. 5.17 within its identified range.
         let alpha = steady_tilt_rad(&Drag::new(self.params), r.beta, r.u_x);
@@ -211,7 +247,7 @@ impl<'a> Builder<'a> {
     }
 
     fn make_regular(&self, t: f64, pos: V3, r: &Regular) -> Sample {
-        let (q_xe, q_eb, alpha_bx) = self.attitude(r);
+        let (q_xe, q_eb, alpha_bx) = if self.path_only { (Uq::identity(), Uq::identity(), [0.0; 3]) } else { self.attitude(r) };
         Sample {
             t,
             pos,
@@ -320,14 +356,15 @@ impl<'a> Builder<'a> {
     /// As [`Self::finish`], also returning the worst nominal control beyond the servo limit, or
     /// for the collective beyond [`COL_MARGIN`] of it (node index, channel, unclamped value).
     pub fn finish_checked(mut self) -> (Vec<Node>, Option<(usize, usize, f64)>) {
+        debug_assert!(!self.path_only, "a path-only synthesis has no attitude to finish");
         self.pad_to_node();
         let n = self.samples.len();
-        let rates = self.rates();
         let ctl = NominalControls::new(self.params);
         let mut nodes = Vec::with_capacity(n / SAMPLES_PER_NODE + 1);
         let mut worst: Option<(usize, usize, f64)> = None;
         for i in (0..n).step_by(SAMPLES_PER_NODE) {
             let s = &self.samples[i];
+            let rates = self.rates_at(i);
             let raw = self.raw_controls(&ctl, &rates, i);
             for (ch, u) in raw.iter().enumerate() {
                 let over = u.abs() - control_limit(&ctl, ch);
@@ -342,7 +379,7 @@ impl<'a> Builder<'a> {
                 acc_ned_m_s2: s.acc.into(),
                 q_xe: to_arr(&s.q_xe),
                 q_eb: to_arr(&s.q_eb),
-                omega_b_rad_s: rates.0[i].into(),
+                omega_b_rad_s: rates[0].into(),
                 alpha_bx: s.alpha_bx,
                 u_nom: raw.map(|u| u.clamp(-ctl.limit(), ctl.limit())),
                 u_x_m_s: s.u_x,
@@ -362,38 +399,58 @@ impl<'a> Builder<'a> {
     /// margins — mostly fail; issue 16).
     pub fn within_margin(mut self) -> bool {
         self.pad_to_node();
-        let rates = self.rates();
         let ctl = NominalControls::new(self.params);
         // `!(over > 1e-9)`, not `over <= 1e-9`: a NaN is no excess in `finish_checked` either.
         (0..self.samples.len())
             .step_by(SAMPLES_PER_NODE)
-            .all(|i| self.raw_controls(&ctl, &rates, i).iter().enumerate().all(|(ch, u)| !(u.abs() - control_limit(&ctl, ch) > 1e-9)))
+            .all(|i| self.raw_controls(&ctl, &self.rates_at(i), i).iter().enumerate().all(|(ch, u)| !(u.abs() - control_limit(&ctl, ch) > 1e-9)))
     }
 
-    /// Nominal rates ω with their first and second derivatives (central differences, one-sided
-    /// at the ends) at every sample.
-    fn rates(&self) -> (Vec<V3>, Vec<V3>, Vec<V3>) {
-        let n = self.samples.len();
+    /// Nominal rate ω with its first and second derivatives at sample `i`: ω as
+    /// [`nominal_rates`], the derivatives central differences (one-sided at the ends) of ω and
+    /// ω̇. Computed from the samples i−3..=i+2 alone, bit for bit what differencing the whole
+    /// sequence gives there: the nodes need them at every 10th sample only (issue 16).
+    fn rates_at(&self, i: usize) -> [V3; 3] {
+        let s = &self.samples;
+        let n = s.len();
         let dt = DT_SAMPLE_S;
-        let w = nominal_rates(&self.samples);
-        let deriv = |x: &[V3], i: usize| -> V3 {
+        // Forward body increments k → k+1 for k in k0..k1, each computed once.
+        let (lo, hi) = (i.saturating_sub(2), (i + 3).min(n));
+        let (k0, k1) = (lo.saturating_sub(1), hi.min(n.saturating_sub(1)).max(lo.saturating_sub(1)));
+        let mut fwd = [V3::zeros(); 6];
+        for k in k0..k1 {
+            fwd[k - k0] = body_delta(&s[k].q_eb, &s[k + 1].q_eb) / dt;
+        }
+        let fwd_at = |k: usize| (k < n - 1).then(|| fwd[k - k0]);
+        let mut w = [V3::zeros(); 5];
+        for j in lo..hi {
+            w[j - lo] = match s[j].omega {
+                Some(o) => o,
+                None => match (j.checked_sub(1).and_then(fwd_at), fwd_at(j)) {
+                    (Some(a), Some(b)) => (a + b) * 0.5,
+                    (Some(a), None) | (None, Some(a)) => a,
+                    (None, None) => V3::zeros(),
+                },
+            };
+        }
+        let w_at = |j: usize| w[j - lo];
+        let deriv = |x: &dyn Fn(usize) -> V3, j: usize| -> V3 {
             if n < 2 {
                 V3::zeros()
-            } else if i == 0 {
-                (x[1] - x[0]) / dt
-            } else if i + 1 == n {
-                (x[i] - x[i - 1]) / dt
+            } else if j == 0 {
+                (x(1) - x(0)) / dt
+            } else if j + 1 == n {
+                (x(j) - x(j - 1)) / dt
             } else {
-                (x[i + 1] - x[i - 1]) / (2.0 * dt)
+                (x(j + 1) - x(j - 1)) / (2.0 * dt)
             }
         };
-        let wd: Vec<V3> = (0..n).map(|i| deriv(&w, i)).collect();
-        let wdd: Vec<V3> = (0..n).map(|i| deriv(&wd, i)).collect();
-        (w, wd, wdd)
+        let wd_at = |j: usize| deriv(&w_at, j);
+        [w_at(i), wd_at(i), deriv(&wd_at, i)]
     }
 
     /// The unclamped nominal controls (6.3.7) at sample `i`.
-    fn raw_controls(&self, ctl: &NominalControls, (w, wd, wdd): &(Vec<V3>, Vec<V3>, Vec<V3>), i: usize) -> [f64; 4] {
+    fn raw_controls(&self, ctl: &NominalControls, [w, wd, wdd]: &[V3; 3], i: usize) -> [f64; 4] {
         let s = &self.samples[i];
         let vel_b = s.q_eb.inverse_transform_vector(&s.vel);
         let f_t = match s.f_thrust {
@@ -403,7 +460,7 @@ impl<'a> Builder<'a> {
                 -s.q_eb.transform_vector(&V3::z()).dot(&f_vec)
             }
         };
-        let input = ControlInput { omega: w[i].into(), omega_dot: wd[i].into(), omega_ddot: wdd[i].into(), vel_b: vel_b.into(), f_thrust_m_s2: f_t };
+        let input = ControlInput { omega: (*w).into(), omega_dot: (*wd).into(), omega_ddot: (*wdd).into(), vel_b: vel_b.into(), f_thrust_m_s2: f_t };
         ctl.compute_raw(&input)
     }
 

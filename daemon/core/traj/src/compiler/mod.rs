@@ -563,13 +563,26 @@ impl<'a> Compiler<'a> {
         let p0 = cur + e * accel::plan(u0, u, a).1;
         let bearing = |p: V3| (target.y - p.y).atan2(target.x - p.x);
         let mut dchi = wrap_pi(bearing(p0) - chi);
+        // Eight steps, or fewer once a step returns its input bit for bit (the rest would
+        // repeat it: the same Δχ as eight, without synthesising the curve again).
+        let mut last: Option<(f64, V3)> = None;
         for _ in 0..8 {
-            dchi = wrap_pi(bearing(p0 + self.curve_displacement(chi, u, dchi)) - chi);
+            let disp = self.curve_displacement(chi, u, dchi);
+            let next = wrap_pi(bearing(p0 + disp) - chi);
+            last = Some((dchi, disp));
+            if next.to_bits() == dchi.to_bits() {
+                break;
+            }
+            dchi = next;
         }
         if dchi.abs() > MAX_FLYBY_RAD {
             return false;
         }
-        let p1 = p0 + self.curve_displacement(chi, u, dchi);
+        let p1 = p0
+            + match last {
+                Some((d, disp)) if d.to_bits() == dchi.to_bits() => disp,
+                _ => self.curve_displacement(chi, u, dchi),
+            };
         let e1 = V3::new((chi + dchi).cos(), (chi + dchi).sin(), 0.0);
         let d = V3::new(target.x - p1.x, target.y - p1.y, 0.0);
         let (along, lateral) = (d.dot(&e1), (d - e1 * d.dot(&e1)).norm());
@@ -645,7 +658,7 @@ impl<'a> Compiler<'a> {
 
     /// [`Self::curve_displacement`] at a given bank (a fly-by gentler than the corner bank).
     fn curve_displacement_bank(&self, chi: f64, u: f64, dchi: f64, bank: f64) -> V3 {
-        let mut s = Builder::new(self.b.params, self.env, V3::zeros(), chi, MoveKind::Straight);
+        let mut s = Builder::path_only(self.b.params, self.env, V3::zeros(), chi, MoveKind::Straight);
         let dir = V3::new(chi.cos(), chi.sin(), 0.0);
         s.samples[0].vel = dir * u;
         s.samples[0].u_x = u;
@@ -919,7 +932,7 @@ impl<'a> Compiler<'a> {
     }
 
     fn curve_path_bank(&self, chi: f64, u: f64, dchi: f64, bank: f64) -> Vec<V3> {
-        let mut s = Builder::new(self.b.params, self.env, V3::zeros(), chi, MoveKind::Straight);
+        let mut s = Builder::path_only(self.b.params, self.env, V3::zeros(), chi, MoveKind::Straight);
         s.samples[0].vel = V3::new(chi.cos(), chi.sin(), 0.0) * u;
         s.samples[0].u_x = u;
         curve::curve(&mut s, dchi, bank);
