@@ -17,3 +17,45 @@ fn demo_shows_compile_bit_identical() {
     println!("fingerprints: {:#018x} {:#018x}", got[0], got[1]);
     assert_eq!(got, [0x503a1cbc292bb071, 0x6065e3fcb046fea3], "compiled demo show changed: fingerprints {:#018x} {:#018x}", got[0], got[1]);
 }
+
+/// The shortcuts of the trial syntheses against the full ones: `within_margin` decides as
+/// `finish_checked`, a path-only synthesis has the same positions, and the nodes' rates are
+/// those of the whole-sequence differencing (`samples_with_rates`).
+#[test]
+fn trial_shortcuts_match_the_full_synthesis() {
+    use akro_traj::builder::{Builder, SAMPLES_PER_NODE};
+    use akro_traj::segments::{accel, curve, straight};
+    use nalgebra::Vector3;
+    let p = params();
+    let env = Envelope::default();
+    let flown = |path_only: bool, v: f64, dchi: f64| {
+        let start = Vector3::new(0.0, 0.0, -100.0);
+        let mut b = if path_only { Builder::path_only(&p, &env, start, 0.3, MoveKind::Hover) } else { Builder::new(&p, &env, start, 0.3, MoveKind::Hover) };
+        accel::change_speed(&mut b, v, 0.0, MoveKind::Accelerate);
+        straight::straight(&mut b, MoveKind::Straight, v);
+        curve::curve(&mut b, dchi, 0.5);
+        b.hold_samples(SAMPLES_PER_NODE);
+        b
+    };
+    let (mut ok, mut over) = (0, 0);
+    for v in [5.0, 12.0, 20.0, 24.0, 26.0, 27.0, 29.0] {
+        for dchi in [0.4, -1.2, 2.5] {
+            let full = flown(false, v, dchi);
+            let path = flown(true, v, dchi);
+            assert!(full.samples.iter().zip(&path.samples).all(|(a, b)| a.pos == b.pos), "{v} {dchi}");
+            let rates = full.samples_with_rates();
+            let within = flown(false, v, dchi).within_margin();
+            let (nodes, worst) = full.finish_checked();
+            assert_eq!(within, worst.is_none(), "{v} {dchi}");
+            if within { ok += 1 } else { over += 1 }
+            for (k, n) in nodes.iter().enumerate() {
+                let i = k * SAMPLES_PER_NODE;
+                if i < rates.len() {
+                    assert_eq!(n.omega_b_rad_s, <[f64; 3]>::from(rates[i].1), "{v} {dchi} node {k}");
+                }
+            }
+        }
+    }
+    // Both outcomes are exercised.
+    assert!(ok > 0 && over > 0, "{ok} within, {over} beyond");
+}
