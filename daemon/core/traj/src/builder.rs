@@ -69,8 +69,8 @@ pub struct Builder<'a> {
     /// θ_XR of the last regular sample (non-zero in steady dives, see [`Self::steady`]).
     pub theta_xr: f64,
     /// The last [`Self::attitude`] with the bits of what it depends on (φ_XR, θ_XR, χ, β, u_X,
-    /// inverted, the airframe): holds, hover, straight legs and loiters repeat one attitude for every sample,
-    /// and its trigonometry was a third of a compile (issue 16).
+    /// inverted, the airframe): holds, hover, straight legs and loiters repeat one attitude for
+    /// every sample, and its trigonometry was a third of a compile (issue 16).
     last_attitude: Cell<Option<([u64; 7], Attitude)>>,
     /// Positions only ([`Self::path_only`]).
     path_only: bool,
