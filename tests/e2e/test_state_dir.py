@@ -96,17 +96,24 @@ def test_damaged_state_is_named_kept_aside_and_replaced(tmp_path):
         assert "params.toml damaged: not UTF-8 text" in said and "kept as params.toml.corrupt-" in said, said
         assert "mission.waypoints damaged: 3 lines, the integrity line says 4" in said, said
         assert len(list(state.glob("params.toml.corrupt-*"))) == 1 and len(list(state.glob("mission.waypoints.corrupt-*"))) == 1
-        # The STATUSTEXT reaches the ground station when it is first heard (the first chunk names it).
-        m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{d.port}", source_system=255, source_component=190)
-        m.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-        texts = []
-        end = time.time() + 5
-        while time.time() < end and not any("mission.waypoints damaged" in t.text for t in texts):
-            t = m.recv_match(type="STATUSTEXT", blocking=True, timeout=1)
-            if t is not None:
-                texts.append(t)
-        for name in ("params.toml", "mission.waypoints"):
-            t = [t for t in texts if t.text.startswith(f"{name} damaged")]
+        # The STATUSTEXT reaches the ground station when it is first heard (the first chunk names
+        # it). Each new GCS identity is told once; UDP may lose a datagram of the burst on a
+        # loaded machine (seen once in CI: the very first chunk), so a second GCS identity is
+        # the retry — what a second ground station connecting would see.
+        for attempt, compid in enumerate((190, 191)):
+            m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{d.port}", source_system=255, source_component=compid)
+            m.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            texts = []
+            end = time.time() + 5
+            while time.time() < end and not any("mission.waypoints damaged" in t.text for t in texts):
+                t = m.recv_match(type="STATUSTEXT", blocking=True, timeout=1)
+                if t is not None:
+                    texts.append(t)
+            firsts = {name: [t for t in texts if t.text.startswith(f"{name} damaged")] for name in ("params.toml", "mission.waypoints")}
+            if all(firsts.values()):
+                break
+            print(f"attempt {attempt}: a chunk was lost: {[x.text for x in texts]}")
+        for name, t in firsts.items():
             assert t and t[0].severity == mav.MAV_SEVERITY_ERROR, [x.text for x in texts]
         m.target_system, m.target_component = 1, 1
         assert read_param(m, "WPNAV_SPEED") == 5.0, "defaults"
