@@ -248,11 +248,8 @@ pub struct Autorotation {
     flare_dir: Vector2<f64>,
     /// Phase changes for the STATUSTEXT (taken by the core).
     events: Vec<String>,
-    /// Figures for the report: lowest rotor speed share in the entry, lowest and highest in
-    /// the glide.
+    /// Lowest rotor speed share in the entry (for the STATUSTEXT at its end).
     pub entry_n_min: f64,
-    pub glide_n_min: f64,
-    pub glide_n_max: f64,
 }
 
 impl Autorotation {
@@ -308,8 +305,6 @@ impl Autorotation {
             flare_dir: ahead,
             events: vec![format!("Autorotation: {what}, {to}")],
             entry_n_min: f64::INFINITY,
-            glide_n_min: f64::INFINITY,
-            glide_n_max: 0.0,
         }
     }
 
@@ -372,12 +367,6 @@ impl Autorotation {
         }
         if self.phase == ArPhase::Entry {
             self.entry_n_min = self.entry_n_min.min(self.n.unwrap_or(1.0));
-        }
-        if self.phase == ArPhase::Glide {
-            if let Some(n) = self.n {
-                self.glide_n_min = self.glide_n_min.min(n);
-                self.glide_n_max = self.glide_n_max.max(n);
-            }
         }
         match self.phase {
             ArPhase::Entry | ArPhase::Glide => self.glide(i),
