@@ -7,15 +7,18 @@
 //! turbulence) are `akro-autorotation-table`'s.
 
 use akro_core::{CoreEvent, FlightMode};
-use akro_lockstep::autorotation::{cruise_case, hover_case, ArFigures};
+use akro_lockstep::autorotation::{cruise_case, hover_case, rally_case, turnback_case, ArFigures};
 use akro_lockstep::{perturbed_params, Sim, SimOptions};
 use sim_plant::{Turbulence, WindConfig};
 
-/// What every run must show: detected within 1 s, on the skids upright, slowly, disarmed, the
-/// rotor never below 40 %. Vertical < 1.0 m/s and horizontal < 2 m/s as the issue asks.
+/// What every run must show: detected within 0.5 s (the decay rule: ≈ 0.25 s from a hover),
+/// on the skids upright, slowly, disarmed, the rotor never below 40 %, and not below 75 % before
+/// the flare (the entry's physical floor is ≈ 83 %, docs/akrod.md "Autorotation"). Vertical < 1.0
+/// m/s and horizontal < 2 m/s as the issue asks.
 fn check(what: &str, f: &ArFigures) {
     println!("{what}: {f:?}");
-    assert!(f.detected_after_s < 1.0, "{what}: {f:?}");
+    assert!(f.detected_after_s < 0.5, "{what}: {f:?}");
+    assert!(f.entry_n_min > 0.75 && (f.glide_n_min.is_nan() || f.glide_n_min >= 0.85), "{what}: rotor before the flare {f:?}");
     assert!(f.disarmed, "{what}: {f:?}");
     assert!(f.touchdown_vz_m_s < 1.0, "{what}: vertical at touchdown {f:?}");
     assert!(f.touchdown_vh_m_s < 2.0, "{what}: horizontal at touchdown {f:?}");
@@ -28,11 +31,12 @@ fn engine_failure_in_hover_at_100_m_lands_upright_and_slowly() {
     for seed in [5, 6, 7] {
         let f = hover_case(SimOptions::new(seed)).unwrap();
         check(&format!("hover seed {seed}"), &f);
-        // The glide (once the entry has the rotor back above 88 %) holds it near 91 %; from a
-        // hover the flare may come first (no glide: NaN).
-        assert!(f.glide_n_min.is_nan() || (f.glide_n_min > 0.85 && f.glide_n_max < 1.0), "seed {seed}: {f:?}");
-        assert!(f.entry_n_min > 0.6, "seed {seed}: {f:?}");
+        // The glide (once the entry has the rotor back above 88 %) holds it near 91 %.
+        assert!(f.glide_n_min > 0.85 && f.glide_n_max < 1.0, "seed {seed}: {f:?}");
         assert!(f.site_chosen, "home is in reach below");
+        // Home right below: the glide slows to a steep descent onto it (a straight glide at
+        // 11 m/s landed 76–85 m beyond it); the campaign's worst is 6 m.
+        assert!(f.landing_error_m < 10.0, "seed {seed}: landed {:.1} m from home", f.landing_error_m);
     }
 }
 
@@ -43,6 +47,19 @@ fn engine_failure_in_cruise_at_60_m_lands_upright_and_slowly() {
         check(&format!("cruise seed {seed}"), &f);
         assert!(!f.site_chosen, "home is behind, out of reach: straight ahead");
     }
+}
+
+#[test]
+fn engine_failure_with_home_behind_or_a_rally_point_in_reach_glides_to_it() {
+    // 100 m up, 60 m past home flying away at 10 m/s: the glide turns back (the stop and the
+    // reversal cost height: it lands 35–60 m short of home in the campaign, 100+ m nearer than
+    // straight on). In a hover 150 m from home (out of reach), a rally point 70 m away.
+    let f = turnback_case(SimOptions::new(5)).unwrap();
+    check("turn-back", &f);
+    assert!(f.site_chosen && f.landing_error_m < 65.0, "turn-back: {f:?}");
+    let f = rally_case(SimOptions::new(5)).unwrap();
+    check("rally", &f);
+    assert!(f.site_chosen && f.landing_error_m < 20.0, "rally: {f:?}");
 }
 
 #[test]

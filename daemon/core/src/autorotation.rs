@@ -4,14 +4,16 @@
 //! and ArduPilot's heli autorotation mode names (AC_Autorotation: entry, glide; its AROT_*
 //! parameters where they fit), with the flare and the touchdown that ArduPilot leaves to the
 //! pilot done here too:
-//! - **Entry**: the collective goes down at once (the rotor must not lose more speed), the
-//!   nose goes down for the glide speed; until the rotor is back above 88 %.
+//! - **Entry**: detected from the rotor's decay (0.2–0.3 s after the failure), the collective
+//!   goes down at once and the helicopter falls into the descent that drives the rotor; until
+//!   the rotor is past its lowest and back above 88 %.
 //! - **Glide**: the collective holds the rotor speed (AROT_HS_SET_PT) — in the windmill state the
 //!   rotor takes its power from the air coming up through it, and more collective loads it
-//!   more; the pitch holds the glide ground speed (AROT_TARG_SP) towards the landing site: the
-//!   nearest of home and the rally points within gliding reach, or straight ahead when none is.
-//!   Over the site (or once it is behind) it glides on straight: no circling, a turn costs the
-//!   height the flare needs.
+//!   more; the pitch holds the ground speed towards the landing site — the nearest of home and
+//!   the rally points within gliding reach — that brings the helicopter over it as the flare
+//!   ends (at most AROT_TARG_SP; slower and steeper when the site is near or below, down to a
+//!   vertical descent onto it; a site behind is turned back to), or straight ahead at
+//!   AROT_TARG_SP when none is in reach.
 //! - **Flare**: from an energy-based height (the sink rate arrested at [`FLARE_DECEL_M_S2`] plus
 //!   the lag) the collective tracks a sink rate falling with the height to the touchdown rate
 //!   (the heave loop, 7.6, now with the rotor's stored energy behind it), the pitch brings the
@@ -73,8 +75,12 @@ pub const ENGINE_OUT_SHARE: f64 = 0.93;
 pub const ENGINE_OUT_SHARE_MANEUVER: f64 = 0.8;
 pub const ENGINE_OUT_S: f64 = 0.15;
 
-/// A site this close counts as reached: the glide goes on straight [m].
-const SITE_PASSED_M: f64 = 10.0;
+/// The site counts as reached this close [m] (the STATUSTEXT), and its bearing is kept from
+/// this close on [m].
+const SITE_OVER_M: f64 = 10.0;
+const SITE_AIM_MIN_M: f64 = 2.0;
+/// Least sink the time left to the flare is reckoned with [m/s] (the entry's is still small).
+const AIM_SINK_MIN_M_S: f64 = 3.0;
 /// Glide ratio assumed for the reach before one is measured (11 m/s over ≈ 7.5 m/s of sink,
 /// with margin).
 const GLIDE_RATIO_ASSUMED: f64 = 1.2;
@@ -82,18 +88,25 @@ const GLIDE_RATIO_ASSUMED: f64 = 1.2;
 const RESERVE_HEIGHT_M: f64 = 15.0;
 /// Entry: it ends when the rotor is back above this share of its speed (and not before
 /// [`ENTRY_MIN_S`]; the flare may come first: the same law flies both, the phase says whether
-/// the rotor has recovered); the sink reference's slew [m/s²] (the thrust
-/// stays ≈ 0.7 of the weight while the descent builds up: without thrust there is no flow
-/// through the disc to drive the rotor, without descent none either).
+/// the rotor has recovered).
 const ENTRY_END_SHARE: f64 = 0.88;
-/// …and the descent has built up to this share of the glide's (from cruise the rotor decays
+/// …and the descent has built up to this sink rate [m/s] (from cruise the rotor decays
 /// slowly enough to read 88 % after the first 0.6 s, and goes on falling until the descent
 /// drives it: that is still the entry).
-const ENTRY_END_SINK_FRACTION: f64 = 0.75;
+const ENTRY_END_SINK_M_S: f64 = 6.0;
 const ENTRY_MIN_S: f64 = 0.6;
-const SINK_REF_SLEW_M_S2: f64 = 3.0;
-/// Sink rate the glide starts from [m/s] (the steady glide's is found by the speed loop).
-const GLIDE_SINK_GUESS_M_S: f64 = 8.0;
+/// …and the rotor is past its lowest (back up by this share), or at the glide's speed already:
+/// the filtered reading lags the decay, so 88 % alone may still be on the way down.
+const ENTRY_RISE_SHARE: f64 = 0.01;
+/// The sink reference's slew [m/s²] and the sink rate the speed loop starts from [m/s]: the
+/// entry drops the collective at once and lets the helicopter fall into the descent. Until the
+/// descent is built there is no flow up through the disc, and the rotor pays its profile power
+/// (≈ 400 W of its ≈ 1800 J) from its own speed: the least it can lose is that power over the
+/// time a fall needs to reach the glide's sink, ≈ 0.9 s — from the 94 % of a detection 0.25 s
+/// after the failure, down to ≈ 83 %. A slower entry (3 m/s², the thrust held at 0.7 of the
+/// weight) bottomed at 65–71 %; free fall (30 m/s²) gains nothing over 15.
+const SINK_REF_SLEW_M_S2: f64 = 15.0;
+const GLIDE_SINK_GUESS_M_S: f64 = 10.0;
 /// Most sink the rotor speed loop asks for [m/s]: the steady glide at 11 m/s and 91 % sinks
 /// ≈ 9 m/s (profile ≈ 410 W, induced ≈ 80 W, fuselage ≈ 80 W over the 66 N weight); more only
 /// costs the height the flare needs (an entry that asked for 13 m/s flared 10 m higher).
@@ -238,9 +251,9 @@ pub struct Autorotation {
     v_ref_m_s: f64,
     v_int: Vector2<f64>,
     yaw_rad: f64,
-    /// Direction of the glide once over or past the site (north, east), and the last one.
-    final_dir: Option<Vector2<f64>>,
+    /// The glide's last direction (north, east), and whether the site was reached.
     glide_dir: Vector2<f64>,
+    over_site: bool,
     /// Filtered sink rate [m/s] and the flare's entry values.
     sink_m_s: f64,
     flare_height_m: f64,
@@ -297,8 +310,8 @@ impl Autorotation {
             v_ref_m_s: v.norm(),
             v_int: Vector2::zeros(),
             yaw_rad: yaw,
-            final_dir: None,
             glide_dir: ahead,
+            over_site: false,
             sink_m_s: i.vel_ned_m_s.z.max(0.0),
             flare_height_m: FLARE_MIN_HEIGHT_M,
             flare_speed_m_s: 0.0,
@@ -343,8 +356,8 @@ impl Autorotation {
         match self.phase {
             ArPhase::Entry
                 if self.t_phase_s >= ENTRY_MIN_S
-                    && self.n.is_none_or(|n| n >= ENTRY_END_SHARE)
-                    && self.sink_m_s >= ENTRY_END_SINK_FRACTION * GLIDE_SINK_GUESS_M_S =>
+                    && self.n.is_none_or(|n| n >= ENTRY_END_SHARE && (n >= self.entry_n_min + ENTRY_RISE_SHARE || n >= self.cfg.head_speed_rpm / self.nominal_rpm))
+                    && self.sink_m_s >= ENTRY_END_SINK_M_S =>
             {
                 let n = self.n.map_or(String::new(), |n| format!(", rotor {:.0} % (lowest {:.0} %)", 100.0 * n, 100.0 * self.entry_n_min));
                 self.enter(ArPhase::Glide, format!("Autorotation: glide after {:.1} s{n}", self.t_phase_s))
@@ -414,9 +427,8 @@ impl Autorotation {
         let w_ref = self.head_speed_sink();
         let col = self.sink_collective(w_ref, i.vel_ned_m_s.z);
         let p = i.pos_ned_m.xy();
-        let dir = self.glide_direction(p);
+        let (dir, v_target) = self.glide_aim(p, i.height_agl_m);
         self.glide_dir = dir;
-        let v_target = self.cfg.glide_speed_m_s;
         let s = GLIDE_VREF_SLEW_M_S2 * dt;
         self.v_ref_m_s += (v_target - self.v_ref_m_s).clamp(-s, s);
         let v_ref = dir * self.v_ref_m_s;
@@ -485,35 +497,62 @@ impl Autorotation {
         d / self.dt_s
     }
 
-    /// Unit ground direction of the glide: towards the site while it is ahead, then straight
-    /// on (no circling: a turn costs height the flare needs; with the site below, behind or
-    /// passed, the glide lands beyond it); straight ahead when there is no site.
-    fn glide_direction(&mut self, p: Vector2<f64>) -> Vector2<f64> {
-        let target = match self.site {
-            ArSite::Ahead(d) => return Vector2::new(d[0], d[1]),
-            s => s.target_ne_m().map(|t| Vector2::new(t[0], t[1])).unwrap_or(p),
+    /// Direction (unit, north/east) and ground speed of the glide. Straight ahead at the glide
+    /// speed when there is no site; towards the site at the ground speed that brings the
+    /// helicopter over it as the flare ends: the distance over the time left to the flare
+    /// height at the present sink plus the flare's own ([`flare_time_equivalent_s`]), at most
+    /// the glide speed. Pilots steepen an autorotation that would overshoot by slowing down, not
+    /// by turning: at less ground speed the rotor takes more of the descent and the path goes
+    /// down steeper, down to the vertical descent over the site; a turn would cost the height
+    /// the flare needs and land off to one side. Re-judged every tick, so a gust or a sink that
+    /// differs from the one assumed is corrected on the way.
+    fn glide_aim(&mut self, p: Vector2<f64>, h_agl_m: f64) -> (Vector2<f64>, f64) {
+        let v_max = self.cfg.glide_speed_m_s;
+        let target = match self.site.target_ne_m() {
+            None => return (self.glide_dir, v_max),
+            Some(t) => Vector2::new(t[0], t[1]),
         };
-        if let Some(d) = self.final_dir {
-            return d;
-        }
         let d = target - p;
         let r = d.norm();
-        let heading = Vector2::new(self.yaw_rad.cos(), self.yaw_rad.sin());
-        let track = if self.v_ref_m_s > YAW_FOLLOW_MIN_M_S { self.glide_dir } else { heading };
-        if r < SITE_PASSED_M || (self.v_ref_m_s > YAW_FOLLOW_MIN_M_S && d.dot(&track) <= 0.0) {
-            // Over the site or past it: straight on from here.
-            self.final_dir = Some(track);
-            if r < SITE_PASSED_M {
-                self.events.push(format!("Autorotation: over the site ({r:.0} m), gliding on"));
-            }
-            return track;
+        // Right over it the bearing is noise: the last direction is kept (the speed is ≈ 0).
+        let dir = if r > SITE_AIM_MIN_M { d / r } else { self.glide_dir };
+        if r < SITE_OVER_M && !self.over_site {
+            self.over_site = true;
+            self.events.push(format!("Autorotation: over the site ({r:.0} m) at {h_agl_m:.0} m, descending onto it"));
         }
-        d / r
+        let h_flare = flare_height_m(self.sink_m_s);
+        let t_left_s = (h_agl_m - h_flare).max(0.0) / self.sink_m_s.max(AIM_SINK_MIN_M_S);
+        let v = r / (t_left_s + flare_time_equivalent_s(h_flare));
+        (dir, v.min(v_max))
     }
 }
 
+/// The flare's ground distance per unit of the ground speed it starts with [s]: its speed
+/// reference falls linearly with the height from the flare height to
+/// [`TOUCHDOWN_HEIGHT_M`] + [`FLARE_STOP_ABOVE_M`] while the sink follows [`sink_profile_m_s`],
+/// so it covers v_f·∫ x(h)/w(h) dh (midpoint rule, 32 steps).
+pub fn flare_time_equivalent_s(h_flare_m: f64) -> f64 {
+    let h_stop = TOUCHDOWN_HEIGHT_M + FLARE_STOP_ABOVE_M;
+    let span = h_flare_m - h_stop;
+    if !(span > 0.0) {
+        return 0.0;
+    }
+    const STEPS: usize = 32;
+    let dh = span / STEPS as f64;
+    (0..STEPS)
+        .map(|k| {
+            let h = h_stop + (k as f64 + 0.5) * dh;
+            (h - h_stop) / span / sink_profile_m_s(h) * dh
+        })
+        .sum()
+}
+
 /// Detects the engine failure from the RPM reading: the rotor below [`ENGINE_OUT_SHARE`] of its
-/// nominal speed for [`ENGINE_OUT_S`]. A reading that falls faster than a rotor can
+/// nominal speed for [`ENGINE_OUT_S`], or — sooner, outside a maneuver — below
+/// [`DECAY_OUT_SHARE`] and falling faster than [`DECAY_OUT_PER_S`] over two readings in a row (a
+/// governed engine does not let the rotor decay: this rotor, J·Ω² ≈ 3600 J, loses ≈ 21 %/s with
+/// the hover's power gone, so every 0.1 s of detection costs 2 % of rotor speed the entry cannot
+/// win back before the descent drives it). A reading that falls faster than a rotor can
 /// ([`MAX_DECAY_PER_S`]: a pickup come loose, a wire cut, reads 0 at once) is a sensor fault,
 /// not an engine failure: it is not counted until the reading is back above the limit (an
 /// autorotation with the engine running would put a healthy helicopter down).
@@ -523,6 +562,10 @@ pub struct EngineOutDetector {
     /// The last reading that differed from the one before, and the time since [s].
     last: Option<f64>,
     since_s: f64,
+    /// The decay rate between the last two readings [1/s] (positive falling).
+    last_decay_per_s: f64,
+    /// Two readings in a row fell faster than [`DECAY_OUT_PER_S`] below [`DECAY_OUT_SHARE`].
+    decaying: bool,
     /// A physically impossible drop was seen; cleared when the reading is back.
     pub implausible: bool,
 }
@@ -532,6 +575,11 @@ pub struct EngineOutDetector {
 /// reading's noise margin.
 pub const MAX_DECAY_PER_S: f64 = 0.5;
 const DECAY_MARGIN: f64 = 0.05;
+/// The decay rule: below this share [-] (a governed rotor reads 1.00 ± 0.003; a collective step
+/// of the whole hover power droops the governor ≈ 2 %), falling faster than this [1/s] between
+/// each of the last two pairs of readings (one interval's noise at 10 Hz and 5 rpm is ≈ 4 %/s).
+pub const DECAY_OUT_SHARE: f64 = 0.97;
+pub const DECAY_OUT_PER_S: f64 = 0.1;
 
 impl EngineOutDetector {
     /// `share`: the latest reading over the nominal speed (None: no current reading);
@@ -545,6 +593,9 @@ impl EngineOutDetector {
                     if prev - n > MAX_DECAY_PER_S * self.since_s + DECAY_MARGIN {
                         self.implausible = true;
                     }
+                    let decay = (prev - n) / self.since_s.max(1e-3);
+                    self.decaying = decay > DECAY_OUT_PER_S && self.last_decay_per_s > DECAY_OUT_PER_S && n < DECAY_OUT_SHARE;
+                    self.last_decay_per_s = decay;
                 }
                 if n >= limit {
                     self.implausible = false;
@@ -557,7 +608,8 @@ impl EngineOutDetector {
             Some(n) if flying && n < limit && !self.implausible => self.low_s += dt_s,
             _ => self.low_s = 0.0,
         }
-        self.low_s >= ENGINE_OUT_S
+        let decayed = self.decaying && flying && !in_maneuver && !self.implausible && share.is_some();
+        self.low_s >= ENGINE_OUT_S || decayed
     }
 
     pub fn reset(&mut self) {
@@ -731,6 +783,34 @@ mod tests {
         assert!(!d.update(Some(0.5), false, false, 1.0));
         assert!(!d.update(Some(0.85), true, true, 1.0));
         assert!(d.update(Some(0.75), true, true, 1.0));
+    }
+
+    #[test]
+    fn a_rotor_decaying_like_a_failed_engine_is_out_before_the_level_rule() {
+        // 21 %/s from 100 % at 10 Hz readings, 50 Hz ticks: out on the third reading (0.2 s,
+        // 95.8 %), where the level rule (93 % for 0.15 s) needs 0.5 s.
+        let mut d = EngineOutDetector::default();
+        let mut when = None;
+        for k in 0..50 {
+            let t = k as f64 * 0.02;
+            let share = 1.0 - 0.21 * (0.1 * (t / 0.1).floor());
+            if d.update(Some(share), true, false, 0.02) && when.is_none() {
+                when = Some(t);
+            }
+        }
+        let t = when.expect("never out");
+        assert!((0.19..0.25).contains(&t), "{t}");
+        // In a maneuver only the level rule (80 %); a governor droop that recovers: not out.
+        let mut d = EngineOutDetector::default();
+        assert!(!(0..25).any(|k| d.update(Some(1.0 - 0.21 * (0.1 * ((k as f64 * 0.02) / 0.1).floor())), true, true, 0.02)));
+        let mut d = EngineOutDetector::default();
+        // The governor's droop for a collective step of the whole hover power (≈ 2.4 %) at
+        // any rate: not below 97 %, not out.
+        for share in [1.0, 0.985, 0.9705, 0.971, 0.98, 0.99, 1.0] {
+            for _ in 0..5 {
+                assert!(!d.update(Some(share), true, false, 0.02), "droop {share}");
+            }
+        }
     }
 
     #[test]

@@ -108,14 +108,42 @@ pub fn hover_at_case(o: SimOptions, alt_m: f64) -> Result<ArFigures, SimError> {
 /// Engine failure at 10 m/s 60 m above home, 120 m north of it and flying away (home behind,
 /// out of reach: straight ahead).
 pub fn cruise_case(o: SimOptions) -> Result<ArFigures, SimError> {
+    cruise_away_case(o, 60.0, 120.0)
+}
+
+/// Engine failure at 10 m/s 100 m above home, 60 m north of it and flying away: home is behind
+/// and within reach — the glide turns back to it.
+pub fn turnback_case(o: SimOptions) -> Result<ArFigures, SimError> {
+    cruise_away_case(o, 100.0, 60.0)
+}
+
+/// Engine failure at 10 m/s `alt_m` above home, flying north, once `north_m` from it.
+fn cruise_away_case(o: SimOptions, alt_m: f64, north_m: f64) -> Result<ArFigures, SimError> {
     let mut sim = Sim::with(o)?;
     sim.wait_nav_ready(60.0)?;
-    let m = vec![items::takeoff(0, 60.0), items::speed(1, 10.0), items::waypoint(2, [400.0, 0.0, -60.0], 0.0, f32::NAN)];
+    let m = vec![items::takeoff(0, alt_m), items::speed(1, 10.0), items::waypoint(2, [400.0, 0.0, -alt_m], 0.0, f32::NAN)];
     sim.command(CoreCommand::LoadMissionItems(m))?;
     sim.command(CoreCommand::SetMode(FlightMode::Auto))?;
     sim.command(CoreCommand::Arm)?;
-    if !sim.run_until(120.0, |s| s.truth().pos_ned_m[0] > 120.0) {
-        return Err(SimError::Timeout(120.0, "cruise: never 120 m north".into()));
+    if !sim.run_until(120.0, |s| s.truth().pos_ned_m[0] > north_m) {
+        return Err(SimError::Timeout(120.0, format!("cruise: never {north_m} m north")));
     }
+    engine_failure_now(&mut sim)
+}
+
+/// Engine failure in a hover 100 m above a point 150 m south of home, a rally point 70 m east
+/// of it: home is out of reach (102 m), the glide goes to the rally point.
+pub fn rally_case(o: SimOptions) -> Result<ArFigures, SimError> {
+    let mut sim = Sim::with(o)?;
+    sim.wait_nav_ready(60.0)?;
+    let m = vec![items::takeoff(0, 100.0), items::speed(1, 8.0), items::waypoint(2, [-150.0, 0.0, -100.0], 0.0, f32::NAN)];
+    sim.command(CoreCommand::SetRallyPoints(vec![[-150.0, 70.0, 0.0]]))?;
+    sim.command(CoreCommand::LoadMissionItems(m))?;
+    sim.command(CoreCommand::SetMode(FlightMode::Auto))?;
+    sim.command(CoreCommand::Arm)?;
+    if !sim.run_until(150.0, |s| s.truth().pos_ned_m[0] < -149.0 && s.truth().vel_ned_m_s[0].abs() < 0.5) {
+        return Err(SimError::Timeout(150.0, "rally: never over the last waypoint".into()));
+    }
+    sim.run_seconds(3.0);
     engine_failure_now(&mut sim)
 }

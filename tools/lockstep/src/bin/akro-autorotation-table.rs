@@ -9,7 +9,7 @@
 //! Usage: akro-autorotation-table [--runs N] [--calm] [--nominal] [--each] (--each: every run's
 //! figures on stderr)
 
-use akro_lockstep::autorotation::{cruise_case, hover_at_case, hover_case, ArFigures};
+use akro_lockstep::autorotation::{cruise_case, hover_at_case, hover_case, rally_case, turnback_case, ArFigures};
 use akro_lockstep::{perturbed_params, SimOptions};
 use sim_plant::{Turbulence, WindConfig};
 use std::process::ExitCode;
@@ -37,9 +37,11 @@ fn main() -> ExitCode {
     println!("| case | runs down and disarmed | within the issue's figures | touchdown vertical worst / median [m/s] | horizontal worst / median [m/s] | tilt worst [deg] | rotor in the glide lowest / highest [%] | rotor lowest before the flare (entry, glide) [%] | rotor lowest to the disarm [%] | detected worst [s] | flare height median [m] | landing error median / worst [m] |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     // Below the height a glide needs: how low a failure is survivable.
-    let cases: [(&str, fn(SimOptions) -> Result<ArFigures, akro_lockstep::SimError>); 6] = [
+    let cases: [(&str, fn(SimOptions) -> Result<ArFigures, akro_lockstep::SimError>); 8] = [
         ("hover 100 m AGL", hover_case),
         ("cruise 10 m/s, 60 m AGL", cruise_case),
+        ("cruise 10 m/s, 100 m AGL, home 60 m behind", turnback_case),
+        ("hover 100 m AGL, rally point 70 m away", rally_case),
         ("hover 40 m AGL", |o| hover_at_case(o, 40.0)),
         ("hover 20 m AGL", |o| hover_at_case(o, 20.0)),
         ("hover 10 m AGL", |o| hover_at_case(o, 10.0)),
