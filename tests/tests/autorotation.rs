@@ -216,3 +216,41 @@ fn training_autorotation_is_refused_below_60_m() {
     sim.run_seconds(1.0);
     assert_eq!(sim.status().mode, FlightMode::Guided);
 }
+
+#[test]
+fn a_mission_out_of_gliding_reach_is_announced_at_upload() {
+    use akro_lockstep::items;
+    use akro_core::CoreCommand;
+    let said = |sim: &Sim| {
+        sim.events()
+            .iter()
+            .filter_map(|(_, e)| match e {
+                CoreEvent::StatusText { text, .. } if text.starts_with("Autorotation: no landing site in gliding reach") => Some(text.clone()),
+                _ => None,
+            })
+            .collect::<Vec<_>>()
+    };
+    let far = vec![items::takeoff(0, 40.0), items::waypoint(1, [300.0, 0.0, -40.0], 0.0, f32::NAN)];
+    let mut sim = Sim::new(5).unwrap();
+    sim.wait_nav_ready(60.0).unwrap();
+    // Near home and high: nothing to tell.
+    sim.command(CoreCommand::LoadMissionItems(vec![items::takeoff(0, 100.0), items::waypoint(1, [60.0, 0.0, -100.0], 0.0, f32::NAN)])).unwrap();
+    assert!(said(&sim).is_empty(), "{:?}", said(&sim));
+    // 300 m out at 40 m (reach 30 m): told, with the item and the figures; the mission is loaded.
+    sim.command(CoreCommand::LoadMissionItems(far.clone())).unwrap();
+    let t = said(&sim);
+    assert_eq!(t.len(), 1, "{t:?}");
+    assert!(t[0].contains("(item 1); worst at item 1: 300 m to the nearest site, reach 30 m"), "{t:?}");
+    // A rally point at the far end: only the middle of the leg is left.
+    sim.command(CoreCommand::SetRallyPoints(vec![[300.0, 0.0, 0.0]])).unwrap();
+    sim.command(CoreCommand::LoadMissionItems(far.clone())).unwrap();
+    let t = said(&sim);
+    assert!(t.len() == 2 && t[1].contains(": 149 m to the nearest site"), "{t:?}");
+    // AROT_ENABLE 0: no autorotation to plan for.
+    let mut o = SimOptions::new(5);
+    o.core.autorotation.enabled = false;
+    let mut sim = Sim::with(o).unwrap();
+    sim.wait_nav_ready(60.0).unwrap();
+    sim.command(CoreCommand::LoadMissionItems(far)).unwrap();
+    assert!(said(&sim).is_empty());
+}

@@ -75,17 +75,12 @@ pub const ENGINE_OUT_SHARE: f64 = 0.93;
 pub const ENGINE_OUT_SHARE_MANEUVER: f64 = 0.8;
 pub const ENGINE_OUT_S: f64 = 0.15;
 
-/// The site counts as reached this close [m] (the STATUSTEXT), and its bearing is kept from
-/// this close on [m].
-const SITE_OVER_M: f64 = 10.0;
+/// The site counts as reached this close [m] (the STATUSTEXT; the compiler's reach counts it in
+/// reach from any height), and its bearing is kept from this close on [m].
+const SITE_OVER_M: f64 = akro_traj::OVER_SITE_M;
 const SITE_AIM_MIN_M: f64 = 2.0;
 /// Least sink the time left to the flare is reckoned with [m/s] (the entry's is still small).
 const AIM_SINK_MIN_M_S: f64 = 3.0;
-/// Glide ratio assumed for the reach before one is measured (11 m/s over ≈ 7.5 m/s of sink,
-/// with margin).
-const GLIDE_RATIO_ASSUMED: f64 = 1.2;
-/// Height the flare and the touchdown need, for the reach [m].
-const RESERVE_HEIGHT_M: f64 = 15.0;
 /// Entry: it ends when the rotor is back above this share of its speed (and not before
 /// [`ENTRY_MIN_S`]; the flare may come first: the same law flies both, the phase says whether
 /// the rotor has recovered).
@@ -623,9 +618,11 @@ pub fn sink_profile_m_s(h_agl_m: f64) -> f64 {
     TOUCHDOWN_SINK_M_S + (2.0 * FLARE_DECEL_M_S2 * (h_agl_m - PROFILE_FLOOR_M).max(0.0)).sqrt()
 }
 
-/// How far the glide reaches from height `h` [m].
+/// How far the glide reaches from height `h` [m]: the compiler's rule, so that what a loaded
+/// mission announces as out of reach is what the autorotation would find
+/// (`akro_traj::glide_reach`).
 pub fn reach_m(h_agl_m: f64) -> f64 {
-    (h_agl_m - RESERVE_HEIGHT_M).max(0.0) * GLIDE_RATIO_ASSUMED
+    akro_traj::glide_reach_m(h_agl_m)
 }
 
 /// Height at which the flare starts for a sink rate [m/s]: the sink arrested at

@@ -733,6 +733,15 @@ impl FlightCore {
                 format!("Mission item {seq}: takeoff to {agl:.1} m is below the minimum {:.1} m: it climbs to {:.1} m", env.floor_agl_m, env.floor_agl_m),
             );
         }
+        if self.cfg.autorotation.enabled {
+            // Where an engine failure would find no site to glide to (the autorotation's own
+            // rule), told at upload: the ground station sees it before the flight.
+            let mut sites = vec![[0.0, 0.0]];
+            sites.extend(env.rally_ne_m.iter().copied());
+            if let Some(s) = akro_traj::glide_reach(&t, &sites, 0.0).summary() {
+                self.text(severity::WARNING, s);
+            }
+        }
         self.mission_current = Some(first_flown_seq(&items, &env));
         self.mission = Some(Box::new(t));
         self.mission_items = Some(items);

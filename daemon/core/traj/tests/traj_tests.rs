@@ -9,6 +9,7 @@ mod ardupilot;
 mod continuity;
 mod fingerprints;
 mod generator;
+mod glide_reach;
 mod golden;
 mod in_place;
 mod missions;
