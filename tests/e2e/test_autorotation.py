@@ -7,12 +7,13 @@ to LOITER is DENIED (no powered mode with the engine out), and the helicopter to
 (SIM_STATE: slow just above the ground) and disarms; EXTENDED_SYS_STATE says ON_GROUND.
 GIVEN a hover with the engine running WHEN AUTOROTATE is requested with H_RSC_MODE 0 THEN it is
 DENIED (the core cannot idle the helicopter's own governor); an out-of-range AROT_TARG_SP is
-refused."""
+refused; a mission uploaded with legs out of gliding reach of home is accepted and the
+stretches are told in a STATUSTEXT."""
 import time
 
 from pymavlink import mavutil
 
-from conftest import Daemon, command, keepalive, wait_for
+from conftest import Daemon, command, keepalive, mission_items, upload, wait_for
 
 mav = mavutil.mavlink
 AUTOROTATE = 26
@@ -96,6 +97,14 @@ def test_autorotate_for_training_needs_a_motor_channel(tmp_path):
         assert ack is not None and ack.result == mav.MAV_RESULT_DENIED, ack
         pv = set_param(m, "AROT_TARG_SP", 100)
         assert pv is not None and pv.param_value == 1100, pv
+        # A mission at 20 m with waypoints 20-80 m out (reach (20 - 15) x 1.2 = 6 m): accepted,
+        # and the stretches an engine failure could not glide home from are told at upload.
+        assert upload(m, mission_items(6)) == mav.MAV_MISSION_ACCEPTED
+        said = [t for t in m.upload_texts if t.startswith("Autorotation: no landing site")]
+        if not said:
+            t = wait_for(m, "STATUSTEXT", lambda t: t.text.startswith("Autorotation: no landing site"), timeout=3)
+            said = [t.text] if t else []
+        assert said, f"no reach announcement: {m.upload_texts}"
         take_off(m, 20.0)
         ack = command(m, mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, AUTOROTATE)
         assert ack is not None and ack.result == mav.MAV_RESULT_DENIED, ack
