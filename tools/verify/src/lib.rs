@@ -16,4 +16,4 @@ pub mod stats;
 pub use campaign::{run_campaign, thinned_track, TrackLine};
 pub use dist::{Distribution, Draw, GpsClass, Span, TurbulenceLevel};
 pub use mission::Mission;
-pub use run::{fly, FailKind, Flown, ManeuverExit, RunRecord};
+pub use run::{fly, AutorotationLanding, FailKind, Flown, ManeuverExit, RunRecord};

@@ -24,6 +24,36 @@ pub enum FailKind {
     Refused,
     /// The simulated plant's state became non-finite.
     PlantFault,
+    /// After the engine failure the autorotation touched down harder than the figures
+    /// (vertical > 1.0 m/s, horizontal > 2 m/s or tilted ≥ 15°), or did not disarm.
+    HardAutorotation,
+}
+
+/// An engine failure's end: the autorotation down on the skids.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AutorotationLanding {
+    /// Failure → mode AUTOROTATE [s] (None: the core never autorotated).
+    pub detected_after_s: Option<f64>,
+    /// Truth at the last sample in the air.
+    pub touchdown_vz_m_s: f64,
+    pub touchdown_vh_m_s: f64,
+    pub touchdown_tilt_deg: f64,
+    /// On the ground and disarmed when the run ended.
+    pub disarmed: bool,
+    /// Distance from the site the autorotation chose (home or a rally point) [m]; None when it
+    /// glided straight ahead (nothing in reach).
+    pub site_error_m: Option<f64>,
+}
+
+/// The touchdown figures: ≤ 1.0 m/s vertical, ≤ 2 m/s horizontal, upright.
+pub const AR_VZ_MAX_M_S: f64 = 1.0;
+pub const AR_VH_MAX_M_S: f64 = 2.0;
+pub const AR_TILT_MAX_DEG: f64 = 15.0;
+
+impl AutorotationLanding {
+    pub fn soft(&self) -> bool {
+        self.disarmed && self.touchdown_vz_m_s <= AR_VZ_MAX_M_S && self.touchdown_vh_m_s <= AR_VH_MAX_M_S && self.touchdown_tilt_deg < AR_TILT_MAX_DEG
+    }
 }
 
 /// The figures of one maneuver at its exit (guidance re-engaged, `ManeuverFinished`).
@@ -42,7 +72,8 @@ pub struct ManeuverExit {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
     pub seed: u64,
-    /// Finished, and no floor, fence or crash failure.
+    /// Finished, and no floor, fence or crash failure; or, after an engine failure, autorotated
+    /// and landed within the touchdown figures (`autorotation`).
     pub ok: bool,
     pub finished: bool,
     pub fail: Option<FailKind>,
@@ -60,6 +91,10 @@ pub struct RunRecord {
     pub path_rms_m: Option<f64>,
     pub path_max_m: Option<f64>,
     pub maneuvers: Vec<ManeuverExit>,
+    /// The engine failed and the run ended in an autorotation (None: the engine ran, or failed
+    /// after the mission's end).
+    #[serde(default)]
+    pub autorotation: Option<AutorotationLanding>,
     pub draw: Draw,
 }
 
@@ -96,6 +131,7 @@ pub fn fly(mission: &Mission, d: &Distribution, seed: u64) -> Flown {
         path_rms_m: None,
         path_max_m: None,
         maneuvers: Vec::new(),
+        autorotation: None,
         draw: draw.clone(),
     };
     let fail = |mut rec: RunRecord, kind, why: String| {
@@ -126,9 +162,20 @@ pub fn fly(mission: &Mission, d: &Distribution, seed: u64) -> Flown {
     // Stop early at a crash: nothing after it is worth simulating.
     let mut crash: Option<(f64, String)> = None;
     let mut was_in_air = false;
+    // After an engine failure the run ends on the ground, disarmed (the autorotation's end).
+    let mut ar_down = false;
+    let mut last_air = sim.truth();
     let finished = sim.run_until(d.max_seconds, |s| {
         if s.events()[n_ev..].iter().any(|(_, e)| *e == CoreEvent::MissionFinished) {
             return true;
+        }
+        let failed = draw.engine_failure_s.is_some_and(|t| s.time_s() >= t);
+        if failed && s.truth().on_ground && !s.status().armed && was_in_air {
+            ar_down = true;
+            return true;
+        }
+        if !s.truth().on_ground {
+            last_air = s.truth();
         }
         if s.plant_fault().is_some() {
             return true;
@@ -144,13 +191,38 @@ pub fn fly(mission: &Mission, d: &Distribution, seed: u64) -> Flown {
         }
         crash.is_some()
     }) && crash.is_none()
-        && sim.plant_fault().is_none();
+        && sim.plant_fault().is_none()
+        && !ar_down;
+    if ar_down {
+        let t_fail = draw.engine_failure_s.unwrap_or(0.0);
+        let detected = sim.events()[n_ev..]
+            .iter()
+            .find(|(t, e)| *t >= t_fail && *e == CoreEvent::ModeChanged(FlightMode::Autorotate))
+            .map(|(t, _)| t - t_fail);
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(last_air.q_eb[0], last_air.q_eb[1], last_air.q_eb[2], last_air.q_eb[3]));
+        let tilt = (q * nalgebra::Vector3::z()).z.clamp(-1.0, 1.0).acos().to_degrees();
+        let [vn, ve, vd] = last_air.vel_ned_m_s;
+        let p = last_air.pos_ned_m;
+        rec.autorotation = Some(AutorotationLanding {
+            detected_after_s: detected,
+            touchdown_vz_m_s: vd,
+            touchdown_vh_m_s: vn.hypot(ve),
+            touchdown_tilt_deg: tilt,
+            disarmed: !sim.status().armed,
+            site_error_m: sim.core().autorotation_site_ne_m().map(|t| (p[0] - t[0]).hypot(p[1] - t[1])),
+        });
+    }
     let finished_s = finished.then(|| sim.events()[n_ev..].iter().find(|(_, e)| *e == CoreEvent::MissionFinished).map_or(sim.time_s(), |(t, _)| *t));
     rec.finished = finished;
     rec.finished_s = finished_s;
     rec.duration_s = finished_s.map(|t| t - t_arm);
     let samples: Vec<Sample> = sim.trace().samples[n_tr..].to_vec();
-    let t_end = finished_s.unwrap_or(sim.time_s());
+    // An autorotation descends through the floor by design: the flight at height ends at the
+    // engine failure.
+    let t_end = match (&rec.autorotation, draw.engine_failure_s) {
+        (Some(_), Some(t)) => t,
+        _ => finished_s.unwrap_or(sim.time_s()),
+    };
     let flight: Vec<&Sample> = samples.iter().filter(|s| s.t_s <= t_end).collect();
 
     // Floor: from the first sample at or above it to the end of the flight at height (the
@@ -231,6 +303,20 @@ pub fn fly(mission: &Mission, d: &Distribution, seed: u64) -> Flown {
     if let Some((_, k, w)) = fails.into_iter().next() {
         rec.fail = Some(k);
         rec.reason = Some(w);
+    } else if let Some(a) = &rec.autorotation {
+        let how = format!(
+            "engine failure at t {:.1} s: autorotated{} and landed at {:.2} m/s down, {:.2} m/s across, tilt {:.1}°{}",
+            draw.engine_failure_s.unwrap_or(0.0),
+            a.detected_after_s.map_or(String::new(), |t| format!(" ({t:.2} s to detect)")),
+            a.touchdown_vz_m_s,
+            a.touchdown_vh_m_s,
+            a.touchdown_tilt_deg,
+            a.site_error_m.map_or(", straight ahead (no site in reach)".to_string(), |e| format!(", {e:.0} m from the site"))
+        );
+        if !a.soft() {
+            rec.fail = Some(FailKind::HardAutorotation);
+        }
+        rec.reason = Some(how);
     } else if !finished {
         rec.fail = Some(FailKind::Timeout);
         rec.reason = Some(format!("mission not finished {:.0} s after arming; current item {:?}", d.max_seconds, sim.status().mission_current));

@@ -51,12 +51,20 @@ pub fn summary(records: &[RunRecord], floor_m: f64) -> String {
     }
     let verdict = if ok == records.len() { "PASS" } else { "FAIL" };
     let kinds: Vec<String> = by_kind.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    let autorotated = records.iter().filter(|r| r.ok && r.autorotation.is_some()).count();
     let _ = writeln!(
         out,
-        "verdict: {verdict}: {ok}/{} runs finished above the {floor_m} m floor, inside the fence, without a crash{}",
+        "verdict: {verdict}: {ok}/{} runs finished above the {floor_m} m floor, inside the fence, without a crash{}{}",
         records.len(),
+        if autorotated > 0 { format!(" (of them {autorotated} autorotated and landed after the engine failure)") } else { String::new() },
         if kinds.is_empty() { String::new() } else { format!("; failed: {}", kinds.join(", ")) }
     );
+    let ar: Vec<&crate::AutorotationLanding> = records.iter().filter_map(|r| r.autorotation.as_ref()).collect();
+    if !ar.is_empty() {
+        line(&mut out, "autorotation touchdown vertical [m/s]", quantiles(ar.iter().map(|a| a.touchdown_vz_m_s)));
+        line(&mut out, "autorotation touchdown horizontal [m/s]", quantiles(ar.iter().map(|a| a.touchdown_vh_m_s)));
+        line(&mut out, "autorotation site error [m]", quantiles(ar.iter().filter_map(|a| a.site_error_m)));
+    }
     line(&mut out, "lowest point above ground [m]", quantiles(records.iter().filter_map(|r| r.min_agl_m)));
     line(&mut out, "path deviation RMS [m]", quantiles(records.iter().filter_map(|r| r.path_rms_m)));
     line(&mut out, "path deviation max [m]", quantiles(records.iter().filter_map(|r| r.path_max_m)));

@@ -182,3 +182,44 @@ fn the_29_m_s_roll_fails_on_a_weak_plant_and_replays_identically() {
     let good: RunRecord = serde_json::from_str(String::from_utf8_lossy(&ok.stdout).trim_end()).unwrap();
     assert!(good.ok && good.min_agl_m.unwrap() > 25.0, "{good:?}");
 }
+
+/// Issue 20: with `--engine-failure` a run ends in the autorotation, judged on its own figures
+/// ("autorotated and landed": touchdown ≤ 1.0 m/s down, ≤ 2 m/s across, upright, disarmed), not
+/// as a mission that never finished or a flight below the floor.
+#[test]
+fn an_engine_failure_run_is_judged_by_its_autorotation() {
+    let path = tmp("ar.waypoints");
+    std::fs::write(
+        &path,
+        "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t100\t1\n\
+         2\t0\t3\t16\t0\t0\t0\tnan\t47.3984604\t8.545594\t100\t1\n3\t0\t3\t16\t0\t0\t0\tnan\t47.397742\t8.545594\t100\t1\n\
+         4\t0\t3\t16\t0\t0\t0\tnan\t47.3984604\t8.545594\t100\t1\n5\t0\t3\t21\t0\t0\t0\tnan\t47.397742\t8.545594\t0\t1\n",
+    )
+    .unwrap();
+    let m = Mission::load(path.to_str().unwrap()).unwrap();
+    let d = Distribution { engine_failure: true, turbulence: akro_verify::TurbulenceLevel::Light, floor_m: 15.0, ..Default::default() };
+    let records: Vec<RunRecord> = (1..=4).map(|s| fly(&m, &d, s).record).collect();
+    let mut n_ar = 0;
+    for r in &records {
+        println!("seed {}: ok {} {:?}: {:?}", r.seed, r.ok, r.fail, r.reason);
+        let Some(a) = r.autorotation.as_ref() else {
+            // The failure drawn after the mission's end (the window is the planned duration).
+            assert!(r.ok && r.finished && r.finished_s < r.draw.engine_failure_s, "seed {}: {r:?}", r.seed);
+            continue;
+        };
+        n_ar += 1;
+        assert!(r.ok && r.fail.is_none() && !r.finished, "seed {}: {r:?}", r.seed);
+        assert!(a.soft() && a.detected_after_s.is_some_and(|t| t < 0.5), "seed {}: {a:?}", r.seed);
+        // Home is in reach all along the 80 m legs at 100 m (in the final descent, below the
+        // 15 m the entry and flare need, nothing is: straight ahead).
+        assert!(a.site_error_m.is_none_or(|e| e < 60.0), "seed {}: {a:?}", r.seed);
+        assert!(r.reason.as_deref().is_some_and(|w| w.contains("autorotated") && w.contains("m/s down")), "{r:?}");
+    }
+    assert!(n_ar >= 2, "{n_ar} of 4 runs autorotated");
+    let s = akro_verify::stats::summary(&records, 15.0);
+    assert!(s.starts_with("verdict: PASS: 4/4 runs finished") && s.contains(&format!("(of them {n_ar} autorotated and landed after the engine failure)")), "{s}");
+    // The judgement's bounds.
+    let mut a = records.iter().find_map(|r| r.autorotation.clone()).unwrap();
+    a.touchdown_vz_m_s = 1.2;
+    assert!(!a.soft());
+}
