@@ -75,12 +75,13 @@ pub const ENGINE_OUT_SHARE: f64 = 0.93;
 pub const ENGINE_OUT_SHARE_MANEUVER: f64 = 0.8;
 pub const ENGINE_OUT_S: f64 = 0.15;
 
-/// The site counts as reached this close [m] (the STATUSTEXT; the compiler's reach counts it in
-/// reach from any height), and its bearing is kept from this close on [m].
+/// The site counts as reached this close [m] (the compiler's reach counts it in reach from any
+/// height): the glide goes on straight from there.
 const SITE_OVER_M: f64 = akro_traj::OVER_SITE_M;
-const SITE_AIM_MIN_M: f64 = 2.0;
 /// Least sink the time left to the flare is reckoned with [m/s] (the entry's is still small).
 const AIM_SINK_MIN_M_S: f64 = 3.0;
+/// Least ground speed of the glide towards a site [m/s] (the flare's; at most AROT_TARG_SP).
+const FLARE_SPEED_MIN_M_S: f64 = 8.0;
 /// Entry: it ends when the rotor is back above this share of its speed (and not before
 /// [`ENTRY_MIN_S`]; the flare may come first: the same law flies both, the phase says whether
 /// the rotor has recovered).
@@ -494,13 +495,12 @@ impl Autorotation {
 
     /// Direction (unit, north/east) and ground speed of the glide. Straight ahead at the glide
     /// speed when there is no site; towards the site at the ground speed that brings the
-    /// helicopter over it as the flare ends: the distance over the time left to the flare
-    /// height at the present sink plus the flare's own ([`flare_time_equivalent_s`]), at most
-    /// the glide speed. Pilots steepen an autorotation that would overshoot by slowing down, not
-    /// by turning: at less ground speed the rotor takes more of the descent and the path goes
-    /// down steeper, down to the vertical descent over the site; a turn would cost the height
-    /// the flare needs and land off to one side. Re-judged every tick, so a gust or a sink that
-    /// differs from the one assumed is corrected on the way.
+    /// helicopter over it as the flare ends — the distance over the time left to the flare
+    /// height at the present sink plus the flare's own ([`flare_time_equivalent_s`]) — within
+    /// [FLARE_SPEED_MIN, AROT_TARG_SP]: pilots steepen an autorotation that would overshoot by
+    /// slowing down; a site behind is turned back to; over the site (within [`SITE_OVER_M`])
+    /// straight on. Re-judged every tick, so a gust or a sink that differs from the one
+    /// assumed is corrected on the way.
     fn glide_aim(&mut self, p: Vector2<f64>, h_agl_m: f64) -> (Vector2<f64>, f64) {
         let v_max = self.cfg.glide_speed_m_s;
         let target = match self.site.target_ne_m() {
@@ -509,16 +509,21 @@ impl Autorotation {
         };
         let d = target - p;
         let r = d.norm();
-        // Right over it the bearing is noise: the last direction is kept (the speed is ≈ 0).
-        let dir = if r > SITE_AIM_MIN_M { d / r } else { self.glide_dir };
+        // Over it: on straight from here (the flare needs the speed; a reversal the height).
         if r < SITE_OVER_M && !self.over_site {
             self.over_site = true;
-            self.events.push(format!("Autorotation: over the site ({r:.0} m) at {h_agl_m:.0} m, descending onto it"));
+            self.events.push(format!("Autorotation: over the site ({r:.0} m) at {h_agl_m:.0} m, gliding on"));
         }
+        let dir = if self.over_site { self.glide_dir } else { d / r };
         let h_flare = flare_height_m(self.sink_m_s);
         let t_left_s = (h_agl_m - h_flare).max(0.0) / self.sink_m_s.max(AIM_SINK_MIN_M_S);
         let v = r / (t_left_s + flare_time_equivalent_s(h_flare));
-        (dir, v.min(v_max))
+        // Not slower than FLARE_SPEED_MIN: the flare needs forward speed (its kinetic energy
+        // goes into the rotor as the pitch comes up, and the glide sinks less), and a site
+        // right below is overflown, not descended onto — the vertical descent onto home landed
+        // 2 m from it but at 1.25 m/s on 2 of 50 plants (the rotor's own energy alone did not
+        // arrest 10.5 m/s of sink), a speed that only built up in the last 30 m on 3.
+        (dir, v.max(FLARE_SPEED_MIN_M_S).min(v_max))
     }
 }
 
