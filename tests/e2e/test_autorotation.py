@@ -62,17 +62,27 @@ def test_engine_failure_in_hover_autorotates_and_lands(tmp_path):
         last_air = None
         disarmed = None
         end = time.time() + 12
+        chunks = {}  # STATUSTEXT id -> {chunk_seq: text} (MAVLink 2 splits texts over 50 chars)
         while time.time() < end and disarmed is None:
-            msg = m.recv_match(type=["SIM_STATE", "HEARTBEAT"], blocking=True, timeout=1)
+            msg = m.recv_match(type=["SIM_STATE", "HEARTBEAT", "STATUSTEXT"], blocking=True, timeout=1)
             if msg is None:
                 continue
-            if msg.get_type() == "SIM_STATE":
+            if msg.get_type() == "STATUSTEXT":
+                chunks.setdefault(msg.id, {})[msg.chunk_seq] = msg.text
+            elif msg.get_type() == "SIM_STATE":
                 if msg.alt - HOME_ALT_M > 0.3:
                     last_air = msg
             elif msg.get_srcSystem() == 1 and not msg.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED:
                 disarmed = time.time()
         assert disarmed is not None, "not disarmed after the autorotation"
         assert last_air is not None
+        # The glide phase is reached, and the entry's lowest rotor speed is told in it: above
+        # 70 % (the entry's physical floor on this airframe is ≈ 80 %, docs/akrod.md).
+        texts = ["".join(c[k] for k in sorted(c)) for c in chunks.values()]
+        glide = [t for t in texts if t.startswith("Autorotation: glide after")]
+        assert glide, texts
+        lowest = int(glide[0].split("(lowest ")[1].split(" %")[0])
+        assert lowest >= 70, glide
         landed = wait_for(m, "EXTENDED_SYS_STATE", lambda e: e.landed_state == mav.MAV_LANDED_STATE_ON_GROUND, timeout=3)
         assert landed is not None
         print(f"AUTOROTATE {t_mode:.2f} s wall after SIM_ENGINE_FAIL; disarmed {disarmed - t0:.1f} s wall later; "
