@@ -169,11 +169,11 @@ declare_params! {
     H_RSC_CRITICAL => h_rsc_critical: Int = 50.0, [0.0, 100.0], "%", false,
         "Rotor speed control: share of the run-up below which, the output at idle, the run-up counts as lost (ArduPilot H_RSC_CRITICAL).";
     AROT_ENABLE => arot_enable: Int = 1.0, [0.0, 1.0], "", false,
-        "Autorotation (ArduPilot heli's AROT_ENABLE; akro's default 1, ArduPilot's 0): an engine failure in flight (the RPM reading below 93 % of 1650 rpm for 0.15 s, 80 % in a maneuver) switches to mode AUTOROTATE: collective down, glide to home or the nearest rally point in reach (else straight ahead) with the rotor speed held, flare, touchdown, disarm (docs/akrod.md \"Autorotation\"). 0: nothing is done but the underspeed STATUSTEXT.";
+        "Autorotation (ArduPilot heli's AROT_ENABLE; akro's default 1, ArduPilot's 0): an engine failure in flight (the RPM reading below 97 % and falling faster than 10 %/s over two reading intervals, or below 93 % of 1650 rpm for 0.15 s; in a maneuver only below 80 % for 0.15 s) switches to mode AUTOROTATE: collective down at once, glide to home or the nearest rally point in reach (else straight ahead) with the rotor speed held, flare, touchdown, disarm; a mission loaded with legs out of gliding reach is announced (STATUSTEXT) (docs/akrod.md \"Autorotation\"). 0: nothing is done but the underspeed STATUSTEXT.";
     AROT_HS_SET_PT => arot_hs_set_pt_rpm: Int = 1500.0, [1300.0, 1800.0], "rpm", false,
         "Autorotation: rotor speed the collective holds in the glide (ArduPilot AROT_HS_SET_PT; 1500 rpm = 91 % of the nominal 1650).";
     AROT_TARG_SP => arot_targ_sp_cm_s: Int = 1100.0, [600.0, 2000.0], "cm/s", false,
-        "Autorotation: ground speed of the glide (ArduPilot AROT_TARG_SP, same default).";
+        "Autorotation: ground speed of the glide (ArduPilot AROT_TARG_SP, same default); towards a site in reach the glide flies between 8 m/s and this, slower when the site is near, so that it arrives over it as the flare ends.";
     SIM_ENGINE_FAIL => sim_engine_fail: Int = 0.0, [0.0, 1.0], "", false,
         "Simulation (--sim): 1 fails the embedded plant's engine from the next step (no engine torque: the rotor speed decays; the baseline and training case of issue 20, docs/akrod.md \"Rotor speed\"); 0 repairs it. A stored 1 fails it from the start. With --board the external plant keeps its own engine.";
     ID_AXIS => id_axis: Int = 1.0, [1.0, 4.0], "", false,
