@@ -234,7 +234,7 @@ impl FlightCore {
             yaw_rad: heading_rad(&self.nav.q_eb),
             on_ground: !self.airborne(),
         };
-        match compile(&[item], &start, &self.params, &Envelope::default()) {
+        match compile(&[item], &start, &self.params, &self.compile_env) {
             Err(e) if matches!(e.rule, akro_traj::Rule::SpeedOverEnvelope | akro_traj::Rule::ControlLimit) => {
                 Err(CommandError::new(Refusal::Denied, format!("change speed: {}", e.detail)))
             }
@@ -715,7 +715,7 @@ impl FlightCore {
         Envelope {
             rally_ne_m: self.rally_ned_m.iter().map(|r| [r[0], r[1]]).collect(),
             maneuvers_tracked: self.cfg.limits.maneuver_tracking,
-            ..Envelope::default()
+            ..self.compile_env.clone()
         }
     }
 
@@ -807,7 +807,7 @@ impl FlightCore {
 
     /// Compile `items` from the current pose.
     pub(crate) fn compile_here(&self, items: &[MissionItem]) -> Result<CompiledTrajectory, CommandError> {
-        compile(items, &self.start_state(), &self.params, &Envelope::default()).map_err(|e| failed(e.to_string()))
+        compile(items, &self.start_state(), &self.params, &self.compile_env).map_err(|e| failed(e.to_string()))
     }
 
     /// Where MISSION_START begins: `seq` (0: the first flown item).

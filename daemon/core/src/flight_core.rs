@@ -82,6 +82,11 @@ pub(crate) const TOUCHDOWN_SPEED_M_S: f64 = 0.4;
 pub struct FlightCore {
     pub(crate) cfg: CoreConfig,
     pub(crate) params: HeliParams,
+    /// The envelope every trajectory is compiled with (the default one) and the cruise speed
+    /// limit of `params` in it, computed here once: the airframe and the envelope are fixed for
+    /// the core's life, and the limit's trial syntheses cost more than a whole mission's
+    /// compile (`akro_traj::cruise_speed_limit_m_s`).
+    pub(crate) compile_env: akro_traj::Envelope,
     pub(crate) ekf: Ekf,
     pub(crate) nav: NavSolution,
     pub(crate) guidance: Guidance,
@@ -198,6 +203,7 @@ impl FlightCore {
             speed_m_s: cfg.limits.cruise_speed_m_s,
             cfg,
             params: params.clone(),
+            compile_env: akro_traj::Envelope::default().with_cruise_limit(params),
             nav: ekf.solution(),
             ekf,
             guidance,

@@ -23,6 +23,12 @@ pub struct Envelope {
     pub max_accel_m_s2: f64,
     /// Default cruise speed along legs [m/s].
     pub cruise_speed_m_s: f64,
+    /// Highest cruise speed a DO_CHANGE_SPEED may set [m/s]: `compiler::cruise_speed_limit_m_s`
+    /// of the airframe compiled for and of this envelope's `max_accel_m_s2` (25.6 m/s for the
+    /// AkroHeli at 3 m/s²), computed once by whoever fixes both ([`Envelope::with_cruise_limit`];
+    /// the flight core at its start). None: each compile computes it when a DO_CHANGE_SPEED
+    /// needs it (21 trial syntheses, more than the rest of the demo show's compile).
+    pub cruise_speed_limit_m_s: Option<f64>,
     /// Climb and descent rate limits [m/s] and vertical acceleration [m/s²] (6.3.3).
     pub max_climb_m_s: f64,
     pub max_descent_m_s: f64,
@@ -73,6 +79,7 @@ impl Default for Envelope {
             max_rate_rad_s: 0.85 * 2.12,
             max_accel_m_s2: 3.0,
             cruise_speed_m_s: 8.0,
+            cruise_speed_limit_m_s: None,
             max_climb_m_s: 2.0,
             max_descent_m_s: 1.5,
             max_vert_accel_m_s2: 1.0,
@@ -127,6 +134,9 @@ impl Envelope {
             if v >= std::f64::consts::FRAC_PI_2 {
                 return Err(format!("envelope {name} = {v} must be < π/2"));
             }
+        }
+        if let Some(v) = self.cruise_speed_limit_m_s.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(format!("envelope cruise_speed_limit_m_s = {v} must be finite and ≥ 0"));
         }
         for (name, v) in [("floor_agl_m", self.floor_agl_m), ("aerobatic_floor_agl_m", self.aerobatic_floor_agl_m)] {
             if !v.is_finite() {

@@ -60,7 +60,7 @@ mod start;
 mod tilt;
 mod wire_item;
 
-pub use compiler::{compile, compile_detailed, compile_from, cruise_speed_limit_m_s, cruise_speed_limit_uncached_m_s};
+pub use compiler::{compile, compile_detailed, compile_from, cruise_speed_limit_m_s};
 pub use controls::NominalControls;
 pub use envelope::Envelope;
 pub use error::{CompileError, Rule};

@@ -3,26 +3,36 @@
 //! (`CompiledTrajectory::fingerprint` on the development machine: demo 0x503a1cbc292bb071,
 //! roll-29 0x6065e3fcb046fea3, lockstep show 0xa43c1973b94edd35). Those values are not pinned
 //! here: the compiler uses libm (sin, cos, sqrt…), and the suite must pass on any x86-64 machine.
-//! What is checked in every run, on one machine: the cached cruise limit is the uncached one,
-//! a compile is reproduced bit for bit, and the trial shortcuts decide as the full syntheses.
+//! What is checked in every run, on one machine: a compile is reproduced bit for bit, with the
+//! cruise speed limit handed in by the envelope as with the compile computing it, and the trial
+//! shortcuts decide as the full syntheses.
 
 use super::common;
 use akro_traj::*;
 use common::*;
 
-fn fingerprint(items: &[MissionItem]) -> u64 {
-    compile(items, &ground_start(), &params(), &Envelope::default()).expect("compiles").fingerprint()
+fn fingerprint(items: &[MissionItem], env: &Envelope) -> u64 {
+    compile(items, &ground_start(), &params(), env).expect("compiles").fingerprint()
 }
 
 #[test]
-fn demo_shows_compile_bit_identical_twice_and_the_cruise_limit_cache_is_exact() {
-    let (p, env) = (params(), Envelope::default());
-    assert_eq!(cruise_speed_limit_m_s(&p, &env).to_bits(), cruise_speed_limit_uncached_m_s(&p, &env).to_bits());
+fn demo_shows_compile_bit_identical_twice_with_and_without_the_cruise_limit_handed_in() {
+    let p = params();
+    let env = Envelope::default().with_cruise_limit(&p);
+    let limit = env.cruise_speed_limit_m_s.unwrap();
+    assert_eq!(limit.to_bits(), cruise_speed_limit_m_s(&p, &Envelope::default()).to_bits());
+    assert!((25.0..26.5).contains(&limit), "{limit}");
     for items in [demo::show_mission(), demo::show_mission_roll_29()] {
-        let (a, b) = (fingerprint(&items), fingerprint(&items));
+        let (a, b) = (fingerprint(&items, &Envelope::default()), fingerprint(&items, &env));
         println!("fingerprint {a:#018x}");
         assert_eq!(a, b, "a compile is reproduced bit for bit");
     }
+    // The limit handed in is the one checked against (a DO_CHANGE_SPEED above it is refused).
+    let fast = vec![MissionItem::new(0, cmd::DO_CHANGE_SPEED).with_params([0.0, 20.0, 0.0, 0.0])];
+    assert!(compile(&fast, &ground_start(), &p, &env).is_ok());
+    let low = Envelope { cruise_speed_limit_m_s: Some(15.0), ..env };
+    let e = compile(&fast, &ground_start(), &p, &low).unwrap_err();
+    assert!(e.rule == Rule::ControlLimit && e.detail.contains("cruise limit is 15.0 m/s"), "{e}");
 }
 
 /// The shortcuts of the trial syntheses against the full ones: `within_margin` decides as

@@ -100,6 +100,9 @@ struct Compiler<'a> {
     /// The CONDITION_DISTANCE of the pending leg: reached with its DO items where the leg
     /// first comes within the distance of its waypoint.
     near_pending: Option<(f64, Vec<u16>)>,
+    /// [`cruise_speed_limit_m_s`] of this airframe and envelope: the envelope's, or computed by
+    /// the first DO_CHANGE_SPEED that needs it.
+    cruise_limit_m_s: Option<f64>,
 }
 
 /// How a command uses the item's position (x/y/z), which decides the frames it accepts.
@@ -129,37 +132,14 @@ fn err(seq: u16, rule: Rule, detail: impl Into<String>) -> CompileError {
 /// Highest cruise speed [m/s]: the acceleration to it from hover (5th-order law at the
 /// envelope's limits with the X-frame pitch of eq. 6.21, eqs. 6.18–6.21) and level flight at
 /// it keep the nominal collective within ±[`COL_MARGIN`]; found by synthesising that speed
-/// change (the acceleration needs more thrust and tilt than steady flight). A pure function of
-/// the airframe and the envelope, kept for the last few of them: every DO_CHANGE_SPEED checks
-/// against it, and its 21 trial syntheses were 60 % of the demo show's compile (two of them,
+/// change (the acceleration needs more thrust and tilt than steady flight), bisection on 21
+/// trial accelerations. A pure function of the airframe and of the envelope's acceleration
+/// limit (`max_accel_m_s2`, the only envelope field a speed change reads): whoever fixes both
+/// computes it once and hands it to every compile in [`Envelope::cruise_speed_limit_m_s`]
+/// (the flight core at its start, [`Envelope::with_cruise_limit`]); a compile without it
+/// computes it the first time a DO_CHANGE_SPEED asks (it was 60 % of the demo show's compile,
 /// issue 16).
 pub fn cruise_speed_limit_m_s(params: &HeliParams, env: &Envelope) -> f64 {
-    use std::sync::Mutex;
-    /// (the parameters and envelope as `Debug` text: every field, floats written exactly, −0.0
-    /// apart from 0.0; limit), the newest last.
-    static KNOWN: Mutex<Vec<(String, f64)>> = Mutex::new(Vec::new());
-    const KEEP: usize = 8;
-    let key = format!("{params:?}|{env:?}");
-    // A NaN's payload is not in the text: such inputs are computed every time.
-    let cacheable = !key.contains("NaN");
-    if cacheable {
-        if let Some(&(_, v)) = KNOWN.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|(k, _)| *k == key) {
-            return v;
-        }
-    }
-    let v = cruise_speed_limit_uncached_m_s(params, env);
-    if cacheable {
-        let mut known = KNOWN.lock().unwrap_or_else(|e| e.into_inner());
-        if known.len() >= KEEP {
-            known.remove(0);
-        }
-        known.push((key, v));
-    }
-    v
-}
-
-/// [`cruise_speed_limit_m_s`] computed (bisection on the trial acceleration).
-pub fn cruise_speed_limit_uncached_m_s(params: &HeliParams, env: &Envelope) -> f64 {
     let ok = |v: f64| {
         let mut b = Builder::new(params, env, V3::new(0.0, 0.0, -100.0), 0.0, MoveKind::Hover);
         accel::change_speed(&mut b, v, 0.0, MoveKind::Accelerate);
@@ -179,6 +159,16 @@ pub fn cruise_speed_limit_uncached_m_s(params: &HeliParams, env: &Envelope) -> f
         }
     }
     lo
+}
+
+impl Envelope {
+    /// This envelope with [`Envelope::cruise_speed_limit_m_s`] computed for the airframe
+    /// `params` ([`cruise_speed_limit_m_s`]): for a caller that compiles many missions with
+    /// the same airframe and envelope.
+    pub fn with_cruise_limit(self, params: &HeliParams) -> Self {
+        let limit = cruise_speed_limit_m_s(params, &self);
+        Self { cruise_speed_limit_m_s: Some(limit), ..self }
+    }
 }
 
 /// Highest regular level-flight speed whose nominal collective stays within
@@ -254,6 +244,7 @@ fn compile_inner(items: &[MissionItem], first: usize, start: &StartState, params
         rois: Vec::new(),
         near_open: None,
         near_pending: None,
+        cruise_limit_m_s: env.cruise_speed_limit_m_s,
     };
     if start.on_ground {
         c.b.hold_samples(SAMPLES_PER_NODE);
@@ -403,9 +394,10 @@ impl<'a> Compiler<'a> {
         level_speed_limit_m_s(self.b.params)
     }
 
-    /// Highest cruise speed [m/s] ([`cruise_speed_limit_m_s`]).
-    pub(super) fn cruise_speed_limit_m_s(&self) -> f64 {
-        cruise_speed_limit_m_s(self.b.params, self.env)
+    /// Highest cruise speed [m/s] ([`cruise_speed_limit_m_s`]), computed once per compile
+    /// when the envelope does not carry it.
+    pub(super) fn cruise_speed_limit_m_s(&mut self) -> f64 {
+        *self.cruise_limit_m_s.get_or_insert_with(|| cruise_speed_limit_m_s(self.b.params, self.env))
     }
 
     fn airborne(&self, seq: u16) -> Result<(), CompileError> {
