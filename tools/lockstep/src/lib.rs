@@ -12,6 +12,7 @@
 //! ```
 
 pub mod autorotation;
+pub mod joins;
 pub mod maneuver;
 mod perturb;
 mod scenario;

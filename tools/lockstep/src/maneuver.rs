@@ -4,7 +4,7 @@
 //! 50-run Monte Carlo over ±20 % plants) and the short closed-loop tests.
 
 use crate::{items, perturbed_params, Sim, SimOptions};
-use akro_core::traj::{compile, Envelope, StartState};
+use akro_core::traj::{cmd, compile, Envelope, StartState};
 use akro_core::{CoreEvent, MissionItem};
 use nalgebra::Vector3;
 use sim_plant::{Turbulence, WindConfig};
@@ -68,12 +68,19 @@ pub fn options(run: u64, perturb: bool, turbulence: bool, tracking: bool) -> Sim
 }
 
 /// The mission of a case: takeoff, a waypoint 50 m north, the maneuver, a waypoint 700 m north.
+/// Before a loop, roll or hammerhead the first waypoint holds 1 s, so that the maneuver starts
+/// from hover, as when the table's figures were first taken: without it the maneuver is entered
+/// in line, its speed gain from the cruise speed along the leg (the compiler's joined plan,
+/// measured by `akro-join-table`), and starts ≈ 7 s sooner, in another stretch of the
+/// turbulence. FLIP and FUNNEL start from hover anyway.
 pub fn mission(case: &ManeuverCase) -> Vec<MissionItem> {
     let alt = case.alt_m;
+    let item = (case.item)();
+    let hold_s = if matches!(item.command, cmd::LOOP | cmd::AILERON_ROLL | cmd::HAMMERHEAD) { 1.0 } else { 0.0 };
     vec![
         items::takeoff(0, alt),
-        items::waypoint(1, [50.0, 0.0, -alt], 0.0, f32::NAN),
-        (case.item)(),
+        items::waypoint(1, [50.0, 0.0, -alt], hold_s, f32::NAN),
+        item,
         items::waypoint(3, [700.0, 0.0, -alt], 0.0, f32::NAN),
     ]
 }
@@ -167,5 +174,68 @@ impl Worst {
         self.max_servo_step = self.max_servo_step.max(f.max_servo_step);
         self.lowest_agl_m = self.lowest_agl_m.min(f.lowest_agl_m);
         self.overshoot_m = self.overshoot_m.max(f.overshoot_m);
+    }
+}
+
+/// The Monte Carlo options the table tools share (`akro-maneuver-table`, `akro-join-table`):
+/// `--runs N`, `--mode 0|1|both` (AKRO_GUIDE), `--calm` (no turbulence), `--nominal` (no
+/// perturbed plants).
+#[derive(Debug, Clone)]
+pub struct McArgs {
+    pub runs: u64,
+    /// AKRO_GUIDE modes to fly (false: open loop, true: tracked).
+    pub modes: Vec<bool>,
+    pub turbulence: bool,
+    pub perturb: bool,
+}
+
+impl McArgs {
+    /// Both modes, ±20 % plants, light turbulence, `runs` runs.
+    pub fn new(runs: u64) -> Self {
+        Self { runs, modes: vec![false, true], turbulence: true, perturb: true }
+    }
+
+    /// Reads the option at `args[i]` if it is one of these: Some(Ok(words used)), Some(Err(()))
+    /// for a bad value, None for another option.
+    pub fn take(&mut self, args: &[String], i: usize) -> Option<Result<usize, ()>> {
+        let v = args.get(i + 1).map(String::as_str);
+        Some(match (args[i].as_str(), v) {
+            ("--runs", Some(n)) => match n.parse::<u64>() {
+                Ok(n) if n >= 1 => {
+                    self.runs = n;
+                    Ok(2)
+                }
+                _ => Err(()),
+            },
+            ("--mode", Some(m)) => {
+                self.modes = match m {
+                    "0" => vec![false],
+                    "1" => vec![true],
+                    "both" => vec![false, true],
+                    _ => return Some(Err(())),
+                };
+                Ok(2)
+            }
+            ("--calm", _) => {
+                self.turbulence = false;
+                Ok(1)
+            }
+            ("--nominal", _) => {
+                self.perturb = false;
+                Ok(1)
+            }
+            ("--runs" | "--mode", None) => Err(()),
+            _ => return None,
+        })
+    }
+
+    /// The heading line of a table: runs, plants and air.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} runs, plants {}, {}",
+            self.runs,
+            if self.perturb { "±20 %" } else { "nominal" },
+            if self.turbulence { "light turbulence (W20 7.7 m/s)" } else { "calm" }
+        )
     }
 }

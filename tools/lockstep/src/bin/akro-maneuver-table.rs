@@ -10,13 +10,12 @@
 //!
 //! Usage: akro-maneuver-table [--runs N] [--calm] [--nominal] [--mode 0|1|both] [--only NAME]
 
-use akro_lockstep::maneuver::{fly, options, Worst, CASES};
+use akro_lockstep::maneuver::{fly, options, McArgs, Worst, CASES};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let (mut runs, mut turbulence, mut perturb) = (50u64, true, true);
-    let mut modes = vec![false, true];
+    let mut mc = McArgs::new(50);
     let mut only: Option<String> = None;
     let mut i = 0;
     let usage = || {
@@ -24,39 +23,20 @@ fn main() -> ExitCode {
         ExitCode::from(2)
     };
     while i < args.len() {
-        let v = args.get(i + 1).cloned();
-        match (args[i].as_str(), v.as_deref()) {
-            ("--runs", Some(n)) => match n.parse::<u64>() {
-                Ok(n) if n >= 1 => {
-                    runs = n;
-                    i += 1;
+        match mc.take(&args, i) {
+            Some(Ok(n)) => i += n,
+            Some(Err(())) => return usage(),
+            None => match (args[i].as_str(), args.get(i + 1)) {
+                ("--only", Some(n)) => {
+                    only = Some(n.to_string());
+                    i += 2;
                 }
                 _ => return usage(),
             },
-            ("--mode", Some(m)) => {
-                modes = match m {
-                    "0" => vec![false],
-                    "1" => vec![true],
-                    "both" => vec![false, true],
-                    _ => return usage(),
-                };
-                i += 1;
-            }
-            ("--only", Some(n)) => {
-                only = Some(n.to_string());
-                i += 1;
-            }
-            ("--calm", _) => turbulence = false,
-            ("--nominal", _) => perturb = false,
-            _ => return usage(),
         }
-        i += 1;
     }
-    println!(
-        "{runs} runs, plants {}, {}",
-        if perturb { "±20 %" } else { "nominal" },
-        if turbulence { "light turbulence (W20 7.7 m/s)" } else { "calm" }
-    );
+    let McArgs { runs, modes, turbulence, perturb } = mc.clone();
+    println!("{}", mc.describe());
     println!("| maneuver | AKRO_GUIDE | completed | path dev. RMS [m] | path dev. max [m] | height lost beyond plan [m] | exit att. err. [rad] | servo step max | lowest [m AGL] (entry) | overshoot past last WP [m] | runs within issue 16's figures |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for case in CASES.iter().filter(|c| only.as_ref().is_none_or(|o| c.name.contains(o.as_str()))) {
