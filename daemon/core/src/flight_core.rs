@@ -51,6 +51,12 @@ pub(crate) enum Activity {
 /// flight — at 0.5 m/s the demo show ended up to 28 m from its start point in turbulence)…
 const ANCHOR_BLEED_TAU_S: f64 = 10.0;
 const ANCHOR_BLEED_MAX_M_S: f64 = 1.0;
+/// Horizontal time constant of the bleed-off once the trajectory has ended (hovering at its
+/// last point, nothing ahead to keep smooth) [s]: the rest of the shift goes within seconds at
+/// the same speed limit (a show whose leg home after the last maneuver climbs back on the way
+/// ends sooner, with more of the shift left: 4.8 m at 10 s after the end at τ 10 s on the worst
+/// of the demo show's 50 ±20 % plants).
+const ANCHOR_BLEED_END_TAU_S: f64 = 3.0;
 /// …and vertical, faster: a maneuver that ends low leaves a height deficit the next maneuver
 /// of a sequence would inherit (loop → roll → hammerhead added them up to the ground in
 /// turbulence); the heave loop wins it back at up to 2 m/s between the maneuvers.
@@ -471,7 +477,8 @@ impl FlightCore {
             self.fading_out = false;
             // Once guided again, bleed the shift off so that the mission's absolute waypoints and
             // planned heights are met (see `anchor_bleed_step`).
-            let step = anchor_bleed_step(&self.anchor_offset_m, self.cfg.dt_s);
+            let tau_h = if finished { ANCHOR_BLEED_END_TAU_S } else { ANCHOR_BLEED_TAU_S };
+            let step = anchor_bleed_step(&self.anchor_offset_m, tau_h, self.cfg.dt_s);
             gen.reanchor((Vector3::from(r.pos_ned_m) + step).into());
             self.anchor_offset_m += step;
         }
@@ -937,9 +944,9 @@ impl FlightCore {
 }
 
 /// One tick of the bleed-off of the re-anchoring shift `offset` (the step to add to it):
-/// first-order towards zero, horizontal and vertical parts each with their own time constant
-/// and speed limit.
-fn anchor_bleed_step(offset: &Vector3<f64>, dt: f64) -> Vector3<f64> {
+/// first-order towards zero, horizontal (time constant `tau_h_s`) and vertical parts each with
+/// their own time constant and speed limit.
+fn anchor_bleed_step(offset: &Vector3<f64>, tau_h_s: f64, dt: f64) -> Vector3<f64> {
     let limited = |v: Vector3<f64>, tau: f64, max_m_s: f64| {
         let s = -v * (dt / tau);
         if s.norm() > max_m_s * dt {
@@ -948,7 +955,7 @@ fn anchor_bleed_step(offset: &Vector3<f64>, dt: f64) -> Vector3<f64> {
             s
         }
     };
-    let h = limited(Vector3::new(offset.x, offset.y, 0.0), ANCHOR_BLEED_TAU_S, ANCHOR_BLEED_MAX_M_S);
+    let h = limited(Vector3::new(offset.x, offset.y, 0.0), tau_h_s, ANCHOR_BLEED_MAX_M_S);
     let v = limited(Vector3::new(0.0, 0.0, offset.z), ANCHOR_BLEED_VERT_TAU_S, ANCHOR_BLEED_VERT_MAX_M_S);
     h + v
 }
@@ -1012,18 +1019,38 @@ mod tests {
     #[test]
     fn anchor_bleed_wins_back_height_faster_than_position() {
         let dt = 0.02;
+        let tau = ANCHOR_BLEED_TAU_S;
         // 12 m low and 30 m off track: height back at ≤ 2 m/s, the track at ≤ 1 m/s.
-        let s = anchor_bleed_step(&Vector3::new(30.0, 0.0, 12.0), dt);
+        let s = anchor_bleed_step(&Vector3::new(30.0, 0.0, 12.0), tau, dt);
         assert!((s.z + 2.0 * dt).abs() < 1e-12, "{s:?}");
         assert!((s.x + 1.0 * dt).abs() < 1e-12, "{s:?}");
         // Small offsets: first order, τ 2 s vertical, 10 s horizontal.
-        let s = anchor_bleed_step(&Vector3::new(1.0, 0.0, 1.0), dt);
+        let s = anchor_bleed_step(&Vector3::new(1.0, 0.0, 1.0), tau, dt);
         assert!((s.z + dt / 2.0).abs() < 1e-12 && (s.x + dt / 10.0).abs() < 1e-12, "{s:?}");
         // A 12 m deficit: 4 s at 2 m/s down to 4 m, then τ 2 s: 4·e⁻³ ≈ 0.2 m left after 10 s.
         let mut o = Vector3::new(0.0, 0.0, 12.0);
         for _ in 0..500 {
-            o += anchor_bleed_step(&o, dt);
+            o += anchor_bleed_step(&o, tau, dt);
         }
         assert!((o.z - 4.0 * (-3.0f64).exp()).abs() < 0.01, "{o:?}");
+    }
+
+    #[test]
+    fn anchor_bleed_after_the_trajectory_ends_is_faster_at_the_same_speed_limit() {
+        let dt = 0.02;
+        // Large: the same 1 m/s either way.
+        let s = anchor_bleed_step(&Vector3::new(30.0, 0.0, 0.0), ANCHOR_BLEED_END_TAU_S, dt);
+        assert!((s.x + 1.0 * dt).abs() < 1e-12, "{s:?}");
+        // 5 m: 2 m at 1 m/s, then τ 3 s: 3·e⁻⁸ᐟ³ ≈ 0.2 m after 10 s (τ 10 s: 5·e⁻¹ ≈ 1.8 m).
+        let run = |tau: f64| {
+            let mut o = Vector3::new(5.0, 0.0, 0.0);
+            for _ in 0..500 {
+                o += anchor_bleed_step(&o, tau, dt);
+            }
+            o.x
+        };
+        let (end, leg) = (run(ANCHOR_BLEED_END_TAU_S), run(ANCHOR_BLEED_TAU_S));
+        assert!((end - 3.0 * (-8.0f64 / 3.0).exp()).abs() < 0.02, "{end}");
+        assert!((leg - 5.0 * (-1.0f64).exp()).abs() < 0.02, "{leg}");
     }
 }

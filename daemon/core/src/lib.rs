@@ -16,9 +16,10 @@
 //!   and applies the velocity loops' (ΔΦ, ΔΘ) as a rotation in frame X on top of it
 //!   ([`geometry::corrected_attitude`]); identical to eq. 7.32 for α* = 0, first-order otherwise.
 //! - Re-anchoring (7.3) is applied continuously while the guidance fades back in, weighted by
-//!   f_akro, and the accumulated shift is bled back once guided — horizontally τ 10 s, ≤ 1 m/s,
-//!   vertically τ 2 s, ≤ 2 m/s (a maneuver that ended low must not hand its height deficit to the
-//!   next one) — so absolute mission waypoints and planned heights are still met.
+//!   f_akro, and the accumulated shift is bled back once guided — horizontally τ 10 s (3 s once
+//!   the trajectory has ended), ≤ 1 m/s, vertically τ 2 s, ≤ 2 m/s (a maneuver that ended low
+//!   must not hand its height deficit to the next one) — so absolute mission waypoints and
+//!   planned heights are still met.
 //! - The open-loop collective of aerobatics (eq. 7.57) is scaled by the thrust-trim ratio the
 //!   heave loop needed in guided flight (robustness to thrust-model errors).
 //! - Touchdown is detected from physical evidence only ([`land_detector`]): the ground carrying a
