@@ -1,5 +1,5 @@
-//! The show mission of issue 6: every maneuver type in one flight of ≈ 4 minutes (237 s compiled,
-//! 1185 nodes, 1.7 km of track, at 102 m): takeoff, nose-in circle, pirouette, aileron roll,
+//! The show mission of issue 6: every maneuver type in one flight of ≈ 4 minutes (229 s compiled,
+//! 1148 nodes, 1.7 km of track, at 102 m): takeoff, nose-in circle, pirouette, aileron roll,
 //! hammerhead, half loop into inverted flight, inverted hover, pull-out, loop, and back to hover
 //! over the start point. Used by the benchmarks, the closed-loop and daemon tests and the e2e tests.
 //!
@@ -8,8 +8,8 @@
 //! the 15 m aerobatic floor): the aileron roll (entered level at 22 m/s) comes first; the
 //! hammerhead (−33 m) turns the sequence back toward the start; the half loop into inverted
 //! flight wins 35 m back before the pull-out into hover (−22 m) and the loop (−8 m, from hover: a
-//! settled entry); after the loop the compiler joins the last leg in flight and climbs back at
-//! 12 m/s on the way home, the rest in hover at the start. The footprint is a strip of
+//! settled entry); after the loop the compiler joins the last leg in flight and climbs back while
+//! slowing to 12 m/s and on the way home, the rest in the stop at the start. The footprint is a strip of
 //! ≈ 640 m × 45 m north of the start (the 440 s show before it: 1350 m × 135 m).
 
 use crate::mission::{cmd, MissionItem};

@@ -30,11 +30,18 @@
 //! - Aerobatic entries at the thesis speeds: hammerhead 19 m/s and loop 18 m/s (≈27 m tall) from
 //!   level flight; the aileron roll's 29 m/s lies beyond the level-flight limit, so its speed
 //!   gain is a shallow dive (≈10°, `segments::accel::dive_speed_gain`; ≈48 m of height).
-//! - After an aerobatic maneuver the next waypoint's leg is joined in flight where it fits (the
-//!   thesis is silent): slow to cruise, a fly-by curve onto the leg, and the height the maneuver
-//!   lost climbed back at speed at the envelope's climb rate (`segments::climb`) instead of a
-//!   stop and a climb in hover; otherwise (a set heading, a pirouette, no room, the collective
-//!   margin) the leg starts from hover as before.
+//! - Shows in line (issue 16; the thesis flies its maneuvers one by one, its aileron roll taking
+//!   its speed from the hammerhead before it, 8.3.4): a loop, roll, hammerhead or half loop after
+//!   a plain waypoint is entered in line: the leg passes its waypoint at speed, straight on, and
+//!   the maneuver's speed gain goes on from there. After a maneuver the next leg is joined in
+//!   flight: a curve onto its track (at the exit speed when a maneuver follows and the turn is
+//!   gentle, else after slowing to cruise; up to a turn-around), the height the maneuver lost
+//!   climbed back at the envelope's climb rate from the slow-down on (`segments::climb`), the
+//!   waypoint before a maneuver passed at speed (what of the climb does not fit is carried into
+//!   that maneuver, whose floor check counts it, else the leg stops there: the height does not
+//!   allow the join), one whose corner and stop do not fit flown over; a stop only where the plan
+//!   needs one (a set heading, a pirouette, a hold, FLIP/FUNNEL, hover items, the end), the rest
+//!   of a climb then at the stop.
 //! - ArduPilot mission semantics where NOTES §3 is silent (docs/akrod.md has the table): a
 //!   waypoint's param3 = 0 passes through the point (the turn starts at it and rejoins the next
 //!   leg from the outside), > 0 a fly-by within that distance; altitude changes between legs are

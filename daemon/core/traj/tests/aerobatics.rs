@@ -136,71 +136,83 @@ fn half_loop_into_inverted_flight_and_pull_out() {
 }
 
 /// After a hammerhead (exits ≈ 33 m below its entry, flying back along its entry line) a
-/// waypoint back along that line at the entry altitude is joined in flight: slow to cruise,
+/// waypoint back along that line at the entry altitude is joined in flight: slow to cruise, a
 /// curve onto the track to the waypoint, climb back at speed at the envelope's climb rate; no
-/// stop and no climb in hover. Compared with the same leg flown after a stop (the waypoint
-/// placed behind, so the join is declined), it saves the stop, the hover climb and the
-/// acceleration.
+/// stop and no climb in hover. A waypoint the same distance straight
+/// behind the exit (the hammerhead left away from it): turned around in flight at the cruise
+/// speed, no stop either (it used to stop, rotate in hover and fly back).
 #[test]
 fn hammerhead_exit_climbs_back_at_speed_on_the_way_to_the_next_waypoint() {
     let env = Envelope::default();
     let alt = 90.0;
     // Hover start heading north: the hammerhead flies north and exits south at (≈ 250, 0).
     let mission = |n: f64, e: f64| vec![item(0, cmd::HAMMERHEAD, [0.0; 4]), wp(1, n, e, alt), item(2, cmd::NAV_LOITER_TIME, [1.0, 0.0, 0.0, f32::NAN])];
-    let (t, _) = fly_from(mission(-300.0, 30.0), alt);
     let end_of = |t: &CompiledTrajectory, seq: u16| t.item_end_node.iter().find(|(q, _)| *q == seq).unwrap().1;
+    // What follows the hammerhead up to the waypoint: kinds, (lowest speed before the final
+    // deceleration [m/s]), the waypoint's node.
+    let joined = |t: &CompiledTrajectory| {
+        let (hh_end, wp) = (end_of(t, 0), end_of(t, 1));
+        let after: Vec<Node> = t.nodes[hh_end + 1..=wp].to_vec();
+        let mut kinds: Vec<MoveKind> = after.iter().map(|n| n.m.kind).collect();
+        kinds.dedup();
+        let last_fast = after.iter().rposition(|n| n.m.kind != MoveKind::Decelerate && n.m.kind != MoveKind::Hover).unwrap();
+        let v_min = after[..=last_fast].iter().map(|n| Vector3::from(n.vel_ned_m_s).norm()).fold(f64::INFINITY, f64::min);
+        (kinds, v_min, after, t.nodes[wp])
+    };
+    let (t, _) = fly_from(mission(-300.0, 30.0), alt);
     let hh_end = end_of(&t, 0);
     let low = -t.nodes[hh_end].pos_ned_m[2];
     assert!(low < alt - 25.0, "hammerhead exit {low} m");
-    let after: Vec<&Node> = t.nodes[hh_end + 1..=end_of(&t, 1)].iter().collect();
-    let mut kinds: Vec<MoveKind> = after.iter().map(|n| n.m.kind).collect();
-    kinds.dedup();
+    let (kinds, v_min, after, wp_end) = joined(&t);
     assert!(!kinds.contains(&MoveKind::Vertical) && !kinds.contains(&MoveKind::HoverRotate), "{kinds:?}");
     assert!(kinds.contains(&MoveKind::Curve), "{kinds:?}");
-    // Never hovering between the maneuver and the waypoint.
-    let first_slow = after.iter().position(|n| Vector3::from(n.vel_ned_m_s).norm() < 1.0).unwrap();
-    assert!(after[first_slow..].iter().all(|n| Vector3::from(n.vel_ned_m_s).norm() < 3.0 || n.m.kind == MoveKind::Decelerate));
-    // The climb: at the envelope's rate, in forward flight at the cruise speed.
+    // Never hovering between the maneuver and the waypoint's stop.
+    assert!(v_min > 0.95 * env.cruise_speed_m_s, "{v_min}");
+    // The climb: at the envelope's rate, in forward flight at the cruise speed (the leg stops at
+    // its waypoint, so it slows down first: no turn or climb at the exit speed).
     let w_up = after.iter().map(|n| -n.vel_ned_m_s[2]).fold(0.0, f64::max);
     assert!(w_up > 0.95 * env.max_climb_m_s && w_up <= env.max_climb_m_s + 1e-9, "{w_up}");
-    let climbing: Vec<&&Node> = after.iter().filter(|n| -n.vel_ned_m_s[2] > 1.0).collect();
-    assert!(climbing.iter().all(|n| (n.vel_ned_m_s[0].hypot(n.vel_ned_m_s[1]) - env.cruise_speed_m_s).abs() < 0.05));
+    let climbing: Vec<&Node> = after.iter().filter(|n| -n.vel_ned_m_s[2] > 1.0).collect();
+    assert!(!climbing.is_empty() && climbing.iter().all(|n| (n.vel_ned_m_s[0].hypot(n.vel_ned_m_s[1]) - env.cruise_speed_m_s).abs() < 0.05));
     assert!(t.nodes.iter().all(|n| n.u_nom[2].abs() <= 0.9));
-    let wp_end = t.nodes[end_of(&t, 1)];
     assert!((wp_end.pos_ned_m[0] + 300.0).abs() < 0.5 && (wp_end.pos_ned_m[1] - 30.0).abs() < 0.5 && (wp_end.pos_ned_m[2] + alt).abs() < 0.3, "{:?}", wp_end.pos_ned_m);
-    let t_join = wp_end.t_s - t.nodes[hh_end].t_s;
-    // The same distance and climb, the waypoint behind the exit: stop, rotate in hover, the
-    // climb on the leg (class 7: altitude changes along the leg, not in hover).
+    // The same distance and climb, the waypoint behind the exit.
     let exit = t.nodes[hh_end].pos_ned_m;
     let dist = (exit[0] + 300.0).hypot(exit[1] - 30.0);
     let (t2, _) = fly_from(mission(exit[0] + dist, exit[1]), alt);
-    let hh2 = end_of(&t2, 0);
-    let wp2 = t2.nodes[end_of(&t2, 1)];
-    let mut kinds2: Vec<MoveKind> = t2.nodes[hh2 + 1..=end_of(&t2, 1)].iter().map(|n| n.m.kind).collect();
-    kinds2.dedup();
-    assert!(!kinds2.contains(&MoveKind::Vertical) && kinds2.contains(&MoveKind::HoverRotate), "{kinds2:?}");
-    assert!((wp2.pos_ned_m[2] + alt).abs() < 0.3, "{:?}", wp2.pos_ned_m);
-    let t_stop = wp2.t_s - t2.nodes[hh2].t_s;
-    println!("hammerhead exit at {low:.1} m → waypoint {dist:.0} m away at {alt} m: joined in flight {t_join:.1} s, after a stop {t_stop:.1} s");
-    assert!(t_join < t_stop - 5.0, "{t_join} vs {t_stop}");
+    let (kinds2, v_min2, _, wp2) = joined(&t2);
+    assert!(!kinds2.contains(&MoveKind::Vertical) && !kinds2.contains(&MoveKind::HoverRotate) && kinds2.contains(&MoveKind::Curve), "{kinds2:?}");
+    assert!(v_min2 > 0.95 * env.cruise_speed_m_s, "{v_min2}");
+    assert!((wp2.pos_ned_m[0] - exit[0] - dist).abs() < 0.5 && (wp2.pos_ned_m[2] + alt).abs() < 0.3, "{:?}", wp2.pos_ned_m);
+    assert!(t2.nodes.iter().all(|n| n.u_nom[2].abs() <= 0.9));
+    let t_join = wp_end.t_s - t.nodes[hh_end].t_s;
+    let t_back = wp2.t_s - t2.nodes[end_of(&t2, 0)].t_s;
+    println!("hammerhead exit at {low:.1} m → waypoint {dist:.0} m away at {alt} m: joined in flight {t_join:.1} s, turned around in flight {t_back:.1} s");
 }
 
-/// A waypoint too close to climb back before it: the part of the climb that fits is flown at
-/// speed, the rest in hover at the stop; the waypoint is reached at its altitude.
+/// A waypoint too close to climb back before it (the last one: the trajectory stops there, ≈ 150
+/// m ahead of the hammerhead's exit at 21 m/s, ≈ 140 m of slow-down): the climb starts with the
+/// slow-down and ends in hover at the stop, in the one segment (no hover rotation, no separate
+/// vertical climb); the waypoint is reached at its altitude.
 #[test]
 fn a_climb_that_does_not_fit_is_finished_in_hover() {
     let alt = 90.0;
-    let (t, _) = fly_from(vec![item(0, cmd::HAMMERHEAD, [0.0; 4]), wp(1, -150.0, 0.0, alt)], alt);
+    let (t, _) = fly_from(vec![item(0, cmd::HAMMERHEAD, [0.0; 4]), wp(1, -70.0, 0.0, alt)], alt);
     let end_of = |seq: u16| t.item_end_node.iter().find(|(q, _)| *q == seq).unwrap().1;
     let after: Vec<&Node> = t.nodes[end_of(0) + 1..=end_of(1)].iter().collect();
     let mut kinds: Vec<MoveKind> = after.iter().map(|n| n.m.kind).collect();
     kinds.dedup();
-    assert!(kinds.contains(&MoveKind::Vertical) && !kinds.contains(&MoveKind::HoverRotate), "{kinds:?}");
-    let moving: Vec<&&Node> = after.iter().filter(|n| n.vel_ned_m_s[0].hypot(n.vel_ned_m_s[1]) > 5.0).collect();
-    let (z0, z1) = (moving[0].pos_ned_m[2], moving.last().unwrap().pos_ned_m[2]);
+    assert!(!kinds.contains(&MoveKind::Vertical) && !kinds.contains(&MoveKind::HoverRotate) && !kinds.contains(&MoveKind::Curve), "{kinds:?}");
+    let speed = |n: &Node| n.vel_ned_m_s[0].hypot(n.vel_ned_m_s[1]);
+    let moving: Vec<&&Node> = after.iter().filter(|n| speed(n) > 1.0).collect();
+    let (z0, z1) = (after[0].pos_ned_m[2], moving.last().unwrap().pos_ned_m[2]);
     let in_hover = alt + z1;
     println!("climb at speed {:.1} m, in hover {in_hover:.1} m", z0 - z1);
     assert!(z0 - z1 > 5.0 && in_hover > 1.0, "{} {in_hover}", z0 - z1);
+    // Never hovering before the stop: the speed falls once, to zero at the waypoint.
+    let first_slow = after.iter().position(|n| speed(n) < 1.0).unwrap();
+    assert!(after[first_slow..].iter().all(|n| speed(n) < 1.0), "stopped and went on");
+    assert!(after.iter().all(|n| -n.vel_ned_m_s[2] <= Envelope::default().max_climb_m_s + 1e-9));
     let end = t.nodes.last().unwrap().pos_ned_m;
-    assert!((end[0] + 150.0).hypot(end[1]) < 0.5 && (end[2] + alt).abs() < 0.3, "{end:?}");
+    assert!((end[0] + 70.0).hypot(end[1]) < 0.5 && (end[2] + alt).abs() < 0.3, "{end:?}");
 }

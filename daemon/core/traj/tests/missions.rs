@@ -136,8 +136,9 @@ fn show_mission_flies_every_maneuver_and_ends_in_hover_at_the_start() {
         assert_eq!(it.params[0], if it.command == cmd::AILERON_ROLL { 22.0 } else { 0.0 }, "{it:?}");
     }
     assert!(t.nodes.iter().any(|n| n.m.kind == MoveKind::SpeedGain));
-    // The leg home after the loop is joined in flight and climbs at speed; what of the height does
-    // not fit before the start point is climbed in hover there (the compact show's last leg is short).
+    // The leg home after the loop is joined in flight and climbs at speed from the slow-down on;
+    // what of the height does not fit before the start point is climbed at the stop there (the
+    // compact show's last leg is short).
     let loop_end = t.item_end_node.iter().find(|(q, _)| *q == 10).unwrap().1;
     let home = t.item_end_node.iter().find(|(q, _)| *q == 12).unwrap().1;
     let between = &t.nodes[loop_end..home];

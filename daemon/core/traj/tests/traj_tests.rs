@@ -10,6 +10,7 @@ mod continuity;
 mod fingerprints;
 mod generator;
 mod golden;
+mod in_line;
 mod in_place;
 mod missions;
 mod properties;

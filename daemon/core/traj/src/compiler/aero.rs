@@ -142,6 +142,21 @@ impl<'a> Compiler<'a> {
     }
 
 
+    /// The entry speed [m/s] of a maneuver that is entered from forward flight along the track
+    /// it finds (LOOP, AILERON_ROLL, HAMMERHEAD, TO_INVERTED, no entry point of its own, in
+    /// regular flight), so that a leg before it can pass its waypoint in flight; None for any
+    /// other (and for a bad entry speed, which `aerobatic_item` refuses).
+    pub(super) fn in_line_entry_m_s(&self, it: &MissionItem) -> Option<f64> {
+        let from_flight = matches!(it.command, cmd::LOOP | cmd::AILERON_ROLL | cmd::HAMMERHEAD | cmd::TO_INVERTED);
+        if !from_flight || self.b.inverted || !matches!(Self::optional_xy(it), Ok((None, _))) {
+            return None;
+        }
+        let (u_def, u_min) = entry_speeds(it.command);
+        let p1 = it.params[0] as f64;
+        let u_e = if p1 == 0.0 { u_def } else { p1 };
+        (u_e.is_finite() && u_e >= u_min && u_e <= self.env.max_fwd_speed_m_s).then_some(u_e)
+    }
+
     pub(super) fn aerobatic_item(&mut self, it: &MissionItem) -> Result<(), CompileError> {
         let rates = AeroRates::new(self.env.max_rate_rad_s);
         let first_sample = self.b.samples.len();

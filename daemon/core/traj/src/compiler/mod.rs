@@ -25,6 +25,12 @@ const SAME_POINT_M: f64 = 0.5;
 const SAME_ALT_M: f64 = 0.3;
 /// Largest corner flown as a fly-by curve; sharper corners stop and turn in hover.
 const MAX_FLYBY_RAD: f64 = 150.0 * PI / 180.0;
+/// Largest turn onto the track to a waypoint in flight (`join_turn`): a turn-around, and a
+/// little more where the turn itself carries the track past the bearing.
+const MAX_JOIN_TURN_RAD: f64 = 200.0 * PI / 180.0;
+/// A join turn up to this before a maneuver is flown at the speed a maneuver left with (a
+/// larger one slows to the cruise speed first, for a tighter turn).
+const GENTLE_JOIN_RAD: f64 = 30.0 * PI / 180.0;
 /// A turn through a waypoint (param3 = 0) swings out at most this far from the next leg's line
 /// [m]: the corner is flown slower where it would swing out farther (an 80 m square at 10 m/s
 /// cruise would swing out ≈ 20 m at 8 m/s).
@@ -57,12 +63,16 @@ struct Leg {
     /// NAV_WAYPOINT param2: reached (MISSION_ITEM_REACHED) once within this distance [m];
     /// 0: where the leg ends (at the point, or at the turn through it).
     accept_radius_m: f64,
+    /// The leg ends in flight, straight on through the waypoint, because an aerobatic maneuver
+    /// follows that gains its entry speed from there: that entry speed [m/s]. None: the leg ends
+    /// in a corner towards the next leg or at a stop (`fly_leg`).
+    through_m_s: Option<f64>,
 }
 
 impl Leg {
     /// A plain leg to `target` (loiter entries, landings): ends at the point.
     fn to(seq: u16, target: V3, speed: f64) -> Self {
-        Self { seq, target, heading: None, hold_s: 0.0, speed, pirouette: None, pass_radius_m: 0.0, accept_radius_m: 0.0 }
+        Self { seq, target, heading: None, hold_s: 0.0, speed, pirouette: None, pass_radius_m: 0.0, accept_radius_m: 0.0, through_m_s: None }
     }
 }
 
@@ -103,6 +113,17 @@ struct Compiler<'a> {
     /// [`cruise_speed_limit_m_s`] of this airframe and envelope: the envelope's, or computed by
     /// the first DO_CHANGE_SPEED that needs it.
     cruise_limit_m_s: Option<f64>,
+}
+
+/// What a trial synthesis of the compiler is rewound to ([`Compiler::mark_state`]).
+struct StateMark {
+    b: crate::builder::Checkpoint,
+    flight: Flight,
+    reached: usize,
+    deferred: Vec<u16>,
+    pending: Option<Leg>,
+    near_open: Option<(f64, Vec<u16>)>,
+    near_pending: Option<(f64, Vec<u16>)>,
 }
 
 /// How a command uses the item's position (x/y/z), which decides the frames it accepts.
@@ -442,14 +463,11 @@ impl<'a> Compiler<'a> {
             return self.airborne(it.seq);
         }
         self.check_point(it.seq, target)?;
-        if self.pending.is_none() && self.flight == Flight::Moving {
-            // After an aerobatic maneuver: the leg is joined in flight (curve, climb back at
-            // speed) when it can be; else, and always for a leg with a set heading or a
-            // pirouette, back to hover before the leg.
-            let plain = !hdg.is_finite() && self.pirouette.is_none();
-            if !(plain && self.join_leg_in_flight(it.seq, target)) {
-                self.stop();
-            }
+        if self.pending.is_none() && self.flight == Flight::Moving && (hdg.is_finite() || self.pirouette.is_some()) {
+            // After an aerobatic maneuver a leg with a set heading or a pirouette starts from
+            // hover; a plain leg is joined in flight when it is flown (`fly_leg`, which knows
+            // what follows it).
+            self.stop();
         }
         let from = self.pending.map_or(self.b.pos(), |p| p.target);
         let dh = ((target.x - from.x).powi(2) + (target.y - from.y).powi(2)).sqrt();
@@ -472,6 +490,11 @@ impl<'a> Compiler<'a> {
                 self.hover_here(it.seq, hdg, hold);
                 return Ok(());
             }
+            if self.pending.is_none() && self.flight == Flight::Moving && hold == 0.0 && !hdg.is_finite() {
+                // A maneuver left the helicopter at the waypoint: reached as it passes.
+                self.mark_do(it.seq);
+                return Ok(());
+            }
             return Err(err(it.seq, Rule::ZeroLengthLeg, format!("same point as the previous one ({dh:.2} m)")));
         }
         let accept = Self::finite_param(it, 1)?;
@@ -492,6 +515,7 @@ impl<'a> Compiler<'a> {
             pirouette: self.pirouette.take(),
             pass_radius_m: pass,
             accept_radius_m: accept,
+            through_m_s: None,
         };
         // Pirouette legs are checked now so that the refusal names the right item.
         if let Some(p) = leg.pirouette {
@@ -530,29 +554,56 @@ impl<'a> Compiler<'a> {
         Ok(())
     }
 
-    /// Joins the leg to `target` in flight after an aerobatic maneuver instead of stopping:
-    /// slows to the cruise speed (if faster), turns with a fly-by curve (corner bank) so that the
-    /// new track points at the target, and wins back the height the maneuver lost (the
-    /// hammerhead exits ≈ 30 m below its entry) in forward flight at the envelope's climb rate
-    /// (`segments::climb`) instead of stopping and climbing in hover. True: moving along the
-    /// leg at its altitude, the leg goes on as after a fly-by corner. False: nothing flown when
-    /// the target is behind more than the fly-by limit, too close, or the curve or the climb
-    /// would leave the collective margin; or, when the whole climb does not fit before the
-    /// target, the part that fits has been flown and the caller stops (the rest is climbed in
-    /// hover).
-    fn join_leg_in_flight(&mut self, seq: u16, target: V3) -> bool {
+    /// Whether the current track (flying, after a maneuver or a fly-over) leads to `target`:
+    /// ahead, and off the track's line by less than a quarter of [`SAME_POINT_M`].
+    fn on_track_to(&self, target: V3) -> bool {
+        let e = V3::new(self.b.chi.cos(), self.b.chi.sin(), 0.0);
         let cur = self.b.pos();
+        let d = V3::new(target.x - cur.x, target.y - cur.y, 0.0);
+        d.dot(&e) > SAME_POINT_M && (d - e * d.dot(&e)).norm() < 0.25 * SAME_POINT_M
+    }
+
+    /// Turns onto the track to `target` in flight (after an aerobatic maneuver, or after a
+    /// waypoint flown over) instead of stopping: a curve at the corner bank whose end points the
+    /// track at the target after slowing to the cruise speed (up to a turn-around: a maneuver
+    /// that left away from the target); with `keep_speed` (a maneuver follows the leg, which
+    /// passes its waypoint at speed) at the current speed where that is a gentle turn (≤ 30°:
+    /// the small misalignment a maneuver leaves, kept at its exit speed). A leg that slows down
+    /// anyway slows down first: a turn at a maneuver's exit speed asks the rotor for more
+    /// thrust where a weak airframe has none left (±20 % Monte Carlo of the demo show: 2 m more
+    /// below the path in the turn). True: on the track to the target, moving (the leg's speed
+    /// and height are `fly_leg`'s). False: nothing flown (the target within the turn, the curve
+    /// beyond the collective margin, a sideslip).
+    fn join_turn(&mut self, seq: u16, target: V3, keep_speed: bool) -> bool {
         let u0 = self.b.last().u_x;
         if u0 < 2.0 || self.b.beta.abs() > 1e-6 {
             return false;
         }
-        let (w, wd, a) = (self.env.max_climb_m_s, self.env.max_vert_accel_m_s2, self.env.max_accel_m_s2);
-        let u = self.cruise.min(u0).min(self.env.speed_limit_m_s(0.0));
+        let u_cruise = self.cruise.min(u0).min(self.env.speed_limit_m_s(0.0));
+        let gentle = if keep_speed { self.turn_onto(target, u0).filter(|d| d.abs() <= GENTLE_JOIN_RAD && u0 <= self.env.speed_limit_m_s(0.0)) } else { None };
+        let Some((u, dchi)) = gentle.map(|d| (u0, d)).or_else(|| self.turn_onto(target, u_cruise).map(|d| (u_cruise, d))) else {
+            return false;
+        };
+        self.b.item = Some(seq);
+        accel::change_speed(&mut self.b, u, 0.0, MoveKind::Decelerate);
+        let bank = self.corner_bank(u);
+        curve::curve(&mut self.b, dchi, bank);
+        self.b.item = None;
+        true
+    }
+
+    /// The Δχ of a curve at `u` (after slowing from the current speed to it) whose end points
+    /// the track at `target`, if the target is then ahead on the track and the curve keeps the
+    /// collective margin.
+    fn turn_onto(&self, target: V3, u: f64) -> Option<f64> {
+        let cur = self.b.pos();
+        let u0 = self.b.last().u_x;
         let chi = self.b.chi;
         let e = V3::new(chi.cos(), chi.sin(), 0.0);
-        // Where the slow-down ends, then the curve's Δχ by fixed point: after the curve the
-        // track must point at the target (the curve displaces the start of the new track).
-        let p0 = cur + e * accel::plan(u0, u, a).1;
+        // Where the slow-down ends, then Δχ by fixed point: after the curve the track must point
+        // at the target (the curve displaces the start of the new track). The bearing is
+        // unwrapped about the current Δχ, so that a turn-around (|Δχ| near π) keeps its side.
+        let p0 = cur + e * if (u - u0).abs() < 1e-9 { 0.0 } else { accel::plan(u0, u, self.env.max_accel_m_s2).1 };
         let bearing = |p: V3| (target.y - p.y).atan2(target.x - p.x);
         let mut dchi = wrap_pi(bearing(p0) - chi);
         // Eight steps, or fewer once a step returns its input bit for bit (the rest would
@@ -560,15 +611,15 @@ impl<'a> Compiler<'a> {
         let mut last: Option<(f64, V3)> = None;
         for _ in 0..8 {
             let disp = self.curve_displacement(chi, u, dchi);
-            let next = wrap_pi(bearing(p0 + disp) - chi);
+            let next = dchi + wrap_pi(bearing(p0 + disp) - chi - dchi);
             last = Some((dchi, disp));
             if next.to_bits() == dchi.to_bits() {
                 break;
             }
             dchi = next;
         }
-        if dchi.abs() > MAX_FLYBY_RAD {
-            return false;
+        if dchi.abs() > MAX_JOIN_TURN_RAD {
+            return None;
         }
         let p1 = p0
             + match last {
@@ -578,31 +629,26 @@ impl<'a> Compiler<'a> {
         let e1 = V3::new((chi + dchi).cos(), (chi + dchi).sin(), 0.0);
         let d = V3::new(target.x - p1.x, target.y - p1.y, 0.0);
         let (along, lateral) = (d.dot(&e1), (d - e1 * d.dot(&e1)).norm());
-        let d_stop = accel::plan(u, 0.0, a).1;
-        if lateral > 0.25 * SAME_POINT_M || along < d_stop || !self.curve_keeps_margin(u, dchi) {
-            return false;
+        (lateral <= 0.25 * SAME_POINT_M && along >= SAME_POINT_M && self.curve_keeps_margin(u, dchi)).then_some(dchi)
+    }
+
+    /// The height change of `dz` (NED) that fits in flight at `u` within `room_m` of track:
+    /// all of it, else (a climb back after a maneuver, on a waypoint too close for it) the part
+    /// that fits, else none.
+    fn height_that_fits(&self, dz: f64, u: f64, room_m: f64) -> f64 {
+        if dz.abs() <= SAME_ALT_M || u < 2.0 || room_m <= 0.0 {
+            return 0.0;
         }
-        let dh_up = cur.z - target.z;
-        // Height the room before the stop allows at u (the climb-rate profile of 6.3.3).
-        let room_s = (along - d_stop) / u;
-        let dh_room = if room_s >= 2.0 * w / wd { w * (room_s - w / wd) } else { 0.25 * wd * room_s * room_s };
-        let mut dh_climb = if dh_up > SAME_ALT_M { dh_up.min(dh_room) } else { 0.0 };
+        let mut dz_fly = dz;
         // The synthesised profile is quantised to whole samples: shrink until it fits.
-        while dh_climb > SAME_ALT_M && climb::plan(dh_climb, u, w, wd).1 > along - d_stop {
-            dh_climb *= 0.98;
+        while dz_fly.abs() > SAME_ALT_M && self.height_dist(dz_fly, u) > room_m {
+            dz_fly *= 0.98;
         }
-        if dh_climb > SAME_ALT_M && !self.climb_keeps_margin(u, dh_climb) {
-            return false;
+        if dz_fly.abs() > SAME_ALT_M && self.height_in_flight_ok(dz_fly, u) {
+            dz_fly
+        } else {
+            0.0
         }
-        self.b.item = Some(seq);
-        accel::change_speed(&mut self.b, u, 0.0, MoveKind::Decelerate);
-        let bank = self.corner_bank(u);
-        curve::curve(&mut self.b, dchi, bank);
-        if dh_climb > SAME_ALT_M {
-            climb::climb_along_track(&mut self.b, dh_climb, w, wd);
-        }
-        self.b.item = None;
-        dh_up - dh_climb <= SAME_ALT_M
     }
 
     /// Whether a curve by `dchi` at `u` m/s from level flight keeps every nominal control
@@ -624,6 +670,17 @@ impl<'a> Compiler<'a> {
         straight::straight(&mut b, MoveKind::Straight, u);
         climb::climb_along_track(&mut b, dh_up, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2);
         straight::straight(&mut b, MoveKind::Straight, u);
+        b.within_margin()
+    }
+
+    /// Whether a climb by `dh_up` while the speed changes from `u0` to `u1` m/s (from level
+    /// flight at `u0`) keeps every nominal control within its margin.
+    fn climb_changing_speed_keeps_margin(&self, u0: f64, u1: f64, dh_up: f64) -> bool {
+        let mut b = Builder::new(self.b.params, self.env, V3::new(0.0, 0.0, -100.0), 0.0, MoveKind::Hover);
+        accel::change_speed(&mut b, u0, 0.0, MoveKind::Accelerate);
+        straight::straight(&mut b, MoveKind::Straight, u0);
+        climb::climb_changing_speed(&mut b, dh_up, u1, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2);
+        straight::straight(&mut b, MoveKind::Straight, u1);
         b.within_margin()
     }
 
@@ -744,11 +801,22 @@ impl<'a> Compiler<'a> {
     }
 
     /// Flies `leg` from the current state. With `next` (a following waypoint) the corner may be
-    /// flown in flight (through the point or as a fly-by curve, param3); otherwise the leg ends
-    /// in hover at the waypoint. Height changes are flown along the leg when they fit (class 7:
-    /// no stop for an altitude change), else vertically in hover (climbs before the leg,
-    /// descents at its end).
+    /// flown in flight (through the point or as a fly-by curve, param3); with
+    /// `leg.through_m_s` (a maneuver follows) the leg passes the waypoint at speed, straight
+    /// on; otherwise the leg ends in hover at the waypoint. Height changes are flown along the
+    /// leg when they fit (class 7: no stop for an altitude change), else vertically in hover
+    /// (climbs before the leg, descents at its end). In flight (after a maneuver) the leg is
+    /// joined without a stop: a turn onto its track, the climb back at speed, and what does
+    /// not fit before a waypoint that is passed in flight carried on past it.
     fn fly_leg(&mut self, leg: Leg, next: Option<Leg>) -> Result<(), CompileError> {
+        if self.flight == Flight::Moving {
+            // Onto the track to this waypoint, else (a set heading, a pirouette, a turn that
+            // does not fit) from hover.
+            let plain = leg.heading.is_none() && leg.pirouette.is_none();
+            if !(plain && (self.on_track_to(leg.target) || self.join_turn(leg.seq, leg.target, leg.through_m_s.is_some()))) {
+                self.stop();
+            }
+        }
         let a_max = self.env.max_accel_m_s2;
         let leg_start = self.b.samples.len();
         let cur = self.b.pos();
@@ -776,6 +844,9 @@ impl<'a> Compiler<'a> {
         if self.flight == Flight::Hover && dz_fly == 0.0 && dz < -SAME_ALT_M {
             vertical::vertical(&mut self.b, MoveKind::Vertical, dz, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2, 0.0);
         }
+        // From hover the leg passes its waypoint in flight unless a descent is left for hover
+        // at its end, or there is no leg to fly.
+        let through = leg.through_m_s.is_some() && !(self.flight == Flight::Hover && (dist < SAME_POINT_M || (dz_fly == 0.0 && dz > SAME_ALT_M)));
         self.b.item = Some(leg.seq);
         if self.flight == Flight::Hover {
             if dist >= SAME_POINT_M {
@@ -790,7 +861,7 @@ impl<'a> Compiler<'a> {
                 self.b.chi = chi_leg;
                 self.b.beta = chi_leg - (psi_now + dpsi);
                 let pir_dist = |u: f64| pir.map_or(0.0, |p| u * straight::pirouette_duration(p.turns, p.r_max, self.env.hover_yaw_accel_rad_s2));
-                let flyby = [true, false].into_iter().find_map(|exact| self.plan_flyby(&leg, next, beta, chi_leg, u_max, dist, 0.0, pir.is_some(), dz_fly, exact));
+                let flyby = [true, false].into_iter().find_map(|exact| self.plan_flyby(&leg, next, beta, chi_leg, u_max, dist, 0.0, pir.is_some(), dz_fly, exact, false));
                 match flyby {
                     Some((u_c, l1, dchi, bank)) => {
                         // A corner slower than the leg's speed (a height change on the next
@@ -815,17 +886,18 @@ impl<'a> Compiler<'a> {
                     }
                     None => {
                         // Largest speed whose acceleration, pirouette, height change and
-                        // deceleration fit.
+                        // deceleration (none when the leg ends in flight) fit.
+                        let speed_changes = if through { 1.0 } else { 2.0 };
                         let mut u = u_max;
                         loop {
                             let (_, d_a) = accel::plan(0.0, u, a_max);
-                            if 2.0 * d_a + pir_dist(u) + self.height_dist(dz_fly, u) <= dist || u < 0.3 {
+                            if speed_changes * d_a + pir_dist(u) + self.height_dist(dz_fly, u) <= dist || u < 0.3 {
                                 break;
                             }
                             u *= 0.97;
                         }
                         let (_, d_a) = accel::plan(0.0, u, a_max);
-                        let free = (dist - 2.0 * d_a - pir_dist(u)).max(0.0);
+                        let free = (dist - speed_changes * d_a - pir_dist(u)).max(0.0);
                         self.b.item = Some(leg.seq);
                         accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
                         if let Some(p) = pir {
@@ -836,18 +908,21 @@ impl<'a> Compiler<'a> {
                         } else {
                             self.cruise(free, dz_fly);
                         }
+                        if through {
+                            return Ok(self.pass_in_flight(&leg, leg_start));
+                        }
                         accel::change_speed(&mut self.b, 0.0, 0.0, MoveKind::Decelerate);
                     }
                 }
             }
         } else {
-            // Moving along this leg after a corner flown in flight: remaining distance along
-            // the track, the height change on the way if it fits.
+            // Moving along this leg after a corner flown in flight, a maneuver or a waypoint
+            // flown over: remaining distance along the track, the height change on the way if
+            // it fits.
             let e = V3::new(self.b.chi.cos(), self.b.chi.sin(), 0.0);
             let rem = d.dot(&e);
             let u0 = self.b.last().u_x;
             let u_leg = self.leg_speed(&leg, beta);
-            let dz_fits = |c: &Self, u: f64, d_c: f64| d_c + accel::plan(u, 0.0, a_max).1 + c.height_dist(dz, u) <= rem && c.height_in_flight_ok(dz, u);
             // The corner in flight at the leg's speed, the current one, or slower (a height
             // change on the next leg may need it); else to a stop at the point.
             // Also the speeds between the current one and the leg's (accelerate after a slow
@@ -861,17 +936,25 @@ impl<'a> Compiler<'a> {
             candidates.sort_by(|a, b| b.total_cmp(a));
             // (cruise speed, its speed change, corner speed, its speed change, height, corner)
             let mut plan = None;
-            // A fly-by passing at param3 first (`exact`), else one passing closer.
+            // A fly-by passing at param3 first (`exact`), else one passing closer; last (after
+            // a maneuver whose climb back does not fit before the corner) one that carries the
+            // rest of the climb round the corner onto the next leg.
             if next.is_some() {
-                'search: for exact in [true, false] {
+                'search: for (exact, carry) in [(true, false), (false, false), (false, true)] {
                     for &u_c in &candidates {
                         for u in [u_leg.max(u_c), u_c] {
                             let d_c = if (u - u0).abs() < 1e-9 { 0.0 } else { accel::plan(u0, u, a_max).1 };
                             let d_s = if (u - u_c).abs() < 1e-9 { 0.0 } else { accel::plan(u, u_c, a_max).1 };
-                            let dz_fly = if dz.abs() > SAME_ALT_M && self.height_in_flight_ok(dz, u) { dz } else { 0.0 };
+                            let dz_fly = if carry {
+                                self.height_that_fits(dz, u, rem - d_c - d_s)
+                            } else if dz.abs() > SAME_ALT_M && self.height_in_flight_ok(dz, u) {
+                                dz
+                            } else {
+                                0.0
+                            };
                             // plan_flyby counts the height change at the corner speed; it is flown at u.
                             let avail = rem - d_c - d_s - self.height_dist(dz_fly, u) + self.height_dist(dz_fly, u_c);
-                            if let Some(f) = self.plan_flyby(&leg, next, beta, self.b.chi, u_c, avail, u_c, false, dz_fly, exact) {
+                            if let Some(f) = self.plan_flyby(&leg, next, beta, self.b.chi, u_c, avail, u_c, false, dz_fly, exact, carry) {
                                 plan = Some((u, d_c, u_c, d_s, dz_fly, Some(f)));
                                 break 'search;
                             }
@@ -879,15 +962,48 @@ impl<'a> Compiler<'a> {
                     }
                 }
             }
+            let no_stop_before = accel::plan(u0, 0.0, a_max).1 > rem + SAME_POINT_M;
+            if plan.is_none() && (leg.through_m_s.is_some() || (no_stop_before && next.is_some_and(|n| n.heading.is_none() && n.pirouette.is_none()))) {
+                // Passed in flight, straight on: a maneuver follows (its speed gain goes on from
+                // here), or a leg whose corner does not fit where a stop does not fit either (a
+                // maneuver's exit too close to it: flown over instead of past and back; the next
+                // leg turns onto its track after the waypoint).
+                self.b.item = Some(leg.seq);
+                self.over_waypoint(&leg, rem, dz);
+                return Ok(self.pass_in_flight(&leg, leg_start));
+            }
+            if plan.is_none() && no_stop_before {
+                // A stop the waypoint is too close for (the plan needs one there): to a stop,
+                // then back to it from hover.
+                self.stop();
+                return self.fly_leg(leg, next);
+            }
             let (u, d_c, u_c, d_s, dz_fly, flyby) = plan.unwrap_or_else(|| {
+                // At the leg's speed where its speed change and the stop fit (slower than a
+                // maneuver's exit: more of the climb back fits), the height change on the way as
+                // far as it fits, the rest in hover at the point.
                 let (_, d_c) = accel::plan(u0, u_leg, a_max);
-                let u = if d_c + accel::plan(u_leg, 0.0, a_max).1 + self.height_dist(dz, u_leg) <= rem { u_leg } else { u0 };
+                let u = if d_c + accel::plan(u_leg, 0.0, a_max).1 <= rem { u_leg } else { u0 };
                 let d_c = if u == u0 { 0.0 } else { d_c };
-                let dz_fly = if dz_fits(self, u, d_c) { dz } else { 0.0 };
+                let dz_fly = self.height_changing_speed(dz, u, rem - accel::plan(u, 0.0, a_max).1);
                 (u, d_c, u, 0.0, dz_fly, None)
             });
             self.b.item = Some(leg.seq);
-            accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
+            if flyby.is_none() {
+                // To the stop: the speed change (with the climb during it), then the slow-down,
+                // with the rest of a climb back during it and, where the slow-down is the
+                // shorter, at its end in hover (one segment, no hover rotation or restart).
+                let (_, d_d) = accel::plan(u, 0.0, a_max);
+                self.fly_changing_speed(u, dz_fly, rem - d_d);
+                let dh_rest = self.b.pos().z - leg.target.z;
+                if dh_rest > SAME_ALT_M && self.climb_changing_speed_keeps_margin(u, 0.0, dh_rest) {
+                    climb::climb_changing_speed(&mut self.b, dh_rest, 0.0, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2);
+                } else {
+                    accel::change_speed(&mut self.b, 0.0, 0.0, MoveKind::Decelerate);
+                }
+            } else {
+                accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
+            }
             match flyby {
                 Some((_, l1, dchi, bank)) => {
                     self.cruise(rem - d_c - d_s - l1, dz_fly);
@@ -895,11 +1011,7 @@ impl<'a> Compiler<'a> {
                     self.fly_corner(&leg, next, dchi, bank, leg_start);
                     return Ok(());
                 }
-                None => {
-                    let (_, d_d) = accel::plan(u, 0.0, a_max);
-                    self.cruise(rem - d_c - d_d, dz_fly);
-                    accel::change_speed(&mut self.b, 0.0, 0.0, MoveKind::Decelerate);
-                }
+                None => {}
             }
         }
         self.flight = Flight::Hover;
@@ -916,6 +1028,107 @@ impl<'a> Compiler<'a> {
         self.mark_waypoint(&leg, leg_start);
         self.b.item = None;
         Ok(())
+    }
+
+    /// The rest of a leg flown in flight over its waypoint, straight on (`rem` m along the
+    /// track, height change `dz`): the speed the waypoint is passed at and the height change on
+    /// the way. Before a maneuver: the fastest of the current speed (a maneuver's exit speed
+    /// feeds the next one, whose speed gain after the waypoint changes it) and slower ones down
+    /// to the leg's at which the whole climb back fits (slower, it takes less track); else the
+    /// leg's speed, as near as the speed change reaches within `rem`. Where the whole height
+    /// change fits at none, the speed that flies the most of it, and the rest is carried on
+    /// past the waypoint: into the maneuver that follows (whose floor check counts it) or onto
+    /// the next leg.
+    fn over_waypoint(&mut self, leg: &Leg, rem: f64, dz: f64) {
+        let a_max = self.env.max_accel_m_s2;
+        let u0 = self.b.last().u_x;
+        let u_leg = self.leg_speed(leg, 0.0);
+        let reach = |u: f64| if (u - u0).abs() < 1e-9 { 0.0 } else { accel::plan(u0, u, a_max).1 };
+        // The speed nearest `u` (from the current one) that the speed change reaches in `rem`.
+        let reachable = |u: f64| {
+            if reach(u) <= rem {
+                return u;
+            }
+            let (mut ok, mut far) = (u0, u);
+            for _ in 0..30 {
+                let mid = 0.5 * (ok + far);
+                if reach(mid) <= rem {
+                    ok = mid;
+                } else {
+                    far = mid;
+                }
+            }
+            ok
+        };
+        let mut speeds = Vec::new();
+        if leg.through_m_s.is_some() {
+            let mut v = u0;
+            while v > u_leg {
+                speeds.push(v);
+                v *= 0.85;
+            }
+        }
+        speeds.push(reachable(u_leg));
+        let mut best: Option<(f64, f64)> = None;
+        for u in speeds {
+            let dz_fly = self.height_changing_speed(dz, u, rem);
+            if best.is_none_or(|(_, b)| dz_fly.abs() > b.abs()) {
+                best = Some((u, dz_fly));
+            }
+            if (dz_fly - dz).abs() < 1e-9 {
+                break;
+            }
+        }
+        let (u, dz_fly) = best.unwrap_or((u0, 0.0));
+        self.fly_changing_speed(u, dz_fly, rem);
+    }
+
+    /// The height change of `dz` (NED) that fits in flight within `room_m` of track while the
+    /// speed changes from the current one to `u`: a climb during the speed change and after it
+    /// ([`climb::climb_changing_speed`]: slowing down, the climb back after a maneuver starts at
+    /// once), a descent after it at `u` ([`Self::height_that_fits`]); all of it, else the part
+    /// that fits, else none.
+    fn height_changing_speed(&self, dz: f64, u: f64, room_m: f64) -> f64 {
+        let a_max = self.env.max_accel_m_s2;
+        let u0 = self.b.last().u_x;
+        let d_c = if (u - u0).abs() < 1e-9 { 0.0 } else { accel::plan(u0, u, a_max).1 };
+        if dz >= -SAME_ALT_M {
+            return self.height_that_fits(dz, u, room_m - d_c);
+        }
+        let (w, wd) = (self.env.max_climb_m_s, self.env.max_vert_accel_m_s2);
+        if u < 2.0 || room_m <= 0.0 {
+            return 0.0;
+        }
+        let mut dh = -dz;
+        // The synthesised profile is quantised to whole samples: shrink until it fits.
+        while dh > SAME_ALT_M && climb::plan_changing_speed(dh, u0, u, w, wd, a_max).1 > room_m {
+            dh *= 0.98;
+        }
+        if dh > SAME_ALT_M && self.climb_changing_speed_keeps_margin(u0, u, dh) {
+            -dh
+        } else {
+            0.0
+        }
+    }
+
+    /// Flies `dist` m straight on while the speed changes from the current one to `u` and the
+    /// height by `dz` (NED; the caller has checked that it fits: [`Self::height_changing_speed`]):
+    /// a climb during the speed change, a descent at the end.
+    fn fly_changing_speed(&mut self, u: f64, dz: f64, dist: f64) {
+        if dz < -SAME_ALT_M {
+            let d = climb::climb_changing_speed(&mut self.b, -dz, u, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2);
+            straight::straight(&mut self.b, MoveKind::Straight, (dist - d).max(0.0));
+        } else {
+            let d_c = accel::change_speed(&mut self.b, u, 0.0, MoveKind::Accelerate);
+            self.cruise((dist - d_c).max(0.0), dz);
+        }
+    }
+
+    /// A leg that ends in flight at its waypoint: reached there, moving on along the track.
+    fn pass_in_flight(&mut self, leg: &Leg, leg_start: usize) {
+        self.flight = Flight::Moving;
+        self.mark_waypoint(leg, leg_start);
+        self.b.item = None;
     }
 
     /// Horizontal positions of a curve by `dchi` from track `chi` at `u`, started at the origin.
@@ -989,11 +1202,12 @@ impl<'a> Compiler<'a> {
     /// Fly-by (param3 > 0): the curve tangent to both legs, slower where it would pass the point
     /// farther than param3.
     #[allow(clippy::too_many_arguments)]
-    fn plan_flyby(&self, leg: &Leg, next: Option<Leg>, beta: f64, chi: f64, u_max: f64, avail: f64, u_entry: f64, pirouette: bool, dz_leg: f64, exact: bool) -> Option<(f64, f64, f64, f64)> {
+    fn plan_flyby(&self, leg: &Leg, next: Option<Leg>, beta: f64, chi: f64, u_max: f64, avail: f64, u_entry: f64, pirouette: bool, dz_leg: f64, exact: bool, carry: bool) -> Option<(f64, f64, f64, f64)> {
         let next = next?;
-        // The leg's height change must be flown on the way (else it ends in hover at the point).
+        // The leg's height change must be flown on the way (else it ends in hover at the point),
+        // unless `carry`: the rest of a climb back after a maneuver goes on along the next leg.
         let dz_unflown = leg.target.z - self.b.pos().z - dz_leg;
-        if leg.hold_s > 0.0 || pirouette || beta.abs() > 1e-6 || next.heading.is_some() || dz_unflown.abs() > SAME_ALT_M {
+        if leg.hold_s > 0.0 || pirouette || beta.abs() > 1e-6 || next.heading.is_some() || (dz_unflown.abs() > SAME_ALT_M && !carry) {
             return None;
         }
         let d2 = V3::new(next.target.x - leg.target.x, next.target.y - leg.target.y, 0.0);
@@ -1458,8 +1672,46 @@ impl<'a> Compiler<'a> {
 
     fn aerobatic(&mut self, it: &MissionItem) -> Result<(), CompileError> {
         self.airborne(it.seq)?;
+        // A maneuver entered from forward flight after a plain leg: the leg passes its waypoint
+        // at speed, straight on, and the maneuver gains its entry speed from there (shows in
+        // line, issue 16: the thesis's aileron roll took its speed from the hammerhead before
+        // it, 8.3.4) instead of stopping at the waypoint and gaining it from hover. The leg
+        // then carries into the maneuver what it could not climb back of an earlier maneuver's
+        // loss; where that puts the maneuver below its floor margin, the leg ends at a stop
+        // instead, the rest climbed in hover (the height does not allow the join).
+        let plain = |p: &Leg| p.hold_s == 0.0 && p.heading.is_none() && p.pirouette.is_none();
+        if let (Some(u_e), Some(p)) = (self.in_line_entry_m_s(it), self.pending.filter(plain)) {
+            let mark = self.mark_state();
+            self.pending = Some(Leg { through_m_s: Some(u_e), ..p });
+            self.flush()?;
+            match self.aerobatic_item(it) {
+                Err(e) if e.rule == Rule::BelowFloor => self.restore_state(mark),
+                r => return r,
+            }
+        }
         self.flush()?;
         self.aerobatic_item(it)
+    }
+
+    /// The compiler's state before a trial (see [`Self::restore_state`]).
+    fn mark_state(&self) -> StateMark {
+        StateMark {
+            b: self.b.checkpoint(),
+            flight: self.flight,
+            reached: self.reached.len(),
+            deferred: self.deferred.clone(),
+            pending: self.pending,
+            near_open: self.near_open.clone(),
+            near_pending: self.near_pending.clone(),
+        }
+    }
+
+    /// Drops everything a trial flew since `m` was taken.
+    fn restore_state(&mut self, m: StateMark) {
+        self.b.rewind(&m.b);
+        self.flight = m.flight;
+        self.reached.truncate(m.reached);
+        (self.deferred, self.pending, self.near_open, self.near_pending) = (m.deferred, m.pending, m.near_open, m.near_pending);
     }
 
     /// A maneuver flown from hover (FLIP, FUNNEL): airborne and upright; the legs before it are

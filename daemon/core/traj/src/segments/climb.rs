@@ -9,7 +9,7 @@
 
 use crate::builder::{drag_acc_ned, gravity, Builder, Regular};
 use crate::node::{MoveKind, Tolerances, DT_SAMPLE_S};
-use crate::profiles::RateProfile;
+use crate::profiles::{quintic_distance, quintic_velocity, RateProfile};
 use crate::quat::{Uq, V3};
 use akro_model::tilt::steady_tilt_rad;
 use akro_model::Drag;
@@ -25,27 +25,37 @@ pub fn plan(dh_up_m: f64, u_m_s: f64, w_max: f64, wd_max: f64) -> (f64, f64) {
 /// horizontal speed u_X, climb (descent) rate peak `w_max` [m/s], vertical acceleration
 /// `wd_max` [m/s²]. Returns the horizontal distance covered [m].
 pub fn climb_along_track(b: &mut Builder, dh_up_m: f64, w_max: f64, wd_max: f64) -> f64 {
-    let l = *b.last();
-    let u = l.u_x;
+    let u = b.last().u_x;
     if dh_up_m.abs() <= 1e-9 || u <= 1e-9 {
         return 0.0;
     }
-    b.begin(MoveKind::Straight, Tolerances { pos_m: 5.0, vel_m_s: 2.0, min_speed_m_s: 0.5 * u });
+    let n = climb_samples(b, dh_up_m, u, 0.0, w_max, wd_max, MoveKind::Straight);
+    u * n as f64 * DT_SAMPLE_S
+}
+
+/// The samples of a climb by `dh_up_m` (rate profile of eqs. 6.5–6.6 at `w_max`, `wd_max`)
+/// along the current track while the horizontal speed goes from the current u_X to `u1_m_s` in
+/// `t_u_s` (5th-order law; 0: constant speed), as move `kind`; the rest at `u1_m_s`. The body
+/// pitch puts the thrust along the required specific force. Returns the number of samples.
+fn climb_samples(b: &mut Builder, dh_up_m: f64, u1_m_s: f64, t_u_s: f64, w_max: f64, wd_max: f64, kind: MoveKind) -> usize {
+    let u0 = b.last().u_x;
+    b.begin(kind, Tolerances { pos_m: 5.0, vel_m_s: 2.0, min_speed_m_s: 0.5 * u1_m_s.min(u0) });
     let pw = RateProfile::for_angle(dh_up_m, w_max, wd_max, DT_SAMPLE_S);
-    let n = Builder::n_samples(pw.duration());
+    let n = Builder::n_samples(t_u_s.max(pw.duration()));
     let (chi, beta) = (b.chi, b.beta);
     let dir = V3::new(chi.cos(), chi.sin(), 0.0);
     let drag = Drag::new(b.params);
-    let mut theta_b = b.theta_xr - steady_tilt_rad(&drag, beta, u).abs();
+    let mut theta_b = b.theta_xr - steady_tilt_rad(&drag, beta, u0).abs();
     // Central difference of the rate profile for the vertical acceleration (as in 6.3.3).
     let h = 1e-4;
     for i in 1..=n {
         let t = i as f64 * DT_SAMPLE_S;
+        let (u, ud) = if t < t_u_s { quintic_velocity(u0, u1_m_s, t_u_s, t) } else { (u1_m_s, 0.0) };
         let w_up = pw.rate(t);
         let wd_up = if t < pw.duration() { (pw.rate(t + h) - pw.rate(t - h)) / (2.0 * h) } else { 0.0 };
         // NED: down is +z.
         let vel = dir * u - V3::z() * w_up;
-        let acc = -V3::z() * wd_up;
+        let acc = dir * ud - V3::z() * wd_up;
         // Pitch of −zB along F = a − g − D/m; the drag depends weakly on the pitch: iterate.
         for _ in 0..4 {
             let q = Uq::from_euler_angles(0.0, theta_b, chi);
@@ -57,7 +67,39 @@ pub fn climb_along_track(b: &mut Builder, dh_up_m: f64, w_max: f64, wd_max: f64)
         let r = Regular { vel, acc, chi, theta_xr: theta_b + alpha, phi_xr: 0.0, beta, u_x };
         b.push_regular(&r);
     }
-    u * n as f64 * DT_SAMPLE_S
+    n
+}
+
+/// Duration [s] and horizontal distance [m] of [`climb_changing_speed`]: a climb by `dh_up_m`
+/// (> 0) while the horizontal speed changes from `u0_m_s` to `u1_m_s` at the acceleration limit
+/// `a_max` (5th-order law), whichever takes longer; the rest at `u1_m_s`.
+pub fn plan_changing_speed(dh_up_m: f64, u0_m_s: f64, u1_m_s: f64, w_max: f64, wd_max: f64, a_max: f64) -> (f64, f64) {
+    let t_u = if (u1_m_s - u0_m_s).abs() < 1e-9 { 0.0 } else { crate::segments::accel::plan(u0_m_s, u1_m_s, a_max).0 };
+    let t_w = plan(dh_up_m, 0.0, w_max, wd_max).0;
+    let t = Builder::n_samples(t_u.max(t_w)) as f64 * DT_SAMPLE_S;
+    let d_u = if t_u > 0.0 { quintic_distance(u0_m_s, u1_m_s, t_u) } else { 0.0 };
+    (t, d_u + u1_m_s * (t - t_u))
+}
+
+/// Climbs by `dh_up_m` along the current track while the horizontal speed changes from the
+/// current u_X to `u1_m_s` (5th-order law at the envelope's acceleration limit, eqs.
+/// 6.18–6.20; the climb rate as in [`climb_along_track`], eqs. 6.5–6.6): after a maneuver that
+/// left fast and low, the height is won back while slowing down instead of after it (the
+/// slow-down of a 22 m/s exit to cruise takes ≈ 130 m, in which the envelope's climb rate
+/// wins back ≈ 15 m). The body pitch puts the thrust along the required specific force, as in
+/// [`climb_along_track`]. Returns the horizontal distance covered [m] (that of
+/// [`plan_changing_speed`] to the builder's integration).
+pub fn climb_changing_speed(b: &mut Builder, dh_up_m: f64, u1_m_s: f64, w_max: f64, wd_max: f64) -> f64 {
+    let u0 = b.last().u_x;
+    if dh_up_m.abs() <= 1e-9 {
+        return crate::segments::accel::change_speed(b, u1_m_s, 0.0, MoveKind::Accelerate);
+    }
+    let t_u = if (u1_m_s - u0).abs() < 1e-9 { 0.0 } else { crate::segments::accel::plan(u0, u1_m_s, b.env.max_accel_m_s2).0 };
+    let kind = if u1_m_s < u0 { MoveKind::Decelerate } else { MoveKind::Straight };
+    let x0 = b.pos();
+    let dir = V3::new(b.chi.cos(), b.chi.sin(), 0.0);
+    climb_samples(b, dh_up_m, u1_m_s, t_u, w_max, wd_max, kind);
+    (b.pos() - x0).dot(&dir)
 }
 
 #[cfg(test)]
@@ -112,6 +154,42 @@ mod tests {
         let n0 = nodes.iter().rfind(|n| n.m.kind == MoveKind::Accelerate).unwrap().u_nom[2];
         let mid = nodes[nodes.len() / 2].u_nom[2];
         assert!(mid > n0 + 0.02, "climb δcol {mid} vs level {n0}");
+    }
+
+    #[test]
+    fn climbs_while_slowing_down_and_ends_level_at_the_new_speed() {
+        let p = HeliParams::akroheli();
+        let env = Envelope::default();
+        let fly = |dh: f64| {
+            let mut b = Builder::new(&p, &env, V3::new(0.0, 0.0, -60.0), 0.0, MoveKind::Hover);
+            accel::change_speed(&mut b, 22.0, 0.0, MoveKind::Accelerate);
+            let (x0, n0) = (b.pos(), b.samples.len());
+            let d = climb_changing_speed(&mut b, dh, 8.0, env.max_climb_m_s, env.max_vert_accel_m_s2);
+            let s: Vec<_> = b.samples[n0..].to_vec();
+            let end = b.pos() - x0;
+            b.hold_samples(10);
+            let (nodes, sat) = b.finish_checked();
+            (s, d, end, nodes, sat)
+        };
+        // 10 m: the slow-down (8.75 s) is the longer: level at 8 m/s when it ends.
+        let (s, d, end, nodes, sat) = fly(10.0);
+        assert!(sat.is_none(), "{sat:?}");
+        let (t, d_plan) = plan_changing_speed(10.0, 22.0, 8.0, env.max_climb_m_s, env.max_vert_accel_m_s2, env.max_accel_m_s2);
+        assert!((t - s.len() as f64 * DT_SAMPLE_S).abs() < 1e-9, "{t}");
+        assert!((d - end.x).abs() < 1e-9 && (d - d_plan).abs() < 0.5, "{d} {d_plan}");
+        assert!((-end.z - 10.0).abs() < 0.05 && end.y.abs() < 1e-9, "{end}");
+        let last = s.last().unwrap();
+        assert!((last.vel.x - 8.0).abs() < 1e-9 && last.vel.z.abs() < 1e-9, "{:?}", last.vel);
+        // Slowing down all along, never climbing faster than the envelope.
+        assert!(s.windows(2).all(|w| w[1].vel.x <= w[0].vel.x + 1e-9));
+        assert!(s.iter().all(|x| -x.vel.z <= env.max_climb_m_s + 1e-9));
+        // No more collective than the level flight at 22 m/s it starts from.
+        let col_start = nodes.iter().find(|n| n.m.kind == MoveKind::Decelerate).unwrap().u_nom[2];
+        assert!(nodes.iter().skip_while(|n| n.m.kind != MoveKind::Decelerate).all(|n| n.u_nom[2] <= col_start + 0.01), "{col_start}");
+        // 30 m: the climb is the longer; it goes on at 8 m/s after the slow-down.
+        let (s, _, end, _, sat) = fly(30.0);
+        assert!(sat.is_none() && (-end.z - 30.0).abs() < 0.05, "{end}");
+        assert!(s.len() as f64 * DT_SAMPLE_S > 16.0 && (s.last().unwrap().vel.x - 8.0).abs() < 1e-9);
     }
 
     #[test]
