@@ -20,6 +20,7 @@ mod rate_aid;
 mod rotor_speed;
 mod rtk;
 mod show;
+mod shows_in_line;
 mod straight;
 mod weathervane;
 mod wind_estimate;
