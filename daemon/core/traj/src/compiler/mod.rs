@@ -673,11 +673,16 @@ impl<'a> Compiler<'a> {
         b.within_margin()
     }
 
-    /// Whether a climb by `dh_up` while the speed changes from `u0` to `u1` m/s (from level
-    /// flight at `u0`) keeps every nominal control within its margin.
+    /// Whether a climb by `dh_up` while the speed changes from `u0` to `u1` m/s (from steady
+    /// level flight at `u0`, a second of it before and after) keeps every nominal control within
+    /// its margin. The trial starts in that steady flight, not from hover: a maneuver may leave
+    /// faster than the acceleration to it from hover keeps the margin, and 700 samples of it
+    /// were most of the trial's time.
     fn climb_changing_speed_keeps_margin(&self, u0: f64, u1: f64, dh_up: f64) -> bool {
-        let mut b = Builder::new(self.b.params, self.env, V3::new(0.0, 0.0, -100.0), 0.0, MoveKind::Hover);
-        accel::change_speed(&mut b, u0, 0.0, MoveKind::Accelerate);
+        let mut b = Builder::new(self.b.params, self.env, V3::new(0.0, 0.0, -100.0), 0.0, MoveKind::Straight);
+        b.samples[0].vel = V3::new(u0, 0.0, 0.0);
+        b.samples[0].u_x = u0;
+        b.restart_inverted(false);
         straight::straight(&mut b, MoveKind::Straight, u0);
         climb::climb_changing_speed(&mut b, dh_up, u1, self.env.max_climb_m_s, self.env.max_vert_accel_m_s2);
         straight::straight(&mut b, MoveKind::Straight, u1);
