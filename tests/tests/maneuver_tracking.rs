@@ -32,8 +32,9 @@ fn compare(case: usize, max_path_m: f64, max_loss_m: f64) {
     assert!(tracked.path_max_m <= max_path_m, "{name}: path deviation {:.2} m", tracked.path_max_m);
     assert!(tracked.loss_beyond_plan_m <= max_loss_m, "{name}: height lost beyond plan {:.1} m", tracked.loss_beyond_plan_m);
     // The improvement is the result: at most half the open loop's deviation, and less than 70 %
-    // of its loss (measured on these 3 plants: loop 2.1 vs 10.8 m RMS, 3.3 vs 14.5 m lost; roll
-    // 3.5 vs 8.0 m, 0.7 vs 6.3 m; hammerhead 1.5 vs 6.4 m, 3.8 vs 6.5 m).
+    // of its loss (measured on these 3 plants, the maneuvers from hover after a 1 s hold at the
+    // first waypoint: loop 2.1 vs 10.6 m RMS, 3.0 vs 13.1 m lost; roll 3.0 vs 6.5 m, 0.8 vs
+    // 4.0 m; hammerhead 1.6 vs 7.1 m, 2.6 vs 9.2 m).
     assert!(tracked.path_rms_m < 0.5 * open.path_rms_m, "{name}: {:.2} vs {:.2} m", tracked.path_rms_m, open.path_rms_m);
     assert!(tracked.loss_beyond_plan_m < 0.7 * open.loss_beyond_plan_m, "{name}: {:.1} vs {:.1} m", tracked.loss_beyond_plan_m, open.loss_beyond_plan_m);
     assert!(tracked.max_servo_step <= 0.2 && tracked.exit_att_err_rad <= 0.2, "{name}: {tracked:?}");
