@@ -11,6 +11,7 @@ mod fingerprints;
 mod generator;
 mod glide_reach;
 mod golden;
+mod in_line;
 mod in_place;
 mod missions;
 mod properties;
