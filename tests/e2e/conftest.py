@@ -198,6 +198,33 @@ def command(m, cmd, *params, timeout=5.0):
     return wait_for(m, "COMMAND_ACK", lambda a: a.command == cmd, timeout)
 
 
+def set_param(m, name, value, param_type=mavutil.mavlink.MAV_PARAM_TYPE_REAL32, timeout=5.0):
+    """PARAM_SET `name` to `value` (sent as `param_type`); returns the PARAM_VALUE that echoes
+    `name` (the value the table holds: the old one when it refused), or None when none came."""
+    m.mav.param_set_send(1, 1, name.encode(), float(value), param_type)
+    return wait_for(m, "PARAM_VALUE", lambda p: p.param_id == name, timeout=timeout)
+
+
+def wait_ready_to_arm(m, timeout=20.0):
+    """Waits for a SYS_STATUS with the pre-arm check healthy (what a GCS shows as "ready")."""
+    ok = wait_for(m, "SYS_STATUS", lambda s: s.onboard_control_sensors_health & mavutil.mavlink.MAV_SYS_STATUS_PREARM_CHECK, timeout=timeout)
+    assert ok is not None, f"not ready to arm within {timeout} s"
+    return ok
+
+
+def take_off(m, alt_m, within_m=0.5, settled=False, timeout=30.0, ready_timeout=20.0):
+    """From the ground: ready to arm, GUIDED, arm, NAV_TAKEOFF to alt_m, each ACCEPTED; returns the
+    first LOCAL_POSITION_NED within `within_m` below alt_m (and with |vz| < 0.2 m/s if `settled`)."""
+    mav = mavutil.mavlink
+    wait_ready_to_arm(m, ready_timeout)
+    assert command(m, mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4).result == mav.MAV_RESULT_ACCEPTED, "GUIDED"
+    assert command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED, "arm"
+    assert command(m, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt_m).result == mav.MAV_RESULT_ACCEPTED, "takeoff"
+    p = wait_for(m, "LOCAL_POSITION_NED", lambda p: p.z < -(alt_m - within_m) and (not settled or abs(p.vz) < 0.2), timeout=timeout)
+    assert p is not None, f"no {'hover' if settled else 'climb'} at {alt_m} m"
+    return p
+
+
 def mission_items(n, home=(47.397742, 8.545594)):
     """A flyable-looking mission: takeoff, a lawnmower of waypoints 20 m apart, land."""
     items = []

@@ -4,7 +4,7 @@ from hover at 60 m is refused open loop (AKRO_GUIDE 0: 10 m + 40 % of its span) 
 the reference tracked (AKRO_GUIDE 1: 1.5 x the measured worst loss)."""
 from pymavlink import mavutil
 
-from conftest import upload, wait_for
+from conftest import set_param, upload, wait_for
 
 mav = mavutil.mavlink
 R = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
@@ -15,11 +15,6 @@ MISSION = [
 ]
 
 
-def set_param(m, name, value):
-    m.mav.param_set_send(1, 1, name.encode(), value, mav.MAV_PARAM_TYPE_INT32)
-    return wait_for(m, "PARAM_VALUE", lambda p: p.param_id == name, timeout=5)
-
-
 def test_akro_guide_sets_the_aerobatic_margin(daemon):
     m = daemon.connect()
     m.mav.param_request_read_send(1, 1, b"AKRO_GUIDE", -1)
@@ -27,9 +22,9 @@ def test_akro_guide_sets_the_aerobatic_margin(daemon):
     assert pv is not None and pv.param_value == 0, pv
     assert upload(m, MISSION) == mav.MAV_MISSION_DENIED
     assert any("raise the entry" in t for t in m.upload_texts), m.upload_texts
-    pv = set_param(m, "AKRO_GUIDE", 1)
+    pv = set_param(m, "AKRO_GUIDE", 1, mav.MAV_PARAM_TYPE_INT32)
     assert pv is not None and pv.param_value == 1, pv
     assert upload(m, MISSION) == mav.MAV_MISSION_ACCEPTED, m.upload_texts
     # Out of range: the old value is echoed.
-    pv = set_param(m, "AKRO_GUIDE", 2)
+    pv = set_param(m, "AKRO_GUIDE", 2, mav.MAV_PARAM_TYPE_INT32)
     assert pv is not None and pv.param_value == 1, pv

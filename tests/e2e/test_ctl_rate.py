@@ -10,7 +10,7 @@ import time
 
 from pymavlink import mavutil
 
-from conftest import Daemon, command, keepalive, wait_for
+from conftest import Daemon, command, keepalive, set_param, wait_for
 from test_board import start_plant, drain
 from conftest import stop_process as stop
 from conftest import AKROD_BIN, UNHEARD, free_port, ready_links, ready_ports
@@ -18,20 +18,15 @@ from conftest import AKROD_BIN, UNHEARD, free_port, ready_links, ready_ports
 mav = mavutil.mavlink
 
 
-def set_param(m, name, value):
-    m.mav.param_set_send(1, 1, name.encode(), value, mav.MAV_PARAM_TYPE_INT32)
-    return wait_for(m, "PARAM_VALUE", lambda p: p.param_id == name, timeout=5)
-
-
 def set_ctl_rate(tmp_path, rate):
     d = Daemon(tmp_path / "state", speedup=10).start()
     try:
         m = d.connect()
-        pv = set_param(m, "CTL_RATE_HZ", rate)
+        pv = set_param(m, "CTL_RATE_HZ", rate, mav.MAV_PARAM_TYPE_INT32)
         assert pv is not None and pv.param_value == rate, pv
         t = wait_for(m, "STATUSTEXT", lambda s: "CTL_RATE_HZ takes effect after a restart" in s.text, timeout=3)
         assert t is not None, "no restart notice"
-        pv = set_param(m, "CTL_RATE_HZ", 75)
+        pv = set_param(m, "CTL_RATE_HZ", 75, mav.MAV_PARAM_TYPE_INT32)
         assert pv is not None and pv.param_value == rate, "75 Hz is no shipped rate: old value echoed"
         time.sleep(0.3)   # persisted by the vehicle task
     finally:

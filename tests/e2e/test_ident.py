@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
-from conftest import AKROD_BIN, REPO, Daemon, command, keepalive, wait_for
+from conftest import AKROD_BIN, REPO, Daemon, command, keepalive, set_param, wait_for
 
 mav = mavutil.mavlink
 AKRO_IDENT = 31010
@@ -27,11 +27,6 @@ T1_S = 2.0
 # loaded machine (at 25x a lost UDP datagram can be an ACK).
 SPEEDUP = 10
 SIM_PLANT_BIN = os.environ.get("SIM_PLANT_BIN", str(Path(AKROD_BIN).parent / "sim-plant"))
-
-
-def set_param(m, name, value):
-    m.mav.param_set_send(1, 1, name.encode(), float(value), mav.MAV_PARAM_TYPE_REAL32)
-    return wait_for(m, "PARAM_VALUE", lambda p: p.param_id == name, timeout=5)
 
 
 def texts_until(m, pred, timeout, on_msg=None, types=()):

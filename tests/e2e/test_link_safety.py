@@ -8,7 +8,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from conftest import Daemon, command, keepalive, wait_for
+from conftest import Daemon, command, keepalive, take_off, wait_for
 
 mav = mavutil.mavlink
 HOME = (47.397742, 8.545594, 488.0)
@@ -18,11 +18,7 @@ def airborne(tmp_path, alt=30.0, speedup=5.0):
     d = Daemon(tmp_path / "state", speedup=speedup).start()
     m = d.connect()
     m.keep = keepalive(m)
-    assert wait_for(m, "SYS_STATUS", lambda s: s.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK, timeout=30)
-    assert command(m, mav.MAV_CMD_DO_SET_MODE, 1, 4).result == mav.MAV_RESULT_ACCEPTED
-    assert command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
-    assert command(m, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt).result == mav.MAV_RESULT_ACCEPTED
-    assert wait_for(m, "GLOBAL_POSITION_INT", lambda g: g.relative_alt > (alt - 3) * 1000, timeout=60 / speedup * 10)
+    take_off(m, alt, within_m=3.0, timeout=60 / speedup * 10, ready_timeout=30)
     return d, m
 
 

@@ -11,7 +11,7 @@ import time
 
 from pymavlink import mavutil
 
-from conftest import REPO, Daemon, command, keepalive, wait_for
+from conftest import REPO, Daemon, command, keepalive, set_param, take_off, wait_for, wait_ready_to_arm
 
 sys.path.insert(0, str(REPO))
 
@@ -19,9 +19,8 @@ mav = mavutil.mavlink
 NOMINAL_RPM = 1650.0
 
 
-def set_param(m, name, value):
-    m.mav.param_set_send(1, 1, name.encode(), float(value), mav.MAV_PARAM_TYPE_INT32)
-    pv = wait_for(m, "PARAM_VALUE", lambda p: p.param_id == name, timeout=5)
+def set_int_param(m, name, value):
+    pv = set_param(m, name, value, mav.MAV_PARAM_TYPE_INT32)
     assert pv is not None and pv.param_value == value, (name, pv)
 
 
@@ -39,8 +38,8 @@ def test_spool_up_refuses_takeoff_until_run_up_then_spools_down(tmp_path):
     try:
         m = d.connect()
         stop = keepalive(m)
-        set_param(m, "H_RSC_RUNUP_TIME", 4)
-        assert wait_for(m, "SYS_STATUS", lambda s: s.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK, timeout=20)
+        set_int_param(m, "H_RSC_RUNUP_TIME", 4)
+        wait_ready_to_arm(m)
         # Disarmed with the motor output at idle (0 %): the rotor stands.
         assert rpm(m) < 0.05 * NOMINAL_RPM
         m.set_mode(4)
@@ -106,13 +105,9 @@ def test_sim_engine_fail_in_hover_decays_the_rotor_speed(tmp_path):
     try:
         m = d.connect()
         stop = keepalive(m)
-        assert wait_for(m, "SYS_STATUS", lambda s: s.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK, timeout=20)
-        m.set_mode(4)
-        assert command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
-        assert command(m, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 10.0).result == mav.MAV_RESULT_ACCEPTED
-        assert wait_for(m, "LOCAL_POSITION_NED", lambda p: p.z < -9.5, timeout=15), "no climb to 10 m"
+        take_off(m, 10.0, timeout=15)
         assert abs(rpm(m) - NOMINAL_RPM) < 0.02 * NOMINAL_RPM
-        set_param(m, "SIM_ENGINE_FAIL", 1)
+        set_int_param(m, "SIM_ENGINE_FAIL", 1)
         t0 = time.time()
         low = wait_for(m, "RAW_RPM", lambda r: r.frequency < 0.85 * NOMINAL_RPM, timeout=3)
         assert low is not None, "the rotor speed does not decay after the engine failure"

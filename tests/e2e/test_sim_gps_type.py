@@ -10,15 +10,10 @@ import time
 
 from pymavlink import mavutil
 
-from conftest import Daemon, keepalive, wait_for
+from conftest import Daemon, keepalive, set_param, wait_for
 
 mav = mavutil.mavlink
 SPEEDUP = 5
-
-
-def set_param(m, name, value):
-    m.mav.param_set_send(1, 1, name.encode(), float(value), mav.MAV_PARAM_TYPE_INT32)
-    return wait_for(m, "PARAM_VALUE", lambda p: p.param_id == name, timeout=5)
 
 
 def distinct_fixes_per_s(m, secs):
@@ -46,7 +41,7 @@ def test_sim_gps_type_rtk_fixed_over_mavlink(tmp_path):
         stop = keepalive(m)
         g = wait_for(m, "GPS_RAW_INT", lambda g: g.fix_type == 3, timeout=20)
         assert g is not None and 800 < g.h_acc < 2000, g
-        pv = set_param(m, "SIM_GPS_TYPE", 2)
+        pv = set_param(m, "SIM_GPS_TYPE", 2, mav.MAV_PARAM_TYPE_INT32)
         assert pv is not None and pv.param_value == 2.0, pv
         assert wait_for(m, "STATUSTEXT", lambda t: "restart" in t.text, timeout=1) is None, "applies at once"
         g = wait_for(m, "GPS_RAW_INT", lambda g: g.fix_type == mav.GPS_FIX_TYPE_RTK_FIXED, timeout=10)
@@ -58,10 +53,10 @@ def test_sim_gps_type_rtk_fixed_over_mavlink(tmp_path):
         # (the 1 Hz 3D receiver gives at most 1 a second).
         assert 1.6 < rate <= 2.5, rate
         # Out of range: refused, the receiver stays RTK fixed.
-        pv = set_param(m, "SIM_GPS_TYPE", 3)
+        pv = set_param(m, "SIM_GPS_TYPE", 3, mav.MAV_PARAM_TYPE_INT32)
         assert pv is not None and pv.param_value == 2.0, pv
         assert wait_for(m, "GPS_RAW_INT", timeout=3).fix_type == mav.GPS_FIX_TYPE_RTK_FIXED
-        pv = set_param(m, "SIM_GPS_TYPE", 0)
+        pv = set_param(m, "SIM_GPS_TYPE", 0, mav.MAV_PARAM_TYPE_INT32)
         assert pv is not None and pv.param_value == 0.0, pv
         g = wait_for(m, "GPS_RAW_INT", lambda g: g.fix_type == 3, timeout=10)
         assert g is not None and g.h_acc > 800, g

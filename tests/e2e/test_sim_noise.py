@@ -6,11 +6,8 @@ PARAM_VALUE echoes 5 without a restart notice and the scatter of GPS_RAW_INT gro
 import math
 import time
 
-from pymavlink import mavutil
+from conftest import Daemon, keepalive, set_param, take_off, wait_for
 
-from conftest import Daemon, command, keepalive, wait_for
-
-mav = mavutil.mavlink
 SPEEDUP = 10
 FIXES = 60  # 1 Hz GPS: 60 s of simulated time per half
 
@@ -41,14 +38,9 @@ def test_sim_gps_noise_in_flight_scatters_gps_raw_int(tmp_path):
     try:
         m = d.connect()
         stop = keepalive(m)
-        assert wait_for(m, "SYS_STATUS", lambda s: s.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK, timeout=20)
-        m.set_mode(4)
-        assert command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
-        assert command(m, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 10.0).result == mav.MAV_RESULT_ACCEPTED
-        assert wait_for(m, "LOCAL_POSITION_NED", lambda p: p.z < -9.7 and abs(p.vz) < 0.2, timeout=30), "no hover at 10 m"
+        take_off(m, 10.0, within_m=0.3, settled=True)
         before = fixes(m, FIXES, timeout=FIXES / SPEEDUP * 3 + 5)
-        m.mav.param_set_send(1, 1, b"SIM_GPS_NOISE", 5.0, mav.MAV_PARAM_TYPE_REAL32)
-        pv = wait_for(m, "PARAM_VALUE", lambda p: p.param_id == "SIM_GPS_NOISE", timeout=5)
+        pv = set_param(m, "SIM_GPS_NOISE", 5.0)
         assert pv is not None and pv.param_value == 5.0, pv
         assert wait_for(m, "STATUSTEXT", lambda t: "restart" in t.text, timeout=1) is None, "applies at once"
         fixes(m, 2, timeout=5)  # the fix computed before the change may still be in the receiver

@@ -15,7 +15,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from conftest import Daemon, command, download, keepalive, same_items, upload, wait_for
+from conftest import Daemon, download, keepalive, same_items, take_off, upload, wait_for
 
 mav = mavutil.mavlink
 PERFECT = ("SIM_ACC_NOISE", "SIM_GYRO_NOISE", "SIM_GPS_NOISE", "SIM_BARO_NOISE")
@@ -55,12 +55,7 @@ def test_perfect_simulated_sensors_persist_restart_and_hover(tmp_path):
         stop = keepalive(m)
         for name in PERFECT:
             assert read_param(m, name) == 0.0, name
-        assert wait_for(m, "SYS_STATUS", lambda s: s.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK, timeout=20), "no pre-arm"
-        m.set_mode(4)
-        assert command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
-        assert command(m, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 10.0).result == mav.MAV_RESULT_ACCEPTED
-        p = wait_for(m, "LOCAL_POSITION_NED", lambda p: p.z < -9.7 and abs(p.vz) < 0.2, timeout=30)
-        assert p is not None, "no hover at 10 m"
+        take_off(m, 10.0, within_m=0.3, settled=True)
         time.sleep(1.0)  # 10 s of simulated hover
         p = wait_for(m, "LOCAL_POSITION_NED", timeout=3)
         print(f"hover on perfect sensors: n {p.x:.2f} e {p.y:.2f} alt {-p.z:.2f} m")

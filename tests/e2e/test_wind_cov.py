@@ -6,13 +6,9 @@ ground before takeoff it says unknown (NaN)."""
 import math
 import subprocess
 
-from pymavlink import mavutil
-
-from conftest import command, keepalive, wait_for
+from conftest import keepalive, take_off, wait_for
 from test_board import SIM_PLANT_BIN, drain, start_daemon
 from conftest import stop_process as stop
-
-mav = mavutil.mavlink
 
 
 def test_wind_cov_over_hil_in_steady_wind(tmp_path):
@@ -28,11 +24,7 @@ def test_wind_cov_over_hil_in_steady_wind(tmp_path):
         stop_ka = keepalive(m)
         w = wait_for(m, "WIND_COV", timeout=10)
         assert w is not None and math.isnan(w.wind_x), w
-        assert wait_for(m, "SYS_STATUS", lambda s: s.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK, timeout=30)
-        m.set_mode(4)
-        assert command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
-        assert command(m, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 10.0).result == mav.MAV_RESULT_ACCEPTED
-        assert wait_for(m, "LOCAL_POSITION_NED", lambda p: p.z < -9.5, timeout=40), "no climb to 10 m"
+        take_off(m, 10.0, timeout=40, ready_timeout=30)
         # A minute of hover (vehicle time), then the estimate.
         t0 = wait_for(m, "SYSTEM_TIME", timeout=5).time_boot_ms
         assert wait_for(m, "SYSTEM_TIME", lambda s: s.time_boot_ms > t0 + 60_000, timeout=60), "hover did not last"
