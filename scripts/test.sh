@@ -46,7 +46,10 @@ if [ ${#py_suites[@]} -gt 0 ]; then
     export AKROD_BIN="$PWD/target/release/akrod"
     export SIM_PLANT_BIN="$PWD/target/release/sim-plant"
     set +e
-    .venv/bin/python -m pytest -q "${py_suites[@]}" 2>&1 | tee "$logs/pytest.log"
+    # Two xdist workers: most e2e tests wait on simulated time the daemon paces and need little
+    # CPU. A file's tests stay on one worker (its module fixtures are made once); tests marked
+    # `serial` (wall-clock waits and rates, MAVProxy) run with no other test beside them (conftest.py).
+    .venv/bin/python -m pytest -q -n 2 --dist loadfile "${py_suites[@]}" 2>&1 | tee "$logs/pytest.log"
     py_rc=${PIPESTATUS[0]}
     set -e
 fi

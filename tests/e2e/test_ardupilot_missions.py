@@ -35,6 +35,7 @@ def home_of(name):
     return f"{x / 1e7},{y / 1e7},{z}"
 
 
+@pytest.mark.serial  # MAVProxy's waits are wall time: alone under xdist (conftest.py at the top)
 @pytest.mark.timeout(120)
 def test_mavproxy_wp_load_accepts_the_autotest_files(tmp_path):
     for name in FILES:

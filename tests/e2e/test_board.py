@@ -117,6 +117,7 @@ def test_board_flies_mission_over_hil(tmp_path, kind):
         stop_process(plant)
 
 
+@pytest.mark.serial  # the loss reported within 0.2 s wall: alone under xdist (conftest.py at the top)
 def test_board_reports_killed_plant_and_keeps_heartbeat(tmp_path):
     mav = mavutil.mavlink
     plant, port = start_plant(speedup=2)

@@ -11,6 +11,9 @@ from pymavlink import mavutil
 from conftest import command, gcs_connect, keepalive, ready_links, ready_ports, stop_process, wait_for
 from fleet import FleetGcs, start_fleet
 
+# Heartbeats per wall second, simulated/wall time within 2 %: alone under xdist (conftest.py at the top).
+pytestmark = pytest.mark.serial
+
 mav = mavutil.mavlink
 N = 8
 

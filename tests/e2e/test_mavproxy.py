@@ -11,6 +11,9 @@ import pytest
 
 from conftest import AKROD_BIN, free_port, start_akrod
 
+# MAVProxy's waits are wall time: alone under xdist (conftest.py at the top).
+pytestmark = pytest.mark.serial
+
 MAVPROXY = str(Path(sys.executable).parent / "mavproxy.py")
 
 WPL = """QGC WPL 110

@@ -8,6 +8,9 @@ from conftest import Daemon, free_port
 from test_fence import download_type, ll
 from test_mavproxy import mavproxy, start
 
+# MAVProxy's waits are wall time: alone under xdist (conftest.py at the top).
+pytestmark = pytest.mark.serial
+
 # Legacy fence file: return point, the vertices, the closing vertex (MAVProxy drops it).
 SQUARE = [(-40, -40), (40, -40), (40, 40), (-40, 40)]
 FENCE_TXT = "\n".join(f"{a / 1e7:.7f} {b / 1e7:.7f}" for a, b in [ll(0, 0)] + [ll(*p) for p in SQUARE + SQUARE[:1]]) + "\n"

@@ -25,6 +25,9 @@ from conftest import Daemon, command, download, keepalive, mission_items, same_i
 from test_board import drain
 from conftest import stop_process as stop
 
+# Line rates per wall second and ACKs within 0.5 s wall: alone under xdist (conftest.py at the top).
+pytestmark = pytest.mark.serial
+
 mav = mavutil.mavlink
 BAUD = 57600
 LINE_B_S = BAUD / 10.0       # 8N1: ten bits a byte

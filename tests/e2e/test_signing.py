@@ -124,6 +124,7 @@ def test_pymavlink_setup_signing_unsigned_refused_replay_restart_clear(tmp_path)
         d.stop()
 
 
+@pytest.mark.serial  # MAVProxy's waits are wall time: alone under xdist (conftest.py at the top)
 @pytest.mark.timeout(90)
 def test_mavproxy_signing_setup_and_remove(tmp_path):
     port = free_port()  # MAVProxy listens there

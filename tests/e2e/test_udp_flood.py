@@ -9,9 +9,13 @@ import socket
 import tempfile
 import time
 
+import pytest
 from pymavlink import mavutil
 
 from conftest import AKROD_BIN, start_akrod
+
+# Datagrams per wall second and a paused client's buffer: alone under xdist (conftest.py at the top).
+pytestmark = pytest.mark.serial
 
 mav = mavutil.mavlink
 BIG_RCVBUF = 4 * 1024 * 1024  # net.core.rmem_max here; a GCS can ask for it

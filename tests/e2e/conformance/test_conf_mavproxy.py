@@ -11,6 +11,9 @@ import pytest
 
 from .conformance_rig import DATA, HOME, MAVPROXY, Rig, horiz_m, ne_m, offset, read_wpl
 
+# MAVProxy's waits are wall time (30 s for a MISSION_ACK): alone under xdist (conftest.py at the top).
+pytestmark = pytest.mark.serial
+
 WP_TOL_M = 3.0
 LAND_TOL_M = 3.0
 
