@@ -120,7 +120,7 @@ def test_board_flies_mission_over_hil(tmp_path, kind):
 @pytest.mark.serial  # the loss reported within 0.2 s wall: alone under xdist (conftest.py at the top)
 def test_board_reports_killed_plant_and_keeps_heartbeat(tmp_path):
     mav = mavutil.mavlink
-    plant, port = start_plant(speedup=2)
+    plant, port = start_plant(speedup=5)
     daemon, m = start_daemon(port, tmp_path / "state")
     stop_ka = keepalive(m)
     try:
@@ -160,7 +160,7 @@ def test_board_reports_killed_plant_and_keeps_heartbeat(tmp_path):
         assert refused is not None, "no pre-arm reason"
         # A new plant on the same port: the daemon reconnects by itself (TCP retry every 1 s) and
         # starts over with a fresh core on the ground, disarmed, the mission kept.
-        plant, port2 = start_plant(speedup=2, port=port)
+        plant, port2 = start_plant(speedup=5, port=port)
         assert port2 == port
         back = wait_for(m, "STATUSTEXT", lambda s: "plant restarted" in s.text, timeout=5)
         assert back is not None, "reconnect not reported"

@@ -52,8 +52,7 @@ def test_mavproxy_session(tmp_path):
         time.sleep(1)
         c.sendline("param show SR_POSITION")
         c.expect(r"SR_POSITION\s{2,}6", timeout=10)
-        # Wait for the EKF to align before arming.
-        time.sleep(3)
+        # Arming is refused until the EKF has aligned (≈ 1 s wall at --speedup 10): the loop retries.
         c.sendline("mode AUTO")
         c.expect("AUTO>", timeout=10)
         for _ in range(10):
