@@ -1,13 +1,11 @@
 """Suite-wide pytest hooks (every tests folder below this one).
 
-scripts/test.sh runs the suite on two pytest-xdist workers (`-n 2 --dist loadgroup`). Most tests
-wait on simulated time that the daemon paces, and need little CPU; a test marked `serial` measures
-or waits on wall time (a reply within so many seconds, a rate per wall second, a MAVProxy session
-with its wall-clock timeouts) and runs with no other test beside it: it takes an exclusive lock,
-every other test a shared one. The serial tests form one xdist group (one worker runs them one
-after the other, keeping the lock); the tests that share a module or session fixture of ours form
-a group each (the fixture is made once); every other test is scheduled on its own. Without xdist
-(a plain `pytest`, one process) none of this changes anything."""
+scripts/test.sh runs the suite on two pytest-xdist workers (`-n 2 --dist loadfile`: a file's tests,
+and so its module fixtures, stay on one worker). Most tests wait on simulated time that the daemon
+paces, and need little CPU; a test marked `serial` measures or waits on wall time (a reply within
+so many seconds, a rate per wall second, a MAVProxy session with its wall-clock timeouts) and runs
+with no other test beside it: it takes an exclusive lock, every other test a shared one. Without
+xdist (a plain `pytest`, one process) the marker changes nothing."""
 import fcntl
 import os
 import tempfile
@@ -17,25 +15,6 @@ import pytest
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "serial: measures or waits on wall time: under pytest-xdist no other test runs beside it")
-
-
-@pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the xdist_group marks
-def pytest_collection_modifyitems(config, items):
-    # Per module: where the module and session fixtures of ours (not a plugin's: baseid "") that
-    # any of its tests use are defined; the module joins the group of the outermost one.
-    shared = {}
-    for item in items:
-        shared.setdefault(item.path, set()).update(
-            d.baseid for defs in item._fixtureinfo.name2fixturedefs.values() for d in defs if d.scope != "function" and d.baseid)
-    for item in items:
-        if item.get_closest_marker("xdist_group") is not None:
-            continue
-        if _is_serial(item):
-            group = "serial"
-        else:
-            group = min(shared[item.path], default=None)
-        if group is not None:
-            item.add_marker(pytest.mark.xdist_group(group))
 
 
 class _Locks:

@@ -47,10 +47,9 @@ if [ ${#py_suites[@]} -gt 0 ]; then
     export SIM_PLANT_BIN="$PWD/target/release/sim-plant"
     set +e
     # Two xdist workers: most e2e tests wait on simulated time the daemon paces and need little
-    # CPU. Tests that share a module or session fixture stay on one worker (it is made once); tests
-    # marked `serial` (wall-clock waits and rates, MAVProxy) run with no other test beside them
-    # (conftest.py at the top).
-    .venv/bin/python -m pytest -q -n 2 --dist loadgroup "${py_suites[@]}" 2>&1 | tee "$logs/pytest.log"
+    # CPU. A file's tests stay on one worker (its module fixtures are made once); tests marked
+    # `serial` (wall-clock waits and rates, MAVProxy) run with no other test beside them (conftest.py).
+    .venv/bin/python -m pytest -q -n 2 --dist loadfile "${py_suites[@]}" 2>&1 | tee "$logs/pytest.log"
     py_rc=${PIPESTATUS[0]}
     set -e
 fi
