@@ -13,24 +13,11 @@ import time
 
 from pymavlink import mavutil
 
-from conftest import Daemon, command, keepalive, mission_items, upload, wait_for
+from conftest import Daemon, command, keepalive, mission_items, set_param, take_off, upload, wait_for
 
 mav = mavutil.mavlink
 AUTOROTATE = 26
 HOME_ALT_M = 488.0
-
-
-def set_param(m, name, value):
-    m.mav.param_set_send(1, 1, name.encode(), float(value), mav.MAV_PARAM_TYPE_INT32)
-    return wait_for(m, "PARAM_VALUE", lambda p: p.param_id == name, timeout=5)
-
-
-def take_off(m, alt_m):
-    assert wait_for(m, "SYS_STATUS", lambda s: s.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK, timeout=20)
-    m.set_mode(4)
-    assert command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
-    assert command(m, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt_m).result == mav.MAV_RESULT_ACCEPTED
-    assert wait_for(m, "LOCAL_POSITION_NED", lambda p: p.z < -(alt_m - 0.5), timeout=30), f"no climb to {alt_m} m"
 
 
 def test_engine_failure_in_hover_autorotates_and_lands(tmp_path):
@@ -40,7 +27,7 @@ def test_engine_failure_in_hover_autorotates_and_lands(tmp_path):
         stop = keepalive(m)
         take_off(m, 100.0)
         time.sleep(0.5)
-        pv = set_param(m, "SIM_ENGINE_FAIL", 1)
+        pv = set_param(m, "SIM_ENGINE_FAIL", 1, mav.MAV_PARAM_TYPE_INT32)
         assert pv is not None and pv.param_value == 1
         t0 = time.time()
         # The STATUSTEXT and the HEARTBEAT may come in either order.
@@ -105,7 +92,7 @@ def test_autorotate_for_training_needs_a_motor_channel(tmp_path):
         assert wait_for(m, "SYS_STATUS", lambda s: s.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK, timeout=20)
         ack = command(m, mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, AUTOROTATE)
         assert ack is not None and ack.result == mav.MAV_RESULT_DENIED, ack
-        pv = set_param(m, "AROT_TARG_SP", 100)
+        pv = set_param(m, "AROT_TARG_SP", 100, mav.MAV_PARAM_TYPE_INT32)
         assert pv is not None and pv.param_value == 1100, pv
         # A mission at 20 m with waypoints 20-80 m out (reach (20 - 15) x 1.2 = 6 m): accepted,
         # and the stretches an engine failure could not glide home from are told at upload.
