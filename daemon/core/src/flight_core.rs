@@ -46,11 +46,14 @@ pub(crate) enum Activity {
 }
 
 /// Time constant and speed limit of the bleed-off of the re-anchoring shift [s], [m/s]:
-/// horizontal (the path slides back slower than the guidance follows; 1 m/s so that a 30 m
-/// along-track shift after the last maneuver is gone within the ≈ 45 s of a leg home joined in
-/// flight — at 0.5 m/s the demo show ended up to 28 m from its start point in turbulence)…
+/// horizontal (the path slides back slower than the guidance follows; 1.5 m/s so that a 30 m
+/// along-track shift after the last open-loop maneuver is gone within the ≈ 35 s of a leg home
+/// joined in flight — at 0.5 m/s the demo show ended up to 28 m from its start point in
+/// turbulence, at 1 m/s 8 m once the hammerhead's level exit left the leg home 6 s shorter; the
+/// cost: the slide is not fed forward, so the guided path error grows with it, demo show Monte
+/// Carlo worst path RMS 2.99 → 3.39 m)…
 const ANCHOR_BLEED_TAU_S: f64 = 10.0;
-const ANCHOR_BLEED_MAX_M_S: f64 = 1.0;
+const ANCHOR_BLEED_MAX_M_S: f64 = 1.5;
 /// Horizontal time constant of the bleed-off once the trajectory has ended (hovering at its
 /// last point, nothing ahead to keep smooth) [s]: the rest of the shift goes within seconds at
 /// the same speed limit (a show whose leg home after the last maneuver climbs back on the way
@@ -1020,10 +1023,10 @@ mod tests {
     fn anchor_bleed_wins_back_height_faster_than_position() {
         let dt = 0.02;
         let tau = ANCHOR_BLEED_TAU_S;
-        // 12 m low and 30 m off track: height back at ≤ 2 m/s, the track at ≤ 1 m/s.
+        // 12 m low and 30 m off track: height back at ≤ 2 m/s, the track at ≤ 1.5 m/s.
         let s = anchor_bleed_step(&Vector3::new(30.0, 0.0, 12.0), tau, dt);
         assert!((s.z + 2.0 * dt).abs() < 1e-12, "{s:?}");
-        assert!((s.x + 1.0 * dt).abs() < 1e-12, "{s:?}");
+        assert!((s.x + 1.5 * dt).abs() < 1e-12, "{s:?}");
         // Small offsets: first order, τ 2 s vertical, 10 s horizontal.
         let s = anchor_bleed_step(&Vector3::new(1.0, 0.0, 1.0), tau, dt);
         assert!((s.z + dt / 2.0).abs() < 1e-12 && (s.x + dt / 10.0).abs() < 1e-12, "{s:?}");
@@ -1038,10 +1041,11 @@ mod tests {
     #[test]
     fn anchor_bleed_after_the_trajectory_ends_is_faster_at_the_same_speed_limit() {
         let dt = 0.02;
-        // Large: the same 1 m/s either way.
+        // Large: the same 1.5 m/s either way.
         let s = anchor_bleed_step(&Vector3::new(30.0, 0.0, 0.0), ANCHOR_BLEED_END_TAU_S, dt);
-        assert!((s.x + 1.0 * dt).abs() < 1e-12, "{s:?}");
-        // 5 m: 2 m at 1 m/s, then τ 3 s: 3·e⁻⁸ᐟ³ ≈ 0.2 m after 10 s (τ 10 s: 5·e⁻¹ ≈ 1.8 m).
+        assert!((s.x + 1.5 * dt).abs() < 1e-12, "{s:?}");
+        // 5 m: 0.5 m at 1.5 m/s (1/3 s), then τ 3 s: 4.5·e⁻²⁹ᐟ⁹ ≈ 0.18 m after 10 s (τ 10 s:
+        // 5·e⁻¹ ≈ 1.8 m).
         let run = |tau: f64| {
             let mut o = Vector3::new(5.0, 0.0, 0.0);
             for _ in 0..500 {
@@ -1050,7 +1054,7 @@ mod tests {
             o.x
         };
         let (end, leg) = (run(ANCHOR_BLEED_END_TAU_S), run(ANCHOR_BLEED_TAU_S));
-        assert!((end - 3.0 * (-8.0f64 / 3.0).exp()).abs() < 0.02, "{end}");
+        assert!((end - 4.5 * (-29.0f64 / 9.0).exp()).abs() < 0.02, "{end}");
         assert!((leg - 5.0 * (-1.0f64).exp()).abs() < 0.02, "{leg}");
     }
 }

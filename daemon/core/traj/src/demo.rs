@@ -1,16 +1,16 @@
-//! The show mission of issue 6: every maneuver type in one flight of ≈ 4 minutes (229 s compiled,
-//! 1148 nodes, 1.7 km of track, at 102 m): takeoff, nose-in circle, pirouette, aileron roll,
+//! The show mission of issue 6: every maneuver type in one flight of ≈ 4 minutes (231 s compiled,
+//! 1.8 km of track, at 102 m): takeoff, nose-in circle, pirouette, aileron roll,
 //! hammerhead, half loop into inverted flight, inverted hover, pull-out, loop, and back to hover
 //! over the start point. Used by the benchmarks, the closed-loop and daemon tests and the e2e tests.
 //!
 //! Its order follows the height each maneuver needs and loses (compiled from hover at 100 m,
 //! the compiler's floor margin of [`crate::compile`] is 10 m + 40 % of a maneuver's span above
 //! the 15 m aerobatic floor): the aileron roll (entered level at 22 m/s) comes first; the
-//! hammerhead (−33 m) turns the sequence back toward the start; the half loop into inverted
+//! hammerhead (−22 m, pulled out level) turns the sequence back toward the start; the half loop into inverted
 //! flight wins 35 m back before the pull-out into hover (−22 m) and the loop (−8 m, from hover: a
 //! settled entry); after the loop the compiler joins the last leg in flight and climbs back while
 //! slowing to 12 m/s and on the way home, the rest in the stop at the start. The footprint is a strip of
-//! ≈ 640 m × 45 m north of the start (the 440 s show before it: 1350 m × 135 m).
+//! ≈ 690 m × 45 m north of the start (the 440 s show before it: 1350 m × 135 m).
 
 use crate::mission::{cmd, MissionItem};
 
@@ -35,9 +35,10 @@ pub fn show_mission() -> Vec<MissionItem> {
         it(1, cmd::DO_CHANGE_SPEED, [0.0, 10.0, 0.0, 0.0]),
         // One nose-in turn, r 12 m, entered at the start point.
         it(2, cmd::NAV_LOITER_TURNS, [1.0, 1.0, 12.0, 0.0]).at([0.0, 12.0, -alt]),
-        // One turn at 90°/s on the 150 m leg north.
+        // One turn at 90°/s on the 200 m leg north (200 m, not 150 m: the leg home after the
+        // loop then has room to slow down and climb back before the start point).
         it(3, cmd::PIROUETTE, [1.0, 90.0, 0.0, 0.0]),
-        wp(4, 150.0, 0.0, alt),
+        wp(4, 200.0, 0.0, alt),
         // The roll entered level at 22 m/s (p1): the compiler's default 29 m/s entry is a dive
         // that saturates the collective on weak airframes (2/50 calm, 6/50 turbulent runs of the
         // ±20 % Monte Carlo go below the floor, tests/tests/show.rs); at 22 m/s all 50 hold.

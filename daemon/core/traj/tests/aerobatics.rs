@@ -108,6 +108,13 @@ fn hammerhead_left_and_right_reverses_the_track() {
         let v_in = m[0].0.vel;
         let v_out = m.last().unwrap().0.vel;
         assert!(v_in.x > 15.0 && v_out.x < -10.0, "{v_in:?} → {v_out:?}");
+        // Pulled out level: the path leaves horizontal (it used to follow the nose, 15–20° and
+        // 7 m/s down, and the fade-out levelled it 11 m lower), and the whole maneuver stays
+        // within 23 m below its entry (was 33 m).
+        assert!(v_out.z.abs() < 1.5, "exit sink {:.2} m/s", v_out.z);
+        let (z_in, z_low) = (m[0].0.pos.z, m.iter().map(|x| x.0.pos.z).fold(f64::MIN, f64::max));
+        println!("hammerhead {dir}: exit {:.1} m/s, sink {:.2} m/s, lowest {:.1} m below the entry", v_out.norm(), v_out.z, z_low - z_in);
+        assert!(z_low - z_in < 23.0, "{:.1} m below the entry", z_low - z_in);
     }
 }
 
@@ -135,7 +142,7 @@ fn half_loop_into_inverted_flight_and_pull_out() {
     assert!(v_exit > 12.0 && v_exit < 25.0);
 }
 
-/// After a hammerhead (exits ≈ 33 m below its entry, flying back along its entry line) a
+/// After a hammerhead (exits ≈ 22 m below its entry, flying back along its entry line) a
 /// waypoint back along that line at the entry altitude is joined in flight: slow to cruise, a
 /// curve onto the track to the waypoint, climb back at speed at the envelope's climb rate; no
 /// stop and no climb in hover. A waypoint the same distance straight
@@ -162,7 +169,7 @@ fn hammerhead_exit_climbs_back_at_speed_on_the_way_to_the_next_waypoint() {
     let (t, _) = fly_from(mission(-300.0, 30.0), alt);
     let hh_end = end_of(&t, 0);
     let low = -t.nodes[hh_end].pos_ned_m[2];
-    assert!(low < alt - 25.0, "hammerhead exit {low} m");
+    assert!(low < alt - 15.0, "hammerhead exit {low} m");
     let (kinds, v_min, after, wp_end) = joined(&t);
     assert!(!kinds.contains(&MoveKind::Vertical) && !kinds.contains(&MoveKind::HoverRotate), "{kinds:?}");
     assert!(kinds.contains(&MoveKind::Curve), "{kinds:?}");
@@ -190,14 +197,18 @@ fn hammerhead_exit_climbs_back_at_speed_on_the_way_to_the_next_waypoint() {
     println!("hammerhead exit at {low:.1} m → waypoint {dist:.0} m away at {alt} m: joined in flight {t_join:.1} s, turned around in flight {t_back:.1} s");
 }
 
-/// A waypoint too close to climb back before it (the last one: the trajectory stops there, ≈ 150
-/// m ahead of the hammerhead's exit at 21 m/s, ≈ 140 m of slow-down): the climb starts with the
+/// A waypoint too close to climb back before it (the last one: the trajectory stops there, 160
+/// m ahead of the hammerhead's exit at 22 m/s, ≈ 155 m of slow-down; 150 m is too short to stop): the climb starts with the
 /// slow-down and ends in hover at the stop, in the one segment (no hover rotation, no separate
 /// vertical climb); the waypoint is reached at its altitude.
 #[test]
 fn a_climb_that_does_not_fit_is_finished_in_hover() {
     let alt = 90.0;
-    let (t, _) = fly_from(vec![item(0, cmd::HAMMERHEAD, [0.0; 4]), wp(1, -70.0, 0.0, alt)], alt);
+    // Where the hammerhead (from hover, heading north) exits, flying south.
+    let (far, _) = fly_from(vec![item(0, cmd::HAMMERHEAD, [0.0; 4]), wp(1, -600.0, 0.0, alt)], alt);
+    let exit_n = far.nodes[far.item_end_node.iter().find(|(q, _)| *q == 0).unwrap().1].pos_ned_m[0];
+    let wp_n = exit_n - 160.0;
+    let (t, _) = fly_from(vec![item(0, cmd::HAMMERHEAD, [0.0; 4]), wp(1, wp_n, 0.0, alt)], alt);
     let end_of = |seq: u16| t.item_end_node.iter().find(|(q, _)| *q == seq).unwrap().1;
     let after: Vec<&Node> = t.nodes[end_of(0) + 1..=end_of(1)].iter().collect();
     let mut kinds: Vec<MoveKind> = after.iter().map(|n| n.m.kind).collect();
@@ -214,5 +225,5 @@ fn a_climb_that_does_not_fit_is_finished_in_hover() {
     assert!(after[first_slow..].iter().all(|n| speed(n) < 1.0), "stopped and went on");
     assert!(after.iter().all(|n| -n.vel_ned_m_s[2] <= Envelope::default().max_climb_m_s + 1e-9));
     let end = t.nodes.last().unwrap().pos_ned_m;
-    assert!((end[0] + 70.0).hypot(end[1]) < 0.5 && (end[2] + alt).abs() < 0.3, "{end:?}");
+    assert!((end[0] - wp_n).hypot(end[1]) < 0.5 && (end[2] + alt).abs() < 0.3, "{end:?}");
 }

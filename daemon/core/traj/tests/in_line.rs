@@ -85,21 +85,22 @@ fn loop_roll_hammerhead_are_joined_in_flight() {
 fn the_floor_check_counts_what_a_join_carries_into_the_next_maneuver() {
     let env = Envelope::default();
     let lowest_above = |t: &CompiledTrajectory, seq: u16| t.nodes.iter().filter(|x| x.item_seq == Some(seq)).map(|x| -x.pos_ned_m[2]).fold(f64::INFINITY, f64::min);
-    // 100 m: joined; the hammerhead entered below the waypoint's altitude, above its floor margin.
+    // 100 m: joined; the hammerhead entered below the waypoint's altitude, above its floor margin
+    // (10 m + 40 % of its 48 m span: 29 m).
     let t = compile(&mission(100.0), &ground_start(), &params(), &env).expect("100 m compiles");
     let hh_entry = t.nodes[end_node(&t, 5)].pos_ned_m[2];
     assert!(-hh_entry < 100.0 - 1.0, "entered at {:.1} m", -hh_entry);
     let hh_low = lowest_above(&t, 6);
-    assert!(hh_low >= env.aerobatic_floor_agl_m + 33.0, "{hh_low}");
+    assert!(hh_low >= env.aerobatic_floor_agl_m + 29.0, "{hh_low}");
     let (first, last) = (t.nodes.iter().position(|x| x.aerobatic).unwrap(), t.nodes.iter().rposition(|x| x.aerobatic).unwrap());
     assert!(t.nodes[first..=last].iter().filter(|x| !x.aerobatic).all(|x| speed(x) > 1.0), "stopped at 100 m");
-    // 90 m: joined, the hammerhead would be below its margin: the stop before it, climbed back.
-    let t = compile(&mission(90.0), &ground_start(), &params(), &env).expect("90 m compiles");
+    // 76 m: joined, the hammerhead would be below its margin: the stop before it, climbed back.
+    let t = compile(&mission(76.0), &ground_start(), &params(), &env).expect("76 m compiles");
     let wp5 = t.nodes[end_node(&t, 5)];
-    assert!(speed(&wp5) < 0.1 && (wp5.pos_ned_m[2] + 90.0).abs() < 0.3, "{:?} {:?}", wp5.pos_ned_m, wp5.vel_ned_m_s);
-    assert!(lowest_above(&t, 6) >= env.aerobatic_floor_agl_m + 33.0);
-    // 80 m: refused as before the joins (from hover at the waypoint), with the same advice.
-    let e = compile(&mission(80.0), &ground_start(), &params(), &env).unwrap_err();
+    assert!(speed(&wp5) < 0.1 && (wp5.pos_ned_m[2] + 76.0).abs() < 0.3, "{:?} {:?}", wp5.pos_ned_m, wp5.vel_ned_m_s);
+    assert!(lowest_above(&t, 6) >= env.aerobatic_floor_agl_m + 29.0);
+    // 64 m: refused as before the joins (from hover at the waypoint), with the same advice.
+    let e = compile(&mission(64.0), &ground_start(), &params(), &env).unwrap_err();
     assert_eq!((e.item, e.rule), (Some(6), Rule::BelowFloor), "{e}");
     assert!(e.detail.starts_with("raise the entry by ≥ 2 m"), "{}", e.detail);
 }

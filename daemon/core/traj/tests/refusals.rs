@@ -170,7 +170,7 @@ fn lowest_entry_m(command: u16, env: &Envelope) -> f64 {
 fn tracked_maneuvers_keep_the_margin_measured_for_them() {
     // AKRO_GUIDE 1 (the reference tracked through the maneuver): the margin is 1.5 × the worst
     // loss beyond plan measured in that mode: smaller than the open loop's 10 m + 40 % of the
-    // span for the loop (45 → 37 m entry) and the hammerhead (82 → 56 m); larger for the
+    // span for the loop (45 → 37 m entry) and the hammerhead (66 → 46 m); larger for the
     // aileron roll (its worst tracked loss, 51 % of the span, is a plant whose collective
     // saturates before the roll: 92 → 99 m for the default 29 m/s dive entry).
     let tracked = Envelope { maneuvers_tracked: true, ..Envelope::default() };
@@ -188,7 +188,7 @@ fn tracked_maneuvers_keep_the_margin_measured_for_them() {
         let margin: f64 = e.detail.split(" + ").nth(1).and_then(|m| m.split(' ').next()).and_then(|m| m.parse().ok()).unwrap_or_else(|| panic!("{e}"));
         let expected = match command {
             cmd::LOOP => 1.5 * 9.1,
-            cmd::HAMMERHEAD => 1.5 * 4.8,
+            cmd::HAMMERHEAD => 1.5 * 5.7,
             _ => margin,
         };
         assert!((margin - expected).abs() <= 0.5, "{name}: {e}");

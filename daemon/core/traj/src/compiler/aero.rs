@@ -50,7 +50,8 @@ pub(super) fn direction_param(it: &MissionItem, idx: usize) -> Result<f64, Compi
 /// 7.7 m/s turbulence, `tests/tests/show.rs`): worst loss beyond plan 16.4 m in the 30 m loop,
 /// 17.8 m in the 21 m aileron roll (level entry), 21.2 m in the 58 m hammerhead; 10 m + 40 %
 /// gives 22 / 18.5 / 33 m. (`akro-maneuver-table`, 50 runs, one maneuver between two legs:
-/// 19.6 / 16.0 / 20.6 m.)
+/// 19.6 / 16.0 / 20.6 m.) The hammerhead's level pull-out plans it in a 48 m span (26 m up, 22 m
+/// below the entry): 29 m against 23.2 / 23.8 m measured (right / left, `akro-maneuver-table`).
 pub(crate) const FLOOR_MARGIN_FIXED_M: f64 = 10.0;
 pub(crate) const FLOOR_MARGIN_SPAN_FRAC: f64 = 0.4;
 
@@ -59,7 +60,8 @@ pub(crate) const FLOOR_MARGIN_SPAN_FRAC: f64 = 0.4;
 pub(crate) const TRACKED_SAFETY_FACTOR: f64 = 1.5;
 
 /// Worst loss beyond plan [m] of a maneuver flown with its reference tracked (AKRO_GUIDE 1), over
-/// `akro-maneuver-table`'s 50 ±20 % plants in light turbulence (loop 9.1 m, hammerhead 4.8 m, the
+/// `akro-maneuver-table`'s 50 ±20 % plants in light turbulence (loop 9.1 m, hammerhead 5.7 m with
+/// its level pull-out (4.8 m with the pull-out along the nose, which planned it 11 m lower), the
 /// 21 m aileron roll entered level at 22 m/s 10.8 m: 0.51 of its span, on a plant whose collective
 /// saturates in the level flight before it; the 29 m/s roll from a dive 22.8 m, the same fraction)
 /// and the tracked show Monte Carlo (`tests/tests/show.rs` with AKRO_GUIDE 1, demo show: half
@@ -68,7 +70,7 @@ fn tracked_loss_m(command: u16, span_m: f64) -> f64 {
     match command {
         cmd::LOOP => 9.1,
         cmd::AILERON_ROLL => 0.51 * span_m,
-        cmd::HAMMERHEAD => 4.8,
+        cmd::HAMMERHEAD => 5.7,
         cmd::TO_INVERTED => 4.1,
         // `akro-maneuver-table`: back flip 3.8 m, front flip 6.2 m, funnel (10 m, 45°) 3.0 m.
         cmd::FLIP => 6.2,

@@ -270,9 +270,14 @@ pub fn hammerhead(b: &mut Builder, dir: f64, r: &AeroRates) {
     // rate builds up twice as fast as in the other phases: every 0.1 s of the vertical dive at
     // ≈ 20 m/s costs 2 m of height. 3 rad/s² plans the exit ≈ 9 m higher (33 m instead of 42 m
     // below the entry); flown closed-loop: attitude error ≤ 0.075 rad, 0.011 rad at the exit.
-    let tilt = crate::tilt::tilt_angle_rad(&b.params.tilt, 0.0, l.vel.norm() + 4.0);
-    let out = RatePhase::new(1, -tilt.abs() - pitch, r.q_pull.max(1.5f64.min(r.p_roll)), 2.0 * r.accel);
-    fly_phase(b, Some(out), ThrustLaw::PathFollow { w_start: 0.0, w_end: 0.0 }, Until::ProfileDone { extra_s: 0.0 });
+    let v_out = l.vel.norm() + 4.0;
+    let tilt = crate::tilt::tilt_angle_rad(&b.params.tilt, 0.0, v_out).abs();
+    let out = RatePhase::new(1, -tilt - pitch, r.q_pull.max(1.5f64.min(r.p_roll)), 2.0 * r.accel);
+    // The body-z speed of level flight at the nose-down tilt (w_B = v·sin θ, θ = −tilt): with
+    // w_B held at 0 the path would follow the nose and leave ≈ 15° down, the fade-out levelling
+    // it ≈ 15 m lower.
+    let w_level = -v_out * tilt.sin();
+    fly_phase(b, Some(out), ThrustLaw::PathFollow { w_start: 0.0, w_end: w_level }, Until::ProfileDone { extra_s: 1.0 });
 }
 
 /// Half loop from regular forward flight into inverted flight on the reverse track.
