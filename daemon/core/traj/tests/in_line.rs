@@ -105,6 +105,22 @@ fn the_floor_check_counts_what_a_join_carries_into_the_next_maneuver() {
     assert!(e.detail.starts_with("raise the entry by ≥ 2 m"), "{}", e.detail);
 }
 
+/// With the reference tracked (AKRO_GUIDE 1) and the hammerhead pulled out level, issue 16's loop
+/// → roll → hammerhead mission compiles at 50 m AGL (lowest 46 m; it was 60 m with the pull-out
+/// along the nose), each maneuver above its floor margin; 45 m is refused at an item with the
+/// height to add.
+#[test]
+fn with_the_reference_tracked_the_mission_compiles_at_50_m() {
+    let env = Envelope { maneuvers_tracked: true, ..Envelope::default() };
+    let t = compile(&mission(50.0), &ground_start(), &params(), &env).unwrap_or_else(|e| panic!("50 m: {e}"));
+    let lowest = t.nodes.iter().filter(|x| x.aerobatic).map(|x| -x.pos_ned_m[2]).fold(f64::INFINITY, f64::min);
+    println!("tracked, 50 m: lowest aerobatic node {lowest:.1} m above ground");
+    assert!(lowest > env.aerobatic_floor_agl_m, "{lowest}");
+    let e = compile(&mission(45.0), &ground_start(), &params(), &env).unwrap_err();
+    assert_eq!(e.rule, Rule::BelowFloor, "{e}");
+    assert!(e.detail.starts_with("raise the entry by ≥ "), "{}", e.detail);
+}
+
 /// A maneuver whose waypoint comes after a plain leg is entered in line; one after a leg with
 /// a hold time starts from hover, as before (the per-maneuver Monte Carlo flies that entry).
 #[test]
