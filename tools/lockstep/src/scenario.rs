@@ -173,8 +173,9 @@ pub mod items {
 }
 
 /// Altitude of the show mission [m]: the loop → aileron roll → hammerhead sequence is planned
-/// to lose ≈ 55 m (the hammerhead exits far below its apex), and the compiler wants the lowest
-/// point ≥ the aerobatic floor (15 m) + the flown-loss margin (10 m + 40 % of the maneuver's span).
+/// to lose ≈ 44 m (lowest 61.0 m; 55 m before the hammerhead was pulled out level), and the
+/// compiler wants the lowest point ≥ the aerobatic floor (15 m) + the flown-loss margin (10 m +
+/// 40 % of the maneuver's span). Kept at 105 m so that the show's figures stay comparable.
 pub const SHOW_ALT_M: f64 = 105.0;
 
 /// The show mission: straight flight at 10 m/s, nose, tail and constant-heading circles (10 m/s,
