@@ -68,3 +68,37 @@ fn loop_roll_hammerhead_joined_in_flight_open_loop() {
 fn loop_roll_hammerhead_joined_in_flight_tracked() {
     check(true);
 }
+
+/// GIVEN issue 16's five maneuvers at 50 m AGL: the mission above (loop, aileron roll entered
+/// level at 22 m/s, hammerhead) followed by a back flip and a funnel (10 m, 45°) from hover at
+/// its last waypoint WHEN it is compiled with the thesis's open-loop margins THEN it is refused at
+/// the hammerhead (it plans 22 m below its entry; 10 m + 40 % of its span above the floor); WHEN
+/// flown with the reference tracked (AKRO_GUIDE 1, the margins measured for that mode) on the
+/// nominal plant in calm air and three ±20 % plants in light turbulence THEN every run flies all
+/// five maneuvers to the mission's end and stays above the 15 m floor. (The issue asks for the
+/// roll at the thesis's 29 m/s entry: that dive does not fit at 50 m, docs/akrod.md.) Measured
+/// over 50 plants (`akro-verify … --akro-guide 1 --turbulence light`): 50/50, lowest 22.6 m AGL
+/// (median 26.6 m), path RMS ≤ 2.14 m.
+#[test]
+fn five_maneuvers_at_50_m_fly_tracked_and_are_refused_open_loop() {
+    use akro_lockstep::items::{flip, funnel};
+    use akro_lockstep::Sim;
+    let mut items = akro_lockstep::joins::loop_roll_hammerhead_350(50.0);
+    items.push(flip(8, 1.0));
+    items.push(funnel(9, 10.0, 45.0, 1.0, 1.0));
+    let open = Sim::with(options(0, false, false, false)).unwrap().fly_mission(items.clone(), 600.0);
+    let e = open.expect_err("open loop at 50 m refused").to_string();
+    assert!(e.contains("item 6") && e.contains("raise the entry"), "{e}");
+    let opts = [options(0, false, false, true), options(0, true, true, true), options(1, true, true, true), options(2, true, true, true)];
+    for (k, o) in opts.into_iter().enumerate() {
+        let mut sim = Sim::with(o).unwrap();
+        let finished = sim.fly_mission(items.clone(), 600.0).unwrap_or_else(|e| panic!("run {k}: {e}"));
+        assert!(sim.plant_fault().is_none(), "run {k}: {:?}", sim.plant_fault());
+        let j = akro_lockstep::joins::figures(&sim, &items);
+        let t0 = sim.event_time(|e| matches!(e, akro_core::CoreEvent::ManeuverStarted { .. })).expect("a maneuver");
+        let lowest = sim.trace().since(t0).s.iter().map(|s| -s.truth.pos_ned_m[2]).fold(f64::INFINITY, f64::min);
+        println!("five maneuvers at 50 m, tracked, run {k}: {} maneuvers, lowest {lowest:.1} m AGL, finished {finished:.1} s", j.maneuvers);
+        assert_eq!(j.maneuvers, 5, "run {k}");
+        assert!(lowest > 15.0, "run {k}: lowest {lowest:.1} m");
+    }
+}
