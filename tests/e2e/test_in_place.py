@@ -14,7 +14,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from conftest import Daemon, command, keepalive, upload, wait_for
+from conftest import Daemon, command, keepalive, upload, wait_for, wait_ready_to_arm
 
 mav = mavutil.mavlink
 R = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
@@ -48,7 +48,7 @@ def test_flips_and_funnel_fly_over_mavlink(tmp_path):
         m = d.connect()
         stop = keepalive(m)
         assert upload(m, MISSION) == mav.MAV_MISSION_ACCEPTED, m.upload_texts
-        assert wait_for(m, "SYS_STATUS", lambda s: s.onboard_control_sensors_health & mav.MAV_SYS_STATUS_PREARM_CHECK, timeout=20)
+        wait_ready_to_arm(m)
         assert command(m, mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 3).result == mav.MAV_RESULT_ACCEPTED
         assert command(m, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mav.MAV_RESULT_ACCEPTED
         assert command(m, mav.MAV_CMD_MISSION_START, 0, 0).result == mav.MAV_RESULT_ACCEPTED

@@ -82,23 +82,17 @@ fn loop_roll_hammerhead_joined_in_flight_tracked() {
 #[test]
 fn five_maneuvers_at_50_m_fly_tracked_and_are_refused_open_loop() {
     use akro_lockstep::items::{flip, funnel};
-    use akro_lockstep::Sim;
-    let mut items = akro_lockstep::joins::loop_roll_hammerhead_350(50.0);
+    use akro_lockstep::joins::{fly_joined, loop_roll_hammerhead_350};
+    let mut items = loop_roll_hammerhead_350(50.0);
     items.push(flip(8, 1.0));
     items.push(funnel(9, 10.0, 45.0, 1.0, 1.0));
-    let open = Sim::with(options(0, false, false, false)).unwrap().fly_mission(items.clone(), 600.0);
-    let e = open.expect_err("open loop at 50 m refused").to_string();
+    let e = fly_joined(items.clone(), options(0, false, false, false)).expect_err("open loop at 50 m refused");
     assert!(e.contains("item 6") && e.contains("raise the entry"), "{e}");
     let opts = [options(0, false, false, true), options(0, true, true, true), options(1, true, true, true), options(2, true, true, true)];
     for (k, o) in opts.into_iter().enumerate() {
-        let mut sim = Sim::with(o).unwrap();
-        let finished = sim.fly_mission(items.clone(), 600.0).unwrap_or_else(|e| panic!("run {k}: {e}"));
-        assert!(sim.plant_fault().is_none(), "run {k}: {:?}", sim.plant_fault());
-        let j = akro_lockstep::joins::figures(&sim, &items);
-        let t0 = sim.event_time(|e| matches!(e, akro_core::CoreEvent::ManeuverStarted { .. })).expect("a maneuver");
-        let lowest = sim.trace().since(t0).s.iter().map(|s| -s.truth.pos_ned_m[2]).fold(f64::INFINITY, f64::min);
-        println!("five maneuvers at 50 m, tracked, run {k}: {} maneuvers, lowest {lowest:.1} m AGL, finished {finished:.1} s", j.maneuvers);
-        assert_eq!(j.maneuvers, 5, "run {k}");
-        assert!(lowest > 15.0, "run {k}: lowest {lowest:.1} m");
+        let r = fly_joined(items.clone(), o).unwrap_or_else(|e| panic!("run {k}: {e}"));
+        println!("five maneuvers at 50 m, tracked, run {k}: {} maneuvers, lowest {:.1} m AGL, finished {:.1} s", r.joins.maneuvers, r.lowest_agl_m, r.finished_s);
+        assert_eq!(r.joins.maneuvers, 5, "run {k}");
+        assert!(r.lowest_agl_m > 15.0, "run {k}: lowest {:.1} m", r.lowest_agl_m);
     }
 }

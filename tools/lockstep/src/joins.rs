@@ -140,7 +140,7 @@ pub fn loop_roll_hammerhead_350(alt_m: f64) -> Vec<MissionItem> {
     ]
 }
 
-/// One flight of [`loop_roll_hammerhead_350`] at `alt_m` with options `o`.
+/// One flight of a mission joined in flight ([`fly_joined`], [`fly_in_line`]).
 #[derive(Debug, Clone)]
 pub struct InLineRun {
     pub joins: JoinFigures,
@@ -153,7 +153,11 @@ pub struct InLineRun {
 /// Flies [`loop_roll_hammerhead_350`] at `alt_m` with options `o` to its end: its figures, or
 /// why the run failed (refused, a plant fault, not finished within 600 s).
 pub fn fly_in_line(alt_m: f64, o: crate::SimOptions) -> Result<InLineRun, String> {
-    let items = loop_roll_hammerhead_350(alt_m);
+    fly_joined(loop_roll_hammerhead_350(alt_m), o)
+}
+
+/// Flies the mission `items` with options `o` to its end, as [`fly_in_line`].
+pub fn fly_joined(items: Vec<MissionItem>, o: crate::SimOptions) -> Result<InLineRun, String> {
     let mut sim = Sim::with(o).map_err(|e| e.to_string())?;
     let finished_s = sim.fly_mission(items.clone(), 600.0).map_err(|e| e.to_string())?;
     if let Some((t, e)) = sim.plant_fault() {
